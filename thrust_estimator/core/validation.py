@@ -1,0 +1,130 @@
+"""Validation helpers shared by the parameter dataclasses of the core.
+
+Each helper takes the dotted parameter name first, so that a refused value is
+reported as ``ParameterError(name, value, rule)``.  Arrays are returned as
+read-only float64 numpy arrays, so a frozen dataclass holding them really is
+immutable.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from thrust_estimator.core.errors import ParameterError
+
+__all__ = [
+    "as_float",
+    "finite",
+    "float_array",
+    "in_range",
+    "nonnegative",
+    "one_of",
+    "positive",
+    "same_length",
+    "strictly_increasing",
+]
+
+FloatArray = npt.NDArray[np.float64]
+
+
+def as_float(name: str, value: Any) -> float:
+    """Return ``value`` as a float; refuse bools, strings and non-numbers."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ParameterError(name, value, "must be a number")
+    return float(value)
+
+
+def finite(name: str, value: Any) -> float:
+    """Return ``value`` as a finite float."""
+    v = as_float(name, value)
+    if not math.isfinite(v):
+        raise ParameterError(name, value, "must be finite")
+    return v
+
+
+def positive(name: str, value: Any) -> float:
+    """Return ``value`` as a finite float > 0."""
+    v = finite(name, value)
+    if v <= 0.0:
+        raise ParameterError(name, value, "must be > 0")
+    return v
+
+
+def nonnegative(name: str, value: Any) -> float:
+    """Return ``value`` as a finite float >= 0."""
+    v = finite(name, value)
+    if v < 0.0:
+        raise ParameterError(name, value, "must be >= 0")
+    return v
+
+
+def in_range(
+    name: str,
+    value: Any,
+    low: float,
+    high: float,
+    *,
+    low_open: bool = False,
+    high_open: bool = False,
+) -> float:
+    """Return ``value`` as a finite float inside [low, high] (ends open if asked)."""
+    v = finite(name, value)
+    below = v <= low if low_open else v < low
+    above = v >= high if high_open else v > high
+    if below or above:
+        lb = "(" if low_open else "["
+        hb = ")" if high_open else "]"
+        raise ParameterError(name, value, f"must be in {lb}{low:g}, {high:g}{hb}")
+    return v
+
+
+def one_of(name: str, value: Any, choices: Sequence[str]) -> str:
+    """Return ``value`` if it is one of ``choices`` (strings)."""
+    if not isinstance(value, str) or value not in choices:
+        raise ParameterError(name, value, "must be one of " + ", ".join(repr(c) for c in choices))
+    return value
+
+
+def float_array(name: str, values: Any, *, min_len: int = 1) -> FloatArray:
+    """Return ``values`` as a read-only, finite, 1-D float64 array of at least ``min_len``."""
+    if isinstance(values, (str, bytes)) or np.ndim(values) != 1:
+        raise ParameterError(name, values, "must be a 1-D sequence of numbers")
+    try:
+        arr = np.array(values, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ParameterError(name, values, "must be a 1-D sequence of numbers") from None
+    if arr.size < min_len:
+        raise ParameterError(name, values, f"must hold at least {min_len} values")
+    bad = ~np.isfinite(arr)
+    if bad.any():
+        i = int(np.argmax(bad))
+        raise ParameterError(f"{name}[{i}]", float(arr[i]), "must be finite")
+    arr.setflags(write=False)
+    return arr
+
+
+def strictly_increasing(name: str, arr: FloatArray) -> FloatArray:
+    """Refuse an array that is not strictly increasing; name the first bad index."""
+    steps = np.diff(arr)
+    if (steps <= 0).any():
+        i = int(np.argmax(steps <= 0)) + 1
+        raise ParameterError(
+            f"{name}[{i}]", float(arr[i]), f"must be strictly increasing (previous value {arr[i - 1]:g})"
+        )
+    return arr
+
+
+def same_length(**arrays: FloatArray) -> None:
+    """Refuse arrays of unequal length; the first name is the reference."""
+    items = list(arrays.items())
+    ref_name, ref = items[0]
+    for name, arr in items[1:]:
+        if arr.shape[0] != ref.shape[0]:
+            raise ParameterError(
+                name, f"<{arr.shape[0]} values>", f"must have as many values as {ref_name} ({ref.shape[0]})"
+            )
