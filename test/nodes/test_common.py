@@ -1,0 +1,87 @@
+"""Tests of thrust_estimator.nodes.common in a private Context."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from harness import RosHarness
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from std_msgs.msg import Float64
+
+from thrust_estimator.core.errors import ParameterError
+from thrust_estimator.core.validation import positive
+from thrust_estimator.nodes.common import (
+    ParameterBinder,
+    make_diagnostic_status,
+    ns_to_stamp,
+    stamp_to_ns,
+)
+
+
+@dataclass(frozen=True, slots=True)
+class _Cfg:
+    diameter: float
+    gains: tuple[float, ...]
+
+    @classmethod
+    def build(cls, data: Mapping[str, Any]) -> _Cfg:
+        d = positive("propeller.diameter", data["propeller"]["diameter"])
+        gains = tuple(float(g) for g in data["gains"])
+        if len(gains) != 2:
+            raise ParameterError("gains", data["gains"], "must hold 2 values")
+        return cls(d, gains)
+
+
+def test_stamp_round_trip() -> None:
+    ns = 12 * 1_000_000_000 + 345
+    stamp = ns_to_stamp(ns)
+    assert (stamp.sec, stamp.nanosec) == (12, 345)
+    assert stamp_to_ns(stamp) == ns
+
+
+def test_diagnostic_status_values() -> None:
+    st = make_diagnostic_status("est", 1, "stale", {"rate_hz": 199.9999, "n": 3})
+    assert st.level == b"\x01"
+    assert [(kv.key, kv.value) for kv in st.values] == [("rate_hz", "200"), ("n", "3")]
+
+
+def test_binder_accepts_int_for_float_and_refuses_bad_change() -> None:
+    seen: list[_Cfg] = []
+    with RosHarness() as ros:
+        node = ros.add(Node("binder_test", context=ros.context))
+        binder = ParameterBinder(
+            node,
+            {"propeller": {"diameter": 0.25}, "gains": [1.0, 2.0]},
+            _Cfg.build,
+            descriptions={"propeller.diameter": "D [m]"},
+            on_change=seen.append,
+        )
+        assert binder.value == _Cfg(0.25, (1.0, 2.0))
+        assert sorted(binder.names) == ["gains", "propeller.diameter"]
+        bad = node.set_parameters([Parameter("propeller.diameter", value=-1.0)])
+        assert not bad[0].successful
+        assert bad[0].reason == "propeller.diameter = -1.0: must be > 0"
+        assert binder.value.diameter == 0.25
+        assert node.get_parameter("propeller.diameter").value == 0.25
+        ok = node.set_parameters([Parameter("propeller.diameter", value=1)])  # an int is accepted
+        assert ok[0].successful
+        assert binder.value.diameter == 1.0
+        assert seen == [_Cfg(1.0, (1.0, 2.0))]
+        assert binder.nested() == {"propeller": {"diameter": 1}, "gains": [1.0, 2.0]}
+
+
+def test_harness_delivers_messages() -> None:
+    with RosHarness() as ros:
+        got = ros.collect("chatter", Float64)
+        pub = ros.publisher("chatter", Float64)
+        assert ros.wait_for_subscribers(pub)
+
+        def send_and_check() -> bool:
+            pub.publish(Float64(data=1.5))
+            return bool(got)
+
+        assert ros.spin_until(send_and_check, timeout=10.0)
+        assert got[0].data == 1.5

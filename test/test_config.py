@@ -1,0 +1,78 @@
+"""Tests of thrust_estimator.config: params files without rclpy."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from thrust_estimator.config import (
+    config_dir,
+    deep_merge,
+    flatten,
+    load_params_file,
+    read_yaml,
+    unflatten,
+    write_params_file,
+)
+from thrust_estimator.core.errors import InputError
+
+
+def test_flatten_unflatten_round_trip() -> None:
+    nested = {"a": {"b": 1.0, "c": {"d": [1.0, 2.0]}}, "e": "x"}
+    flat = flatten(nested)
+    assert flat == {"a.b": 1.0, "a.c.d": [1.0, 2.0], "e": "x"}
+    assert unflatten(flat) == nested
+
+
+def test_unflatten_refuses_clash() -> None:
+    with pytest.raises(InputError, match="clashes"):
+        unflatten({"a": 1.0, "a.b": 2.0})
+
+
+def test_deep_merge_overrides_leaves_and_keeps_inputs() -> None:
+    base = {"a": {"b": 1, "c": 2}, "d": 3}
+    over = {"a": {"c": 20}, "e": 5}
+    merged = deep_merge(base, over)
+    assert merged == {"a": {"b": 1, "c": 20}, "d": 3, "e": 5}
+    assert base == {"a": {"b": 1, "c": 2}, "d": 3}
+
+
+def test_load_params_file_node_keys(tmp_path: Path) -> None:
+    f = tmp_path / "p.yaml"
+    f.write_text(
+        "/**:\n  ros__parameters:\n    x: 1.0\n    y: 2.0\n"
+        "/thruster_port/thrust_estimator:\n  ros__parameters:\n    y: 3.0\n"
+    )
+    assert load_params_file(f, "/thruster_port/thrust_estimator") == {"x": 1.0, "y": 3.0}
+    assert load_params_file(f, "plant_simulator") == {"x": 1.0, "y": 2.0}
+
+
+def test_load_params_file_errors_name_the_file(tmp_path: Path) -> None:
+    f = tmp_path / "bad.yaml"
+    f.write_text("a: [1, 2\n")
+    with pytest.raises(InputError, match=r"bad\.yaml.*not valid YAML"):
+        read_yaml(f)
+    g = tmp_path / "other.yaml"
+    g.write_text("someone:\n  ros__parameters: {a: 1.0}\n")
+    with pytest.raises(InputError, match=r"other\.yaml: no parameters for node 'thrust_estimator'"):
+        load_params_file(g, "thrust_estimator")
+    with pytest.raises(InputError, match="cannot read"):
+        load_params_file(tmp_path / "missing.yaml", "x")
+
+
+def test_write_params_file_atomic_and_refuses_existing(tmp_path: Path) -> None:
+    f = tmp_path / "out.yaml"
+    write_params_file(f, "thrust_estimator", {"shaft": {"inertia": np.float64(6.07e-3), "j": np.arange(2.0)}})
+    assert load_params_file(f, "thrust_estimator") == {"shaft": {"inertia": 6.07e-3, "j": [0.0, 1.0]}}
+    with pytest.raises(InputError, match="exists"):
+        write_params_file(f, "thrust_estimator", {"a": 1.0})
+    write_params_file(f, "thrust_estimator", {"a": 1.0}, overwrite=True)
+    assert load_params_file(f, "thrust_estimator") == {"a": 1.0}
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out.yaml"]
+
+
+def test_config_dir_holds_the_shipped_files() -> None:
+    d = config_dir()
+    assert (d / "scenarios").is_dir() or (d / "estimator.yaml").is_file()
