@@ -225,3 +225,12 @@ def test_linear_fit_refuses_nan() -> None:
     with pytest.raises(ParameterError) as err:
         LinearFit(0.1, float("nan"), 0.1, 0.1)
     assert err.value.name == "alpha2"
+
+
+def test_curves_compare_by_value_and_hash() -> None:
+    a = _b4_55()
+    b = OpenWaterPropeller.from_mapping(a.to_mapping())
+    assert a == b
+    assert hash(a.forward) == hash(b.forward)
+    assert a.forward != a.reverse
+    assert len({a.forward, b.forward}) == 1

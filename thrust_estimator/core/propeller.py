@@ -170,6 +170,11 @@ def _is_scalar(*values: Any) -> bool:
     return all(np.ndim(v) == 0 for v in values)
 
 
+def _arrays_equal(a: tuple[FloatArray, ...], b: tuple[FloatArray, ...]) -> bool:
+    """Value equality of tuples of arrays (for the ``__eq__`` of array-holding dataclasses)."""
+    return all(x.shape == y.shape and bool(np.array_equal(x, y)) for x, y in zip(a, b, strict=True))
+
+
 @contextmanager
 def _prefixed(prefix: str) -> Iterator[None]:
     """Re-raise a ParameterError with ``prefix.`` in front of its name (dotted YAML path)."""
@@ -266,7 +271,7 @@ def wageningen(
 # ---------------------------------------------------------------------------
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(frozen=True, slots=True, eq=False)
 class OpenWaterCurve:
     """K_T(J) and K_Q(J) of one shaft direction as tables over J (M2–M3, 001 eq. 6).
 
@@ -288,6 +293,14 @@ class OpenWaterCurve:
         object.__setattr__(self, "j", j)
         object.__setattr__(self, "kt", kt)
         object.__setattr__(self, "kq", kq)
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, OpenWaterCurve):
+            return NotImplemented
+        return _arrays_equal((self.j, self.kt, self.kq), (other.j, other.kt, other.kq))
+
+    def __hash__(self) -> int:
+        return hash((self.j.tobytes(), self.kt.tobytes(), self.kq.tobytes()))
 
     @property
     def j_min(self) -> float:

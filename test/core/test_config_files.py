@@ -1,0 +1,120 @@
+"""The shipped YAML files: config/propellers/b4_70.yaml and config/estimator.yaml."""
+
+from __future__ import annotations
+
+import math
+import re
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+import yaml
+
+from thrust_estimator.core.four_quadrant import FourQuadrantPropeller
+from thrust_estimator.core.propeller import OpenWaterPropeller
+from thrust_estimator.core.shaft import Shaft
+
+ROOT = Path(__file__).resolve().parents[2]
+B4_70 = ROOT / "config" / "propellers" / "b4_70.yaml"
+ESTIMATOR = ROOT / "config" / "estimator.yaml"
+SCRIPT = ROOT / "scripts" / "make_estimator_config.py"
+
+
+def _load(path: Path) -> Any:
+    with path.open(encoding="utf-8") as fh:
+        return yaml.safe_load(fh)
+
+
+def _params() -> dict[str, Any]:
+    data = _load(ESTIMATOR)
+    assert list(data) == ["thrust_estimator"]
+    assert list(data["thrust_estimator"]) == ["ros__parameters"]
+    params: dict[str, Any] = data["thrust_estimator"]["ros__parameters"]
+    return params
+
+
+def _walk(node: Any, path: str = "") -> list[tuple[str, Any]]:
+    if isinstance(node, dict):
+        return [item for k, v in node.items() for item in _walk(v, f"{path}.{k}" if path else str(k))]
+    if isinstance(node, list):
+        return [item for i, v in enumerate(node) for item in _walk(v, f"{path}[{i}]")]
+    return [(path, node)]
+
+
+@pytest.mark.parametrize("path", [B4_70, ESTIMATOR])
+def test_every_number_is_a_float(path: Path) -> None:
+    leaves = _walk(_load(path))
+    assert leaves
+    for name, value in leaves:
+        assert isinstance(value, float), f"{name} = {value!r} is not a float"
+        assert math.isfinite(value), name
+    # and written with a decimal point (ROS 2 reads '1e-3' or '1' as another type)
+    text = "\n".join(line.split("#", 1)[0] for line in path.read_text(encoding="utf-8").splitlines())
+    for token in re.findall(r"(?<![\w.])[-+]?\d[\w.+-]*", text):
+        assert "." in token, token
+
+
+def test_b4_70_file_reproduces_published_check_values() -> None:
+    data = _load(B4_70)
+    assert data["diameter"] == 0.25
+    assert data["water_density"] == 1000.0
+    p = FourQuadrantPropeller.from_mapping(data)
+    assert p.a_t.shape == (21,)
+    assert p.ct(0.0) == pytest.approx(0.2344, abs=1e-4)
+    assert p.ct(math.pi) == pytest.approx(-0.1828, abs=1e-4)
+    kt, kq = p.kt_kq(0.0, reverse=False)
+    assert (kt, kq) == pytest.approx((0.4451, 0.0666), abs=1e-4)
+    kt, kq = p.kt_kq(0.0, reverse=True)
+    assert (kt, kq) == pytest.approx((0.3471, 0.0628), abs=1e-4)
+    kt, kq = p.kt_kq(0.5, reverse=False)
+    assert kt == pytest.approx(0.2598, abs=1e-4)
+    assert kq == pytest.approx(0.04267, abs=1e-5)
+
+
+def test_b4_70_matches_reference_table() -> None:
+    ref = Path("/work/shared/reference/four_quadrant_b4_70.tsv")
+    if not ref.exists():
+        pytest.skip("shared reference not mounted")
+    table = np.loadtxt(ref, comments="#", skiprows=7)
+    fq = _load(B4_70)["four_quadrant"]
+    for col, key in enumerate(("a_t", "b_t", "a_q", "b_q"), start=1):
+        np.testing.assert_array_equal(np.array(fq[key]), table[:, col])
+
+
+def test_estimator_file_layout_and_values() -> None:
+    params = _params()
+    prop = OpenWaterPropeller.from_mapping(params["propeller"])
+    assert prop.diameter == 0.25
+    assert prop.water_density == 1000.0
+    assert prop.forward.j_min == -1.5
+    assert prop.forward.j_max == pytest.approx(1.1)
+    assert prop.reverse.j_min == -1.5
+    assert prop.reverse.j_max == pytest.approx(0.9)
+    assert np.max(np.diff(prop.forward.j)) <= 0.05 + 1e-9
+    assert np.max(np.diff(prop.reverse.j)) <= 0.05 + 1e-9
+    shaft = Shaft.from_mapping(params["shaft"])
+    assert shaft.inertia == 6.07e-3
+    assert shaft.gear_ratio == 1.0
+    f = shaft.friction
+    assert (f.kf1, f.kf2, f.kf3, f.kf4, f.epsilon) == (0.397, 9.28e-3, 6.61e-3, 8.94e-2, 1.0e-3)
+    assert params["observer"] == {"l1": 3.0, "l2": 80.0, "tau1": 10.0}
+
+
+def test_estimator_tables_equal_core_computation() -> None:
+    prop = OpenWaterPropeller.from_mapping(_params()["propeller"])
+    fq = FourQuadrantPropeller.from_mapping(_load(B4_70))
+    for curve, reverse in ((prop.forward, False), (prop.reverse, True)):
+        kt, kq = fq.kt_kq(curve.j, reverse=reverse)
+        np.testing.assert_allclose(curve.kt, kt, rtol=0, atol=1e-6)
+        np.testing.assert_allclose(curve.kq, kq, rtol=0, atol=1e-6)
+
+
+def test_script_regenerates_the_shipped_file(tmp_path: Path) -> None:
+    out = tmp_path / "estimator.yaml"
+    subprocess.run(
+        [sys.executable, str(SCRIPT), "config/propellers/b4_70.yaml", str(out)], cwd=ROOT, check=True
+    )
+    assert out.read_text(encoding="utf-8") == ESTIMATOR.read_text(encoding="utf-8")

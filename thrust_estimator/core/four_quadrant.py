@@ -1,0 +1,265 @@
+"""Four-quadrant propeller characteristics: M6–M10 (001 eq. 10–13).
+
+Units are SI: advance speed ``u_a`` [m/s], shaft speed ``omega`` [rad/s],
+diameter ``D`` [m] (R = D/2), water density ``rho`` [kg/m^3], thrust [N],
+torque [N m], advance angle ``beta`` [rad].
+
+- M6  beta = atan2(u_a, 0.7 R omega)                              (001 eq. 10)
+- M7  V_r^2 = u_a^2 + (0.7 R omega)^2                             (001 eq. 11)
+- M8  C_T = T / (1/2 rho V_r^2 A_0),  C_Q = Q / (1/2 rho V_r^2 A_0 D),  A_0 = pi D^2 / 4   (001 eq. 12)
+- M9  C_T(beta) = sum_{k=0..N} [A_k cos(k beta) + B_k sin(k beta)], likewise C_Q   (001 eq. 13)
+- M10 K_T = sign(omega) (pi/8) C_T (J^2 + 0.49 pi^2), likewise K_Q  (from M1–M3 and M6–M8)
+
+M10 follows from M1–M3 and M7–M8: with u_a = J omega D / (2 pi),
+V_r^2 = omega^2 D^2 (J^2 + 0.49 pi^2) / (4 pi^2), so
+K_T = 4 pi^2 T / (rho |omega| omega D^4) = sign(omega) (pi/8) C_T (J^2 + 0.49 pi^2).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any, overload
+
+import numpy as np
+import numpy.typing as npt
+
+from thrust_estimator.core.errors import InputError, ParameterError
+from thrust_estimator.core.propeller import (
+    OpenWaterCurve,
+    OpenWaterPropeller,
+    _arrays_equal,
+    _is_scalar,
+    _out,
+    _prefixed,
+    _require,
+)
+from thrust_estimator.core.validation import float_array, positive, same_length
+
+__all__ = ["FourQuadrantPropeller", "advance_angle", "fit_fourier"]
+
+FloatArray = npt.NDArray[np.float64]
+ArrayLike = float | FloatArray
+
+
+@overload
+def advance_angle(u_a: float, omega: float, diameter: float) -> float: ...
+@overload
+def advance_angle(u_a: FloatArray, omega: ArrayLike, diameter: float) -> FloatArray: ...
+@overload
+def advance_angle(u_a: ArrayLike, omega: FloatArray, diameter: float) -> FloatArray: ...
+def advance_angle(u_a: ArrayLike, omega: ArrayLike, diameter: float) -> ArrayLike:
+    """Advance angle beta = atan2(u_a, 0.7 R omega) [rad] in (-pi, pi]  (M6, 001 eq. 10).
+
+    ``u_a`` [m/s], ``omega`` [rad/s], ``diameter`` D = 2R [m].  Quadrants:
+    1st beta in [0, pi/2] (u_a >= 0, omega >= 0), 2nd (pi/2, pi], 3rd (-pi, -pi/2),
+    4th [-pi/2, 0).  beta = 0 at u_a = omega = 0.  Vectorised.
+    """
+    d = positive("diameter", diameter)
+    scalar = _is_scalar(u_a, omega)
+    ua = np.asarray(u_a, dtype=np.float64)
+    w = np.asarray(omega, dtype=np.float64)
+    beta = np.arctan2(ua, 0.35 * d * w)
+    beta = np.where(beta <= -math.pi, math.pi, beta)  # atan2(-0.0, x < 0) = -pi -> +pi
+    return _out(np.asarray(beta, dtype=np.float64), scalar)
+
+
+def _series(a: FloatArray, b: FloatArray, beta: FloatArray) -> FloatArray:
+    k = np.arange(a.shape[0], dtype=np.float64)
+    kb = np.multiply.outer(beta, k)
+    return np.asarray(np.cos(kb) @ a + np.sin(kb) @ b, dtype=np.float64)
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class FourQuadrantPropeller:
+    """A propeller described by the Fourier series of C_T(beta) and C_Q(beta) (M9, 001 eq. 13).
+
+    ``diameter`` D [m] > 0, ``water_density`` rho [kg/m^3] > 0; ``a_t``, ``b_t``,
+    ``a_q``, ``b_q`` the coefficients A_k, B_k for k = 0..N [-], all of the same
+    length (B_0 multiplies sin 0 = 0 and has no effect).
+    """
+
+    diameter: float
+    water_density: float
+    a_t: FloatArray
+    b_t: FloatArray
+    a_q: FloatArray
+    b_q: FloatArray
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "diameter", positive("diameter", self.diameter))
+        object.__setattr__(self, "water_density", positive("water_density", self.water_density))
+        arrays = {}
+        for name in ("a_t", "b_t", "a_q", "b_q"):
+            arrays[name] = float_array(name, getattr(self, name), min_len=1)
+            object.__setattr__(self, name, arrays[name])
+        same_length(**arrays)
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, FourQuadrantPropeller):
+            return NotImplemented
+        return (
+            self.diameter == other.diameter
+            and self.water_density == other.water_density
+            and _arrays_equal(
+                (self.a_t, self.b_t, self.a_q, self.b_q), (other.a_t, other.b_t, other.a_q, other.b_q)
+            )
+        )
+
+    def __hash__(self) -> int:
+        arrays = (self.a_t, self.b_t, self.a_q, self.b_q)
+        return hash((self.diameter, self.water_density, *(a.tobytes() for a in arrays)))
+
+    @property
+    def harmonics(self) -> int:
+        """N, the highest harmonic of the series."""
+        return int(self.a_t.shape[0]) - 1
+
+    @overload
+    def ct(self, beta: float) -> float: ...
+    @overload
+    def ct(self, beta: FloatArray) -> FloatArray: ...
+    def ct(self, beta: ArrayLike) -> ArrayLike:
+        """Thrust coefficient C_T(beta) [-] (M9), ``beta`` [rad]. Vectorised."""
+        scalar = _is_scalar(beta)
+        bb = np.asarray(beta, dtype=np.float64)
+        return _out(_series(self.a_t, self.b_t, bb.reshape(-1)).reshape(bb.shape), scalar)
+
+    @overload
+    def cq(self, beta: float) -> float: ...
+    @overload
+    def cq(self, beta: FloatArray) -> FloatArray: ...
+    def cq(self, beta: ArrayLike) -> ArrayLike:
+        """Torque coefficient C_Q(beta) [-] (M9), ``beta`` [rad]. Vectorised."""
+        scalar = _is_scalar(beta)
+        bb = np.asarray(beta, dtype=np.float64)
+        return _out(_series(self.a_q, self.b_q, bb.reshape(-1)).reshape(bb.shape), scalar)
+
+    @overload
+    def thrust_torque(self, u_a: float, omega: float) -> tuple[float, float]: ...
+    @overload
+    def thrust_torque(self, u_a: FloatArray, omega: ArrayLike) -> tuple[FloatArray, FloatArray]: ...
+    @overload
+    def thrust_torque(self, u_a: ArrayLike, omega: FloatArray) -> tuple[FloatArray, FloatArray]: ...
+    def thrust_torque(self, u_a: ArrayLike, omega: ArrayLike) -> tuple[ArrayLike, ArrayLike]:
+        """Thrust T [N] and torque Q [N m] at ``u_a`` [m/s], ``omega`` [rad/s] (M6–M9).
+
+        T = C_T(beta) 1/2 rho V_r^2 A_0,  Q = C_Q(beta) 1/2 rho V_r^2 A_0 D, in all four
+        quadrants.  Continuous everywhere (C_T, C_Q are bounded and V_r^2 -> 0 at
+        the origin), 0 at u_a = omega = 0, never NaN for finite input.  Vectorised.
+        """
+        scalar = _is_scalar(u_a, omega)
+        ua, w = np.broadcast_arrays(np.asarray(u_a, dtype=np.float64), np.asarray(omega, dtype=np.float64))
+        d = self.diameter
+        tip = 0.35 * d * w  # 0.7 R omega
+        beta = np.arctan2(ua, tip)
+        vr2 = ua * ua + tip * tip
+        a0 = math.pi * d * d / 4.0
+        dyn = 0.5 * self.water_density * vr2 * a0
+        flat = beta.reshape(-1)
+        t = dyn * _series(self.a_t, self.b_t, flat).reshape(beta.shape)
+        q = dyn * d * _series(self.a_q, self.b_q, flat).reshape(beta.shape)
+        return _out(np.asarray(t, dtype=np.float64), scalar), _out(np.asarray(q, dtype=np.float64), scalar)
+
+    @overload
+    def kt_kq(self, j: float, reverse: bool) -> tuple[float, float]: ...
+    @overload
+    def kt_kq(self, j: FloatArray, reverse: bool) -> tuple[FloatArray, FloatArray]: ...
+    def kt_kq(self, j: ArrayLike, reverse: bool) -> tuple[ArrayLike, ArrayLike]:
+        """Open-water K_T(J), K_Q(J) [-] of one shaft direction (M10).
+
+        ``reverse`` False for omega > 0, True for omega < 0.  With
+        s = sign(omega): beta = atan2(s J, s 0.7 pi) (M6 with u_a = J omega D / 2 pi) and
+        K = s (pi/8) C(beta) (J^2 + 0.49 pi^2).  Reverse-running K_T, K_Q are then as
+        defined by M2–M3 (positive in normal use, e.g. at the bollard).
+        """
+        scalar = _is_scalar(j)
+        jj = np.asarray(j, dtype=np.float64)
+        s = -1.0 if reverse else 1.0
+        beta = np.arctan2(s * jj, s * 0.7 * math.pi)
+        factor = s * (math.pi / 8.0) * (jj * jj + 0.49 * math.pi**2)
+        flat = beta.reshape(-1)
+        kt = factor * _series(self.a_t, self.b_t, flat).reshape(beta.shape)
+        kq = factor * _series(self.a_q, self.b_q, flat).reshape(beta.shape)
+        return _out(np.asarray(kt, dtype=np.float64), scalar), _out(np.asarray(kq, dtype=np.float64), scalar)
+
+    def to_open_water(self, j_forward: FloatArray, j_reverse: FloatArray) -> OpenWaterPropeller:
+        """Tabulate M10 at ``j_forward`` (omega >= 0) and ``j_reverse`` (omega < 0).
+
+        Both strictly increasing, >= 2 points; the result interpolates linearly
+        between them (so pick a spacing that resolves the curves, e.g. 0.05).
+        """
+        jf = np.asarray(j_forward, dtype=np.float64)
+        jr = np.asarray(j_reverse, dtype=np.float64)
+        with _prefixed("forward"):
+            forward = OpenWaterCurve(jf, *self.kt_kq(jf, reverse=False))
+        with _prefixed("reverse"):
+            reverse = OpenWaterCurve(jr, *self.kt_kq(jr, reverse=True))
+        return OpenWaterPropeller(self.diameter, self.water_density, forward, reverse)
+
+    @classmethod
+    def from_mapping(cls, data: Mapping[str, Any], prefix: str = "propeller") -> FourQuadrantPropeller:
+        """Build from keys ``diameter``, ``water_density``, ``four_quadrant{a_t, b_t, a_q, b_q}``.
+
+        Errors name the dotted path, e.g. ``propeller.four_quadrant.b_q[4]``.
+        """
+        diameter = _require(data, "diameter", prefix)
+        density = _require(data, "water_density", prefix)
+        fq_prefix = f"{prefix}.four_quadrant"
+        fq = _require(data, "four_quadrant", prefix)
+        coeffs = [_require(fq, k, fq_prefix) for k in ("a_t", "b_t", "a_q", "b_q")]
+        with _prefixed(prefix):
+            d = positive("diameter", diameter)
+            rho = positive("water_density", density)
+        with _prefixed(fq_prefix):
+            return cls(d, rho, *coeffs)
+
+    def to_mapping(self) -> dict[str, Any]:
+        """The inverse of :meth:`from_mapping`."""
+        return {
+            "diameter": self.diameter,
+            "water_density": self.water_density,
+            "four_quadrant": {
+                "a_t": self.a_t.tolist(),
+                "b_t": self.b_t.tolist(),
+                "a_q": self.a_q.tolist(),
+                "b_q": self.b_q.tolist(),
+            },
+        }
+
+
+def fit_fourier(beta: FloatArray, values: FloatArray, harmonics: int) -> tuple[FloatArray, FloatArray]:
+    """Least-squares Fourier series of ``values`` over ``beta`` [rad] (the form of M9).
+
+    Returns ``(a, b)``, each of length ``harmonics + 1``, with b[0] = 0, minimising
+    sum_i |values_i - sum_k (a_k cos k beta_i + b_k sin k beta_i)|^2.  Needs at
+    least 2 N + 1 finite samples of equal length; refuses others with InputError.
+    """
+    if isinstance(harmonics, bool) or not isinstance(harmonics, (int, np.integer)) or harmonics < 0:
+        raise ParameterError("harmonics", harmonics, "must be a whole number >= 0")
+    n = int(harmonics)
+    bb = np.asarray(beta, dtype=np.float64)
+    vv = np.asarray(values, dtype=np.float64)
+    for name, arr in (("beta", bb), ("values", vv)):
+        if arr.ndim != 1:
+            raise InputError(f"{name}: must be 1-D, got shape {arr.shape}")
+        bad = ~np.isfinite(arr)
+        if bad.any():
+            i = int(np.argmax(bad))
+            raise InputError(f"{name}[{i}] = {float(arr[i])!r}: must be finite")
+    if vv.shape[0] != bb.shape[0]:
+        raise InputError(f"values: {vv.shape[0]} samples, but beta has {bb.shape[0]}")
+    if bb.shape[0] < 2 * n + 1:
+        raise InputError(f"beta: {bb.shape[0]} samples, need at least {2 * n + 1} for {n} harmonics")
+    k = np.arange(n + 1, dtype=np.float64)
+    kb = np.multiply.outer(bb, k)
+    design = np.concatenate((np.cos(kb), np.sin(kb[:, 1:])), axis=1)
+    coef, _, rank, _ = np.linalg.lstsq(design, vv, rcond=None)
+    if rank < design.shape[1]:
+        raise InputError(
+            f"beta: the samples do not determine {n} harmonics (rank {rank} < {design.shape[1]})"
+        )
+    a = np.asarray(coef[: n + 1], dtype=np.float64)
+    b = np.concatenate(([0.0], coef[n + 1 :])).astype(np.float64)
+    return a, b
