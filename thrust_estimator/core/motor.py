@@ -1,0 +1,203 @@
+"""Motor drives: torque-controlled, the drive's own PI speed loop, and the unified DC motor.
+
+Units are SI: shaft speed ``omega`` [rad/s], torques [N m], time step ``dt`` [s].
+
+The unified DC-motor model of 000 Appendix A (000 eq. 107–120, Table II),
+with the electrical time constant neglected (MODEL.md "Unified DC-motor model"):
+
+    J_m omega_dot + K_n omega = u - Q
+
+- armature voltage control: u = K_m V_a / R_a,  K_n = K_m K_b / R_a
+- (high-gain) current control: u = K_m I_d,     K_n = 0
+- torque control:              u = Q_md,        K_n = 0
+
+:class:`DCMotor` gives the shaft torque u - K_n omega that enters M11 as
+R_gb Q_m (shaft friction is modelled separately, by M12).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any, overload
+
+import numpy as np
+import numpy.typing as npt
+
+from thrust_estimator.core.errors import InputError, ParameterError
+from thrust_estimator.core.propeller import _is_scalar, _out, _prefixed, _require
+from thrust_estimator.core.validation import as_float, nonnegative, one_of, positive
+
+__all__ = [
+    "MOTOR_MODES",
+    "DCMotor",
+    "SpeedLoopDrive",
+    "SpeedLoopState",
+    "TorqueDrive",
+    "speed_loop_step",
+]
+
+FloatArray = npt.NDArray[np.float64]
+ArrayLike = float | FloatArray
+
+MOTOR_MODES = ("torque", "current", "voltage")
+"""Control modes of :class:`DCMotor` (000 Appendix A)."""
+
+
+@dataclass(frozen=True, slots=True)
+class TorqueDrive:
+    """A torque-controlled drive: Q_m = clip(command, -max_torque, +max_torque) [N m].
+
+    ``max_torque`` [N m] > 0 (``math.inf`` for no limit).
+    """
+
+    max_torque: float = math.inf
+
+    def __post_init__(self) -> None:
+        v = as_float("max_torque", self.max_torque)
+        if v != math.inf:
+            v = positive("max_torque", v)
+        object.__setattr__(self, "max_torque", v)
+
+    def torque(self, command: float) -> float:
+        """Motor torque Q_m [N m] for a torque ``command`` [N m]: the command, limited."""
+        c = float(command)
+        if not math.isfinite(c):
+            raise InputError(f"command = {c!r}: must be finite")
+        return min(max(c, -self.max_torque), self.max_torque)
+
+    @classmethod
+    def from_mapping(cls, data: Mapping[str, Any], prefix: str = "motor") -> TorqueDrive:
+        """Build from key ``max_torque`` [N m] (optional: no limit)."""
+        if not isinstance(data, Mapping):
+            raise ParameterError(prefix, data, "must be a mapping")
+        with _prefixed(prefix):
+            return cls(data.get("max_torque", math.inf))
+
+
+@dataclass(frozen=True, slots=True)
+class SpeedLoopDrive:
+    """A drive's own PI shaft-speed loop with a torque limit (the usual industrial drive).
+
+    Q_m = clip(kp e + ki integral(e dt), +-max_torque), e = omega_ref - omega,
+    with anti-windup by clamping (the integrator holds while the output is
+    saturated and the error drives it further into saturation).
+    ``kp`` [N m s/rad] > 0, ``ki`` [N m/rad] >= 0, ``max_torque`` [N m] > 0.
+    """
+
+    kp: float
+    ki: float
+    max_torque: float
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "kp", positive("kp", self.kp))
+        object.__setattr__(self, "ki", nonnegative("ki", self.ki))
+        object.__setattr__(self, "max_torque", positive("max_torque", self.max_torque))
+
+    @classmethod
+    def from_mapping(cls, data: Mapping[str, Any], prefix: str = "motor") -> SpeedLoopDrive:
+        """Build from keys ``kp``, ``ki``, ``max_torque``."""
+        kp, ki, qmax = (_require(data, k, prefix) for k in ("kp", "ki", "max_torque"))
+        with _prefixed(prefix):
+            return cls(kp, ki, qmax)
+
+
+@dataclass(slots=True)
+class SpeedLoopState:
+    """Mutable state of :func:`speed_loop_step`: the integral of the speed error [rad]."""
+
+    integral: float = 0.0
+
+    def reset(self) -> None:
+        """Clear the integrator."""
+        self.integral = 0.0
+
+
+def speed_loop_step(
+    drive: SpeedLoopDrive, state: SpeedLoopState, omega_ref: float, omega: float, dt: float
+) -> float:
+    """One step of the drive's PI speed loop; returns Q_m [N m] and updates ``state``.
+
+    ``omega_ref`` and ``omega`` [rad/s], ``dt`` [s] > 0.  The integral advances
+    by e dt (forward Euler) unless that would push an already saturated output
+    further into saturation (anti-windup by clamping).
+    """
+    if not (math.isfinite(dt) and dt > 0.0):
+        raise InputError(f"dt = {dt!r}: must be finite and > 0")
+    if not (math.isfinite(omega_ref) and math.isfinite(omega)):
+        raise InputError(f"omega_ref = {omega_ref!r}, omega = {omega!r}: must be finite")
+    e = float(omega_ref) - float(omega)
+    candidate = state.integral + e * dt
+    u = drive.kp * e + drive.ki * candidate
+    if abs(u) > drive.max_torque and u * e > 0.0:
+        candidate = state.integral  # hold: integrating would wind up
+        u = drive.kp * e + drive.ki * candidate
+    state.integral = candidate
+    return min(max(u, -drive.max_torque), drive.max_torque)
+
+
+@dataclass(frozen=True, slots=True)
+class DCMotor:
+    """Unified DC-motor model of 000 Appendix A: J_m omega_dot + K_n omega = u - Q.
+
+    ``mode`` one of ``'torque'``, ``'current'``, ``'voltage'``;
+    ``torque_constant`` K_m [N m/A] > 0, ``back_emf_constant`` K_b [V s/rad] > 0,
+    ``armature_resistance`` R_a [ohm] > 0 (the three are used by the voltage and
+    current modes only).  The command is V_a [V] (voltage), I_d [A] (current)
+    or Q_md [N m] (torque).
+    """
+
+    mode: str
+    torque_constant: float = 1.0
+    back_emf_constant: float = 1.0
+    armature_resistance: float = 1.0
+
+    def __post_init__(self) -> None:
+        one_of("mode", self.mode, MOTOR_MODES)
+        for name in ("torque_constant", "back_emf_constant", "armature_resistance"):
+            object.__setattr__(self, name, positive(name, getattr(self, name)))
+
+    @property
+    def input_gain(self) -> float:
+        """u per unit command: K_m / R_a [N m/V] (voltage), K_m [N m/A] (current), 1 (torque)."""
+        if self.mode == "voltage":
+            return self.torque_constant / self.armature_resistance
+        if self.mode == "current":
+            return self.torque_constant
+        return 1.0
+
+    @property
+    def damping(self) -> float:
+        """K_n [N m s/rad]: K_m K_b / R_a for voltage control (back EMF), 0 otherwise."""
+        if self.mode == "voltage":
+            return self.torque_constant * self.back_emf_constant / self.armature_resistance
+        return 0.0
+
+    @overload
+    def shaft_torque(self, command: float, omega: float) -> float: ...
+    @overload
+    def shaft_torque(self, command: FloatArray, omega: ArrayLike) -> FloatArray: ...
+    @overload
+    def shaft_torque(self, command: ArrayLike, omega: FloatArray) -> FloatArray: ...
+    def shaft_torque(self, command: ArrayLike, omega: ArrayLike) -> ArrayLike:
+        """Torque on the shaft u - K_n omega [N m] for ``command`` at ``omega`` [rad/s]. Vectorised."""
+        scalar = _is_scalar(command, omega)
+        c = np.asarray(command, dtype=np.float64)
+        w = np.asarray(omega, dtype=np.float64)
+        return _out(np.asarray(self.input_gain * c - self.damping * w, dtype=np.float64), scalar)
+
+    def command_for(self, torque: float, omega: float) -> float:
+        """The command giving shaft torque ``torque`` [N m] at ``omega`` [rad/s]: (Q + K_n omega) / gain."""
+        return (float(torque) + self.damping * float(omega)) / self.input_gain
+
+    @classmethod
+    def from_mapping(cls, data: Mapping[str, Any], prefix: str = "motor") -> DCMotor:
+        """Build from keys ``mode`` and (optional, default 1.0) ``torque_constant``,
+        ``back_emf_constant``, ``armature_resistance``."""
+        mode = _require(data, "mode", prefix)
+        kwargs = {
+            k: data[k] for k in ("torque_constant", "back_emf_constant", "armature_resistance") if k in data
+        }
+        with _prefixed(prefix):
+            return cls(mode, **kwargs)
