@@ -1,0 +1,128 @@
+"""Tests of thrust_estimator.core.validation and core.errors."""
+
+from __future__ import annotations
+
+import math
+import pickle
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from thrust_estimator.core.errors import InputError, ParameterError, ThrustEstimatorError
+from thrust_estimator.core.validation import (
+    as_float,
+    finite,
+    float_array,
+    in_range,
+    nonnegative,
+    one_of,
+    positive,
+    same_length,
+    strictly_increasing,
+)
+
+
+def test_parameter_error_is_one_line_with_name_value_rule() -> None:
+    err = ParameterError("propeller.diameter", -0.25, "must be > 0")
+    assert str(err) == "propeller.diameter = -0.25: must be > 0"
+    assert (err.name, err.value, err.rule) == ("propeller.diameter", -0.25, "must be > 0")
+    assert isinstance(err, ValueError)
+    assert isinstance(err, ThrustEstimatorError)
+    assert isinstance(InputError("x"), ThrustEstimatorError)
+    long = ParameterError("p", list(range(100)), "rule")
+    assert "\n" not in str(long)
+    assert len(str(long)) < 120
+    copy = pickle.loads(pickle.dumps(err))
+    assert str(copy) == str(err)
+    assert copy.name == err.name
+
+
+@pytest.mark.parametrize("bad", [True, "1.0", None, [1.0]])
+def test_as_float_refuses_non_numbers(bad: object) -> None:
+    with pytest.raises(ParameterError) as err:
+        as_float("x.y", bad)
+    assert err.value.name == "x.y"
+    assert err.value.rule == "must be a number"
+
+
+def test_as_float_accepts_numpy_and_int() -> None:
+    assert as_float("a", np.float32(1.5)) == 1.5
+    assert as_float("a", np.int64(3)) == 3.0
+    assert isinstance(as_float("a", 2), float)
+
+
+@pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf])
+def test_finite_refuses_nan_inf(bad: float) -> None:
+    with pytest.raises(ParameterError, match="must be finite"):
+        finite("a", bad)
+
+
+def test_positive_and_nonnegative() -> None:
+    assert positive("a", 1e-12) == 1e-12
+    with pytest.raises(ParameterError, match=r"^a = 0.0: must be > 0$"):
+        positive("a", 0.0)
+    assert nonnegative("a", 0.0) == 0.0
+    with pytest.raises(ParameterError, match=r"^a = -1: must be >= 0$"):
+        nonnegative("a", -1)
+
+
+def test_in_range_open_and_closed_ends() -> None:
+    assert in_range("a", 0.0, 0.0, 1.0) == 0.0
+    with pytest.raises(ParameterError, match=r"must be in \(0, 1\]"):
+        in_range("a", 0.0, 0.0, 1.0, low_open=True)
+    with pytest.raises(ParameterError, match=r"must be in \[0, 1\)"):
+        in_range("a", 1.0, 0.0, 1.0, high_open=True)
+    with pytest.raises(ParameterError):
+        in_range("a", 2.0, 0.0, 1.0)
+
+
+def test_one_of() -> None:
+    assert one_of("mode", "torque", ["torque", "voltage"]) == "torque"
+    with pytest.raises(ParameterError) as err:
+        one_of("mode", "speed", ["torque", "voltage"])
+    assert str(err.value) == "mode = 'speed': must be one of 'torque', 'voltage'"
+
+
+def test_float_array_read_only_float64() -> None:
+    arr = float_array("j", [0, 1, 2])
+    assert arr.dtype == np.float64
+    assert not arr.flags.writeable
+    with pytest.raises(ValueError, match="read-only"):
+        arr[0] = 5.0
+    with pytest.raises(ParameterError) as err:
+        float_array("p.j", [0.0, 1.0, math.nan])
+    assert err.value.name == "p.j[2]"
+    with pytest.raises(ParameterError, match="at least 2"):
+        float_array("p.j", [1.0], min_len=2)
+    with pytest.raises(ParameterError, match="1-D"):
+        float_array("p.j", [[1.0, 2.0]])
+    with pytest.raises(ParameterError, match="1-D"):
+        float_array("p.j", "abc")
+    with pytest.raises(ParameterError, match="1-D"):
+        float_array("p.j", ["a", "b"])
+
+
+def test_strictly_increasing_names_first_bad_index() -> None:
+    arr = float_array("j", [0.0, 1.0, 2.0, 1.5, 1.0])
+    with pytest.raises(ParameterError) as err:
+        strictly_increasing("propeller.forward.j", arr)
+    assert err.value.name == "propeller.forward.j[3]"
+    assert err.value.value == 1.5
+    assert "previous value 2" in err.value.rule
+
+
+@given(st.lists(st.floats(-1e6, 1e6), min_size=2, max_size=30, unique=True))
+def test_strictly_increasing_accepts_sorted(values: list[float]) -> None:
+    arr = float_array("j", sorted(values))
+    assert strictly_increasing("j", arr) is arr
+
+
+def test_same_length() -> None:
+    a, b = float_array("a", [1.0, 2.0]), float_array("b", [1.0, 2.0, 3.0])
+    same_length(a=a, c=a)
+    with pytest.raises(ParameterError) as err:
+        same_length(j=a, kt=b)
+    assert err.value.name == "kt"
+    assert "as many values as j (2)" in err.value.rule
