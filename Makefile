@@ -16,8 +16,8 @@ demo: setup
 	$(VENV)/bin/thrust-estimator demo
 
 lint: setup
-	$(PY) -m ruff check thrust_estimator test benchmarks
-	$(PY) -m ruff format --check thrust_estimator test benchmarks
+	$(PY) -m ruff check thrust_estimator test benchmarks scripts
+	$(PY) -m ruff format --check thrust_estimator test benchmarks scripts
 
 typecheck: setup
 	$(PY) -m mypy

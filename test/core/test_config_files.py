@@ -75,7 +75,7 @@ def test_b4_70_file_reproduces_published_check_values() -> None:
 
 
 def test_b4_70_matches_reference_table() -> None:
-    ref = Path("/work/shared/reference/four_quadrant_b4_70.tsv")
+    ref = Path(__file__).resolve().parents[2].parent / "shared" / "reference" / "four_quadrant_b4_70.tsv"
     if not ref.exists():
         pytest.skip("shared reference not mounted")
     table = np.loadtxt(ref, comments="#", skiprows=7)
