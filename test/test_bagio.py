@@ -90,6 +90,40 @@ def test_fast_cdr_equals_rosbags(frame_id: str, stamp_ns: int) -> None:
     assert bagio.serialize_clock(stamp_ns) == bytes(TS.serialize_cdr(clk, bagio.CLOCK))
 
 
+@pytest.mark.parametrize("frame_id", ["", "base_link"])
+def test_fast_diagnostics_cdr_equals_rosbags(frame_id: str) -> None:
+    entries = [
+        DiagnosticEntry("plant_simulator: plant", "running", 0, "sim", {"omega": "1.5", "quadrant": "1"}),
+        DiagnosticEntry("x", "", 2, "", {}),
+        DiagnosticEntry("ünïcode", "warn ü", 1, "h", {"kéy": "välue", "": ""}),
+    ]
+    t = T
+    msg = t[bagio.DIAGNOSTIC_ARRAY](
+        header=_header(1_500_000_001, frame_id),
+        status=[
+            t["diagnostic_msgs/msg/DiagnosticStatus"](
+                level=e.level,
+                name=e.name,
+                message=e.message,
+                hardware_id=e.hardware_id,
+                values=[t["diagnostic_msgs/msg/KeyValue"](key=k, value=v) for k, v in e.values.items()],
+            )
+            for e in entries
+        ],
+    )
+    expected = bytes(TS.serialize_cdr(msg, bagio.DIAGNOSTIC_ARRAY))
+    assert bagio.serialize_diagnostics(1_500_000_001, entries, frame_id=frame_id) == expected
+    empty = t[bagio.DIAGNOSTIC_ARRAY](header=_header(0, frame_id), status=[])
+    assert bagio.serialize_diagnostics(0, [], frame_id=frame_id) == bytes(
+        TS.serialize_cdr(empty, bagio.DIAGNOSTIC_ARRAY)
+    )
+
+
+def test_diagnostic_level_checked() -> None:
+    with pytest.raises(InputError, match="diagnostic level = 7"):
+        DiagnosticEntry("x", level=7)
+
+
 def test_joint_state_other_joint_name_matches_rosbags() -> None:
     js = T[bagio.JOINT_STATE](
         header=_header(3),

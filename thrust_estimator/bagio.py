@@ -29,9 +29,9 @@ message definitions) in MCAP (default) or sqlite3 storage::
 The fixed-layout messages (JointState with one joint, WrenchStamped,
 TwistStamped, Float64, Clock) are serialised with pre-built :mod:`struct`
 layouts (CDR, little endian, encapsulation header ``00 01 00 00``); the test
-suite checks them byte for byte against ``rosbags``' own serialiser.  Other
-messages (DiagnosticArray, anything given to :meth:`BagWriter.write_message`)
-go through ``rosbags``' typestore.
+suite checks them byte for byte against ``rosbags``' own serialiser.  So is
+DiagnosticArray, with a small CDR builder; anything given to
+:meth:`BagWriter.write_message` goes through ``rosbags``' typestore.
 
 Reading
 -------
@@ -77,6 +77,7 @@ __all__ = [
     "bag_topics",
     "read_messages",
     "serialize_clock",
+    "serialize_diagnostics",
     "serialize_float64",
     "serialize_joint_state",
     "serialize_twist",
@@ -267,28 +268,23 @@ class DiagnosticEntry:
             raise InputError(f"diagnostic level = {self.level!r}: must be one of 0, 1, 2, 3")
 
 
-def _diagnostic_message(stamp_ns: int, entries: Sequence[DiagnosticEntry], frame_id: str) -> Any:
-    ts = typestore()
-    t = ts.types
+def serialize_diagnostics(stamp_ns: int, entries: Sequence[DiagnosticEntry], *, frame_id: str = "") -> bytes:
+    """CDR bytes of a ``diagnostic_msgs/DiagnosticArray`` of ``entries`` stamped ``stamp_ns`` [ns]."""
     sec, nsec = _stamp(stamp_ns)
-    header = t["std_msgs/msg/Header"](
-        stamp=t["builtin_interfaces/msg/Time"](sec=sec, nanosec=nsec), frame_id=frame_id
-    )
-    kv = t["diagnostic_msgs/msg/KeyValue"]
-    status = t["diagnostic_msgs/msg/DiagnosticStatus"]
-    return t[DIAGNOSTIC_ARRAY](
-        header=header,
-        status=[
-            status(
-                level=e.level,
-                name=e.name,
-                message=e.message,
-                hardware_id=e.hardware_id,
-                values=[kv(key=str(k), value=str(v)) for k, v in e.values.items()],
-            )
-            for e in entries
-        ],
-    )
+    b = _Cdr()
+    b.buf += struct.pack("<iI", sec, nsec)
+    b.string(frame_id)
+    b.u32(len(entries))
+    for e in entries:
+        b.buf.append(e.level)
+        b.string(e.name)
+        b.string(e.message)
+        b.string(e.hardware_id)
+        b.u32(len(e.values))
+        for key, value in e.values.items():
+            b.string(str(key))
+            b.string(str(value))
+    return _ENC + bytes(b.buf)
 
 
 # --------------------------------------------------------------------------- writer
@@ -411,6 +407,7 @@ class BagWriter:
         self._tmpdir = parent / f".{self.path.name}.partial-{secrets.token_hex(4)}"
         self._tmpdir.mkdir()
         try:
+            typestore()  # created once per process (~0.1 s), before the first message
             writer = Writer(self._tmpdir / self.path.name, version=9, storage_plugin=_STORAGES[self.storage])
             writer.open()
         except BaseException:
@@ -670,8 +667,10 @@ class BagWriter:
         self, stamp_ns: int, entries: Sequence[DiagnosticEntry], topic: str = "/diagnostics"
     ) -> None:
         """``diagnostic_msgs/DiagnosticArray`` of ``entries`` (write it at a low rate, e.g. 1 Hz)."""
-        msg = _diagnostic_message(_check_stamp(stamp_ns), entries, self.frame_id)
-        self.write_message(topic, DIAGNOSTIC_ARRAY, stamp_ns, msg)
+        ts = _check_stamp(stamp_ns)
+        self.write_raw(
+            topic, DIAGNOSTIC_ARRAY, ts, serialize_diagnostics(ts, entries, frame_id=self.frame_id)
+        )
 
 
 def _bad_stamp(stamp_ns: object) -> InputError:
