@@ -1,0 +1,568 @@
+"""Axial-flow observer of Fossen & Blanke (000 Theorem 1, eq. 35-41), built on M14-M16.
+
+Units are SI except the shaft speed of the Fossen-Blanke formulas, ``n`` [rev/s]
+(n = omega / 2 pi; callers holding omega [rad/s] convert at this boundary).
+Velocities [m/s], forces [N], masses [kg].
+
+Model (the "truth" the observer copies; MODEL.md M5, M14-M16, 000 eq. 25-30)
+-----------------------------------------------------------------------------
+::
+
+    M14  M  dU/dt   = X_u U + X_|u|u |U| U + (1 - t) T,          M = m - X_udot
+    M15  m_f du_p/dt = T - d_f0 (u_p - lam u_a) - d_f |u_p| (u_p - u_a),  u_a = (1 - w) U   (M5)
+    M16  T = T_|n|n |n| n - T_|n|u |n| v
+
+``lam`` selects the linear axial-flow damping: ``linear_term: induced`` (lam = 1,
+the default) damps the induced velocity u_p - u_a; ``linear_term: absolute``
+(lam = 0) is M15 exactly as MODEL.md writes it, d_f0 u_p.  The velocity ``v`` that
+feeds the thrust is selected by ``propeller.inflow``: ``axial_flow`` (v = u_p, 000
+as written) or ``quasi_steady`` (the default: v = u_a + u_p - u_p,ss with u_p,ss
+the steady solution of M15 for the open-water thrust T(n, u_a), so that the
+open-water fit holds in steady state and only the lag of the disc flow shows in
+transients).  See "What was checked in MODEL.md" below.
+
+Observer (000 eq. 40-41, derived here)
+--------------------------------------
+A copy of M14-M16 driven by the measured U and n, with output injection of the
+surge error e_U = U - U_hat into both equations::
+
+    M  dU_hat/dt   = X_u U_hat + X_|u|u |U_hat| U_hat + (1 - t) T_hat + k1 e_U
+    m_f du_hat_p/dt = T_hat - d_f0 (u_hat_p - lam u_a) - d_f |u_hat_p| (u_hat_p - u_a) - k2 |n| e_U
+    T_hat = T_|n|n |n| n - T_|n|u |n| v_hat,   u_a = (1 - w) U   (measured)
+
+followed, under A1, by the projection of u_hat_p onto the half line of sign(n)
+(when |n| >= ``a1_min_speed``).
+
+Error dynamics.  With e1 = U - U_hat, e2 = u_p - u_hat_p (v - v_hat = e2, the
+correction u_a - u_p,ss being a function of measured signals only)::
+
+    M   de1/dt = (X_u - k1) e1 + X_|u|u (|U|U - |U_hat|U_hat) - (1 - t) T_|n|u |n| e2
+    m_f de2/dt = -T_|n|u |n| e2 - [phi(u_p) - phi(u_hat_p)] + k2 |n| e1
+    phi(x) = d_f0 (x - lam u_a) + d_f |x| (x - u_a)
+
+Lyapunov function V = 1/2 p M e1^2 + 1/2 m_f e2^2, p > 0::
+
+    dV/dt = -p (k1 - X_u) e1^2 + p X_|u|u (|U|U - |U_hat|U_hat) e1
+            - T_|n|u |n| e2^2 - e2 [phi(u_p) - phi(u_hat_p)]
+            + [k2 - p (1 - t) T_|n|u] |n| e1 e2
+
+The second term is <= 0 (x |x| is increasing, X_|u|u <= 0).  The cross term,
+which grows with |n| and cannot be dominated by constant gains, vanishes for
+p = k2 / ((1 - t) T_|n|u): this needs **k2 > 0** (with T_|n|u > 0, t < 1).  Why
+A1 matters: if u_p and n have the same sign sigma (A1) and u_hat_p is kept on that
+side by the projection (non-expansive, since the true u_p lies in the set), then
+|u_p| = sigma u_p and |u_hat_p| = sigma u_hat_p, and the non-smooth quadratic term
+factors exactly::
+
+    e2 [phi(u_p) - phi(u_hat_p)] = [d_f0 + d_f (|u_p| + |u_hat_p| - sigma u_a)] e2^2
+
+so that::
+
+    dV/dt <= -p (k1 - X_u) e1^2 - c(t) e2^2,
+    c(t) = d_f0 + T_|n|u |n| + d_f (|u_p| + |u_hat_p| - sigma u_a).
+
+Without A1 only the Lipschitz bound |(|x| - |y|) u_a| <= |u_a| |x - y| is left and
+c(t) >= d_f0 + T_|n|u |n| - d_f |u_a|.  When the propeller pushes in the direction
+it turns (sigma T >= 0, so that by M15 |u_p| >= sigma u_a in steady state) c(t) >=
+d_f0 + T_|n|u |n| > 0: V decays exponentially with the rate min(2 (k1 - X_u) / M,
+2 (d_f0 + T_|n|u |n|) / m_f), uniformly in n as long as d_f0 > 0 (000 Theorem 1:
+GES under A1).
+
+Gain condition (refused with a ParameterError when broken):
+``observer.k1``: k1 - X_u > 0 [kg/s]; ``observer.k2``: k2 > 0 [kg/rev] (the
+sign that makes p = k2 / ((1 - t) T_|n|u) positive), with ``propeller.t_nu`` > 0
+(otherwise u_p does not show in U at all and cannot be observed).
+:meth:`AxialFlowObserver.damping_margin` returns the lower bound of c(t) without
+A1 for the diagnostics.
+
+Discretisation: semi-implicit Euler (the damping of each state implicit, the
+couplings explicit), stable for any dt on the diagonal part.
+
+What was checked in MODEL.md
+----------------------------
+- M15 signs are right: T > 0 accelerates the disc flow, u_p > u_a; with d_f =
+  2 rho A_p and d_f0 = 0 the steady state is actuator-disc momentum theory,
+  T = 2 rho A_p |u_p| (u_p - u_a).  But the linear term d_f0 u_p (MODEL.md, 000 as
+  reconstructed) brakes the water even with no propeller (T = 0 gives u_p < u_a):
+  it should act on u_p - u_a (``linear_term: induced``, the default, as the plant
+  of this package does); ``absolute`` keeps MODEL.md's form.
+- M16 with v = u_p and the open-water coefficients (000 uses T_|n|u_a for
+  T_|n|u_p "for simulation convenience") counts the induced velocity twice: the
+  open-water K_T(J) is measured against u_a and already holds the induced
+  flow.  With u_p - u_a ~ 0.3 m/s at 40 N on the thrust_step UUV this is a ~30 %
+  thrust error.  ``propeller.inflow: quasi_steady`` (default) removes it;
+  ``axial_flow`` keeps 000's form.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from thrust_estimator.core.errors import InputError, ParameterError
+from thrust_estimator.core.validation import finite, in_range, nonnegative, one_of, positive
+
+__all__ = [
+    "INFLOW_MODELS",
+    "LINEAR_TERMS",
+    "AxialFlowEstimate",
+    "AxialFlowModel",
+    "AxialFlowObserver",
+    "AxialFlowObserverParams",
+    "ObserverGains",
+    "PropellerModel",
+    "VehicleModel",
+    "steady_axial_flow",
+]
+
+INFLOW_MODELS = ("quasi_steady", "axial_flow")
+"""Which velocity enters M16: u_a + u_p - u_p,ss (``quasi_steady``) or u_p (``axial_flow``, 000)."""
+
+LINEAR_TERMS = ("induced", "absolute")
+"""Linear damping of M15: d_f0 (u_p - u_a) (``induced``) or d_f0 u_p (``absolute``, MODEL.md)."""
+
+TWO_PI = 2.0 * math.pi
+
+
+def _check_keys(data: Mapping[str, Any], prefix: str, known: tuple[str, ...]) -> None:
+    if not isinstance(data, Mapping):
+        raise ParameterError(prefix, data, "must be a mapping")
+    for key in data:
+        if key not in known:
+            raise ParameterError(f"{prefix}.{key}", data[key], "is not a known parameter")
+
+
+def _get(data: Mapping[str, Any], key: str, default: Any) -> Any:
+    return data.get(key, default)
+
+
+def _section(data: Mapping[str, Any], key: str, prefix: str) -> Mapping[str, Any]:
+    sub = data.get(key, {})
+    if sub is None:
+        return {}
+    if not isinstance(sub, Mapping):
+        raise ParameterError(f"{prefix}{key}", sub, "must be a mapping")
+    return sub
+
+
+def _nonpositive(name: str, value: Any) -> float:
+    v = finite(name, value)
+    if v > 0.0:
+        raise ParameterError(name, value, "must be <= 0 (SNAME sign convention)")
+    return v
+
+
+def _rebase(prefix: str, err: ParameterError) -> ParameterError:
+    return ParameterError(f"{prefix}{err.name}", err.value, err.rule)
+
+
+@dataclass(frozen=True, slots=True)
+class VehicleModel:
+    """Surge model M14 (000 eq. 25, guidelines eq. 31-32) and wake M5 (000 eq. 30).
+
+    ``mass`` m [kg] > 0; ``added_mass`` X_udot [kg] <= 0 (about -0.05 m, eq. 31);
+    ``linear_damping`` X_u [kg/s] <= 0; ``quadratic_damping`` X_|u|u [kg/m] <= 0
+    (-rho C_d A / 2, eq. 32); ``thrust_deduction`` t in [0, 1); ``wake_fraction``
+    w in [0, 1).
+    """
+
+    mass: float
+    added_mass: float
+    linear_damping: float
+    quadratic_damping: float
+    thrust_deduction: float = 0.1
+    wake_fraction: float = 0.2
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "mass", positive("mass", self.mass))
+        for name in ("added_mass", "linear_damping", "quadratic_damping"):
+            object.__setattr__(self, name, _nonpositive(name, getattr(self, name)))
+        t = in_range("thrust_deduction", self.thrust_deduction, 0.0, 1.0, high_open=True)
+        object.__setattr__(self, "thrust_deduction", t)
+        w = in_range("wake_fraction", self.wake_fraction, 0.0, 1.0, high_open=True)
+        object.__setattr__(self, "wake_fraction", w)
+
+    @property
+    def total_mass(self) -> float:
+        """M = m - X_udot [kg]."""
+        return self.mass - self.added_mass
+
+    @classmethod
+    def from_mapping(cls, data: Mapping[str, Any], prefix: str = "vehicle") -> VehicleModel:
+        """Build from keys mass, added_mass, linear_damping, quadratic_damping (required),
+        thrust_deduction, wake_fraction."""
+        _check_keys(data, prefix, tuple(cls.__dataclass_fields__))
+        try:
+            for key in ("mass", "added_mass", "linear_damping", "quadratic_damping"):
+                if key not in data:
+                    raise ParameterError(key, None, "is required")
+            return cls(**data)
+        except ParameterError as err:
+            raise _rebase(prefix + ".", err) from None
+
+
+@dataclass(frozen=True, slots=True)
+class AxialFlowModel:
+    """Axial-flow dynamics in the propeller disc, M15 (000 eq. 28, guidelines eq. 33-34).
+
+    ``mass`` m_f [kg] > 0 (rho A_p L gamma); ``linear_damping`` d_f0 [kg/s] >= 0
+    (m_f / T_f); ``quadratic_damping`` d_f [kg/m] >= 0 (2 rho A_p by momentum
+    theory); ``linear_term`` 'induced' (d_f0 (u_p - u_a), default) or 'absolute'
+    (d_f0 u_p, MODEL.md as written).
+    """
+
+    mass: float
+    linear_damping: float
+    quadratic_damping: float
+    linear_term: str = "induced"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "mass", positive("mass", self.mass))
+        object.__setattr__(self, "linear_damping", nonnegative("linear_damping", self.linear_damping))
+        object.__setattr__(
+            self, "quadratic_damping", nonnegative("quadratic_damping", self.quadratic_damping)
+        )
+        one_of("linear_term", self.linear_term, LINEAR_TERMS)
+        if self.linear_damping + self.quadratic_damping <= 0.0:
+            raise ParameterError(
+                "linear_damping", self.linear_damping, "must be > 0 when quadratic_damping is 0"
+            )
+
+    @property
+    def lam(self) -> float:
+        """1.0 for the 'induced' linear term, 0.0 for 'absolute'."""
+        return 1.0 if self.linear_term == "induced" else 0.0
+
+    def damping_force(self, u_p: float, u_a: float) -> float:
+        """d_f0 (u_p - lam u_a) + d_f |u_p| (u_p - u_a) [N] (M15)."""
+        return self.linear_damping * (u_p - self.lam * u_a) + self.quadratic_damping * abs(u_p) * (u_p - u_a)
+
+    @classmethod
+    def from_mapping(cls, data: Mapping[str, Any], prefix: str = "axial_flow") -> AxialFlowModel:
+        """Build from keys mass, linear_damping, quadratic_damping, linear_term."""
+        _check_keys(data, prefix, tuple(cls.__dataclass_fields__))
+        try:
+            for key in ("mass", "linear_damping", "quadratic_damping"):
+                if key not in data:
+                    raise ParameterError(key, None, "is required")
+            return cls(**data)
+        except ParameterError as err:
+            raise _rebase(prefix + ".", err) from None
+
+
+@dataclass(frozen=True, slots=True)
+class PropellerModel:
+    """Linear thrust/torque model M16 (000 eq. 103-104), ``n`` in rev/s, plus the inflow choice.
+
+    T = t_nn |n| n - t_nu |n| v [N],  Q = q_nn |n| n - q_nu |n| v [N m];
+    ``t_nn`` [kg m] > 0, ``t_nu`` [kg] > 0, ``q_nn`` [kg m^2] > 0, ``q_nu`` [kg m] >= 0;
+    ``inflow`` 'quasi_steady' or 'axial_flow' (which v; module docstring).
+    From a fit K_T = alpha1 + alpha2 J, K_Q = beta1 + beta2 J: t_nn = rho D^4 alpha1,
+    t_nu = -rho D^3 alpha2, q_nn = rho D^5 beta1, q_nu = -rho D^4 beta2.
+    """
+
+    t_nn: float
+    t_nu: float
+    q_nn: float
+    q_nu: float
+    inflow: str = "quasi_steady"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "t_nn", positive("t_nn", self.t_nn))
+        object.__setattr__(self, "t_nu", positive("t_nu", self.t_nu))
+        object.__setattr__(self, "q_nn", positive("q_nn", self.q_nn))
+        object.__setattr__(self, "q_nu", nonnegative("q_nu", self.q_nu))
+        one_of("inflow", self.inflow, INFLOW_MODELS)
+
+    def thrust(self, n: float, v: float) -> float:
+        """T [N] at ``n`` [rev/s] and inflow ``v`` [m/s] (M16)."""
+        return self.t_nn * abs(n) * n - self.t_nu * abs(n) * v
+
+    def torque(self, n: float, v: float) -> float:
+        """Q [N m] at ``n`` [rev/s] and inflow ``v`` [m/s] (M16)."""
+        return self.q_nn * abs(n) * n - self.q_nu * abs(n) * v
+
+    @classmethod
+    def from_mapping(cls, data: Mapping[str, Any], prefix: str = "propeller") -> PropellerModel:
+        """Build from t_nn, t_nu, q_nn, q_nu, or from diameter, water_density, alpha1, alpha2, beta1, beta2.
+
+        ``inflow`` is optional in both forms.
+        """
+        direct = ("t_nn", "t_nu", "q_nn", "q_nu")
+        fitted = ("diameter", "water_density", "alpha1", "alpha2", "beta1", "beta2")
+        _check_keys(data, prefix, (*direct, *fitted, "inflow"))
+        inflow = data.get("inflow", "quasi_steady")
+        try:
+            if any(k in data for k in direct):
+                if any(k in data for k in fitted):
+                    bad = next(k for k in fitted if k in data)
+                    raise ParameterError(
+                        bad, data[bad], "give either t_nn..q_nu or the alpha/beta fit, not both"
+                    )
+                for k in direct:
+                    if k not in data:
+                        raise ParameterError(k, None, "is required")
+                return cls(data["t_nn"], data["t_nu"], data["q_nn"], data["q_nu"], inflow)
+            for k in fitted:
+                if k not in data:
+                    raise ParameterError(k, None, "is required (or give t_nn, t_nu, q_nn, q_nu)")
+            d = positive("diameter", data["diameter"])
+            rho = positive("water_density", data["water_density"])
+            a1 = finite("alpha1", data["alpha1"])
+            a2 = finite("alpha2", data["alpha2"])
+            b1 = finite("beta1", data["beta1"])
+            b2 = finite("beta2", data["beta2"])
+            return cls(rho * d**4 * a1, -rho * d**3 * a2, rho * d**5 * b1, -rho * d**4 * b2, inflow)
+        except ParameterError as err:
+            raise _rebase(prefix + ".", err) from None
+
+
+@dataclass(frozen=True, slots=True)
+class ObserverGains:
+    """Injection gains of the observer (000 eq. 40-41) and the A1 projection.
+
+    ``k1`` [kg/s]: surge injection, gain condition k1 - X_u > 0; ``k2`` [kg/rev]:
+    u_p injection -k2 |n| (U - U_hat), gain condition k2 > 0; ``a1_projection``
+    (true): keep u_hat_p on the side of sign(n) when |n| >= ``a1_min_speed`` [rev/s] >= 0.
+    """
+
+    k1: float = 50.0
+    k2: float = 20.0
+    a1_projection: bool = True
+    a1_min_speed: float = 1.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "k1", finite("k1", self.k1))
+        object.__setattr__(self, "k2", finite("k2", self.k2))
+        if not isinstance(self.a1_projection, bool):
+            raise ParameterError("a1_projection", self.a1_projection, "must be true or false")
+        object.__setattr__(self, "a1_min_speed", nonnegative("a1_min_speed", self.a1_min_speed))
+
+    @classmethod
+    def from_mapping(cls, data: Mapping[str, Any], prefix: str = "observer") -> ObserverGains:
+        """Build from keys k1, k2, a1_projection, a1_min_speed (all optional)."""
+        _check_keys(data, prefix, tuple(cls.__dataclass_fields__))
+        try:
+            return cls(**data)
+        except ParameterError as err:
+            raise _rebase(prefix + ".", err) from None
+
+
+@dataclass(frozen=True, slots=True)
+class AxialFlowObserverParams:
+    """Everything the observer needs; the gain condition of Theorem 1 is checked here."""
+
+    vehicle: VehicleModel
+    axial_flow: AxialFlowModel
+    propeller: PropellerModel
+    gains: ObserverGains = ObserverGains()
+
+    def __post_init__(self) -> None:
+        for name, cls in (
+            ("vehicle", VehicleModel),
+            ("axial_flow", AxialFlowModel),
+            ("propeller", PropellerModel),
+            ("observer", ObserverGains),
+        ):
+            attr = "gains" if name == "observer" else name
+            if not isinstance(getattr(self, attr), cls):
+                raise ParameterError(name, getattr(self, attr), f"must be a {cls.__name__}")
+        x_u = self.vehicle.linear_damping
+        if not self.gains.k1 - x_u > 0.0:
+            raise ParameterError(
+                "observer.k1", self.gains.k1, f"gain condition of Theorem 1: k1 - X_u > 0 (X_u = {x_u:g})"
+            )
+        if not self.gains.k2 > 0.0:
+            raise ParameterError(
+                "observer.k2",
+                self.gains.k2,
+                "gain condition of Theorem 1: k2 > 0 (p = k2 / ((1 - t) T_|n|u) > 0)",
+            )
+
+    @property
+    def lyapunov_weight(self) -> float:
+        """p = k2 / ((1 - t) T_|n|u) [1/rev]: the weight that cancels the cross term."""
+        return self.gains.k2 / ((1.0 - self.vehicle.thrust_deduction) * self.propeller.t_nu)
+
+    @classmethod
+    def from_mapping(cls, data: Mapping[str, Any], prefix: str = "") -> AxialFlowObserverParams:
+        """Build from the sections ``vehicle``, ``axial_flow``, ``propeller``, ``observer`` of ``data``.
+
+        ``prefix`` (e.g. ``""``) is prepended to the dotted names of refused values.
+        """
+        if not isinstance(data, Mapping):
+            raise ParameterError(prefix.rstrip(".") or "<root>", data, "must be a mapping")
+        p = f"{prefix}." if prefix and not prefix.endswith(".") else prefix
+        vehicle = VehicleModel.from_mapping(_section(data, "vehicle", p), p + "vehicle")
+        axial = AxialFlowModel.from_mapping(_section(data, "axial_flow", p), p + "axial_flow")
+        prop = PropellerModel.from_mapping(_section(data, "propeller", p), p + "propeller")
+        gains = ObserverGains.from_mapping(_section(data, "observer", p), p + "observer")
+        try:
+            return cls(vehicle, axial, prop, gains)
+        except ParameterError as err:
+            raise _rebase(p, err) from None
+
+
+def steady_axial_flow(model: AxialFlowModel, u_a: float, thrust: float, guess: float) -> float:
+    """u_p,ss [m/s]: steady solution of M15, d_f0 (u - lam u_a) + d_f |u| (u - u_a) = T.
+
+    Closed form per sign of u; where several roots exist (u_a and T of opposite
+    signs) the one nearest ``guess`` is returned, so u_p,ss moves continuously.
+    """
+    d0 = model.linear_damping
+    d = model.quadratic_damping
+    lam = model.lam
+    if d == 0.0:
+        return lam * u_a + thrust / d0
+    roots: list[float] = []
+    # u >= 0:  d u^2 + (d0 - d u_a) u - (d0 lam u_a + T) = 0
+    b = d0 - d * u_a
+    c = -(d0 * lam * u_a + thrust)
+    disc = b * b - 4.0 * d * c
+    if disc >= 0.0:
+        sq = math.sqrt(disc)
+        roots.extend(r for r in ((-b + sq) / (2.0 * d), (-b - sq) / (2.0 * d)) if r >= 0.0)
+    # u < 0:  -d u^2 + (d0 + d u_a) u - (d0 lam u_a + T) = 0
+    b = -(d0 + d * u_a)
+    c = d0 * lam * u_a + thrust
+    disc = b * b - 4.0 * d * c
+    if disc >= 0.0:
+        sq = math.sqrt(disc)
+        roots.extend(r for r in ((-b + sq) / (2.0 * d), (-b - sq) / (2.0 * d)) if r < 0.0)
+    if not roots:
+        return guess
+    return min(roots, key=lambda r: abs(r - guess))
+
+
+@dataclass(frozen=True, slots=True)
+class AxialFlowEstimate:
+    """One observer output.
+
+    ``u_hat`` filtered surge speed U_hat [m/s]; ``u_p_hat`` axial flow in the disc
+    [m/s]; ``v_hat`` the velocity entering M16 [m/s] (= u_p_hat for inflow
+    'axial_flow'; computed with the filtered U_hat); ``thrust_hat`` the model thrust
+    T_hat [N] at that v_hat; ``u_a`` (1 - w) U_hat [m/s].
+    """
+
+    u_hat: float
+    u_p_hat: float
+    v_hat: float
+    thrust_hat: float
+    u_a: float
+
+
+class AxialFlowObserver:
+    """The nonlinear axial-flow observer of 000 Theorem 1 (module docstring), stepped by :meth:`update`."""
+
+    __slots__ = ("_params", "_thrust_hat", "_u_a", "_u_hat", "_u_p_hat", "_v_hat")
+
+    def __init__(
+        self, params: AxialFlowObserverParams, surge_speed: float = 0.0, u_p: float | None = None
+    ) -> None:
+        if not isinstance(params, AxialFlowObserverParams):
+            raise ParameterError("params", params, "must be an AxialFlowObserverParams")
+        self._params = params
+        self._u_hat = 0.0
+        self._u_p_hat = 0.0
+        self._v_hat = 0.0
+        self._thrust_hat = 0.0
+        self._u_a = 0.0
+        self.reset(surge_speed, u_p)
+
+    @property
+    def params(self) -> AxialFlowObserverParams:
+        """The parameters (frozen)."""
+        return self._params
+
+    @property
+    def u_hat(self) -> float:
+        """U_hat [m/s]."""
+        return self._u_hat
+
+    @property
+    def u_p_hat(self) -> float:
+        """u_hat_p [m/s]."""
+        return self._u_p_hat
+
+    @property
+    def v_hat(self) -> float:
+        """The inflow velocity entering M16 [m/s]."""
+        return self._v_hat
+
+    def reset(self, surge_speed: float = 0.0, u_p: float | None = None) -> None:
+        """Restart at U_hat = ``surge_speed`` [m/s], u_hat_p = ``u_p`` (default (1 - w) U)."""
+        u = float(surge_speed)
+        if not math.isfinite(u):
+            raise InputError(f"surge_speed = {u!r}: must be finite")
+        self._u_hat = u
+        self._u_a = (1.0 - self._params.vehicle.wake_fraction) * u
+        self._u_p_hat = self._u_a if u_p is None else float(u_p)
+        self._v_hat = self._u_p_hat if self._params.propeller.inflow == "axial_flow" else self._u_a
+        self._thrust_hat = 0.0
+
+    def inflow_velocity(self, n: float, u_p: float, u_a: float) -> float:
+        """v [m/s] that enters M16 for ``n`` [rev/s], disc flow ``u_p`` and advance speed ``u_a`` [m/s]."""
+        prop = self._params.propeller
+        if prop.inflow == "axial_flow":
+            return u_p
+        t_ow = prop.thrust(n, u_a)
+        u_ss = steady_axial_flow(self._params.axial_flow, u_a, t_ow, u_p)
+        return u_a + u_p - u_ss
+
+    def damping_margin(self, n: float, surge_speed: float) -> float:
+        """Lower bound of c(t) without A1: d_f0 + T_|n|u |n| - d_f |u_a| [kg/s] (> 0: GES there)."""
+        p = self._params
+        u_a = (1.0 - p.vehicle.wake_fraction) * surge_speed
+        return (
+            p.axial_flow.linear_damping
+            + p.propeller.t_nu * abs(n)
+            - p.axial_flow.quadratic_damping * abs(u_a)
+        )
+
+    def update(self, dt: float, surge_speed: float, n: float) -> AxialFlowEstimate:
+        """Advance by ``dt`` [s] with the measured ``surge_speed`` U [m/s] and shaft speed ``n`` [rev/s]."""
+        if not (dt > 0.0 and math.isfinite(dt)):
+            raise InputError(f"dt = {dt!r}: must be finite and > 0")
+        if not (math.isfinite(surge_speed) and math.isfinite(n)):
+            raise InputError(f"surge_speed = {surge_speed!r}, n = {n!r}: must be finite")
+        p = self._params
+        veh, af, prop, g = p.vehicle, p.axial_flow, p.propeller, p.gains
+        u_a = (1.0 - veh.wake_fraction) * surge_speed
+        u_hat, u_p_hat = self._u_hat, self._u_p_hat
+        v_hat = self.inflow_velocity(n, u_p_hat, u_a)
+        thrust = prop.thrust(n, v_hat)
+        e_u = surge_speed - u_hat
+        abs_n = abs(n)
+        # Surge copy (M14): damping implicit.
+        big_m = veh.total_mass
+        a_u = (g.k1 - veh.linear_damping - veh.quadratic_damping * abs(u_hat)) / big_m
+        rhs_u = ((1.0 - veh.thrust_deduction) * thrust + g.k1 * surge_speed) / big_m
+        u_new = (u_hat + dt * rhs_u) / (1.0 + dt * a_u)
+        # Axial-flow copy (M15 + M16): damping in u_hat_p implicit, the rest explicit.
+        d_lin = af.linear_damping + af.quadratic_damping * abs(u_p_hat)
+        a_p = (d_lin + prop.t_nu * abs_n) / af.mass
+        forcing = (
+            prop.t_nn * abs_n * n
+            - prop.t_nu * abs_n * (v_hat - u_p_hat)
+            + af.linear_damping * af.lam * u_a
+            + af.quadratic_damping * abs(u_p_hat) * u_a
+            - g.k2 * abs_n * e_u
+        )
+        u_p_new = (u_p_hat + dt * forcing / af.mass) / (1.0 + dt * a_p)
+        if g.a1_projection and abs_n >= g.a1_min_speed:
+            u_p_new = max(u_p_new, 0.0) if n > 0.0 else min(u_p_new, 0.0)
+        self._u_hat = u_new
+        self._u_p_hat = u_p_new
+        # Outputs for control use the filtered U_hat in u_a (the raw U would pass its noise
+        # straight into v_hat and n_d); the observer equations above use the measured U.
+        u_a_hat = (1.0 - veh.wake_fraction) * u_new
+        self._u_a = u_a_hat
+        self._v_hat = self.inflow_velocity(n, u_p_new, u_a_hat)
+        self._thrust_hat = prop.thrust(n, self._v_hat)
+        return AxialFlowEstimate(u_new, u_p_new, self._v_hat, self._thrust_hat, u_a_hat)
+
+    def estimate(self) -> AxialFlowEstimate:
+        """The current estimate without advancing."""
+        return AxialFlowEstimate(self._u_hat, self._u_p_hat, self._v_hat, self._thrust_hat, self._u_a)
