@@ -1,0 +1,532 @@
+"""The thrust estimator of 001: observer (M17–M18) + thrust map (M19–M23) + baselines.
+
+Units are SI: time stamps [s], shaft speed ``omega`` [rad/s] (propeller side),
+motor torque ``Q_m`` [N m] (motor side; R_gb Q_m acts on the propeller shaft),
+thrust [N], torque [N m], surge speed [m/s].
+
+API (used by the ROS node ``thrust_estimator`` and ``thrust-estimator replay``)::
+
+    params = EstimatorParams.from_mapping(nested)     # the ros__parameters mapping of config/estimator.yaml
+    est = ThrustEstimator(params)
+    e = est.update(stamp_s, omega, motor_torque)      # -> Estimate | None (None: sample dropped)
+    est.update_velocity(stamp_s, surge_speed)         # -> bool; feeds the CT baseline
+    est.counters                                      # {"accepted": .., "nonfinite": .., ...}
+    est.residual                                      # omega - omega_hat at the last accepted sample [rad/s]
+    est.gain_report                                   # observer.GainReport (poles, Proposition 1)
+    est.reconfigure(new_params)                       # keeps the observer state
+    est.reset()
+
+Every sample is computed from its stamp, never from the wall clock, so a
+replay at any speed gives the same estimates.
+
+Input faults (each counted in :attr:`ThrustEstimator.counters`):
+
+=================  ==========================================  =====================
+key                condition                                   action
+=================  ==========================================  =====================
+``nonfinite``      stamp, omega or Q_m NaN / +-inf / not a      drop (return None)
+                   number
+``duplicate``      stamp equal to the last accepted one         drop
+``out_of_order``   stamp earlier by at most                     drop
+                   ``input.max_backstep``
+``time_backwards`` stamp earlier by more than                   re-initialise (replay
+                   ``input.max_backstep``                       restarted), estimate
+``gap``            more than ``input.max_gap`` since the last   re-initialise, estimate
+                   accepted sample
+``accepted``       every sample that gave an Estimate           (includes the above
+                                                                re-initialisations)
+``velocity_accepted`` / ``velocity_rejected``  surge-speed samples (non-finite ones rejected)
+=================  ==========================================  =====================
+
+Re-initialisation sets omega_hat = omega and Qp_hat = R_gb Q_m - Q_f(omega)
+(M11 at zero acceleration), so no NaN and no integration across the hole.
+
+Baselines, computed by the same core for comparison (001 §VI):
+
+- ``thrust_static``: the static map T = K_T(0) rho D^4 |omega| omega / (4 pi^2) with the
+  MEASURED omega and the K_T(0) of the curve for its sign.
+- ``thrust_ct``: 001's T_pCT, thrust from the measured omega and u_a = (1 - w) U
+  (M5) with the last surge speed U (``baseline.wake_fraction`` w for U >= 0,
+  ``baseline.wake_fraction_reverse`` for U < 0), through the four-quadrant
+  C_T: T = C_T(beta) rho V_r^2 A_0 / 2 (M6–M8).  C_T comes from the optional
+  Fourier coefficients ``propeller.four_quadrant.{a_t, b_t, a_q, b_q}`` (M9)
+  when given, otherwise from the K_T tables through M10 with J clamped to the
+  table: C_T = sign(omega) 8 K_T(J) / (pi (J^2 + 0.49 pi^2)).  Inside the table
+  this is exactly K_T(J) rho D^4 |omega| omega / (4 pi^2); beyond it C_T is held at
+  its value at the table end (so T is not 0 at omega = 0, unlike holding K_T).
+  NaN when ``baseline.enabled`` is false, before the first surge speed, or when
+  the last one is older than ``baseline.max_age``.
+
+Parameters (YAML under ``thrust_estimator.ros__parameters``; INTERFACE.md
+layout plus the optional extensions ``observer.max_substep``, ``input.*``,
+``thrust_map.*``, ``baseline.*``, ``propeller.four_quadrant``): see
+:class:`EstimatorParams`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from thrust_estimator.core.errors import ParameterError
+from thrust_estimator.core.four_quadrant import FourQuadrantPropeller
+from thrust_estimator.core.observer import (
+    DEFAULT_MAX_SUBSTEP,
+    GainReport,
+    Observer,
+    ObserverGains,
+    check_gains,
+)
+from thrust_estimator.core.propeller import OpenWaterPropeller
+from thrust_estimator.core.shaft import Shaft
+from thrust_estimator.core.thrust_map import CurveMap, ThrustMap, ThrustMapParams
+from thrust_estimator.core.validation import in_range, positive
+
+__all__ = [
+    "COUNTER_KEYS",
+    "BaselineParams",
+    "Estimate",
+    "EstimatorParams",
+    "InputParams",
+    "ThrustEstimator",
+]
+
+COUNTER_KEYS: tuple[str, ...] = (
+    "accepted",
+    "nonfinite",
+    "duplicate",
+    "out_of_order",
+    "time_backwards",
+    "gap",
+    "velocity_accepted",
+    "velocity_rejected",
+)
+"""Keys of :attr:`ThrustEstimator.counters`."""
+
+
+def _section(data: Mapping[str, Any], key: str, known: set[str]) -> Mapping[str, Any]:
+    """The optional sub-mapping ``data[key]``; unknown keys are refused."""
+    sub = data.get(key)
+    if sub is None:
+        return {}
+    if not isinstance(sub, Mapping):
+        raise ParameterError(key, sub, "must be a mapping")
+    for k in sub:
+        if k not in known:
+            raise ParameterError(
+                f"{key}.{k}", sub[k], f"unknown parameter of {key} (known: {', '.join(sorted(known))})"
+            )
+    return sub
+
+
+def _prefix(err: ParameterError, prefix: str) -> ParameterError:
+    return ParameterError(f"{prefix}.{err.name}", err.value, err.rule)
+
+
+@dataclass(frozen=True, slots=True)
+class InputParams:
+    """Input-stream rules (YAML ``input.*``).
+
+    - ``max_gap`` [s] > 0, default 0.1: a longer interval between accepted
+      samples re-initialises the observer.
+    - ``max_backstep`` [s] > 0, default 1.0: a stamp earlier than the last by
+      at most this is an out-of-order sample (dropped); by more, time jumped
+      backwards (a replay restarted: re-initialise).
+    """
+
+    max_gap: float = 0.1
+    max_backstep: float = 1.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "max_gap", positive("max_gap", self.max_gap))
+        object.__setattr__(self, "max_backstep", positive("max_backstep", self.max_backstep))
+
+
+@dataclass(frozen=True, slots=True)
+class BaselineParams:
+    """The CT baseline (YAML ``baseline.*``).
+
+    - ``enabled`` (bool, default True): compute ``thrust_ct``.
+    - ``wake_fraction`` w [-] in [0, 1), default 0.0: u_a = (1 - w) U for U >= 0 (M5).
+    - ``wake_fraction_reverse`` [-] in [0, 1), default 0.0: the same for U < 0
+      (001 §VI-C: a wake screen upstream does not slow a reversed inflow).
+    - ``max_age`` [s] > 0, default 0.5: a surge speed older than this (by
+      stamp) is stale and ``thrust_ct`` is NaN.
+    """
+
+    enabled: bool = True
+    wake_fraction: float = 0.0
+    wake_fraction_reverse: float = 0.0
+    max_age: float = 0.5
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.enabled, bool):
+            raise ParameterError("enabled", self.enabled, "must be true or false")
+        for name in ("wake_fraction", "wake_fraction_reverse"):
+            object.__setattr__(self, name, in_range(name, getattr(self, name), 0.0, 1.0, high_open=True))
+        object.__setattr__(self, "max_age", positive("max_age", self.max_age))
+
+
+@dataclass(frozen=True, slots=True)
+class EstimatorParams:
+    """Everything the estimator needs, validated (a bad value raises ParameterError naming its YAML path).
+
+    - ``propeller``: open-water tables (M2–M3), ``propeller.{diameter, water_density,
+      forward{j,kt,kq}, reverse{...}}``.
+    - ``shaft``: J_m, R_gb, friction M12, ``shaft.{inertia, gear_ratio, friction{kf1..kf4, epsilon}}``.
+    - ``observer``: gains l1, l2, tau1 (M17–M18), checked against the shaft
+      (:func:`~thrust_estimator.core.observer.check_gains`).
+    - ``max_substep`` [s] > 0 (``observer.max_substep``, default 5e-3): the
+      longest integration sub-step of the observer.
+    - ``input``: :class:`InputParams`; ``thrust_map``: :class:`ThrustMapParams`
+      (zone 2, blend, G_QT floor); ``baseline``: :class:`BaselineParams`.
+    - ``four_quadrant``: optional C_T/C_Q Fourier series for the CT baseline
+      (``propeller.four_quadrant.{a_t, b_t, a_q, b_q}``), else None.
+    """
+
+    propeller: OpenWaterPropeller
+    shaft: Shaft
+    observer: ObserverGains
+    max_substep: float = DEFAULT_MAX_SUBSTEP
+    input: InputParams = field(default_factory=InputParams)
+    thrust_map: ThrustMapParams = field(default_factory=ThrustMapParams)
+    baseline: BaselineParams = field(default_factory=BaselineParams)
+    four_quadrant: FourQuadrantPropeller | None = None
+
+    def __post_init__(self) -> None:
+        checks: tuple[tuple[str, object, type], ...] = (
+            ("propeller", self.propeller, OpenWaterPropeller),
+            ("shaft", self.shaft, Shaft),
+            ("observer", self.observer, ObserverGains),
+            ("input", self.input, InputParams),
+            ("thrust_map", self.thrust_map, ThrustMapParams),
+            ("baseline", self.baseline, BaselineParams),
+        )
+        for name, value, kind in checks:
+            if not isinstance(value, kind):
+                raise ParameterError(name, value, f"must be a {kind.__name__}")
+        if self.four_quadrant is not None and not isinstance(self.four_quadrant, FourQuadrantPropeller):
+            raise ParameterError(
+                "propeller.four_quadrant", self.four_quadrant, "must be a FourQuadrantPropeller"
+            )
+        object.__setattr__(self, "max_substep", positive("observer.max_substep", self.max_substep))
+        check_gains(self.shaft, self.observer)
+        ThrustMap(self.propeller, self.thrust_map)  # validates explicit zones
+
+    @classmethod
+    def from_mapping(cls, data: Mapping[str, Any]) -> EstimatorParams:
+        """Build from the nested ``ros__parameters`` mapping (INTERFACE.md layout + extensions).
+
+        Required: ``propeller``, ``shaft``, ``observer``; optional:
+        ``observer.max_substep``, ``input``, ``thrust_map``, ``baseline``,
+        ``propeller.four_quadrant``.  Other top-level keys (e.g. ROS node
+        settings) are ignored; unknown keys inside the estimator's own optional
+        sections are refused.
+        """
+        if not isinstance(data, Mapping):
+            raise ParameterError("thrust_estimator.ros__parameters", data, "must be a mapping")
+        for key in ("propeller", "shaft", "observer"):
+            if key not in data:
+                raise ParameterError(key, None, "is required")
+        prop_data = data["propeller"]
+        propeller = OpenWaterPropeller.from_mapping(prop_data, "propeller")
+        four_q = None
+        if isinstance(prop_data, Mapping) and prop_data.get("four_quadrant") is not None:
+            four_q = FourQuadrantPropeller.from_mapping(prop_data, "propeller")
+        shaft = Shaft.from_mapping(data["shaft"], "shaft")
+        obs = _section(data, "observer", {"l1", "l2", "tau1", "max_substep"})
+        gains = ObserverGains.from_mapping(obs, "observer")
+        max_substep = obs.get("max_substep", DEFAULT_MAX_SUBSTEP)
+        inp = _section(data, "input", {"max_gap", "max_backstep"})
+        try:
+            input_params = InputParams(**inp)
+        except ParameterError as err:
+            raise _prefix(err, "input") from None
+        tmap = ThrustMapParams.from_mapping(data.get("thrust_map"), "thrust_map")
+        base = _section(data, "baseline", {"enabled", "wake_fraction", "wake_fraction_reverse", "max_age"})
+        try:
+            baseline = BaselineParams(**base)
+        except ParameterError as err:
+            raise _prefix(err, "baseline") from None
+        return cls(
+            propeller=propeller,
+            shaft=shaft,
+            observer=gains,
+            max_substep=max_substep,
+            input=input_params,
+            thrust_map=tmap,
+            baseline=baseline,
+            four_quadrant=four_q,
+        )
+
+    def to_mapping(self) -> dict[str, Any]:
+        """The inverse of :meth:`from_mapping` (plain lists and floats)."""
+        prop = self.propeller.to_mapping()
+        if self.four_quadrant is not None:
+            prop["four_quadrant"] = self.four_quadrant.to_mapping()["four_quadrant"]
+        obs: dict[str, Any] = dict(self.observer.to_mapping())
+        obs["max_substep"] = self.max_substep
+        return {
+            "propeller": prop,
+            "shaft": self.shaft.to_mapping(),
+            "observer": obs,
+            "input": {"max_gap": self.input.max_gap, "max_backstep": self.input.max_backstep},
+            "thrust_map": self.thrust_map.to_mapping(),
+            "baseline": {
+                "enabled": self.baseline.enabled,
+                "wake_fraction": self.baseline.wake_fraction,
+                "wake_fraction_reverse": self.baseline.wake_fraction_reverse,
+                "max_age": self.baseline.max_age,
+            },
+        }
+
+
+@dataclass(frozen=True, slots=True)
+class Estimate:
+    """One estimate, for the ``shaft/state`` sample of the same ``stamp`` [s].
+
+    ``thrust`` T_hat [N] (M22), ``torque`` Qp_hat [N m] (M18), ``omega_hat``
+    [rad/s] (M17), ``j_hat`` [-] (M20), ``u_a_hat`` [m/s] (M23), ``zone`` 1/2/3
+    of the thrust map, ``thrust_ct`` [N] (001's T_pCT, NaN when off / no fresh
+    surge speed), ``thrust_static`` [N] (static map), ``residual`` omega -
+    omega_hat [rad/s], ``reinitialised`` True when the observer was (re)started
+    at this sample.
+    """
+
+    stamp: float
+    thrust: float
+    torque: float
+    omega_hat: float
+    j_hat: float
+    u_a_hat: float
+    zone: int
+    thrust_ct: float
+    thrust_static: float
+    residual: float
+    reinitialised: bool
+
+
+class _Baselines:
+    """Static map and CT baseline (see the module docstring)."""
+
+    __slots__ = ("_a0", "_ct_fq", "_d", "_fwd", "_kt0_f", "_kt0_r", "_rev", "_rho", "_static_c")
+
+    def __init__(self, params: EstimatorParams, tmap: ThrustMap) -> None:
+        prop = params.propeller
+        self._d = prop.diameter
+        self._rho = prop.water_density
+        self._a0 = math.pi * self._d**2 / 4.0
+        self._fwd: CurveMap = tmap.forward
+        self._rev: CurveMap = tmap.reverse
+        self._kt0_f = tmap.forward.kt_at(0.0)
+        self._kt0_r = tmap.reverse.kt_at(0.0)
+        self._static_c = self._rho * self._d**4 / (4.0 * math.pi**2)
+        fq = params.four_quadrant
+        self._ct_fq = None if fq is None else (np.arange(fq.a_t.size, dtype=np.float64), fq.a_t, fq.b_t)
+
+    def static(self, omega: float) -> float:
+        kt0 = self._kt0_f if omega >= 0.0 else self._kt0_r
+        return kt0 * self._static_c * abs(omega) * omega
+
+    def ct(self, u_a: float, omega: float) -> float:
+        d = self._d
+        tip = 0.35 * d * omega  # 0.7 R omega
+        vr2 = u_a * u_a + tip * tip
+        if vr2 == 0.0:
+            return 0.0
+        if self._ct_fq is not None:
+            k, a, b = self._ct_fq
+            beta = math.atan2(u_a, tip)
+            ct = float(a @ np.cos(k * beta) + b @ np.sin(k * beta))
+        else:
+            cm = self._fwd if omega >= 0.0 else self._rev
+            j = 2.0 * math.pi * u_a / (omega * d) if omega != 0.0 else math.copysign(math.inf, u_a)
+            j = min(max(j, cm.curve.j_min), cm.curve.j_max)
+            sgn = 1.0 if omega >= 0.0 else -1.0
+            ct = sgn * 8.0 * cm.kt_at(j) / (math.pi * (j * j + 0.49 * math.pi**2))
+        return ct * 0.5 * self._rho * vr2 * self._a0
+
+
+class ThrustEstimator:
+    """Observer + thrust map + baselines over a stream of samples (see the module docstring).
+
+    ``ThrustEstimator(params)``; :meth:`update` per ``shaft/state`` sample,
+    :meth:`update_velocity` per surge-speed sample.  Not thread-safe.
+    """
+
+    __slots__ = (
+        "_baselines",
+        "_counters",
+        "_last_stamp",
+        "_map",
+        "_observer",
+        "_params",
+        "_u",
+        "_u_stamp",
+        "last_estimate",
+    )
+
+    def __init__(self, params: EstimatorParams) -> None:
+        if not isinstance(params, EstimatorParams):
+            raise ParameterError("params", params, "must be EstimatorParams")
+        self._params = params
+        self._observer = Observer(params.shaft, params.observer, params.max_substep)
+        self._map = ThrustMap(params.propeller, params.thrust_map)
+        self._baselines = _Baselines(params, self._map)
+        self._counters = dict.fromkeys(COUNTER_KEYS, 0)
+        self._last_stamp = math.nan
+        self._u = math.nan
+        self._u_stamp = math.nan
+        self.last_estimate: Estimate | None = None
+
+    # -- configuration -----------------------------------------------------
+    @property
+    def params(self) -> EstimatorParams:
+        """The parameters in use."""
+        return self._params
+
+    @property
+    def gain_report(self) -> GainReport:
+        """Stability / Proposition 1 report of the observer gains."""
+        return self._observer.report
+
+    @property
+    def thrust_map(self) -> ThrustMap:
+        """The thrust map in use (zones: ``.forward.zone2``, ``.reverse.zone2``)."""
+        return self._map
+
+    @property
+    def observer(self) -> Observer:
+        """The observer (state ``omega_hat``, ``torque_hat``)."""
+        return self._observer
+
+    def reconfigure(self, params: EstimatorParams) -> None:
+        """Use new parameters, keeping the observer state, the last stamp, surge speed and counters.
+
+        ``params`` is already validated (it is an EstimatorParams); nothing
+        changes if building the new parts fails.
+        """
+        if not isinstance(params, EstimatorParams):
+            raise ParameterError("params", params, "must be EstimatorParams")
+        new_map = ThrustMap(params.propeller, params.thrust_map)
+        new_base = _Baselines(params, new_map)
+        self._observer.reconfigure(params.shaft, params.observer, params.max_substep)
+        self._map = new_map
+        self._baselines = new_base
+        self._params = params
+
+    def reset(self) -> None:
+        """Forget the state (observer, last stamp, surge speed); counters are kept."""
+        self._observer.reset()
+        self._last_stamp = math.nan
+        self._u = math.nan
+        self._u_stamp = math.nan
+        self.last_estimate = None
+
+    # -- state -------------------------------------------------------------
+    @property
+    def counters(self) -> dict[str, int]:
+        """A copy of the counters (keys :data:`COUNTER_KEYS`)."""
+        return dict(self._counters)
+
+    @property
+    def residual(self) -> float:
+        """omega - omega_hat at the last accepted sample [rad/s] (0 right after a (re)start)."""
+        return self._observer.residual
+
+    @property
+    def last_stamp(self) -> float:
+        """Stamp of the last accepted sample [s] (NaN before the first)."""
+        return self._last_stamp
+
+    # -- inputs ------------------------------------------------------------
+    def update_velocity(self, stamp_s: float, surge_speed: float) -> bool:
+        """Store the surge speed U [m/s] at ``stamp_s`` [s] for the CT baseline; False if refused."""
+        try:
+            t = float(stamp_s)
+            u = float(surge_speed)
+        except (TypeError, ValueError):
+            self._counters["velocity_rejected"] += 1
+            return False
+        if not (math.isfinite(t) and math.isfinite(u)):
+            self._counters["velocity_rejected"] += 1
+            return False
+        self._u = u
+        self._u_stamp = t
+        self._counters["velocity_accepted"] += 1
+        return True
+
+    def update(self, stamp_s: float, omega: float, motor_torque: float) -> Estimate | None:
+        """Process one sample: stamp [s], omega [rad/s], motor torque Q_m [N m].
+
+        Returns the Estimate for this stamp, or None when the sample was dropped
+        (the reason is counted, see the module docstring).
+        """
+        c = self._counters
+        try:
+            t = float(stamp_s)
+            w = float(omega)
+            qm = float(motor_torque)
+        except (TypeError, ValueError):
+            c["nonfinite"] += 1
+            return None
+        if not (math.isfinite(t) and math.isfinite(w) and math.isfinite(qm)):
+            c["nonfinite"] += 1
+            return None
+        obs = self._observer
+        reinit = False
+        if not obs.initialised or math.isnan(self._last_stamp):
+            obs.initialise(w, qm)
+            reinit = True
+        else:
+            dt = t - self._last_stamp
+            if dt == 0.0:
+                c["duplicate"] += 1
+                return None
+            if dt < 0.0:
+                if -dt <= self._params.input.max_backstep:
+                    c["out_of_order"] += 1
+                    return None
+                c["time_backwards"] += 1
+                obs.initialise(w, qm)
+                reinit = True
+            elif dt > self._params.input.max_gap:
+                c["gap"] += 1
+                obs.initialise(w, qm)
+                reinit = True
+            else:
+                obs.step(dt, w, qm)
+        self._last_stamp = t
+        c["accepted"] += 1
+        return self._estimate(t, w, reinit)
+
+    def _estimate(self, t: float, w: float, reinit: bool) -> Estimate:
+        obs = self._observer
+        w_hat, q_hat = obs.omega_hat, obs.torque_hat
+        res = self._map.evaluate(w_hat, q_hat)
+        base = self._baselines
+        ct = math.nan
+        bp = self._params.baseline
+        if bp.enabled and math.isfinite(self._u) and abs(t - self._u_stamp) <= bp.max_age:
+            u = self._u
+            wake = bp.wake_fraction if u >= 0.0 else bp.wake_fraction_reverse
+            ct = base.ct((1.0 - wake) * u, w)
+        est = Estimate(
+            stamp=t,
+            thrust=res.thrust,
+            torque=q_hat,
+            omega_hat=w_hat,
+            j_hat=res.j_hat,
+            u_a_hat=res.u_a_hat,
+            zone=res.zone,
+            thrust_ct=ct,
+            thrust_static=base.static(w),
+            residual=obs.residual,
+            reinitialised=reinit,
+        )
+        self.last_estimate = est
+        return est

@@ -1,0 +1,582 @@
+"""Propeller-torque / shaft-speed observer of 001: M17–M18 (001 eq. 15–18), Proposition 1.
+
+Units are SI: shaft speed ``omega`` [rad/s] (propeller side), torques [N m],
+inertia J_m [kg m^2], time [s].  Gains: ``l1`` [N m s/rad = kg m^2/s],
+``l2`` [N m/rad = kg m^2/s^2], ``tau1`` [s].
+
+The observer (omega_tilde = omega - omega_hat)::
+
+    M17  J_m d(omega_hat)/dt = R_gb Q_m - Qp_hat - Q_f(omega_hat) + l1 omega_tilde     (001 eq. 15)
+    M18  d(Qp_hat)/dt        = -Qp_hat / tau1 - l2 omega_tilde                          (001 eq. 16)
+
+with the friction Q_f of M12 (001 eq. 2) split as Q_f(w) = kf2 w + N(w),
+N(w) = kf1 (2/pi) atan(w/eps) + kf3 atan(kf4 w) (monotone, slope in [0, alpha],
+alpha = ``Friction.sector_bound()``).
+
+Discretisation (:meth:`Observer.step`)
+---------------------------------------
+The linear part x' = A x + v(t), x = (omega_hat, Qp_hat),
+A = [[-(kf2 + l1)/J_m, -1/J_m], [l2, -1/tau1]], v = ((R_gb Q_m + l1 omega)/J_m, -l2 omega),
+is integrated EXACTLY over each sub-step h for inputs that vary linearly between
+the two samples (first-order hold): x1 = E x0 + P v0 + K (v1 - v0) with
+E = exp(hA), P = A^-1 (E - I) = h phi1(hA), K = A^-1 (P/h - I) = h phi2(hA)
+(closed form for a 2x2 matrix, Taylor series for tiny h|A|).  The stiff
+nonlinear friction N (slope up to alpha/J_m ~ 4e4 1/s near omega = 0 for 001
+Table II) is treated implicitly, frozen at its end-of-step value:
+omega1 = a0 - (P00/J_m) N(omega1), a scalar equation with a strictly increasing
+left side (P00 > 0), solved by safeguarded Newton.  The scheme is therefore
+exact for the linear part (the fast pole near -470 1/s with the paper's gains is
+no limit at any dt) and L-stable on the Coulomb term: no chatter when omega_hat
+crosses zero.  A sample interval dt is cut into ceil(dt / max_substep)
+sub-steps only to resolve the friction switch; the default max_substep 5 ms
+keeps dt = 1, 5 and 20 ms within the tolerances of ``test/core/test_observer.py``.
+
+Stability (:func:`check_gains`)
+-------------------------------
+Error dynamics (e1 = omega - omega_hat, e2 = Q_p - Qp_hat, psi = N(omega) - N(omega_hat))::
+
+    J_m e1' = -(kf2 + l1) e1 - e2 - psi,     e2' = l2 e1 - e2/tau1 + w1
+
+Linearised with the friction slope s = N'(omega_hat) in [0, alpha], the matrix
+[[-(kf2 + s + l1)/J_m, -1/J_m], [l2, -1/tau1]] is Hurwitz iff
+trace < 0 and det > 0, i.e. (worst case s = 0, both are monotone in s)::
+
+    (S1)  l1 > -kf2 - J_m/tau1          (trace)
+    (S2)  l2 > -(kf2 + l1)/tau1         (determinant)
+
+MODEL.md's "l1 > -kf2" is sufficient for (S1) but not necessary.  A torque
+observer also needs l2 > 0 (with l2 = 0 the torque estimate is not corrected at
+all); both are refused otherwise.
+
+Proposition 1 of 001 (ISS of the error w.r.t. noise, w1 and friction-model
+error), reconstructed from the 001 Appendix (eq. 29–44): Lyapunov function
+V = e^T P1 e / 2, P1 = [[p11, p12], [p12, p22]], p12 > 0, p11 = p12 a^2 kappa J_m,
+p22 from eq. (36) (cancels the cross term), Young's inequality with mu.  Here a
+is the sector bound of psi / J_m, a = alpha / J_m: the Appendix writes psi into
+e1' without the 1/J_m factor, so its alpha is the sector of the nonlinearity as
+it enters e1' (with a = alpha the proof is dimensionally wrong).  For some
+kappa > 0 and 0 < mu < 2/J_m (eq. 40)::
+
+    (A4)  0 < l2 < a^4 kappa^2 J_m                            (P1 > 0, eq. 41)
+    (A5)  l1 > -kf2 + l2 / (a^2 kappa) + 1 / (2 mu kappa)       (eq. 37, 39)
+
+(001's example "l1 > 4.1e-2 + 3.5e-12 l2, 0 < l2 < 5e20" is this pair with
+1/(a^2 kappa) = 3.5e-12: a^4 kappa^2 J_m = J_m / 3.5e-12^2 = 5e20.)  Since
+kappa can grow freely, (A4)–(A5) can be met for SOME kappa, mu exactly when
+l1 > -kf2 and l2 > 0 (001 Remark 2); :func:`check_gains` picks such a
+certificate (or uses the kappa, mu given), and checks P1 > 0, q1 > 0, q2 > 0
+(eq. 43–44) numerically.
+"""
+
+from __future__ import annotations
+
+import cmath
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from thrust_estimator.core.errors import ParameterError
+from thrust_estimator.core.shaft import Shaft
+from thrust_estimator.core.validation import finite, positive
+
+__all__ = [
+    "DEFAULT_MAX_SUBSTEP",
+    "GainReport",
+    "Observer",
+    "ObserverGains",
+    "check_gains",
+    "linear_step_matrices",
+]
+
+DEFAULT_MAX_SUBSTEP = 5.0e-3
+"""Default longest integration sub-step of :class:`Observer` [s]."""
+
+_Mat = tuple[float, float, float, float]  # row-major 2x2 (m00, m01, m10, m11)
+
+
+@dataclass(frozen=True, slots=True)
+class ObserverGains:
+    """Gains of the observer M17–M18 (001 eq. 15–16; paper values l1 3, l2 80, tau1 10).
+
+    ``l1`` [kg m^2/s] finite; ``l2`` [kg m^2/s^2] > 0; ``tau1`` [s] > 0, the time
+    constant of the torque model dQ_p/dt = -Q_p/tau1 + w1 (001 eq. 14).  Whether
+    they make the error dynamics stable for a given shaft is :func:`check_gains`.
+    """
+
+    l1: float
+    l2: float
+    tau1: float
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "l1", finite("l1", self.l1))
+        object.__setattr__(self, "l2", positive("l2", self.l2))
+        object.__setattr__(self, "tau1", positive("tau1", self.tau1))
+
+    @classmethod
+    def from_mapping(cls, data: Mapping[str, Any], prefix: str = "observer") -> ObserverGains:
+        """Build from keys ``l1``, ``l2``, ``tau1``; errors name ``<prefix>.<key>``."""
+        if not isinstance(data, Mapping):
+            raise ParameterError(prefix, data, "must be a mapping")
+        for key in ("l1", "l2", "tau1"):
+            if key not in data:
+                raise ParameterError(f"{prefix}.{key}", None, "is required")
+        try:
+            return cls(data["l1"], data["l2"], data["tau1"])
+        except ParameterError as err:
+            raise ParameterError(f"{prefix}.{err.name}", err.value, err.rule) from None
+
+    def to_mapping(self) -> dict[str, float]:
+        """The inverse of :meth:`from_mapping`."""
+        return {"l1": self.l1, "l2": self.l2, "tau1": self.tau1}
+
+
+@dataclass(frozen=True, slots=True)
+class GainReport:
+    """Result of :func:`check_gains` (only returned for stable gains).
+
+    - ``poles`` [1/s]: eigenvalues of the linearised error dynamics with the
+      friction slope kf2 only (the slowest case); ``poles_stiff`` with the
+      largest slope kf2 + alpha (at omega_hat = 0).
+    - ``conditions``: the stability conditions (S1), (S2) with their bounds.
+    - ``torque_bias``: relative steady-state error of Qp_hat for a constant Q_p
+      and an exact friction model, (kf2 + l1) / (kf2 + l1 + l2 tau1) [-]
+      (the price of the leaky torque model 001 eq. 14; cf. 001 Fig. 12).
+    - Proposition 1 (A4–A5) certificate: ``prop1_holds``, ``alpha``
+      [N m s/rad] (friction sector bound), ``kappa``, ``mu`` [1/(kg m^2)],
+      ``p11``, ``p12``, ``p22``, ``q1``, ``q2`` (001 eq. 29, 36, 43–44, with
+      p12 = 1), ``a4_bound`` (upper bound of l2 in A4), ``a5_bound`` (lower
+      bound of l1 in A5), ``prop1_reason`` (why not, when it fails).
+    """
+
+    stable: bool
+    poles: tuple[complex, complex]
+    poles_stiff: tuple[complex, complex]
+    conditions: tuple[str, ...]
+    torque_bias: float
+    prop1_holds: bool
+    alpha: float
+    kappa: float
+    mu: float
+    p11: float
+    p12: float
+    p22: float
+    q1: float
+    q2: float
+    a4_bound: float
+    a5_bound: float
+    prop1_reason: str
+
+    def summary(self) -> str:
+        """One line for logs and diagnostics."""
+        p = ", ".join(_fmt_pole(z) for z in self.poles)
+        prop = "holds" if self.prop1_holds else f"not shown ({self.prop1_reason})"
+        return f"stable, poles [{p}] 1/s, torque bias {self.torque_bias:.2%}, Proposition 1 (A4-A5) {prop}"
+
+
+def _fmt_pole(z: complex) -> str:
+    if abs(z.imag) < 1e-12 * max(1.0, abs(z.real)):
+        return f"{z.real:.4g}"
+    return f"{z.real:.4g}{z.imag:+.4g}j"
+
+
+def _eig2(m00: float, m01: float, m10: float, m11: float) -> tuple[complex, complex]:
+    s = 0.5 * (m00 + m11)
+    disc = 0.25 * (m00 - m11) ** 2 + m01 * m10
+    r = cmath.sqrt(disc)
+    return (s + r, s - r)
+
+
+def check_gains(
+    shaft: Shaft,
+    gains: ObserverGains,
+    *,
+    kappa: float | None = None,
+    mu: float | None = None,
+    prefix: str = "observer",
+) -> GainReport:
+    """Check the observer gains against ``shaft`` (see the module docstring).
+
+    Raises ParameterError naming ``<prefix>.l1`` / ``<prefix>.l2`` and the
+    violated condition (S1) / (S2) when the linearised error dynamics are not
+    stable.  Otherwise returns a :class:`GainReport` with the poles and the
+    Proposition 1 (A4–A5) check; ``kappa`` > 0 and 0 < ``mu`` < 2/J_m may be
+    given, else a certificate is searched (mu = 1/J_m, kappa = twice the
+    smallest value that satisfies A5, raised if A4 needs it).
+    """
+    jm = shaft.inertia
+    fr = shaft.friction
+    kf2 = fr.kf2
+    l1, l2, tau1 = gains.l1, gains.l2, gains.tau1
+    s1 = -kf2 - jm / tau1
+    if not l1 > s1:
+        raise ParameterError(
+            f"{prefix}.l1",
+            l1,
+            f"must be > -(kf2 + J_m/tau1) = {s1:.6g} (S1: trace of the error dynamics < 0)",
+        )
+    s2 = -(kf2 + l1) / tau1
+    if not l2 > s2:
+        raise ParameterError(
+            f"{prefix}.l2",
+            l2,
+            f"must be > -(kf2 + l1)/tau1 = {s2:.6g} (S2: determinant of the error dynamics > 0)",
+        )
+    alpha = fr.sector_bound()
+    poles = _eig2(-(kf2 + l1) / jm, -1.0 / jm, l2, -1.0 / tau1)
+    poles_stiff = _eig2(-(kf2 + alpha + l1) / jm, -1.0 / jm, l2, -1.0 / tau1)
+    conditions = (f"S1: l1 = {l1:.6g} > {s1:.6g}", f"S2: l2 = {l2:.6g} > {s2:.6g}")
+    bias = (kf2 + l1) / (kf2 + l1 + l2 * tau1)
+
+    # Proposition 1 (A4-A5), in the Appendix's scaling: a = alpha / J_m.
+    a = alpha / jm
+    reason = ""
+    mu_v = 1.0 / jm if mu is None else positive("mu", mu)
+    if not mu_v < 2.0 / jm:
+        raise ParameterError("mu", mu_v, f"must be < 2/J_m = {2.0 / jm:.6g} (001 eq. 40)")
+    margin = kf2 + l1
+    if kappa is not None:
+        kappa_v = positive("kappa", kappa)
+    elif margin > 0.0:
+        kappa_min = (l2 / a**2 + 1.0 / (2.0 * mu_v)) / margin
+        kappa_v = max(2.0 * kappa_min, math.sqrt(2.0 * l2 / (a**4 * jm)))
+    else:
+        kappa_v = float("nan")
+    p11 = p12 = p22 = q1 = q2 = a4 = a5 = float("nan")
+    holds = False
+    if not margin > 0.0:
+        reason = f"A5 needs l1 > -kf2 = {-kf2:.6g}"
+    else:
+        a4 = a**4 * kappa_v**2 * jm
+        a5 = -kf2 + l2 / (a**2 * kappa_v) + 1.0 / (2.0 * mu_v * kappa_v)
+        p12 = 1.0
+        p11 = p12 * a**2 * kappa_v * jm
+        p22 = (p12 * (kf2 + l1) / jm + p12 / tau1 + p11 / jm + p12 * a) / l2  # eq. (36)
+        q1 = p11 * (kf2 + l1) / jm - p12 * l2 - p12 * a**2 / (2.0 * mu_v)  # eq. (43)
+        q2 = p22 / tau1 + p12 / jm - mu_v * p12 / 2.0  # eq. (44)
+        det_p1 = p11 * p22 - p12 * p12
+        if not l2 < a4:
+            reason = f"A4: l2 = {l2:.6g} >= a^4 kappa^2 J_m = {a4:.6g}"
+        elif not l1 > a5:
+            reason = f"A5: l1 = {l1:.6g} <= {a5:.6g}"
+        elif not (p11 > 0.0 and det_p1 > 0.0):
+            reason = "P1 is not positive definite"
+        elif not (q1 > 0.0 and q2 > 0.0):
+            reason = f"q1 = {q1:.3g}, q2 = {q2:.3g} not both > 0"
+        else:
+            holds = True
+    return GainReport(
+        stable=True,
+        poles=poles,
+        poles_stiff=poles_stiff,
+        conditions=conditions,
+        torque_bias=bias,
+        prop1_holds=holds,
+        alpha=alpha,
+        kappa=kappa_v,
+        mu=mu_v,
+        p11=p11,
+        p12=p12,
+        p22=p22,
+        q1=q1,
+        q2=q2,
+        a4_bound=a4,
+        a5_bound=a5,
+        prop1_reason=reason,
+    )
+
+
+# ---------------------------------------------------------------------------
+# exact step matrices of the linear part
+# ---------------------------------------------------------------------------
+
+
+def _mul(x: _Mat, y: _Mat) -> _Mat:
+    return (
+        x[0] * y[0] + x[1] * y[2],
+        x[0] * y[1] + x[1] * y[3],
+        x[2] * y[0] + x[3] * y[2],
+        x[2] * y[1] + x[3] * y[3],
+    )
+
+
+def linear_step_matrices(a: _Mat, h: float) -> tuple[_Mat, _Mat, _Mat]:
+    """E = exp(hA), P = h phi1(hA), K = h phi2(hA) of a 2x2 matrix ``a`` (row-major), ``h`` [s].
+
+    x(h) = E x(0) + P v(0) + K (v(h) - v(0)) solves x' = A x + v(t) exactly for
+    v linear in t.  ``a`` must be invertible (the observer's A is, under S2).
+    """
+    a00, a01, a10, a11 = a
+    norm = max(abs(a00) + abs(a01), abs(a10) + abs(a11)) * h
+    if norm < 1e-2:
+        # Taylor series; the truncation error is below (1e-2)^8 / 8!.
+        eye: _Mat = (1.0, 0.0, 0.0, 1.0)
+        powers = [eye]
+        for _ in range(7):
+            powers.append(_mul(powers[-1], a))
+        e = [0.0, 0.0, 0.0, 0.0]
+        p = [0.0, 0.0, 0.0, 0.0]
+        k = [0.0, 0.0, 0.0, 0.0]
+        fact = 1.0
+        for n, mat in enumerate(powers):
+            if n > 0:
+                fact *= n
+            hn = h**n
+            for i in range(4):
+                e[i] += hn * mat[i] / fact
+                p[i] += h * hn * mat[i] / (fact * (n + 1))
+                k[i] += h * hn * mat[i] / (fact * (n + 1) * (n + 2))
+        return (e[0], e[1], e[2], e[3]), (p[0], p[1], p[2], p[3]), (k[0], k[1], k[2], k[3])
+    s = 0.5 * (a00 + a11)
+    disc = 0.25 * (a00 - a11) ** 2 + a01 * a10  # eigenvalues s +- sqrt(disc)
+    z = h * s
+    q2 = h * h * disc
+    if q2 >= 0.0:
+        q = math.sqrt(q2)
+        ep = math.exp(z + q)
+        em = math.exp(z - q)
+        c_m1 = 0.5 * (math.expm1(z + q) + math.expm1(z - q))  # e^z cosh(q) - 1
+        sq = 0.5 * (ep - em) / q if q > 1e-4 else math.exp(z) * (1.0 + q2 / 6.0)  # e^z sinh(q)/q
+    else:
+        r = math.sqrt(-q2)
+        ez = math.exp(z)
+        c_m1 = math.expm1(z) * math.cos(r) - 2.0 * math.sin(0.5 * r) ** 2  # e^z cos(r) - 1
+        sq = ez * math.sin(r) / r if r > 1e-4 else ez * (1.0 - q2 / 6.0)
+    hs = h * sq
+    n00, n11 = a00 - s, a11 - s
+    # E - I = (C - 1) I + h Sq (A - s I)
+    d00 = c_m1 + hs * n00
+    d01 = hs * a01
+    d10 = hs * a10
+    d11 = c_m1 + hs * n11
+    det = a00 * a11 - a01 * a10
+    i00, i01, i10, i11 = a11 / det, -a01 / det, -a10 / det, a00 / det
+    p00 = i00 * d00 + i01 * d10
+    p01 = i00 * d01 + i01 * d11
+    p10 = i10 * d00 + i11 * d10
+    p11 = i10 * d01 + i11 * d11
+    g00, g01, g10, g11 = p00 / h - 1.0, p01 / h, p10 / h, p11 / h - 1.0
+    k00 = i00 * g00 + i01 * g10
+    k01 = i00 * g01 + i01 * g11
+    k10 = i10 * g00 + i11 * g10
+    k11 = i10 * g01 + i11 * g11
+    e_mat = (1.0 + d00, d01, d10, 1.0 + d11)
+    return e_mat, (p00, p01, p10, p11), (k00, k01, k10, k11)
+
+
+# ---------------------------------------------------------------------------
+# the observer
+# ---------------------------------------------------------------------------
+
+
+class Observer:
+    """The observer M17–M18 (001 eq. 15–16) for one shaft, advanced sample by sample.
+
+    ``Observer(shaft, gains, max_substep=5e-3)`` checks the gains
+    (:func:`check_gains`, a ParameterError for unstable ones; the report is
+    :attr:`report`).  Call :meth:`initialise` with the first sample, then
+    :meth:`step` with each new sample and the interval ``dt`` [s] since the
+    previous one.  State: :attr:`omega_hat` [rad/s], :attr:`torque_hat`
+    (Qp_hat) [N m]; :attr:`residual` = omega - omega_hat at the last sample.
+    """
+
+    __slots__ = (
+        "_a",
+        "_cache",
+        "_eps",
+        "_gains",
+        "_init",
+        "_jm",
+        "_kf1c",
+        "_kf2",
+        "_kf3",
+        "_kf4",
+        "_l1",
+        "_l2",
+        "_max_substep",
+        "_nmax",
+        "_omega_in",
+        "_qm_in",
+        "_rgb",
+        "_shaft",
+        "omega_hat",
+        "report",
+        "residual",
+        "torque_hat",
+    )
+
+    def __init__(self, shaft: Shaft, gains: ObserverGains, max_substep: float = DEFAULT_MAX_SUBSTEP) -> None:
+        self.omega_hat = 0.0
+        self.torque_hat = 0.0
+        self.residual = 0.0
+        self._omega_in = 0.0
+        self._qm_in = 0.0
+        self._init = False
+        self._configure(shaft, gains, max_substep)
+
+    def _configure(self, shaft: Shaft, gains: ObserverGains, max_substep: float) -> None:
+        if not isinstance(shaft, Shaft):
+            raise ParameterError("shaft", shaft, "must be a Shaft")
+        if not isinstance(gains, ObserverGains):
+            raise ParameterError("observer", gains, "must be ObserverGains")
+        self.report = check_gains(shaft, gains)
+        self._max_substep = positive("observer.max_substep", max_substep)
+        self._shaft = shaft
+        self._gains = gains
+        fr = shaft.friction
+        self._jm = shaft.inertia
+        self._rgb = shaft.gear_ratio
+        self._kf1c = fr.kf1 * 2.0 / math.pi
+        self._kf2 = fr.kf2
+        self._kf3 = fr.kf3
+        self._kf4 = fr.kf4
+        self._eps = fr.epsilon
+        self._nmax = fr.kf1 + fr.kf3 * math.pi / 2.0
+        self._l1 = gains.l1
+        self._l2 = gains.l2
+        self._a: _Mat = (-(fr.kf2 + gains.l1) / self._jm, -1.0 / self._jm, gains.l2, -1.0 / gains.tau1)
+        self._cache: dict[float, tuple[_Mat, _Mat, _Mat]] = {}
+
+    @property
+    def shaft(self) -> Shaft:
+        """The configured shaft."""
+        return self._shaft
+
+    @property
+    def gains(self) -> ObserverGains:
+        """The configured gains."""
+        return self._gains
+
+    @property
+    def max_substep(self) -> float:
+        """Longest integration sub-step [s]."""
+        return self._max_substep
+
+    @property
+    def initialised(self) -> bool:
+        """True once :meth:`initialise` has been called (and until :meth:`reset`)."""
+        return self._init
+
+    def reconfigure(self, shaft: Shaft, gains: ObserverGains, max_substep: float | None = None) -> None:
+        """Swap shaft and gains, keeping the state (omega_hat, Qp_hat, last input).
+
+        Validated first: on a ParameterError nothing changes.
+        """
+        old = (self._shaft, self._gains, self._max_substep)
+        try:
+            self._configure(shaft, gains, self._max_substep if max_substep is None else max_substep)
+        except ParameterError:
+            self._configure(*old)
+            raise
+
+    def reset(self) -> None:
+        """Forget the state; the next sample must go to :meth:`initialise`."""
+        self._init = False
+        self.omega_hat = 0.0
+        self.torque_hat = 0.0
+        self.residual = 0.0
+
+    def friction(self, omega: float) -> float:
+        """Q_f(omega) [N m] (M12, 001 eq. 2) of the configured shaft."""
+        return (
+            self._kf1c * math.atan(omega / self._eps)
+            + self._kf2 * omega
+            + self._kf3 * math.atan(self._kf4 * omega)
+        )
+
+    def initialise(self, omega: float, motor_torque: float, torque_hat: float | None = None) -> None:
+        """Start from a sample: omega_hat = omega, Qp_hat = R_gb Q_m - Q_f(omega) unless given.
+
+        The default is the propeller torque of M11 with the acceleration
+        neglected. ``omega`` [rad/s], ``motor_torque`` Q_m [N m].
+        """
+        self.omega_hat = float(omega)
+        if torque_hat is None:
+            torque_hat = self._rgb * motor_torque - self.friction(omega)
+        self.torque_hat = float(torque_hat)
+        self.residual = 0.0
+        self._omega_in = float(omega)
+        self._qm_in = float(motor_torque)
+        self._init = True
+
+    def _matrices(self, h: float) -> tuple[_Mat, _Mat, _Mat]:
+        mats = self._cache.get(h)
+        if mats is None:
+            mats = linear_step_matrices(self._a, h)
+            if len(self._cache) > 32:
+                self._cache.clear()
+            self._cache[h] = mats
+        return mats
+
+    def _solve_friction(self, a0: float, c: float, guess: float) -> float:
+        """Root of w + c N(w) = a0 (strictly increasing in w), safeguarded Newton."""
+        kf1c, kf3, kf4, eps = self._kf1c, self._kf3, self._kf4, self._eps
+        lo = a0 - c * self._nmax
+        hi = a0 + c * self._nmax
+        w = min(max(guess, lo), hi)
+        tol = 1e-9 * eps + 1e-14 * abs(a0)
+        for _ in range(100):
+            x = w / eps
+            g = w + c * (kf1c * math.atan(x) + kf3 * math.atan(kf4 * w)) - a0
+            if g > 0.0:
+                hi = w
+            elif g < 0.0:
+                lo = w
+            else:
+                return w
+            dg = 1.0 + c * (kf1c / (eps * (1.0 + x * x)) + kf3 * kf4 / (1.0 + (kf4 * w) ** 2))
+            w_new = w - g / dg
+            if not lo < w_new < hi:
+                w_new = 0.5 * (lo + hi)
+            if abs(w_new - w) <= tol or hi - lo <= tol:
+                return w_new
+            w = w_new
+        return w
+
+    def step(self, dt: float, omega: float, motor_torque: float) -> tuple[float, float]:
+        """Advance by ``dt`` [s] > 0 to a new sample (``omega`` [rad/s], ``motor_torque`` [N m]).
+
+        The inputs are interpolated linearly from the previous sample.  Returns
+        (omega_hat, Qp_hat).  Not initialised: initialises from this sample.
+        """
+        if not self._init:
+            self.initialise(omega, motor_torque)
+            return self.omega_hat, self.torque_hat
+        if not dt > 0.0:
+            raise ValueError(f"dt = {dt!r}: must be > 0")
+        n = max(1, math.ceil(dt / self._max_substep - 1e-9))
+        jm, rgb, l1, l2 = self._jm, self._rgb, self._l1, self._l2
+        kf1c, kf3, kf4, eps = self._kf1c, self._kf3, self._kf4, self._eps
+        w0, q0 = self.omega_hat, self.torque_hat
+        om_a, qm_a = self._omega_in, self._qm_in
+        while True:
+            h = dt / n
+            (e00, e01, e10, e11), (p00, p01, p10, p11), (k00, k01, k10, k11) = self._matrices(h)
+            if p00 > 0.0 or n > 1 << 20:
+                break
+            n *= 2
+        c = p00 / jm
+        d_om = (omega - om_a) / n
+        d_qm = (motor_torque - qm_a) / n
+        for i in range(n):
+            oa = om_a + i * d_om
+            ob = oa + d_om
+            qa = qm_a + i * d_qm
+            qb = qa + d_qm
+            v0a = (rgb * qa + l1 * oa) / jm
+            v1a = -l2 * oa
+            dv0 = (rgb * (qb - qa) + l1 * (ob - oa)) / jm
+            dv1 = -l2 * (ob - oa)
+            a0 = e00 * w0 + e01 * q0 + p00 * v0a + p01 * v1a + k00 * dv0 + k01 * dv1
+            a1 = e10 * w0 + e11 * q0 + p10 * v0a + p11 * v1a + k10 * dv0 + k11 * dv1
+            guess = a0 - c * (kf1c * math.atan(w0 / eps) + kf3 * math.atan(kf4 * w0))
+            w1 = self._solve_friction(a0, c, guess)
+            n1 = kf1c * math.atan(w1 / eps) + kf3 * math.atan(kf4 * w1)
+            q0 = a1 - (p10 / jm) * n1
+            w0 = w1
+        self.omega_hat = w0
+        self.torque_hat = q0
+        self.residual = omega - w0
+        self._omega_in = float(omega)
+        self._qm_in = float(motor_torque)
+        return w0, q0

@@ -1,0 +1,467 @@
+"""Thrust from the observer estimates: M19–M23 (001 eq. 27–28, §V-B).
+
+Units are SI: ``omega_hat`` [rad/s], ``torque_hat`` Qp_hat [N m], thrust [N],
+advance speed [m/s], D [m], rho [kg/m^3]; K_T, K_Q, J [-]; G_QT [1/m].
+
+- M19 K_Q_hat = Qp_hat 4 pi^2 / (rho |omega_hat| omega_hat D^5), clamped to the K_Q range of
+      the curve for the sign of omega_hat (001 eq. 27; = [K_Q(J_max), K_Q(J_min)] for the
+      usual curve that falls with J; omega_hat = 0 is the clamp's limit, no division)
+- M20 J_hat = K_Q^-1(K_Q_hat) on the invertible zones 1 and 3; J_hat = 0 in zone 2
+- M21 G_QT(J) = K_T(J) / (D K_Q(J))                                        (001 eq. 28)
+- M22 T_hat = Qp_hat G_QT(J_hat), the curve for the sign of omega_hat       (001 eq. 28)
+- M23 u_a_hat = J_hat omega_hat D / (2 pi)
+
+Zones (per curve, from the table).  Let k(J) be the K_Q table, oriented so that
+it falls overall (k(J_min) >= k(J_max); a rising table is handled by flipping
+its sign).  Zone 1 is the longest strictly falling run from J_min, zone 3 the
+longest strictly falling run ending at J_max; between them K_Q is not
+invertible.  With kq_hi = max k over J >= end of zone 1's run and kq_lo = min k
+over J <= start of zone 3's run, every K_Q above kq_hi is met only once, on the
+zone-1 run, and every K_Q below kq_lo only once, on the zone-3 run.  So in K_Q
+terms: zone 1 = K_Q_hat > kq_hi, zone 3 = K_Q_hat < kq_lo, zone 2 = [kq_lo,
+kq_hi], in J terms zone 2 = [j_lo, j_hi] with k(j_lo) = kq_hi on zone 1's run
+and k(j_hi) = kq_lo on zone 3's run.  (For 001's propeller and the shipped B4-70
+table the forward zone 2 is about [-0.52, 0.19].)  A strictly monotone table
+has no zone 2.  ``thrust_map.forward_zone2: [j_lo, j_hi]`` (and ``reverse_zone2``)
+override the automatic zone; it is refused when K_Q is not strictly monotone
+outside it or a K_Q value outside it is also met inside it.  A zone 2 narrower
+in K_Q than ``min_zone2_width`` times the K_Q range of the table is widened
+symmetrically (in K_Q) to that width so that the blend below stays continuous.
+
+Blend (zone 2).  With u = (K_Q_hat - kq_lo)/(kq_hi - kq_lo) in [0, 1] and
+b = ``thrust_map.blend`` (default 0.2): J_hat = j_rep in the middle,
+j_rep + (j_hi - j_rep) S((b - u)/b) for u < b and
+j_rep + (j_lo - j_rep) S((u - 1 + b)/b) for u > 1 - b, with the smoothstep
+S(x) = x^2 (3 - 2x).  So J_hat is continuous in K_Q_hat (and monotone on each
+ramp), equals the exact inverse at the zone borders and in zones 1 and 3, and
+j_rep = 0 (or the nearest point of [j_lo, j_hi] when 0 lies outside the zone).
+The ramps lie inside zone 2, where J cannot be told from K_Q anyway, so zones 1
+and 3 keep the exact inverse.
+
+Bounded G_QT.  G_QT is singular where K_Q -> 0 (the high-J end of a forward
+table, the windmilling point).  The map uses
+G_b(J) = K_T(J) / (D K_Qb(J)), K_Qb = sign(K_Q) max(|K_Q|, f max|K_Q|) with
+f = ``thrust_map.kq_floor`` (default 0.02), and computes M22 as
+
+    T_hat = c [K_T(J_hat) + D (K_Q_hat - K_Q(J_hat)) G_b(J_hat)],
+    c = rho D^4 |omega_hat| omega_hat / (4 pi^2)
+
+with the CLAMPED K_Q_hat of M19.  This is exactly Qp_hat G_QT(J_hat) (M22)
+wherever K_Q_hat is inside the table range and |K_Q(J_hat)| >= f max|K_Q|; in
+zones 1 and 3, where K_Q(J_hat) = K_Q_hat, it is c K_T(J_hat): no singularity
+at all.  The second term carries the torque that zone 2 cannot explain
+(001's Qp_hat G_QT(0)), with |G_b| <= max|K_T| / (D f max|K_Q|).  Torque beyond
+the clamp of M19 (|J| beyond the table, i.e. omega_hat small against the
+inflow) carries no extra thrust: T_hat saturates at the table end, and tends to
+0 from both sides as omega_hat -> 0 (continuous, no NaN, no spike), where
+Qp_hat G_QT(J_end) would jump between the two curves' ends (and blow up at a
+windmilling end).
+"""
+
+from __future__ import annotations
+
+import bisect
+import itertools
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from thrust_estimator.core.errors import ParameterError
+from thrust_estimator.core.propeller import OpenWaterCurve, OpenWaterPropeller
+from thrust_estimator.core.validation import float_array, in_range
+
+__all__ = [
+    "CurveMap",
+    "GqtError",
+    "MapResult",
+    "ThrustMap",
+    "ThrustMapParams",
+    "g_qt_error",
+]
+
+FloatArray = npt.NDArray[np.float64]
+
+
+@dataclass(frozen=True, slots=True)
+class ThrustMapParams:
+    """Settings of the map (YAML ``thrust_map.*``), all optional.
+
+    - ``forward_zone2``, ``reverse_zone2``: explicit zone 2 [j_lo, j_hi] of the
+      forward (omega >= 0) / reverse curve, or None (found from the table).
+    - ``blend`` (default 0.2, in (0, 0.5]): relative width of each ramp of the
+      zone-2 blend, as a fraction of the zone-2 K_Q interval.
+    - ``kq_floor`` (default 0.02, in (0, 1)): floor of |K_Q| in G_QT, as a
+      fraction of the largest |K_Q| of the curve.
+    - ``min_zone2_width`` (default 0.01, in [0, 0.5]): smallest zone-2 width in
+      K_Q, as a fraction of the K_Q range of the curve.
+    """
+
+    forward_zone2: tuple[float, float] | None = None
+    reverse_zone2: tuple[float, float] | None = None
+    blend: float = 0.2
+    kq_floor: float = 0.02
+    min_zone2_width: float = 0.01
+
+    def __post_init__(self) -> None:
+        for name in ("forward_zone2", "reverse_zone2"):
+            value = getattr(self, name)
+            if value is not None:
+                arr = float_array(name, value, min_len=2)
+                if arr.size != 2:
+                    raise ParameterError(name, value, "must be [j_lo, j_hi]")
+                if not arr[0] < arr[1]:
+                    raise ParameterError(name, value, "must be [j_lo, j_hi] with j_lo < j_hi")
+                object.__setattr__(self, name, (float(arr[0]), float(arr[1])))
+        object.__setattr__(self, "blend", in_range("blend", self.blend, 0.0, 0.5, low_open=True))
+        object.__setattr__(
+            self, "kq_floor", in_range("kq_floor", self.kq_floor, 0.0, 1.0, low_open=True, high_open=True)
+        )
+        object.__setattr__(
+            self, "min_zone2_width", in_range("min_zone2_width", self.min_zone2_width, 0.0, 0.5)
+        )
+
+    @classmethod
+    def from_mapping(cls, data: Mapping[str, Any] | None, prefix: str = "thrust_map") -> ThrustMapParams:
+        """Build from the optional mapping ``thrust_map``; unknown keys are refused."""
+        if data is None:
+            return cls()
+        if not isinstance(data, Mapping):
+            raise ParameterError(prefix, data, "must be a mapping")
+        known = {"forward_zone2", "reverse_zone2", "blend", "kq_floor", "min_zone2_width"}
+        for key in data:
+            if key not in known:
+                raise ParameterError(f"{prefix}.{key}", data[key], "unknown parameter of " + prefix)
+        kwargs = {k: data[k] for k in known if k in data}
+        for k in ("forward_zone2", "reverse_zone2"):
+            # an empty list (ROS cannot declare None) means: automatic
+            if k in kwargs and isinstance(kwargs[k], Sequence) and len(kwargs[k]) == 0:
+                kwargs[k] = None
+        try:
+            return cls(**kwargs)
+        except ParameterError as err:
+            raise ParameterError(f"{prefix}.{err.name}", err.value, err.rule) from None
+
+    def to_mapping(self) -> dict[str, Any]:
+        """The inverse of :meth:`from_mapping` (automatic zones as empty lists)."""
+        return {
+            "forward_zone2": list(self.forward_zone2) if self.forward_zone2 else [],
+            "reverse_zone2": list(self.reverse_zone2) if self.reverse_zone2 else [],
+            "blend": self.blend,
+            "kq_floor": self.kq_floor,
+            "min_zone2_width": self.min_zone2_width,
+        }
+
+
+@dataclass(frozen=True, slots=True)
+class MapResult:
+    """Output of :meth:`ThrustMap.evaluate`: thrust [N], J_hat [-], u_a_hat [m/s], zone, K_Q_hat [-]."""
+
+    thrust: float
+    j_hat: float
+    u_a_hat: float
+    zone: int
+    kq_hat: float
+
+
+def _interp(x: float, xs: Sequence[float], ys: Sequence[float]) -> float:
+    """Linear interpolation in increasing ``xs``, clamped to the ends."""
+    if x <= xs[0]:
+        return ys[0]
+    if x >= xs[-1]:
+        return ys[-1]
+    i = bisect.bisect_right(xs, x) - 1
+    x0, x1 = xs[i], xs[i + 1]
+    t = (x - x0) / (x1 - x0)
+    return ys[i] + t * (ys[i + 1] - ys[i])
+
+
+def _smoothstep(x: float) -> float:
+    if x <= 0.0:
+        return 0.0
+    if x >= 1.0:
+        return 1.0
+    return x * x * (3.0 - 2.0 * x)
+
+
+class CurveMap:
+    """M19–M22 for one curve (one shaft direction): zones, inverse, bounded G_QT.
+
+    ``CurveMap(curve, diameter, zone2=None, blend=0.2, kq_floor=0.02,
+    min_zone2_width=0.01, name="thrust_map.forward_zone2")``: see the module
+    docstring.  Attributes: ``zone2`` ((j_lo, j_hi) or None), ``kq_lo``,
+    ``kq_hi`` (the zone-2 interval of K_Q, NaN without zone 2), ``kq_min``,
+    ``kq_max`` (clamp of M19), ``j_rep`` (J_hat in zone 2).
+    """
+
+    __slots__ = (
+        "_b1j",
+        "_b1k",
+        "_b3j",
+        "_b3k",
+        "_blend",
+        "_diameter",
+        "_floor",
+        "_j",
+        "_kq",
+        "_kt",
+        "_sign",
+        "curve",
+        "j_rep",
+        "kq_hi",
+        "kq_lo",
+        "kq_max",
+        "kq_min",
+        "zone2",
+    )
+
+    def __init__(
+        self,
+        curve: OpenWaterCurve,
+        diameter: float,
+        zone2: tuple[float, float] | None = None,
+        *,
+        blend: float = 0.2,
+        kq_floor: float = 0.02,
+        min_zone2_width: float = 0.01,
+        name: str = "thrust_map.zone2",
+    ) -> None:
+        self.curve = curve
+        self.zone2: tuple[float, float] | None = None
+        self._diameter = float(diameter)
+        self._blend = float(blend)
+        j = [float(x) for x in curve.j]
+        kq = [float(x) for x in curve.kq]
+        self._j = j
+        self._kq = kq
+        self._kt = [float(x) for x in curve.kt]
+        self.kq_min = min(kq)
+        self.kq_max = max(kq)
+        self._floor = kq_floor * max(abs(self.kq_min), abs(self.kq_max))
+        sign = 1.0 if kq[0] >= kq[-1] else -1.0
+        self._sign = sign
+        k = [sign * x for x in kq]  # falls overall
+        n = len(j)
+        if zone2 is None:
+            a = 0
+            while a + 1 < n and k[a + 1] < k[a]:
+                a += 1
+            if a == n - 1:  # strictly monotone: no zone 2
+                self._no_zone2(j, k)
+                return
+            b = n - 1
+            while b > 0 and k[b - 1] > k[b]:
+                b -= 1
+            khi = max(k[a:])
+            klo = min(k[: b + 1])
+            width_min = min_zone2_width * (max(k) - min(k))
+            if khi - klo < width_min:
+                pad = 0.5 * (width_min - (khi - klo))
+                khi = min(khi + pad, k[0])
+                klo = max(klo - pad, k[-1])
+            j_lo = self._invert_nodes(khi, j[: a + 1], k[: a + 1])
+            j_hi = self._invert_nodes(klo, j[b:], k[b:])
+        else:
+            j_lo, j_hi = float(zone2[0]), float(zone2[1])
+            if not (j[0] <= j_lo < j_hi <= j[-1]):
+                raise ParameterError(
+                    name,
+                    [j_lo, j_hi],
+                    f"must satisfy {j[0]:g} <= j_lo < j_hi <= {j[-1]:g} (the J range of the table)",
+                )
+            khi = _interp(j_lo, j, k)
+            klo = _interp(j_hi, j, k)
+            left = [*k[: bisect.bisect_left(j, j_lo)], khi]
+            right = [klo, *k[bisect.bisect_right(j, j_hi) :]]
+            inner = [x for jj, x in zip(j, k, strict=True) if j_lo <= jj <= j_hi] + [khi, klo]
+            mono = all(x > y for x, y in itertools.pairwise(left)) and all(
+                x > y for x, y in itertools.pairwise(right)
+            )
+            unique = khi >= max(inner) and klo <= min(inner)
+            if not mono or not unique:
+                raise ParameterError(
+                    name,
+                    [j_lo, j_hi],
+                    "K_Q must be strictly monotone outside zone 2 and not repeat there a value of zone 2",
+                )
+        self.zone2 = (j_lo, j_hi)
+        self.kq_hi = khi
+        self.kq_lo = klo
+        self.j_rep = min(max(0.0, j_lo), j_hi)
+        # branches for the inverse (in oriented k, falling), as increasing-in-k lists
+        b1j = [jj for jj in j if jj < j_lo] + [j_lo]
+        b1k = [x for jj, x in zip(j, k, strict=True) if jj < j_lo] + [khi]
+        b3j = [j_hi] + [jj for jj in j if jj > j_hi]
+        b3k = [klo] + [x for jj, x in zip(j, k, strict=True) if jj > j_hi]
+        self._b1j, self._b1k = b1j[::-1], b1k[::-1]
+        self._b3j, self._b3k = b3j[::-1], b3k[::-1]
+
+    def _no_zone2(self, j: list[float], k: list[float]) -> None:
+        self.zone2 = None
+        self.kq_hi = math.nan
+        self.kq_lo = math.nan
+        self.j_rep = min(max(0.0, j[0]), j[-1])
+        self._b1j, self._b1k = j[::-1], k[::-1]
+        self._b3j, self._b3k = self._b1j, self._b1k
+
+    @staticmethod
+    def _invert_nodes(kv: float, js: list[float], ks: list[float]) -> float:
+        """J on a strictly falling run (js, ks) where k = kv (clamped to the run)."""
+        return _interp(kv, ks[::-1], js[::-1])
+
+    @property
+    def diameter(self) -> float:
+        """D [m]."""
+        return self._diameter
+
+    def kq_hat(self, omega_hat: float, torque_hat: float, density: float) -> float:
+        """K_Q_hat of M19 (001 eq. 27), clamped to [kq_min, kq_max]; no NaN at omega_hat = 0.
+
+        At omega_hat = 0 the ratio is +-inf (the clamp's limit) or, with Qp_hat = 0
+        too, undefined: then the K_Q of J = j_rep is returned.
+        """
+        num = torque_hat * 4.0 * math.pi**2
+        den = density * abs(omega_hat) * omega_hat * self._diameter**5
+        if den == 0.0:
+            if num == 0.0:
+                return self.kq_at(self.j_rep)
+            return self.kq_max if num > 0.0 else self.kq_min
+        k = num / den  # may be +-inf for a tiny den: clamped below
+        if k >= self.kq_max:
+            return self.kq_max
+        if k <= self.kq_min:
+            return self.kq_min
+        return k
+
+    def kq_at(self, j: float) -> float:
+        """K_Q(J) of the table [-] (linear, clamped)."""
+        return _interp(j, self._j, self._kq)
+
+    def kt_at(self, j: float) -> float:
+        """K_T(J) of the table [-] (linear, clamped)."""
+        return _interp(j, self._j, self._kt)
+
+    def invert(self, kq: float) -> tuple[float, int]:
+        """(J_hat, zone) for a K_Q value (M20 with the blend; K_Q clamped to the table range)."""
+        k = self._sign * kq
+        if self.zone2 is None:
+            jv = _interp(k, self._b1k, self._b1j)
+            return jv, (1 if jv < self.j_rep else 3)
+        if k > self.kq_hi:
+            return _interp(k, self._b1k, self._b1j), 1
+        if k < self.kq_lo:
+            return _interp(k, self._b3k, self._b3j), 3
+        j_lo, j_hi = self.zone2
+        width = self.kq_hi - self.kq_lo
+        u = (k - self.kq_lo) / width if width > 0.0 else 0.5
+        b = self._blend
+        jr = self.j_rep
+        if u < b:
+            return jr + (j_hi - jr) * _smoothstep((b - u) / b), 2
+        if u > 1.0 - b:
+            return jr + (j_lo - jr) * _smoothstep((u - 1.0 + b) / b), 2
+        return jr, 2
+
+    def gqt_bounded(self, j: float) -> float:
+        """G_b(J) = K_T / (D K_Qb) [1/m] (M21 with |K_Q| floored, see the module docstring)."""
+        kq = self.kq_at(j)
+        floor = self._floor
+        if abs(kq) < floor:
+            kq = floor if (kq > 0.0 or (kq == 0.0 and self._sign > 0.0)) else -floor
+        return self.kt_at(j) / (self._diameter * kq)
+
+    def thrust(self, omega_hat: float, kq_hat: float, j_hat: float, density: float) -> float:
+        """T_hat [N] of M22 in the bounded form of the module docstring (``kq_hat`` clamped, M19)."""
+        d = self._diameter
+        c = density * d**4 * abs(omega_hat) * omega_hat / (4.0 * math.pi**2)
+        kt = self.kt_at(j_hat)
+        kq = self.kq_at(j_hat)
+        return c * (kt + d * (kq_hat - kq) * self.gqt_bounded(j_hat))
+
+
+class ThrustMap:
+    """M19–M23 for a propeller: one :class:`CurveMap` per shaft direction.
+
+    ``ThrustMap(propeller, params=ThrustMapParams())``; :meth:`evaluate` takes
+    omega_hat [rad/s] and Qp_hat [N m] and returns a :class:`MapResult`.  The
+    forward curve is used for omega_hat >= 0, the reverse one otherwise.
+    """
+
+    __slots__ = ("_density", "_diameter", "forward", "params", "propeller", "reverse")
+
+    def __init__(self, propeller: OpenWaterPropeller, params: ThrustMapParams | None = None) -> None:
+        if not isinstance(propeller, OpenWaterPropeller):
+            raise ParameterError("propeller", propeller, "must be an OpenWaterPropeller")
+        p = ThrustMapParams() if params is None else params
+        self.params = p
+        self.propeller = propeller
+        kw = {"blend": p.blend, "kq_floor": p.kq_floor, "min_zone2_width": p.min_zone2_width}
+        self.forward = CurveMap(
+            propeller.forward, propeller.diameter, p.forward_zone2, name="thrust_map.forward_zone2", **kw
+        )
+        self.reverse = CurveMap(
+            propeller.reverse, propeller.diameter, p.reverse_zone2, name="thrust_map.reverse_zone2", **kw
+        )
+        self._density = propeller.water_density
+        self._diameter = propeller.diameter
+
+    def curve_map(self, omega_hat: float) -> CurveMap:
+        """The map of the curve for the sign of ``omega_hat`` (forward for >= 0)."""
+        return self.forward if omega_hat >= 0.0 else self.reverse
+
+    def evaluate(self, omega_hat: float, torque_hat: float) -> MapResult:
+        """M19–M23 at (omega_hat [rad/s], Qp_hat [N m]); finite for every finite input."""
+        cm = self.forward if omega_hat >= 0.0 else self.reverse
+        kq = cm.kq_hat(omega_hat, torque_hat, self._density)
+        j_hat, zone = cm.invert(kq)
+        thrust = cm.thrust(omega_hat, kq, j_hat, self._density)
+        u_a = j_hat * omega_hat * self._diameter / (2.0 * math.pi)
+        return MapResult(thrust=thrust, j_hat=j_hat, u_a_hat=u_a, zone=zone, kq_hat=kq)
+
+
+@dataclass(frozen=True, slots=True)
+class GqtError:
+    """Largest relative error |G(J_hat(K_Q(J))) - G_QT(J)| / |G_QT(J)| over one table [-].
+
+    ``max_error`` and where (``j_at``); over the J where |K_Q| is above the
+    floor (G_QT itself is singular elsewhere); ``zone2`` of the curve.
+    """
+
+    max_error: float
+    j_at: float
+    zone2: tuple[float, float] | None
+
+
+def g_qt_error(
+    propeller: OpenWaterPropeller, params: ThrustMapParams | None = None, points: int = 2001
+) -> dict[str, GqtError]:
+    """Per direction ("forward", "reverse") the G_QT approximation error of the map (001 §V-B).
+
+    For each J of a fine grid over the table the torque of that J is fed to the
+    map (omega_hat = 1 rad/s forward, -1 reverse) and the effective gain
+    T_hat / Qp_hat is compared with G_QT(J).  001 reports about 8 % (omega >= 0)
+    and 13 % (omega < 0) for its propeller.
+    """
+    tmap = ThrustMap(propeller, params)
+    out: dict[str, GqtError] = {}
+    rho, d = propeller.water_density, propeller.diameter
+    for key, cm, om in (("forward", tmap.forward, 1.0), ("reverse", tmap.reverse, -1.0)):
+        js: FloatArray = np.linspace(cm.curve.j_min, cm.curve.j_max, points)
+        worst, at = 0.0, float(js[0])
+        c = rho * d**4 * abs(om) * om / (4.0 * math.pi**2)
+        for jv in js:
+            kq = cm.kq_at(float(jv))
+            if abs(kq) < cm._floor:
+                continue
+            q = c * d * kq
+            t_true = c * cm.kt_at(float(jv))
+            res = tmap.evaluate(om, q)
+            g_true = t_true / q
+            err = abs(res.thrust / q - g_true) / abs(g_true) if g_true != 0.0 else abs(res.thrust / q)
+            if err > worst:
+                worst, at = err, float(jv)
+        out[key] = GqtError(max_error=worst, j_at=at, zone2=cm.zone2)
+    return out
