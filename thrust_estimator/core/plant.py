@@ -98,7 +98,7 @@ DEFAULT_SHAFT: Mapping[str, Any] = MappingProxyType(
 )
 """The shaft of the 001 rig, Table II: J_m [kg m^2], kf1 [N m], kf2 [N m s/rad], kf3 [N m], kf4 [s/rad]."""
 
-_GAMMA = 1.0 + 1.0 / math.sqrt(2.0)  # ROS2
+_GAMMA = 1.0 - 1.0 / math.sqrt(2.0)  # ROS2, the accurate L-stable root
 _TOP_KEYS = {
     "propeller",
     "shaft",
@@ -225,7 +225,7 @@ class PlantParams:
     (:class:`~thrust_estimator.core.losses.NoiseParams`); node-level:
     ``rate_hz`` [Hz] (200.0) output rate, ``scenario`` (name), ``seed`` (int >= 0),
     ``publish_clock`` (bool), ``real_time_factor`` (> 0; the node's pace, 1.0),
-    ``max_substep`` [s] (0.0025) the longest integration substep.
+    ``max_substep`` [s] (0.005) the longest integration substep.
     ``source`` is the nested mapping it was built from (for :meth:`with_overrides`).
     """
 
@@ -241,7 +241,7 @@ class PlantParams:
     seed: int = 0
     publish_clock: bool = False
     real_time_factor: float = 1.0
-    max_substep: float = 2.5e-3
+    max_substep: float = 5.0e-3
     source: Mapping[str, Any] = field(default_factory=dict, compare=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -452,7 +452,9 @@ def _compile_series(
 
 _State = tuple[float, float, float, float, float, float]
 _REFINE = 8
-"""Substeps a step is split into where omega crosses zero (the Coulomb kink of M12)."""
+"""Substeps a substep is split into where omega crosses zero (the Coulomb kink of M12)."""
+_ZERO_ZONE = 1000.0
+"""Refine where |omega| < _ZERO_ZONE * epsilon: sticking, break-away and the Coulomb switch (M12)."""
 
 
 def _ros2(rhs: _Rhs, t: float, h: float, y: _State, cmd: float | None, f: tuple[float, ...] | None) -> _State:
@@ -543,7 +545,8 @@ class Plant:
         self._fQ = 0.0
         self._command = 0.0
         self._rhs = self._build_rhs()
-        self._zero_zone = 20.0 * params.shaft.friction.epsilon
+        self._zero_zone = _ZERO_ZONE * params.shaft.friction.epsilon
+        self._still = 1e-2 * params.shaft.friction.epsilon
         self._y: _State = self._initial_state()
         shaft_only = not (
             self.free_running
@@ -811,6 +814,7 @@ class Plant:
         y = self._y
         method = self._method
         eps_zone = self._zero_zone
+        still = self._still
         # first-same-as-last: the last output evaluation is f(t0, y) unless the inputs changed
         cached = self._last_eval
         f0 = cached[1] if (cached is not None and cached[0] == cmd and self._fluct == 0.0) else None
@@ -818,9 +822,12 @@ class Plant:
             t = t0 + i * h
             y_new = method(rhs, t, h, y, cmd, f0)
             w_old, w_new = y[0], y_new[0]
-            if (w_old > 0.0) != (w_new > 0.0) or abs(w_new) < eps_zone or abs(w_old) < eps_zone:
-                # omega crosses 0 (or sits near it): the Coulomb term switches within a few eps;
-                # refine this substep so that the kink costs an error of h/_REFINE, not h
+            if (w_old > 0.0) != (w_new > 0.0) or (
+                (abs(w_new) < eps_zone or abs(w_old) < eps_zone) and abs(w_new - w_old) > still
+            ):
+                # omega crosses 0, or moves near it (sticking, break-away): the Coulomb term
+                # switches within a few eps; refine this substep so that the kink costs an
+                # error of h/_REFINE, not h.  A shaft at rest (omega not moving) is not refined.
                 hs = h / _REFINE
                 y_new = method(rhs, t, hs, y, cmd, f0)
                 for j in range(1, _REFINE):
