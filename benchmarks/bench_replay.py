@@ -1,0 +1,217 @@
+"""Benchmark of the estimator core, ``thrust-estimator replay`` and the live node; prints a table.
+
+    .venv/bin/python benchmarks/bench_replay.py [--seconds 30] [--live-seconds 3]
+
+1. core: ThrustEstimator.update cost per sample [us] (MODEL.md M17-M23 + baselines).
+2. replay: messages per second of ``replay_bag`` (read, decode, estimate, write the
+   MCAP output) against a plain ``rosbags`` read-and-deserialise loop over the same
+   bag, in the same run; target: replay at most 2.5x as long as that loop.
+3. live node: JointState published at 1 kHz in-process (a publisher thread paced by
+   the monotonic clock) for a few seconds; estimates counted (target: all).
+
+Not run by ``make test``; it measures wall-clock speed, which tests never assert.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import platform
+import shutil
+import tempfile
+import threading
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from thrust_estimator import config
+from thrust_estimator.bagio import BagWriter
+from thrust_estimator.cli.replay import load_estimator_params, replay_bag
+from thrust_estimator.core.estimator import ThrustEstimator
+
+RATE_HZ = 1000
+
+
+def cpu_model() -> str:
+    """CPU model name from /proc/cpuinfo (or the platform string)."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown"
+
+
+def make_bag(path: Path, seconds: float, seed: int = 1) -> int:
+    """A 1 kHz run with shaft/state, vessel/velocity, truth/thrust, truth/inflow; returns messages."""
+    rng = np.random.default_rng(seed)
+    n = int(seconds * RATE_HZ)
+    t = np.arange(n) / RATE_HZ
+    omega = 35.0 * np.sin(2 * np.pi * 0.05 * t) + rng.normal(0.0, 0.05, n)
+    qm = 1.6e-3 * np.abs(omega) * omega + 0.4 * np.sign(omega) + rng.normal(0.0, 0.01, n)
+    u = 0.5 + 0.3 * np.sin(2 * np.pi * 0.02 * t)
+    thrust = 0.09 * np.abs(omega) * omega
+    with BagWriter(path) as bag:
+        for i in range(n):
+            stamp = 1_000_000_000 + i * 1_000_000
+            bag.write_joint_state("shaft/state", stamp, float(omega[i]), float(qm[i]))
+            bag.write_twist("vessel/velocity", stamp, float(u[i]))
+            bag.write_wrench("truth/thrust", stamp, float(thrust[i]), float(qm[i]) - 0.4)
+            bag.write_twist("truth/inflow", stamp, float(u[i]))
+    return 4 * n
+
+
+def bench_core(samples: int) -> float:
+    """Microseconds per ThrustEstimator.update (with a surge speed every sample)."""
+    params = load_estimator_params(None)
+    est = ThrustEstimator(params)
+    rng = np.random.default_rng(2)
+    omega = 30.0 + rng.normal(0.0, 0.1, samples)
+    qm = 2.2 + rng.normal(0.0, 0.01, samples)
+    t0 = time.perf_counter()
+    for i in range(samples):
+        s = i * 1e-3
+        est.update_velocity(s, 0.5)
+        est.update(s, float(omega[i]), float(qm[i]))
+    return (time.perf_counter() - t0) / samples * 1e6
+
+
+def bench_plain_loop(bag: Path) -> tuple[int, float]:
+    """(messages, seconds) of reading and deserialising every message with rosbags."""
+    from rosbags.rosbag2 import Reader
+    from rosbags.typesys import Stores, get_typestore
+
+    store = get_typestore(Stores.ROS2_JAZZY)
+    t0 = time.perf_counter()
+    count = 0
+    with Reader(bag) as reader:
+        for conn, _t, raw in reader.messages():
+            store.deserialize_cdr(raw, conn.msgtype)
+            count += 1
+    return count, time.perf_counter() - t0
+
+
+def bench_replay(bag: Path, out: Path) -> tuple[int, int, float]:
+    """(input messages, estimates, seconds) of replay_bag, progress off."""
+    params = load_estimator_params(None)
+    t0 = time.perf_counter()
+    res = replay_bag(bag, params, out, overwrite=True)
+    return res.samples * 4, res.written, time.perf_counter() - t0
+
+
+def bench_live(seconds: float, *, events: bool = False, listen: bool = True) -> tuple[int, int, int]:
+    """(published, estimates produced by the node, estimates received) for 1 kHz input.
+
+    ``events``: spin with rclpy's EventsExecutor instead of the SingleThreadedExecutor;
+    ``listen``: a subscriber in the same process counts the estimates it receives.
+    """
+    import rclpy
+    from geometry_msgs.msg import WrenchStamped
+    from rclpy.context import Context
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.experimental import EventsExecutor
+    from rclpy.node import Node
+    from sensor_msgs.msg import JointState
+
+    from thrust_estimator.nodes.common import QOS_PUBLISHER, QOS_SUBSCRIBER
+    from thrust_estimator.nodes.estimator import EstimatorNode
+
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "OFF")
+    ctx = Context()
+    rclpy.init(context=ctx)
+    try:
+        node = EstimatorNode(context=ctx)
+        helper = Node("bench_helper", context=ctx)
+        received = [0]
+
+        def on_estimate(_msg: WrenchStamped) -> None:
+            received[0] += 1
+
+        if listen:
+            helper.create_subscription(WrenchStamped, "thrust/estimate", on_estimate, QOS_SUBSCRIBER)
+        pub = helper.create_publisher(JointState, "shaft/state", QOS_PUBLISHER)
+        executor: Any = EventsExecutor(context=ctx) if events else SingleThreadedExecutor(context=ctx)
+        executor.add_node(node)
+        executor.add_node(helper)
+        deadline = time.monotonic() + 5.0
+        while pub.get_subscription_count() < 1 and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.01)
+        stop = threading.Event()
+
+        def spin() -> None:
+            while not stop.is_set():
+                executor.spin_once(timeout_sec=0.01)
+
+        spinner = threading.Thread(target=spin, daemon=True)
+        spinner.start()
+        msg = JointState()
+        msg.name = ["propeller_shaft"]
+        n = int(seconds * RATE_HZ)
+        start = time.monotonic()
+        for i in range(n):
+            target = start + i / RATE_HZ
+            delay = target - time.monotonic()
+            if delay > 0:
+                time.sleep(delay)
+            stamp = 1_000_000_000 + i * 1_000_000
+            msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp, 1_000_000_000)
+            msg.velocity = [30.0 + 0.1 * math.sin(i * 1e-2)]
+            msg.effort = [2.2]
+            pub.publish(msg)
+        time.sleep(0.5)
+        stop.set()
+        spinner.join()
+        produced = int(node.diagnostic_values()["estimates"])  # type: ignore[call-overload]
+        executor.shutdown()
+        node.destroy_node()  # type: ignore[no-untyped-call]
+        helper.destroy_node()  # type: ignore[no-untyped-call]
+        return n, produced, received[0]
+    finally:
+        rclpy.try_shutdown(context=ctx)
+
+
+def main() -> int:
+    """Run the three benchmarks and print the table."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seconds", type=float, default=30.0, help="length of the 1 kHz test bag [s]")
+    ap.add_argument("--live-seconds", type=float, default=3.0, help="length of the live 1 kHz run [s]")
+    ap.add_argument("--core-samples", type=int, default=20000)
+    args = ap.parse_args()
+    config.config_dir()  # fail early outside a checkout
+    tmp = Path(tempfile.mkdtemp(prefix="bench_replay_"))
+    try:
+        bag = tmp / "in"
+        make_bag(bag, args.seconds)
+        us = bench_core(args.core_samples)
+        plain_n, plain_s = bench_plain_loop(bag)
+        rep_n, rep_est, rep_s = bench_replay(bag, tmp / "out")
+        live_pub, live_prod, live_recv = bench_live(args.live_seconds)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    ratio = rep_s / plain_s
+    print(f"machine: nproc = {os.cpu_count()}, CPU = {cpu_model()}, Python {platform.python_version()}")
+    print(f"bag: {args.seconds:g} s at {RATE_HZ} Hz, 4 topics, {plain_n} messages")
+    print()
+    print(f"{'measurement':<52} {'value':>14}  target")
+    print(f"{'core ThrustEstimator.update [us/sample]':<52} {us:>14.1f}  < 1000 (1 kHz)")
+    print(f"{'plain rosbags read+deserialise [msg/s]':<52} {plain_n / plain_s:>14,.0f}")
+    print(f"{'replay (read, estimate, write MCAP) [msg/s]':<52} {rep_n / rep_s:>14,.0f}")
+    print(f"{'replay estimates written':<52} {rep_est:>14d}  = samples")
+    print(
+        f"{'replay time / plain loop time':<52} {ratio:>14.2f}  <= 2.5 {'ok' if ratio <= 2.5 else 'MISSED'}"
+    )
+    print(f"{'live node: samples published at 1 kHz':<52} {live_pub:>14d}")
+    print(
+        f"{'live node: estimates produced (share)':<52} {live_prod:>14d}  all "
+        f"({100.0 * live_prod / max(live_pub, 1):.1f} %)"
+    )
+    print(f"{'live node: estimates received by a subscriber':<52} {live_recv:>14d}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,185 @@
+"""thrust-estimator identify: derivative, steady windows, open-water tables, friction, params files."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from thrust_estimator import config
+from thrust_estimator.bagio import BagWriter
+from thrust_estimator.cli import main
+from thrust_estimator.cli.identify import identify_open_water, savgol_derivative, steady_windows
+from thrust_estimator.cli.replay import load_estimator_params
+from thrust_estimator.core.four_quadrant import FourQuadrantPropeller
+from thrust_estimator.core.shaft import Friction, Shaft
+
+
+def _b4_70() -> FourQuadrantPropeller:
+    data = yaml.safe_load((config.config_dir() / "propellers" / "b4_70.yaml").read_text())
+    return FourQuadrantPropeller.from_mapping(data)
+
+
+def test_savgol_derivative_of_a_sine() -> None:
+    rng = np.random.default_rng(3)
+    dt = 1e-3
+    t = np.arange(0.0, 2.0, dt)
+    x = np.sin(2 * np.pi * t) + rng.normal(0.0, 1e-4, t.size)
+    smooth, dx, valid = savgol_derivative(x, dt, 51)
+    assert not valid[:25].any()
+    assert not valid[-25:].any()
+    assert valid[25:-25].all()
+    assert np.max(np.abs(dx[valid] - 2 * np.pi * np.cos(2 * np.pi * t[valid]))) < 0.05
+    assert np.max(np.abs(smooth[valid] - np.sin(2 * np.pi * t[valid]))) < 2e-3
+
+
+def test_steady_windows_finds_the_plateaus() -> None:
+    t = np.arange(0.0, 9.0, 0.01)
+    x = np.piecewise(t, [t < 3, (t >= 3) & (t < 4), t >= 4], [1.0, lambda s: 1.0 + (s - 3.0), 2.0])
+    ranges = steady_windows(t, [(x, 1e-3)], window_s=0.2, min_duration_s=1.0)
+    assert len(ranges) == 2
+    (a0, a1), (b0, b1) = ranges
+    assert t[a0] == pytest.approx(0.1, abs=0.02)
+    assert t[a1 - 1] == pytest.approx(2.9, abs=0.02)
+    assert t[b0] == pytest.approx(4.1, abs=0.02)
+    assert t[b1 - 1] == pytest.approx(8.9, abs=0.02)
+
+
+def test_identify_open_water_recovers_kq_of_a_four_quadrant_propeller() -> None:
+    """Steps of (omega, u_a) through M7-M8 with noise: K_Q within 2 % at the identified J (M10)."""
+    prop = _b4_70()
+    rng = np.random.default_rng(11)
+    dt = 0.005
+    levels = [(w, u) for w in (30.0, 45.0, -35.0) for u in (0.0, 0.3, 0.6, 0.9)]
+    t_list, w_list, u_list = [], [], []
+    for k, (w, u) in enumerate(levels):
+        seg_t = k * 3.0 + np.arange(0.0, 3.0, dt)
+        ramp = np.clip((seg_t - k * 3.0) / 0.5, 0.0, 1.0)  # 0.5 s transition from the previous level
+        w0, u0 = levels[k - 1] if k else (w, u)
+        t_list.append(seg_t)
+        w_list.append(w0 + (w - w0) * ramp)
+        u_list.append(u0 + (u - u0) * ramp)
+    t, omega, u_a = np.concatenate(t_list), np.concatenate(w_list), np.concatenate(u_list)
+    thrust, torque = prop.thrust_torque(u_a, omega)
+    thrust = thrust + rng.normal(0.0, 0.5, t.size)
+    torque = torque + rng.normal(0.0, 0.01, t.size)
+    res = identify_open_water(
+        t, omega, u_a, thrust, torque, diameter=prop.diameter, water_density=prop.water_density
+    )
+    assert len(res.points) == len(levels)
+    assert res.forward is not None
+    assert res.reverse is not None
+    assert res.forward[0].size == 6
+    assert res.reverse[0].size == 4
+    for table, reverse in ((res.forward, False), (res.reverse, True)):
+        j, kt, kq = table
+        assert np.all(np.diff(j) > 0)
+        kt_ref, kq_ref = prop.kt_kq(j, reverse=reverse)
+        np.testing.assert_allclose(kq, kq_ref, rtol=0.02)
+        np.testing.assert_allclose(kt, kt_ref, rtol=0.02, atol=0.005)
+
+
+def test_identify_open_water_merges_repeated_j() -> None:
+    prop = _b4_70()
+    t = np.arange(0.0, 8.0, 0.01)
+    omega = np.where(t < 4.0, 40.0, 20.0)
+    u_a = np.where(t < 4.0, 0.8, 0.4)  # same J twice
+    thrust, torque = prop.thrust_torque(u_a, omega)
+    res = identify_open_water(t, omega, u_a, thrust, torque, diameter=0.25, water_density=1000.0)
+    assert len(res.points) == 2
+    assert res.forward is None  # one J only: no table
+    assert res.reverse is None
+
+
+def test_params_file_round_trip(tmp_path: Path) -> None:
+    """Written params are what load_params_file reads back (node key thrust_estimator)."""
+    out = tmp_path / "p.yaml"
+    config.write_params_file(out, "thrust_estimator", {"shaft": {"inertia": 0.5}})
+    assert config.load_params_file(out, "thrust_estimator") == {"shaft": {"inertia": 0.5}}
+
+
+def _shaft_run_bag(path: Path, shaft: Shaft, seed: int = 5, duration: float = 12.0) -> None:
+    """A rig run of M11 at 1 kHz: a swept, sign-changing motor torque against a quadratic load."""
+    rng = np.random.default_rng(seed)
+    dt = 1e-3
+    n = int(duration / dt)
+    t = np.arange(n) * dt
+
+    f = shaft.friction
+
+    def q_m(s: float) -> float:  # continuous motor torque [N m], sampled by the "drive"
+        return 1.2 * math.sin(2 * math.pi * (0.05 * s + 0.02 * s * s)) + 0.3 * math.sin(2 * math.pi * 1.3 * s)
+
+    def acc(w: float, s: float) -> float:  # M11 with M12 and a quadratic propeller load
+        q_f = f.kf1 * 2 / math.pi * math.atan(w / f.epsilon) + f.kf2 * w + f.kf3 * math.atan(f.kf4 * w)
+        return (shaft.gear_ratio * q_m(s) - k_load * abs(w) * w - q_f) / shaft.inertia
+
+    k_load = 2e-4
+    qm = np.array([q_m(s) for s in t])
+    omega = np.empty(n)
+    w = 0.0
+    sub = 5
+    h = dt / sub
+    for i in range(n):
+        omega[i] = w
+        for k in range(sub):  # RK2 (midpoint) sub-steps
+            s0 = float(t[i]) + k * h
+            wm = w + 0.5 * h * acc(w, s0)
+            w += h * acc(wm, s0 + 0.5 * h)
+    qp = k_load * np.abs(omega) * omega
+    # the model is checked against the core's M11 at a few points
+    for i in (10, n // 2):
+        assert acc(omega[i], float(t[i])) == pytest.approx(shaft.acceleration(omega[i], qm[i], qp[i]))
+    with BagWriter(path) as bag:
+        for i in range(n):
+            stamp = 1_000_000_000 + i * 1_000_000
+            bag.write_joint_state("shaft/state", stamp, omega[i] + rng.normal(0.0, 1e-4), qm[i])
+            bag.write_wrench("truth/thrust", stamp, 0.0, qp[i])
+
+
+def test_identify_friction_recovers_a_non_default_shaft(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    true = Shaft(0.012, 1.0, Friction(kf1=0.15, kf2=0.02, kf3=0.05, kf4=0.3, epsilon=0.01))
+    bag = tmp_path / "rig"
+    _shaft_run_bag(bag, true)
+    out = tmp_path / "shaft.yaml"
+    base = tmp_path / "base.yaml"
+    config.write_params_file(
+        base, "thrust_estimator", {"observer": {"l1": 2.0}, "shaft": {"gear_ratio": 1.0}}
+    )
+    status = main(
+        ["identify", "friction", str(bag), "--output", str(out), "--base", str(base), "--epsilon", "0.01"]
+    )
+    assert status == 0
+    text = capsys.readouterr().out
+    assert "shaft.friction.kf1" in text
+    assert "residual" in text
+    got = config.load_params_file(out, "thrust_estimator")
+    assert got["observer"] == {"l1": 2.0}  # merged into the base
+    f = got["shaft"]["friction"]
+    for key in ("kf1", "kf2", "kf3", "kf4"):
+        assert f[key] == pytest.approx(getattr(true.friction, key), rel=0.02), key
+    assert got["shaft"]["inertia"] == pytest.approx(true.inertia, rel=0.02)
+    # the file is accepted by replay's loader (the node uses the same validation)
+    load_estimator_params(out)
+
+
+def test_identify_bad_input_exits_2_and_writes_nothing(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "x.yaml"
+    assert main(["identify", "friction", str(tmp_path / "nope"), "--output", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("thrust-estimator: error:")
+    assert "nope" in err
+    bag = tmp_path / "b"
+    with BagWriter(bag) as w:
+        for i in range(20):
+            w.write_joint_state("shaft/state", i * 1_000_000, 1.0, 0.5)
+    assert main(["identify", "open-water", str(bag), "--output", str(out)]) == 2
+    assert "truth/thrust" in capsys.readouterr().err
+    assert not out.exists()

@@ -1,0 +1,110 @@
+"""Node thrust_estimator in a private Context: estimates per sample, parameter refusal, diagnostics."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import TwistStamped, WrenchStamped
+from harness import RosHarness
+from rclpy.parameter import Parameter
+from sensor_msgs.msg import JointState
+
+from thrust_estimator.nodes.estimator import EstimatorNode
+
+pytestmark = pytest.mark.ros
+
+SEC = 1_000_000_000
+
+
+def _state(stamp_ns: int, omega: float, torque: float, names: tuple[str, ...] = ("propeller_shaft",)) -> Any:
+    msg = JointState()
+    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp_ns, SEC)
+    msg.name = list(names)
+    msg.velocity = [omega] * max(len(names), 1)
+    msg.effort = [torque] * max(len(names), 1)
+    return msg
+
+
+def _stamp(msg: Any) -> int:
+    return int(msg.header.stamp.sec) * SEC + int(msg.header.stamp.nanosec)
+
+
+def _publish_run(
+    ros: RosHarness, pub: Any, got: list[Any], start_ns: int, n: int, omega: float = 30.0
+) -> list[int]:
+    """Publish n samples at 200 Hz (by stamp), one at a time, waiting for each estimate."""
+    stamps = []
+    for i in range(n):
+        stamp = start_ns + i * 5_000_000
+        before = len(got)
+        pub.publish(_state(stamp, omega, 2.2))  # about friction + K_Q(0) load at 30 rad/s (D = 0.25 m)
+        assert ros.spin_until(lambda b=before: len(got) > b, timeout=5.0)
+        stamps.append(stamp)
+    return stamps
+
+
+def test_estimates_carry_the_input_stamps_and_a_bad_parameter_is_refused() -> None:
+    with RosHarness() as ros:
+        node = ros.add(EstimatorNode(context=ros.context))
+        got = ros.collect("thrust/estimate", WrenchStamped)
+        inflow = ros.collect("inflow/estimate", TwistStamped)
+        pub = ros.publisher("shaft/state", JointState)
+        assert ros.wait_for_subscribers(pub)
+        assert ros.spin_until(lambda: node.count_publishers("thrust/estimate") == 1)
+        assert ros.spin_until(lambda: node.count_subscribers("thrust/estimate") >= 1)
+        stamps = _publish_run(ros, pub, got, 1_700_000_000 * SEC, 20)
+        assert [_stamp(m) for m in got] == stamps
+        assert all(math.isfinite(m.wrench.force.x) and m.wrench.force.x > 0 for m in got)
+        assert ros.spin_until(lambda: len(inflow) >= 20)
+        assert [_stamp(m) for m in inflow] == stamps
+
+        before = node.params
+        for bad, fragment in (
+            ([Parameter("propeller.diameter", value=-1.0)], "propeller.diameter"),
+            ([Parameter("propeller.forward.j", value=[0.0, 0.5, 0.4] + [1.0] * 50)], "propeller.forward.j"),
+            ([Parameter("observer.l1", value="three")], "observer.l1"),
+        ):
+            result = node.set_parameters(bad)[0]
+            assert not result.successful
+            assert fragment in result.reason
+            assert node.params is before
+        assert node.get_parameter("propeller.diameter").value == pytest.approx(0.25)
+        # an int where a float is wanted is accepted (YAML `7`), and the node keeps estimating
+        assert node.set_parameters([Parameter("observer.tau1", value=7)])[0].successful
+        assert node.params.observer.tau1 == pytest.approx(7.0)
+        more = _publish_run(ros, pub, got, stamps[-1] + 5_000_000, 5)
+        assert [_stamp(m) for m in got[-5:]] == more
+
+
+def test_malformed_and_rejected_samples_are_counted_in_diagnostics() -> None:
+    with RosHarness() as ros:
+        ros.add(EstimatorNode(context=ros.context))
+        got = ros.collect("thrust/estimate", WrenchStamped)
+        diags = ros.collect("/diagnostics", DiagnosticArray)
+        pub = ros.publisher("shaft/state", JointState)
+        assert ros.wait_for_subscribers(pub)
+        t0 = 50 * SEC
+        _publish_run(ros, pub, got, t0, 3)
+        pub.publish(_state(t0 + 20_000_000, 30.0, 0.4, names=("rudder",)))  # joint not found
+        pub.publish(_state(t0 + 25_000_000, math.nan, 0.4))  # non-finite
+        pub.publish(_state(t0 + 10_000_000, 30.0, 0.4))  # duplicate stamp of sample 3
+        values: dict[str, str] = {}
+
+        def seen() -> bool:
+            for arr in diags:
+                for status in arr.status:
+                    if "thrust estimator" in status.name:
+                        values.clear()
+                        values.update({kv.key: kv.value for kv in status.values})
+            return values.get("rejected.nonfinite") == "1" and values.get("rejected.duplicate") == "1"
+
+        assert ros.spin_until(seen, timeout=5.0)
+        assert any(k.startswith("malformed.") and v == "1" for k, v in values.items())
+        assert int(values["samples"]) == 6
+        assert int(values["estimates"]) == 3
+        for key in ("input_rate_hz", "staleness_s", "residual_rad_s", "zone", "gain_check"):
+            assert key in values
+        assert len(got) == 3

@@ -1,0 +1,258 @@
+"""Node ``thrust_estimator`` (executable ``estimator``): propeller thrust from shaft speed and motor torque.
+
+Subscribes (BEST_EFFORT, depth 5):
+- ``shaft/state`` (sensor_msgs/JointState): velocity = omega [rad/s], effort = Q_m [N m] of the
+  joint ``joint_name`` (default ``propeller_shaft``; index 0 when ``name`` is empty);
+- ``vessel/velocity`` (geometry_msgs/TwistStamped, linear.x = U [m/s]), only while the CT
+  baseline is enabled (``baseline.enabled``).
+
+Publishes (RELIABLE, depth 10), one message per accepted ``shaft/state`` sample, each with
+``header.stamp`` = the input sample's stamp (``frame_id`` empty):
+- ``thrust/estimate`` (WrenchStamped): force.x = T_hat [N] (M22), torque.x = Qp_hat [N m] (M17-M18);
+- ``inflow/estimate`` (TwistStamped, extension): linear.x = u_a_hat [m/s] (M23), while subscribed;
+- ``thrust/estimate_ct`` (WrenchStamped, extension): force.x = the C_T baseline thrust [N] (001),
+  torque.x = NaN, while the baseline is enabled and a surge speed has been received;
+- ``/diagnostics`` (DiagnosticArray) at 1 Hz: input rate, staleness, rejected and malformed
+  samples by reason, observer residual, thrust-map zone, gain-condition check.
+
+Every key of ``config/estimator.yaml`` is a parameter (dynamically typed, so a YAML ``7`` is
+accepted for a double); a change at run time is validated as a whole by
+``EstimatorParams.from_mapping`` and refused with the ParameterError text, keeping the running
+configuration.  The estimator computes from ``header.stamp`` only, never the arrival time.
+
+For 1 kHz input the node takes and publishes serialized messages (the small CDR codec of
+``thrust_estimator.cli.replay``), skipping rclpy's per-message conversion to Python objects.
+"""
+
+from __future__ import annotations
+
+import math
+import struct
+import time
+from collections import Counter
+from collections.abc import Sequence
+from typing import Any
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from geometry_msgs.msg import TwistStamped, WrenchStamped
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+
+from thrust_estimator import config
+from thrust_estimator.cli.replay import (
+    pack_twist_stamped,
+    pack_wrench_stamped,
+    parse_joint_state,
+    parse_vector_stamped,
+)
+from thrust_estimator.core.estimator import EstimatorParams, ThrustEstimator
+from thrust_estimator.nodes.common import (
+    QOS_PUBLISHER,
+    QOS_SUBSCRIBER,
+    ParameterBinder,
+    make_diagnostic_status,
+    run_node,
+)
+
+__all__ = ["DESCRIPTIONS", "NODE_NAME", "EstimatorNode", "main"]
+
+NODE_NAME = "thrust_estimator"
+DROP_REASONS = ("nonfinite", "duplicate", "out_of_order")  # counted and dropped: no estimate
+REINIT_REASONS = ("gap", "time_backwards")  # observer re-initialised, estimate published
+DIAGNOSTIC_PERIOD_S = 1.0
+STALE_AFTER_S = 1.0
+
+DESCRIPTIONS: dict[str, str] = {
+    "propeller.diameter": "D [m], > 0",
+    "propeller.water_density": "rho [kg/m^3], > 0",
+    "propeller.forward.j": "advance ratios J [-] of the omega >= 0 table, strictly increasing, >= 2 values",
+    "propeller.forward.kt": "K_T(J) [-] for omega >= 0 (M2), as many values as j",
+    "propeller.forward.kq": "K_Q(J) [-] for omega >= 0 (M3), as many values as j",
+    "propeller.reverse.j": "advance ratios J [-] of the omega < 0 table, strictly increasing, >= 2 values",
+    "propeller.reverse.kt": "K_T(J) [-] for omega < 0 (M2), as many values as j",
+    "propeller.reverse.kq": "K_Q(J) [-] for omega < 0 (M3), as many values as j",
+    "shaft.inertia": "J_m [kg m^2], > 0 (M11)",
+    "shaft.gear_ratio": "R_gb [-], > 0 (M11)",
+    "shaft.friction.kf1": "Coulomb friction kf1 [N m], > 0 (M12)",
+    "shaft.friction.kf2": "linear viscous friction kf2 [N m s/rad], > 0 (M12)",
+    "shaft.friction.kf3": "nonlinear viscous friction kf3 [N m], > 0 (M12)",
+    "shaft.friction.kf4": "nonlinear viscous friction kf4 [s/rad], > 0 (M12)",
+    "shaft.friction.epsilon": "Coulomb smoothing speed epsilon [rad/s], > 0 (M12)",
+    "observer.l1": "observer gain l1 [kg m^2/s] (M17); l1 > -kf2",
+    "observer.l2": "observer gain l2 [kg m^2/s^2] (M18); l2 > -(kf2 + l1)/tau1",
+    "observer.tau1": "propeller-torque time constant tau1 [s], > 0 (M18)",
+    "observer.max_substep": "longest observer integration sub-step [s], > 0",
+    "input.max_gap": "longest stamp step [s] before the observer re-initialises, > 0",
+    "input.max_backstep": "stamp step back [s] up to which a sample is out of order (dropped), > 0",
+    "thrust_map.forward_zone2": "explicit zone 2 [j_lo, j_hi] of the omega >= 0 curve (M20), [] = automatic",
+    "thrust_map.reverse_zone2": "explicit zone 2 [j_lo, j_hi] of the omega < 0 curve (M20), [] = automatic",
+    "thrust_map.blend": "relative width of the zone-2 blend ramps [-], in (0, 0.5]",
+    "thrust_map.kq_floor": "floor of |K_Q| in G_QT (M21) as a fraction of max |K_Q| [-], in (0, 1)",
+    "thrust_map.min_zone2_width": "smallest zone-2 width as a fraction of the K_Q range [-], in [0, 0.5]",
+    "baseline.enabled": "publish the C_T baseline thrust/estimate_ct from vessel/velocity (bool)",
+    "baseline.wake_fraction": "C_T baseline wake fraction w [-] for U >= 0, u_a = (1 - w) U (M5), [0, 1)",
+    "baseline.wake_fraction_reverse": "wake fraction [-] of the C_T baseline for U < 0, in [0, 1)",
+    "baseline.max_age": "oldest surge speed [s] (by stamp) the C_T baseline uses, > 0",
+}
+"""One-line description (unit, rule, equation) of each parameter; unknown keys get none."""
+
+
+class EstimatorNode(Node):
+    """The ``thrust_estimator`` node; ``node_kwargs`` go to ``rclpy.node.Node`` (context, overrides, ...)."""
+
+    def __init__(self, **node_kwargs: Any) -> None:
+        super().__init__(NODE_NAME, **node_kwargs)
+        self._joint: str = self.declare_parameter(
+            "joint_name",
+            "propeller_shaft",
+            ParameterDescriptor(description="joint looked up in JointState.name", read_only=True),
+        ).value
+        shipped = config.load_default_params(NODE_NAME)
+        # every key of config/estimator.yaml, plus the core's optional sections at their defaults
+        defaults = config.deep_merge(EstimatorParams.from_mapping(shipped).to_mapping(), shipped)
+        self._binder: ParameterBinder[EstimatorParams] = ParameterBinder(
+            self,
+            defaults,
+            EstimatorParams.from_mapping,
+            descriptions=DESCRIPTIONS,
+            on_change=self._on_params,
+        )
+        self._estimator = ThrustEstimator(self._binder.value)
+        self._t0: int | None = None
+        self._arrivals = 0
+        self._arrivals_at_diag = 0
+        self._last_arrival: float | None = None
+        self._accepted = 0
+        self._malformed: Counter[str] = Counter()
+        self._last_zone: object = "-"
+        self._diag_time = time.monotonic()
+        self._pub_est = self.create_publisher(WrenchStamped, "thrust/estimate", QOS_PUBLISHER)
+        self._pub_ct = self.create_publisher(WrenchStamped, "thrust/estimate_ct", QOS_PUBLISHER)
+        self._pub_inflow = self.create_publisher(TwistStamped, "inflow/estimate", QOS_PUBLISHER)
+        self._pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", QOS_PUBLISHER)
+        self._sub_state = self.create_subscription(
+            JointState, "shaft/state", self._on_state, QOS_SUBSCRIBER, raw=True
+        )
+        self._sub_velocity: Any = None
+        self._sync_velocity_subscription()
+        self._timer = self.create_timer(DIAGNOSTIC_PERIOD_S, self._publish_diagnostics)
+
+    # -- configuration -------------------------------------------------------------------------
+    @property
+    def params(self) -> EstimatorParams:
+        """The running (validated) estimator configuration."""
+        return self._binder.value
+
+    def _on_params(self, params: EstimatorParams) -> None:
+        self._estimator.reconfigure(params)
+        self._sync_velocity_subscription()
+
+    def _sync_velocity_subscription(self) -> None:
+        enabled = bool(self.params.baseline.enabled)
+        if enabled and self._sub_velocity is None:
+            self._sub_velocity = self.create_subscription(
+                TwistStamped, "vessel/velocity", self._on_velocity, QOS_SUBSCRIBER, raw=True
+            )
+        elif not enabled and self._sub_velocity is not None:
+            self.destroy_subscription(self._sub_velocity)
+            self._sub_velocity = None
+
+    # -- input ---------------------------------------------------------------------------------
+    def _seconds(self, stamp: int) -> float:
+        """Stamp [ns] as seconds since the first stamp seen (keeps float64 resolution)."""
+        if self._t0 is None:
+            self._t0 = stamp
+        return (stamp - self._t0) * 1e-9
+
+    def _on_state(self, raw: bytes) -> None:
+        """One serialized JointState: decode (CDR), estimate, publish serialized estimates."""
+        self._arrivals += 1
+        self._last_arrival = time.monotonic()
+        try:
+            stamp, omega, torque = parse_joint_state(raw, self._joint)
+        except ValueError as err:
+            self._malformed[str(err)] += 1
+            return
+        except struct.error:
+            self._malformed["truncated message"] += 1
+            return
+        est = self._estimator.update(self._seconds(stamp), omega, torque)
+        if est is None:
+            return
+        self._accepted += 1
+        self._last_zone = est.zone
+        self._pub_est.publish(pack_wrench_stamped(stamp, est.thrust, est.torque))
+        if self._pub_inflow.get_subscription_count():
+            self._pub_inflow.publish(pack_twist_stamped(stamp, est.u_a_hat))
+        if self._sub_velocity is not None and math.isfinite(est.thrust_ct):
+            self._pub_ct.publish(pack_wrench_stamped(stamp, est.thrust_ct, math.nan))
+
+    def _on_velocity(self, raw: bytes) -> None:
+        try:
+            stamp, values = parse_vector_stamped(raw)
+        except (ValueError, struct.error):
+            self._malformed["vessel/velocity: malformed"] += 1
+            return
+        self._estimator.update_velocity(self._seconds(stamp), values[0])
+
+    # -- diagnostics ---------------------------------------------------------------------------
+    def diagnostic_values(self) -> dict[str, object]:
+        """The key/value pairs of the diagnostic status (also used by tests)."""
+        now = time.monotonic()
+        period = max(now - self._diag_time, 1e-9)
+        rate = (self._arrivals - self._arrivals_at_diag) / period
+        self._diag_time, self._arrivals_at_diag = now, self._arrivals
+        stale = math.inf if self._last_arrival is None else now - self._last_arrival
+        report = self._estimator.gain_report
+        values: dict[str, object] = {
+            "input_rate_hz": rate,
+            "staleness_s": stale,
+            "samples": self._arrivals,
+            "estimates": self._accepted,
+            "residual_rad_s": float(self._estimator.residual),
+            "zone": self._last_zone,
+            "gain_check": "ok" if report.stable and report.prop1_holds else "stable only",
+            "gain_check_detail": report.summary(),
+            "baseline_ct": "on" if self._sub_velocity is not None else "off",
+        }
+        counters = self._estimator.counters
+        for reason in DROP_REASONS:
+            values[f"rejected.{reason}"] = int(counters.get(reason, 0))
+        for reason in REINIT_REASONS:
+            values[f"reinitialised.{reason}"] = int(counters.get(reason, 0))
+        values["velocity_rejected"] = int(counters.get("velocity_rejected", 0))
+        for reason, count in sorted(self._malformed.items()):
+            values[f"malformed.{reason}"] = int(count)
+        return values
+
+    def _publish_diagnostics(self) -> None:
+        values = self.diagnostic_values()
+        stale = float(str(values["staleness_s"]))
+        rejected = sum(int(str(v)) for k, v in values.items() if k.startswith(("rejected.", "malformed.")))
+        if self._last_arrival is None:
+            level, text = DiagnosticStatus.STALE, "no shaft/state received yet"
+        elif stale > STALE_AFTER_S:
+            level, text = DiagnosticStatus.WARN, f"shaft/state stale for {stale:.1f} s"
+        else:
+            level, text = DiagnosticStatus.OK, f"ok ({rejected} samples rejected or malformed so far)"
+        array = DiagnosticArray()
+        array.header.stamp = self.get_clock().now().to_msg()
+        array.status = [
+            make_diagnostic_status(f"{self.get_name()}: thrust estimator", _level(level), text, values)
+        ]
+        self._pub_diag.publish(array)
+
+
+def _level(level: Any) -> int:
+    """DiagnosticStatus levels are bytes constants in rclpy; return the int."""
+    return level[0] if isinstance(level, bytes | bytearray) else int(level)
+
+
+def main(args: Sequence[str] | None = None) -> int:
+    """Console entry point: ``ros2 run thrust_estimator estimator --ros-args --params-file FILE``."""
+    return run_node(EstimatorNode, args)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())
