@@ -20,7 +20,7 @@ A = [[-(kf2 + l1)/J_m, -1/J_m], [l2, -1/tau1]], v = ((R_gb Q_m + l1 omega)/J_m, 
 is integrated EXACTLY over each sub-step h for inputs that vary linearly between
 the two samples (first-order hold): x1 = E x0 + P v0 + K (v1 - v0) with
 E = exp(hA), P = A^-1 (E - I) = h phi1(hA), K = A^-1 (P/h - I) = h phi2(hA)
-(closed form for a 2x2 matrix, Taylor series for tiny h|A|).  The stiff
+(scaling and squaring of their Taylor series, cached per h).  The stiff
 nonlinear friction N (slope up to alpha/J_m ~ 4e4 1/s near omega = 0 for 001
 Table II) is treated implicitly, frozen at its end-of-step value:
 omega1 = a0 - (P00/J_m) N(omega1), a scalar equation with a strictly increasing
@@ -300,68 +300,47 @@ def _mul(x: _Mat, y: _Mat) -> _Mat:
     )
 
 
+def _add(x: _Mat, y: _Mat, cx: float = 1.0, cy: float = 1.0) -> _Mat:
+    return (cx * x[0] + cy * y[0], cx * x[1] + cy * y[1], cx * x[2] + cy * y[2], cx * x[3] + cy * y[3])
+
+
 def linear_step_matrices(a: _Mat, h: float) -> tuple[_Mat, _Mat, _Mat]:
     """E = exp(hA), P = h phi1(hA), K = h phi2(hA) of a 2x2 matrix ``a`` (row-major), ``h`` [s].
 
     x(h) = E x(0) + P v(0) + K (v(h) - v(0)) solves x' = A x + v(t) exactly for
-    v linear in t.  ``a`` must be invertible (the observer's A is, under S2).
+    v linear in t.  Computed by scaling and squaring, which has no
+    cancellation for any spectrum (stiff, complex, repeated eigenvalues):
+    M = hA / 2^s with |M| <= 1/4, Taylor series of exp, phi1, phi2 to order 12,
+    then s times exp(2M) = exp(M)^2, phi1(2M) = (exp(M) + I) phi1(M) / 2,
+    phi2(2M) = (phi1(M)^2 + 2 phi2(M)) / 4.
     """
     a00, a01, a10, a11 = a
     norm = max(abs(a00) + abs(a01), abs(a10) + abs(a11)) * h
-    if norm < 1e-2:
-        # Taylor series; the truncation error is below (1e-2)^8 / 8!.
-        eye: _Mat = (1.0, 0.0, 0.0, 1.0)
-        powers = [eye]
-        for _ in range(7):
-            powers.append(_mul(powers[-1], a))
-        e = [0.0, 0.0, 0.0, 0.0]
-        p = [0.0, 0.0, 0.0, 0.0]
-        k = [0.0, 0.0, 0.0, 0.0]
-        fact = 1.0
-        for n, mat in enumerate(powers):
-            if n > 0:
-                fact *= n
-            hn = h**n
-            for i in range(4):
-                e[i] += hn * mat[i] / fact
-                p[i] += h * hn * mat[i] / (fact * (n + 1))
-                k[i] += h * hn * mat[i] / (fact * (n + 1) * (n + 2))
-        return (e[0], e[1], e[2], e[3]), (p[0], p[1], p[2], p[3]), (k[0], k[1], k[2], k[3])
-    s = 0.5 * (a00 + a11)
-    disc = 0.25 * (a00 - a11) ** 2 + a01 * a10  # eigenvalues s +- sqrt(disc)
-    z = h * s
-    q2 = h * h * disc
-    if q2 >= 0.0:
-        q = math.sqrt(q2)
-        ep = math.exp(z + q)
-        em = math.exp(z - q)
-        c_m1 = 0.5 * (math.expm1(z + q) + math.expm1(z - q))  # e^z cosh(q) - 1
-        sq = 0.5 * (ep - em) / q if q > 1e-4 else math.exp(z) * (1.0 + q2 / 6.0)  # e^z sinh(q)/q
-    else:
-        r = math.sqrt(-q2)
-        ez = math.exp(z)
-        c_m1 = math.expm1(z) * math.cos(r) - 2.0 * math.sin(0.5 * r) ** 2  # e^z cos(r) - 1
-        sq = ez * math.sin(r) / r if r > 1e-4 else ez * (1.0 - q2 / 6.0)
-    hs = h * sq
-    n00, n11 = a00 - s, a11 - s
-    # E - I = (C - 1) I + h Sq (A - s I)
-    d00 = c_m1 + hs * n00
-    d01 = hs * a01
-    d10 = hs * a10
-    d11 = c_m1 + hs * n11
-    det = a00 * a11 - a01 * a10
-    i00, i01, i10, i11 = a11 / det, -a01 / det, -a10 / det, a00 / det
-    p00 = i00 * d00 + i01 * d10
-    p01 = i00 * d01 + i01 * d11
-    p10 = i10 * d00 + i11 * d10
-    p11 = i10 * d01 + i11 * d11
-    g00, g01, g10, g11 = p00 / h - 1.0, p01 / h, p10 / h, p11 / h - 1.0
-    k00 = i00 * g00 + i01 * g10
-    k01 = i00 * g01 + i01 * g11
-    k10 = i10 * g00 + i11 * g10
-    k11 = i10 * g01 + i11 * g11
-    e_mat = (1.0 + d00, d01, d10, 1.0 + d11)
-    return e_mat, (p00, p01, p10, p11), (k00, k01, k10, k11)
+    s = 0
+    while norm > 0.25:
+        norm *= 0.5
+        s += 1
+    sc = h / 2.0**s
+    m: _Mat = (a00 * sc, a01 * sc, a10 * sc, a11 * sc)
+    eye: _Mat = (1.0, 0.0, 0.0, 1.0)
+    # Horner-free accumulation of sum M^n c_n for the three series
+    e = eye
+    p1 = eye
+    p2: _Mat = (0.5, 0.0, 0.0, 0.5)
+    power = eye
+    fact = 1.0
+    for n in range(1, 13):
+        power = _mul(power, m)
+        fact *= n
+        e = _add(e, power, 1.0, 1.0 / fact)
+        p1 = _add(p1, power, 1.0, 1.0 / (fact * (n + 1)))
+        p2 = _add(p2, power, 1.0, 1.0 / (fact * (n + 1) * (n + 2)))
+    for _ in range(s):
+        p2 = _add(_mul(p1, p1), p2, 0.25, 0.5)
+        p1 = _mul(_add(e, eye), p1)
+        p1 = (0.5 * p1[0], 0.5 * p1[1], 0.5 * p1[2], 0.5 * p1[3])
+        e = _mul(e, e)
+    return e, (h * p1[0], h * p1[1], h * p1[2], h * p1[3]), (h * p2[0], h * p2[1], h * p2[2], h * p2[3])
 
 
 # ---------------------------------------------------------------------------
