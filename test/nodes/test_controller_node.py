@@ -1,0 +1,153 @@
+"""Node shaft_speed_controller in a private Context: commands per sample, stale input, parameters, modes."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import TwistStamped
+from harness import RosHarness
+from rclpy.parameter import Parameter as _Parameter
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64
+
+from thrust_estimator.nodes.controller import ControllerNode
+
+Parameter: Any = _Parameter  # rclpy's constructor is untyped
+
+pytestmark = pytest.mark.ros
+
+SEC = 1_000_000_000
+T0 = 1_700_000_000 * SEC
+
+
+def _state(stamp_ns: int, omega: float) -> Any:
+    msg = JointState()
+    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp_ns, SEC)
+    msg.name = ["propeller_shaft"]
+    msg.velocity = [omega]
+    msg.effort = [1.5]
+    return msg
+
+
+def _velocity(u: float) -> Any:
+    msg = TwistStamped()
+    msg.twist.linear.x = u
+    return msg
+
+
+class Rig:
+    """The node plus publishers and collectors on the helper node."""
+
+    def __init__(self, ros: RosHarness, **node_kwargs: Any) -> None:
+        self.ros = ros
+        self.node = ros.add(ControllerNode(context=ros.context, **node_kwargs))
+        self.commands = ros.collect("motor/torque_command", Float64)
+        self.diagnostics = ros.collect("/diagnostics", DiagnosticArray)
+        self.state = ros.publisher("shaft/state", JointState)
+        self.setpoint = ros.publisher("thrust/setpoint", Float64)
+        self.velocity = ros.publisher("vessel/velocity", TwistStamped)
+        for pub in (self.state, self.setpoint, self.velocity):
+            assert ros.wait_for_subscribers(pub)
+        assert ros.spin_until(lambda: self.node.count_subscribers("motor/torque_command") >= 1)
+        self.stamp = T0
+
+    def inputs(self, thrust: float = 40.0, u: float = 1.0) -> None:
+        self.setpoint.publish(Float64(data=thrust))
+        self.velocity.publish(_velocity(u))
+        self.ros.spin_for(0.05)
+
+    def samples(self, n: int, omega: float = 45.0) -> list[float]:
+        """Publish n samples at 200 Hz (by stamp), one at a time; return the commands they gave."""
+        out = []
+        for _ in range(n):
+            self.stamp += 5_000_000
+            before = len(self.commands)
+            self.state.publish(_state(self.stamp, omega))
+
+            def arrived(b: int = before) -> bool:
+                return len(self.commands) > b
+
+            assert self.ros.spin_until(arrived, timeout=5.0)
+            out.append(self.commands[-1].data)
+        return out
+
+    def last_status(self) -> Any:
+        return self.diagnostics[-1].status[0]
+
+
+def _values(status: Any) -> dict[str, str]:
+    return {kv.key: kv.value for kv in status.values}
+
+
+def test_one_command_per_sample_then_zero_torque_when_stale() -> None:
+    with RosHarness() as ros:
+        rig = Rig(ros)
+        rig.inputs()
+        n0 = len(rig.commands)  # (a zero command if the set-up took longer than input_timeout)
+        cmds = rig.samples(20)
+        assert len(rig.commands) - n0 == 20
+        assert all(math.isfinite(c) for c in cmds)
+        assert cmds[-1] > 0.5  # driving the propeller towards 40 N
+        assert not rig.node.stale
+        # no more samples: within input_timeout (0.2 s) the node commands zero and says so
+        assert ros.spin_until(lambda: rig.node.stale, timeout=5.0)
+        assert ros.spin_until(lambda: rig.commands[-1].data == 0.0, timeout=5.0)
+        n_cmd = len(rig.commands)
+        ros.spin_for(0.3)
+        assert len(rig.commands) == n_cmd  # one zero command, not a stream
+        n_diag = len(rig.diagnostics)
+        assert ros.spin_until(lambda: len(rig.diagnostics) > n_diag, timeout=5.0)
+        status = rig.last_status()
+        assert status.level == b"\x02"
+        assert "shaft/state" in _values(status)["stale_inputs"]
+        # samples come back: commands resume (the controller restarts from the sample)
+        resumed = rig.samples(3)
+        assert not rig.node.stale
+        assert all(math.isfinite(c) for c in resumed)
+
+
+def test_refuses_bad_parameter_and_keeps_running() -> None:
+    with RosHarness() as ros:
+        rig = Rig(ros)
+        rig.inputs()
+        rig.samples(5)
+        kp = rig.node.params.nonlinear.kp
+        result = rig.node.set_parameters([Parameter("nonlinear.kp", value=-1.0)])[0]
+        assert not result.successful
+        assert "nonlinear.kp" in result.reason
+        result = rig.node.set_parameters([Parameter("observer.k2", value=-3.0)])[0]
+        assert not result.successful
+        assert "gain condition" in result.reason
+        assert rig.node.params.nonlinear.kp == kp
+        assert rig.node.get_parameter("nonlinear.kp").value == kp
+        assert len(rig.samples(5)) == 5
+        # an int where a double is wanted is accepted (dynamic typing)
+        assert rig.node.set_parameters([Parameter("nonlinear.ki", value=2)])[0].successful
+        assert rig.node.params.nonlinear.ki == 2.0
+
+
+def test_mode_switch_at_run_time() -> None:
+    with RosHarness() as ros:
+        rig = Rig(ros)
+        rig.inputs()
+        before = rig.samples(40)
+        assert rig.node.params.mode == "nonlinear"
+        assert rig.node.set_parameters([Parameter("mode", value="pi")])[0].successful
+        assert rig.node.params.mode == "pi"
+        after = rig.samples(2)
+        assert abs(after[0] - before[-1]) < 0.5  # bumpless
+        n_diag = len(rig.diagnostics)
+        assert ros.spin_until(lambda: len(rig.diagnostics) > n_diag, timeout=5.0)
+        assert _values(rig.last_status())["mode"] == "pi"
+        assert not rig.node.set_parameters([Parameter("mode", value="bang_bang")])[0].successful
+        assert rig.node.params.mode == "pi"
+        assert rig.node.set_parameters([Parameter("mode", value="thrust_feedback")])[0].successful
+        rig.samples(2)
+        n_diag = len(rig.diagnostics)
+        assert ros.spin_until(lambda: len(rig.diagnostics) > n_diag, timeout=5.0)
+        values = _values(rig.last_status())
+        assert values["mode"] == "thrust_feedback"
+        assert "thrust/estimate" in values["stale_inputs"]  # none published

@@ -1,0 +1,281 @@
+"""Node ``shaft_speed_controller`` (executable ``controller``): shaft-speed control, axial-flow compensation.
+
+Subscribes (BEST_EFFORT, depth 5): ``thrust/setpoint`` (std_msgs/Float64, T_d [N]; 0 until the first
+one), ``shaft/state`` (sensor_msgs/JointState, velocity = omega [rad/s] of ``joint_name``, index 0
+when ``name`` is empty), ``vessel/velocity`` (geometry_msgs/TwistStamped, linear.x = U [m/s]) and
+``thrust/estimate`` (geometry_msgs/WrenchStamped, force.x = T_hat_p [N]; used in mode thrust_feedback
+when its stamp is at most ``estimate_timeout`` older than the shaft sample).
+
+Publishes (RELIABLE, depth 10): ``motor/torque_command`` (std_msgs/Float64, Q_md [N m]) once per
+``shaft/state`` sample, the controller stepped by the difference of the header stamps (the first
+sample, a stamp gap longer than ``input_timeout`` or a stamp going back restarts the controller from
+that sample's measurements); ``motor/drive_command`` (Float64, extension: I_d [A] or V_a [V]) when
+``motor.mode`` is current or voltage; ``/diagnostics`` every ``diagnostics_period`` (mode, n_d,
+u_p_hat, saturation, anti-windup, stale inputs, observer damping margin).
+
+A timer checks every ``input_timeout / 4``: with no shaft/state for ``input_timeout`` (node clock;
+also right after start) the node publishes one zero torque command, says so in the diagnostics
+(ERROR) and in a warning throttled to one per 5 s, and restarts from the next sample. Every key
+of config/controller.yaml is a parameter (dynamic typing: a YAML ``7`` is accepted for a double);
+a change is validated as a whole by ``ControllerConfig.from_mapping`` and a refused change keeps the
+running configuration; an accepted one reconfigures the controller bumplessly.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from geometry_msgs.msg import TwistStamped, WrenchStamped
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64
+
+from thrust_estimator import config
+from thrust_estimator.core.controller import ControllerConfig, ControlOutput, build_controller
+from thrust_estimator.nodes.common import (
+    QOS_PUBLISHER,
+    QOS_SUBSCRIBER,
+    ParameterBinder,
+    make_diagnostic_status,
+    run_node,
+    stamp_to_ns,
+)
+
+__all__ = ["DESCRIPTIONS", "NODE_NAME", "ControllerNode", "main"]
+
+NODE_NAME = "shaft_speed_controller"
+RESTART_DT = 1.0e-3  # [s] step used when the controller restarts from a sample
+WARN_PERIOD_S = 5.0
+
+DESCRIPTIONS: dict[str, str] = {
+    "mode": "nonlinear (000 Thm 2, eq. 95-96) | pi (000 eq. 102) | thrust_feedback",
+    "input_timeout": "[s] > 0: no shaft/state for this long -> zero torque",
+    "estimate_timeout": "[s] > 0: oldest thrust/estimate (by stamp) used in thrust_feedback",
+    "diagnostics_period": "[s] > 0",
+    "observer.k1": "[kg/s] surge injection; gain condition k1 - X_u > 0 (000 Thm 1)",
+    "observer.k2": "[kg/rev] u_p injection times |n|; gain condition k2 > 0 (000 Thm 1)",
+    "nonlinear.kp": "K_p [N m s/rev] >= 0 (000 eq. 95)",
+    "nonlinear.kappa": "kappa [N m s^3/rev^3] >= 0 (000 eq. 95)",
+    "nonlinear.ki": "K_i [N m/rev] >= 0 (000 eq. 95-96)",
+    "pi.kp": "K_p [N m s/rev] > 0 (000 eq. 102)",
+    "pi.ki": "K_i [N m/rev] >= 0 (000 eq. 102)",
+    "motor.max_torque": "motor-torque limit [N m] > 0",
+    "reference.rate_limit": "|dn_d/dt| limit [rev/s^2] > 0",
+    "reference.max_speed": "|n_d| limit [rev/s] > 0",
+    "thrust_feedback.ki": "[1/s] >= 0, integral gain on T_d - T_hat_p",
+    "thrust_feedback.max_correction": "[N] >= 0, limit of the thrust correction",
+}
+"""Descriptions of the main parameters (every parameter is documented in docs/readme/controller.md)."""
+
+
+class ControllerNode(Node):
+    """The ``shaft_speed_controller`` node; ``node_kwargs`` go to ``rclpy.node.Node``."""
+
+    def __init__(self, **node_kwargs: Any) -> None:
+        super().__init__(NODE_NAME, **node_kwargs)
+        self._joint: str = self.declare_parameter(
+            "joint_name",
+            "propeller_shaft",
+            ParameterDescriptor(description="joint looked up in JointState.name", read_only=True),
+        ).value
+        self._binder: ParameterBinder[ControllerConfig] = ParameterBinder(
+            self,
+            config.load_default_params(NODE_NAME),
+            ControllerConfig.from_mapping,
+            descriptions=DESCRIPTIONS,
+            on_change=self._on_params,
+        )
+        self._controller = build_controller(self._binder.value)
+        self._setpoint = 0.0
+        self._surge: float | None = None
+        self._surge_arrival: int | None = None
+        self._estimate: tuple[int, float] | None = None
+        self._last_stamp: int | None = None
+        self._last_arrival = self._now()  # the start counts as an arrival: stale after input_timeout
+        self._last_out: ControlOutput | None = None
+        self._stale = False
+        self._samples = 0
+        self._malformed = 0
+        self._last_warn: int | None = None
+        self._pub_cmd = self.create_publisher(Float64, "motor/torque_command", QOS_PUBLISHER)
+        self._pub_drive = self.create_publisher(Float64, "motor/drive_command", QOS_PUBLISHER)
+        self._pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", QOS_PUBLISHER)
+        self.create_subscription(Float64, "thrust/setpoint", self._on_setpoint, QOS_SUBSCRIBER)
+        self.create_subscription(JointState, "shaft/state", self._on_state, QOS_SUBSCRIBER)
+        self.create_subscription(TwistStamped, "vessel/velocity", self._on_velocity, QOS_SUBSCRIBER)
+        self.create_subscription(WrenchStamped, "thrust/estimate", self._on_estimate, QOS_SUBSCRIBER)
+        self._timers: list[Any] = []
+        self._make_timers()
+
+    @property
+    def params(self) -> ControllerConfig:
+        """The running (validated) configuration."""
+        return self._binder.value
+
+    @property
+    def stale(self) -> bool:
+        """True while no shaft/state came within ``input_timeout`` (zero torque commanded)."""
+        return self._stale
+
+    def _make_timers(self) -> None:
+        for timer in self._timers:
+            self.destroy_timer(timer)
+        cfg = self.params
+        self._timers = [
+            self.create_timer(cfg.input_timeout / 4.0, self._check_stale),
+            self.create_timer(cfg.diagnostics_period, self._publish_diagnostics),
+        ]
+
+    def _on_params(self, cfg: ControllerConfig) -> None:
+        old = self._controller.config
+        self._controller.reconfigure(cfg)
+        if (old.input_timeout, old.diagnostics_period) != (cfg.input_timeout, cfg.diagnostics_period):
+            self._make_timers()
+        self.get_logger().info(f"configuration changed: mode {cfg.mode}")
+
+    def _now(self) -> int:
+        return int(self.get_clock().now().nanoseconds)
+
+    # -- inputs --------------------------------------------------------------------------------
+    def _on_setpoint(self, msg: Float64) -> None:
+        if math.isfinite(msg.data):
+            self._setpoint = float(msg.data)
+
+    def _on_velocity(self, msg: TwistStamped) -> None:
+        if math.isfinite(msg.twist.linear.x):
+            self._surge = float(msg.twist.linear.x)
+            self._surge_arrival = self._now()
+
+    def _on_estimate(self, msg: WrenchStamped) -> None:
+        if math.isfinite(msg.wrench.force.x):
+            self._estimate = (stamp_to_ns(msg.header.stamp), float(msg.wrench.force.x))
+
+    def _omega(self, msg: JointState) -> float | None:
+        names = list(msg.name)
+        idx = names.index(self._joint) if self._joint in names else (0 if not names else -1)
+        if idx < 0 or idx >= len(msg.velocity) or not math.isfinite(msg.velocity[idx]):
+            return None
+        return float(msg.velocity[idx])
+
+    def _on_state(self, msg: JointState) -> None:
+        omega = self._omega(msg)
+        if omega is None:
+            self._malformed += 1
+            return
+        cfg = self.params
+        stamp = stamp_to_ns(msg.header.stamp)
+        self._last_arrival = self._now()
+        self._stale = False
+        self._samples += 1
+        if self._last_stamp is not None and stamp == self._last_stamp and self._last_out is not None:
+            self._publish(self._last_out)  # a duplicate: the same command again
+            return
+        dt = None if self._last_stamp is None else (stamp - self._last_stamp) * 1e-9
+        if dt is None or dt <= 0.0 or dt > cfg.input_timeout:
+            self._controller.reset()
+            dt = RESTART_DT
+        self._last_stamp = stamp
+        estimate = None
+        if self._estimate is not None and (stamp - self._estimate[0]) * 1e-9 <= cfg.estimate_timeout:
+            estimate = self._estimate[1]
+        out = self._controller.update(dt, self._setpoint, omega, self._surge or 0.0, estimate)
+        self._last_out = out
+        self._publish(out)
+
+    def _publish(self, out: ControlOutput) -> None:
+        self._pub_cmd.publish(Float64(data=float(out.torque_command)))
+        if self.params.motor.mode != "torque":
+            self._pub_drive.publish(Float64(data=float(out.drive_command)))
+
+    # -- staleness and diagnostics -------------------------------------------------------------
+    def _check_stale(self) -> None:
+        timeout_ns = self.params.input_timeout * 1e9
+        now = self._now()
+        if now - self._last_arrival <= timeout_ns:
+            return
+        if not self._stale:  # going stale: one zero command (and the drive's zero), then silence
+            self._stale = True
+            self._last_stamp = None  # restart from the next sample
+            self._last_out = None
+            self._pub_cmd.publish(Float64(data=0.0))
+            if self.params.motor.mode != "torque":
+                self._pub_drive.publish(Float64(data=self.params.motor.command(0.0, 0.0)))
+        if self._last_warn is None or now - self._last_warn >= WARN_PERIOD_S * 1e9:
+            self._last_warn = now
+            self.get_logger().warning(
+                f"no shaft/state for {self.params.input_timeout:g} s: commanding zero torque"
+            )
+
+    def stale_inputs(self) -> list[str]:
+        """Names of the inputs that are stale now."""
+        cfg = self.params
+        now = self._now()
+        stale = ["shaft/state"] if self._stale else []
+        if self._surge_arrival is None or now - self._surge_arrival > cfg.input_timeout * 1e9:
+            stale.append("vessel/velocity")
+        if cfg.mode == "thrust_feedback" and (
+            self._estimate is None
+            or self._last_stamp is None
+            or (self._last_stamp - self._estimate[0]) * 1e-9 > cfg.estimate_timeout
+        ):
+            stale.append("thrust/estimate")
+        return stale
+
+    def diagnostic_values(self) -> dict[str, object]:
+        """Key/values of the diagnostic status."""
+        out = self._last_out
+        stale = self.stale_inputs()
+        values: dict[str, object] = {
+            "mode": self.params.mode,
+            "samples": self._samples,
+            "malformed": self._malformed,
+            "stale_inputs": ",".join(stale) or "none",
+            "thrust_setpoint": self._setpoint,
+        }
+        if out is not None and not self._stale:
+            obs = self._controller.observer
+            values.update(
+                n_ref=out.n_ref,
+                n=out.n,
+                u_p_hat=out.u_p_hat,
+                U_hat=out.U_hat,
+                thrust_demand=out.thrust_demand,
+                thrust_correction=out.thrust_correction,
+                torque_command=out.torque_command,
+                saturated=out.saturated,
+                anti_windup_active=out.anti_windup_active,
+                rate_limited=out.rate_limited,
+                observer_damping_margin=obs.damping_margin(out.n, out.U_hat),
+            )
+        return values
+
+    def _publish_diagnostics(self) -> None:
+        values = self.diagnostic_values()
+        stale = values["stale_inputs"]
+        if self._stale:
+            level, message = DiagnosticStatus.ERROR, "no shaft/state: commanding zero torque"
+        elif stale != "none" or values.get("saturated"):
+            level, message = DiagnosticStatus.WARN, f"stale: {stale}; saturated: {values.get('saturated')}"
+        else:
+            level, message = DiagnosticStatus.OK, f"{self.params.mode} control"
+        arr = DiagnosticArray()
+        arr.header.stamp = self.get_clock().now().to_msg()
+        arr.status = [make_diagnostic_status(f"{NODE_NAME}: control", _level(level), message, values)]
+        self._pub_diag.publish(arr)
+
+
+def _level(level: Any) -> int:
+    return level[0] if isinstance(level, (bytes, bytearray)) else int(level)
+
+
+def main(args: Sequence[str] | None = None) -> int:
+    """Console entry point: ``ros2 run thrust_estimator controller --ros-args --params-file FILE``."""
+    return run_node(ControllerNode, args)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()
