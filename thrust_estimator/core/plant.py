@@ -451,8 +451,9 @@ def _compile_series(
 
 
 _State = tuple[float, float, float, float, float, float]
-_REFINE = 8
+_REFINE = 16
 """Substeps a substep is split into where omega crosses zero (the Coulomb kink of M12)."""
+_NEWTON_ITERATIONS = 12
 _ZERO_ZONE = 1000.0
 """Refine where |omega| < _ZERO_ZONE * epsilon: sticking, break-away and the Coulomb switch (M12)."""
 
@@ -511,6 +512,30 @@ def _ros2_shaft(
         u_p,
         beta,
     )
+
+
+def _implicit_euler(rhs: _Rhs, t: float, h: float, y: _State, cmd: float | None) -> _State:
+    """One implicit-Euler step, y+ = y + h f(t + h, y+), solved by Newton with the diagonal W of ``rhs``.
+
+    Used near omega = 0, where the Coulomb term of M12 switches within a few eps:
+    a linearly implicit method there can settle on a spurious fixed point (its
+    second stage overshoots onto the flat part of the atan), while implicit
+    Euler has exactly the true equilibria (sticking at Q_m < kf1 included).
+    """
+    w0, i0, q0, u0, p0, b0 = y
+    w, integ, q, u_s, u_p, beta = y
+    for _ in range(_NEWTON_ITERATIONS):
+        f = rhs(t + h, w, integ, q, u_s, u_p, beta, cmd)
+        dw = (w0 + h * f[0] - w) / (1.0 - h * f[6])
+        w += dw
+        integ = i0 + h * f[1]
+        q += (q0 + h * f[2] - q) / (1.0 - h * f[7])
+        u_s += (u0 + h * f[3] - u_s) / (1.0 - h * f[8])
+        u_p += (p0 + h * f[4] - u_p) / (1.0 - h * f[9])
+        beta += (b0 + h * f[5] - beta) / (1.0 - h * f[10])
+        if abs(dw) < 1e-12 + 1e-10 * abs(w):
+            break
+    return (w, integ, q, u_s, u_p, beta)
 
 
 class Plant:
@@ -829,9 +854,9 @@ class Plant:
                 # switches within a few eps; refine this substep so that the kink costs an
                 # error of h/_REFINE, not h.  A shaft at rest (omega not moving) is not refined.
                 hs = h / _REFINE
-                y_new = method(rhs, t, hs, y, cmd, f0)
-                for j in range(1, _REFINE):
-                    y_new = method(rhs, t + j * hs, hs, y_new, cmd, None)
+                y_new = y
+                for j in range(_REFINE):
+                    y_new = _implicit_euler(rhs, t + j * hs, hs, y_new, cmd)
             y = y_new
             f0 = None
         self.t = t1 = t0 + dt

@@ -1,0 +1,82 @@
+"""Vessel surge (M14), wake (M5) and the corrected axial-flow model (M15)."""
+
+from __future__ import annotations
+
+import pytest
+
+from thrust_estimator.core.errors import ParameterError
+from thrust_estimator.core.vessel import (
+    AxialFlowParams,
+    InflowParams,
+    VesselParams,
+    advance_speed,
+    axial_flow_rate,
+    axial_flow_steady,
+    surge_acceleration,
+)
+
+
+def test_wake_by_sign_of_u() -> None:
+    inflow = InflowParams(wake_forward=0.2, wake_reverse=0.05)
+    assert advance_speed(inflow, 2.0) == pytest.approx(1.6)  # M5
+    assert advance_speed(inflow, -2.0) == pytest.approx(-1.9)
+    assert advance_speed(inflow, 0.0) == 0.0
+
+
+def test_surge_steady_state_balances_thrust() -> None:
+    v = VesselParams(mode="free_running", linear_damping=-20.0, quadratic_damping=-30.0, thrust_deduction=0.1)
+    u = 1.5
+    thrust = (20.0 * u + 30.0 * u * u) / 0.9  # (1 - t) T = -X_u U - X_|u|u |U| U
+    acc, jac = surge_acceleration(v, u, thrust)
+    assert acc == pytest.approx(0.0, abs=1e-12)
+    assert jac < 0.0  # damping
+    acc_more, _ = surge_acceleration(v, u, thrust + 21.0)
+    assert acc_more == pytest.approx(0.9 * 21.0 / v.total_mass)
+
+
+def test_axial_flow_settles_at_ambient_inflow_without_thrust() -> None:
+    """The correction of M15: with T = 0 the water in the disc moves at u_a (d_f0 acts on u_p - u_a)."""
+    af = AxialFlowParams(enabled=True, mass=6.0, linear_damping=12.0, quadratic_damping=98.2)
+    for u_a in (-1.0, 0.0, 0.7):
+        rate, _ = axial_flow_rate(af, u_a, u_a, 0.0)
+        assert rate == 0.0
+        assert axial_flow_steady(af, u_a, 0.0, u_a) == pytest.approx(u_a)
+
+
+def test_axial_flow_steady_solution_solves_m15() -> None:
+    af = AxialFlowParams(enabled=True)
+    for u_a, thrust in ((0.0, 150.0), (1.0, 80.0), (-0.5, -60.0), (0.8, -20.0)):
+        u = axial_flow_steady(af, u_a, thrust, u_a)
+        rate, _ = axial_flow_rate(af, u, u_a, thrust)
+        assert rate == pytest.approx(0.0, abs=1e-9)
+    # momentum theory at the bollard: T = 2 rho A_p u_p^2
+    u0 = axial_flow_steady(AxialFlowParams(enabled=True, linear_damping=0.0), 0.0, 98.2, 0.0)
+    assert u0 == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize(
+    ("factory", "name"),
+    [
+        (lambda: VesselParams(mode="sailing"), "mode"),
+        (lambda: VesselParams(mass=0.0), "mass"),
+        (lambda: VesselParams(linear_damping=5.0), "linear_damping"),
+        (lambda: VesselParams(thrust_deduction=1.0), "thrust_deduction"),
+        (lambda: InflowParams(wake_forward=-0.1), "wake_forward"),
+        (lambda: InflowParams(propeller_depth=0.0), "propeller_depth"),
+        (lambda: AxialFlowParams(mass=-1.0), "mass"),
+    ],
+)
+def test_bad_values_are_refused(factory: object, name: str) -> None:
+    with pytest.raises(ParameterError) as info:
+        factory()  # type: ignore[operator]
+    assert info.value.name == name
+
+
+def test_from_mapping_names_dotted_keys() -> None:
+    with pytest.raises(ParameterError) as info:
+        InflowParams.from_mapping({"axial_flow": {"mass": -3.0}})
+    assert info.value.name == "inflow.axial_flow.mass"
+    with pytest.raises(ParameterError) as info:
+        VesselParams.from_mapping({"weight": 3.0})
+    assert info.value.name == "vessel.weight"
+    assert VesselParams.from_mapping({"mass": 50.0}).mass == 50.0
