@@ -328,6 +328,8 @@ def test_drive_command_for_current_and_voltage_modes() -> None:
     [
         ({"mode": "bang_bang"}, "mode"),
         ({"nonlinear__kp": -1.0}, "nonlinear.kp"),
+        ({"nonlinear__kp": 0.0}, "nonlinear.kp"),
+        ({"nonlinear__kappa": 0.0}, "nonlinear.kappa"),
         ({"pi__kp": 0.0}, "pi.kp"),
         ({"observer__k2": -1.0}, "observer.k2"),
         ({"motor__mode": "hydraulic"}, "motor.mode"),

@@ -19,6 +19,18 @@ Modes (``mode``):
   K_n omega = u_m - Q (000 App. A, Table II) is then u_m = u / R_gb + K_n omega
   (the "K_n n" feed-forward), mapped to the drive command: torque Q_md = u_m,
   current I_d = u_m / K_m, voltage V_a = u_m R_a / K_m.
+  Why these terms (000 eq. 84-92, derived): in n the unified model reads
+  J_n dn/dt = u - Q(n, u_p) - Q_f (the motor's 2 pi K_n n already cancelled by the
+  mapping to u_m, the friction by its feed-forward), so the law above (K_i = 0) leaves
+  J_n dn~/dt = -(K_p + kappa n^2) n~ + Q_|n|u |n| u~_p  (u~_p = u_p - u_hat_p).  With
+  W = 1/2 J_n n~^2 + lam V (V the observer's Lyapunov function, axial_flow) and
+  Young's inequality Q_|n|u |n| |n~| |u~_p| <= kappa n^2 n~^2 + Q_|n|u^2 u~_p^2 / (4 kappa):
+  dW/dt <= -K_p n~^2 - (lam c(t) - Q_|n|u^2 / (4 kappa)) u~_p^2 - lam p (k1 - X_u) e_U^2,
+  negative definite for lam > Q_|n|u^2 / (4 kappa c_0): GES of observer and
+  controller together needs **K_p > 0 and kappa > 0** (refused otherwise).  The
+  kappa n^2 term is what dominates the observer-error cross term, which grows
+  with |n|; K_p alone would give it only for bounded n.  The integral term
+  (eq. 93-101) removes a constant bias (friction or load-model error): UGAS/ULES.
 - ``pi`` (000 eq. 102): u = -K_p n~ - K_i int n~ dt with the conventional
   n_d = sign(T_d) sqrt(|T_d| / T_|n|n) (no model, no feed-forward).
 - ``thrust_feedback`` (beyond the papers): the nonlinear loop fed with the demand
@@ -290,7 +302,8 @@ class ReferenceParams:
 class NonlinearGains:
     """Gains of 000 eq. 95-96 (n in rev/s).
 
-    ``kp`` K_p [N m s/rev] >= 0; ``kappa`` [N m s^3/rev^3] >= 0; ``ki`` K_i [N m/rev]
+    ``kp`` K_p [N m s/rev] > 0; ``kappa`` [N m s^3/rev^3] > 0 (the gain condition of
+    Theorem 2, see the module docstring); ``ki`` K_i [N m/rev]
     >= 0; ``friction_feedforward`` (true): add Q_f(omega) when shaft.friction is
     enabled; ``feedforward_speed`` 'measured' (000: Q(n, v_hat), exact
     cancellation) or 'reference' (Q(n_d, v_hat), Q_f(omega_d): less measurement noise).
@@ -307,8 +320,12 @@ class NonlinearGains:
             object.__setattr__(self, name, nonnegative(name, getattr(self, name)))
         _bool("friction_feedforward", self.friction_feedforward)
         one_of("feedforward_speed", self.feedforward_speed, FEEDFORWARD_SPEEDS)
-        if self.kp + self.kappa <= 0.0:
-            raise ParameterError("kp", self.kp, "kp + kappa must be > 0 (Theorem 2)")
+        if not self.kp > 0.0:
+            raise ParameterError("kp", self.kp, "gain condition of Theorem 2: K_p > 0 (damping at n = 0)")
+        if not self.kappa > 0.0:
+            raise ParameterError(
+                "kappa", self.kappa, "gain condition of Theorem 2: kappa > 0 (dominates Q_|n|u |n| u~_p n~)"
+            )
 
 
 @dataclass(frozen=True, slots=True)
