@@ -28,15 +28,18 @@ outside it or a K_Q value outside it is also met inside it.  A zone 2 narrower
 in K_Q than ``min_zone2_width`` times the K_Q range of the table is widened
 symmetrically (in K_Q) to that width so that the blend below stays continuous.
 
-Blend (zone 2).  With u = (K_Q_hat - kq_lo)/(kq_hi - kq_lo) in [0, 1] and
-b = ``thrust_map.blend`` (default 0.2): J_hat = j_rep in the middle,
-j_rep + (j_hi - j_rep) S((b - u)/b) for u < b and
-j_rep + (j_lo - j_rep) S((u - 1 + b)/b) for u > 1 - b, with the smoothstep
-S(x) = x^2 (3 - 2x).  So J_hat is continuous in K_Q_hat (and monotone on each
-ramp), equals the exact inverse at the zone borders and in zones 1 and 3, and
-j_rep = 0 (or the nearest point of [j_lo, j_hi] when 0 lies outside the zone).
-The ramps lie inside zone 2, where J cannot be told from K_Q anyway, so zones 1
-and 3 keep the exact inverse.
+Blend (zone 2).  With u = (K_Q_hat - kq_lo)/(kq_hi - kq_lo) in [0, 1],
+b = ``thrust_map.blend`` (default 0.2) and the smoothstep S(x) = x^2 (3 - 2x),
+the weight is s = S((b - u)/b) on the ramp next to the zone-3 border (u < b),
+s = S((u - 1 + b)/b) next to the zone-1 border (u > 1 - b), 0 in the middle.
+001 §V-B: "in the border of zone 2, G_QT(J_hat) has been joined smoothly to
+G_QT(0)", so the thrust is T_hat = (1 - s) Qp_hat G_QT(j_rep) + s T_border, T_border
+the zone-1/3 formula below at the border's J (= Qp_hat G_QT(j_border)), and
+J_hat = j_rep + s (j_border - j_rep) (for M23 and diagnostics).  Both are
+continuous in K_Q_hat, exact at the borders and in zones 1 and 3.  j_rep = 0
+(or the nearest point of [j_lo, j_hi] when 0 lies outside the zone).  The ramps
+lie inside zone 2, where J cannot be told from K_Q anyway, so zones 1 and 3
+keep the exact inverse.
 
 Bounded G_QT.  G_QT is singular where K_Q -> 0 (the high-J end of a forward
 table, the windmilling point).  The map uses
@@ -346,24 +349,33 @@ class CurveMap:
 
     def invert(self, kq: float) -> tuple[float, int]:
         """(J_hat, zone) for a K_Q value (M20 with the blend; K_Q clamped to the table range)."""
+        j_hat, zone, _, _ = self._locate(kq)
+        return j_hat, zone
+
+    def _locate(self, kq: float) -> tuple[float, int, float, float]:
+        """(J_hat, zone, J of the nearer zone-2 border, blend weight S in [0, 1])."""
         k = self._sign * kq
         if self.zone2 is None:
             jv = _interp(k, self._b1k, self._b1j)
-            return jv, (1 if jv < self.j_rep else 3)
+            return jv, (1 if jv < self.j_rep else 3), jv, 1.0
         if k > self.kq_hi:
-            return _interp(k, self._b1k, self._b1j), 1
+            jv = _interp(k, self._b1k, self._b1j)
+            return jv, 1, jv, 1.0
         if k < self.kq_lo:
-            return _interp(k, self._b3k, self._b3j), 3
+            jv = _interp(k, self._b3k, self._b3j)
+            return jv, 3, jv, 1.0
         j_lo, j_hi = self.zone2
         width = self.kq_hi - self.kq_lo
         u = (k - self.kq_lo) / width if width > 0.0 else 0.5
         b = self._blend
         jr = self.j_rep
         if u < b:
-            return jr + (j_hi - jr) * _smoothstep((b - u) / b), 2
+            w = _smoothstep((b - u) / b)
+            return jr + (j_hi - jr) * w, 2, j_hi, w
         if u > 1.0 - b:
-            return jr + (j_lo - jr) * _smoothstep((u - 1.0 + b) / b), 2
-        return jr, 2
+            w = _smoothstep((u - 1.0 + b) / b)
+            return jr + (j_lo - jr) * w, 2, j_lo, w
+        return jr, 2, jr, 0.0
 
     def gqt_bounded(self, j: float) -> float:
         """G_b(J) = K_T / (D K_Qb) [1/m] (M21 with |K_Q| floored, see the module docstring)."""
@@ -373,13 +385,24 @@ class CurveMap:
             kq = floor if (kq > 0.0 or (kq == 0.0 and self._sign > 0.0)) else -floor
         return self.kt_at(j) / (self._diameter * kq)
 
-    def thrust(self, omega_hat: float, kq_hat: float, j_hat: float, density: float) -> float:
-        """T_hat [N] of M22 in the bounded form of the module docstring (``kq_hat`` clamped, M19)."""
+    def _table_thrust(self, c: float, kq_hat: float, j: float) -> float:
+        """c [K_T(J) + D (K_Q_hat - K_Q(J)) G_b(J)]: = c K_T(J) when K_Q(J) = K_Q_hat."""
+        return c * (self.kt_at(j) + self._diameter * (kq_hat - self.kq_at(j)) * self.gqt_bounded(j))
+
+    def evaluate(self, omega_hat: float, torque_hat: float, density: float) -> MapResult:
+        """M19–M23 on this curve at (omega_hat [rad/s], Qp_hat [N m]); see the module docstring."""
+        kq = self.kq_hat(omega_hat, torque_hat, density)
+        j_hat, zone, j_b, w = self._locate(kq)
         d = self._diameter
         c = density * d**4 * abs(omega_hat) * omega_hat / (4.0 * math.pi**2)
-        kt = self.kt_at(j_hat)
-        kq = self.kq_at(j_hat)
-        return c * (kt + d * (kq_hat - kq) * self.gqt_bounded(j_hat))
+        if zone == 2:
+            # 001 §V-B: G_QT(0) inside zone 2, joined smoothly to the border's G_QT
+            inner = c * d * kq * self.gqt_bounded(self.j_rep)
+            thrust = inner if w == 0.0 else (1.0 - w) * inner + w * self._table_thrust(c, kq, j_b)
+        else:
+            thrust = self._table_thrust(c, kq, j_hat)
+        u_a = j_hat * omega_hat * d / (2.0 * math.pi)
+        return MapResult(thrust=thrust, j_hat=j_hat, u_a_hat=u_a, zone=zone, kq_hat=kq)
 
 
 class ThrustMap:
@@ -415,11 +438,7 @@ class ThrustMap:
     def evaluate(self, omega_hat: float, torque_hat: float) -> MapResult:
         """M19–M23 at (omega_hat [rad/s], Qp_hat [N m]); finite for every finite input."""
         cm = self.forward if omega_hat >= 0.0 else self.reverse
-        kq = cm.kq_hat(omega_hat, torque_hat, self._density)
-        j_hat, zone = cm.invert(kq)
-        thrust = cm.thrust(omega_hat, kq, j_hat, self._density)
-        u_a = j_hat * omega_hat * self._diameter / (2.0 * math.pi)
-        return MapResult(thrust=thrust, j_hat=j_hat, u_a_hat=u_a, zone=zone, kq_hat=kq)
+        return cm.evaluate(omega_hat, torque_hat, self._density)
 
 
 @dataclass(frozen=True, slots=True)

@@ -1,0 +1,300 @@
+"""Tests of the thrust map M19-M23 (001 eq. 27-28): zones, inverse, blend, bounded G_QT."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from thrust_estimator.core.errors import ParameterError
+from thrust_estimator.core.propeller import OpenWaterCurve, OpenWaterPropeller
+from thrust_estimator.core.thrust_map import CurveMap, ThrustMap, ThrustMapParams, g_qt_error
+
+D = 0.3
+RHO = 1025.0
+
+
+def _bump_curve(j1: float, j2: float, scale: float, j_lo: float, j_hi: float, n: int = 60) -> OpenWaterCurve:
+    """K_Q falling with J except on [j1, j2], where it rises (the shape of 001 Fig. 9-10).
+
+    dK_Q/dJ = -k (J - j1)(J - j2); K_T a smooth falling curve that changes sign near j_hi.
+    """
+    j = np.linspace(j_lo, j_hi, n)
+    k = 0.08
+
+    def prim(x: np.ndarray) -> np.ndarray:
+        return -k * (x**3 / 3 - (j1 + j2) * x**2 / 2 + j1 * j2 * x)
+
+    kq = scale * (prim(j) - prim(np.array(j_hi)) + 0.0004)  # ends just above 0: G_QT singular-ish
+    kt = 0.45 - 0.35 * j - 0.08 * j**2
+    return OpenWaterCurve(j, kt, kq)
+
+
+FWD = _bump_curve(-0.6, 0.0, 1.0, -1.5, 1.1)
+REV = _bump_curve(-0.7, -0.1, 0.8, -1.4, 0.9)
+PROP = OpenWaterPropeller(D, RHO, FWD, REV)
+
+
+def _wageningen_prop(pitch: float) -> OpenWaterPropeller:
+    j = np.linspace(0.0, 1.0, 41)
+    fwd = OpenWaterCurve.from_wageningen(j, pitch, 0.55, 4)
+    rev = OpenWaterCurve(j[:33], 0.8 * fwd.kt[:33], 0.9 * fwd.kq[:33])
+    return OpenWaterPropeller(0.25, 1000.0, fwd, rev)
+
+
+def test_zone2_is_found_from_the_table() -> None:
+    cm = CurveMap(FWD, D)
+    assert cm.zone2 is not None
+    j_lo, j_hi = cm.zone2
+    assert j_lo < -0.6 < 0.0 < j_hi
+    # K_Q at the borders: the local max and min of the bump
+    kq = FWD.kq
+    inner = (FWD.j > -0.65) & (FWD.j < 0.05)
+    assert cm.kq_hi == pytest.approx(float(kq[inner].max()))
+    assert cm.kq_lo == pytest.approx(float(kq[inner].min()))
+    assert FWD.kq_at(j_lo) == pytest.approx(cm.kq_hi)
+    assert FWD.kq_at(j_hi) == pytest.approx(cm.kq_lo)
+    assert cm.j_rep == 0.0
+
+
+def test_a_tiny_bump_is_widened_to_the_minimum_zone2_width() -> None:
+    curve = _bump_curve(-0.3, -0.2, 1.0, -1.5, 1.1)
+    cm = CurveMap(curve, D, min_zone2_width=0.05)
+    assert cm.kq_hi - cm.kq_lo == pytest.approx(0.05 * (cm.kq_max - cm.kq_min))
+    assert cm.zone2 is not None
+    assert curve.kq_at(cm.zone2[0]) == pytest.approx(cm.kq_hi)
+    for jv in (-1.2, 0.9):
+        assert cm.invert(curve.kq_at(jv))[0] == pytest.approx(jv, abs=1e-9)
+
+
+def _lipschitz(cm: CurveMap) -> float:
+    """Largest |dJ_hat/dK_Q| of the map: 1/|K_Q'| on the branches, the smoothstep ramps."""
+    j, kq = cm.curve.j, cm.curve.kq
+    slopes = np.abs(np.diff(j) / np.diff(kq))
+    ramp = 0.0
+    if cm.zone2 is not None:
+        width = cm.kq_hi - cm.kq_lo
+        ramp = 1.5 * max(abs(cm.zone2[0]), abs(cm.zone2[1])) / (0.2 * width)
+    return float(max(slopes.max(), ramp))
+
+
+@pytest.mark.parametrize("curve", [FWD, REV])
+def test_inverse_is_exact_on_zones_1_and_3(curve: OpenWaterCurve) -> None:
+    cm = CurveMap(curve, D)
+    assert cm.zone2 is not None
+    j_lo, j_hi = cm.zone2
+    for jv in np.linspace(curve.j_min, curve.j_max, 400):
+        if j_lo - 1e-9 < jv < j_hi + 1e-9:
+            continue
+        j_hat, zone = cm.invert(curve.kq_at(float(jv)))
+        assert j_hat == pytest.approx(jv, abs=1e-9)
+        assert zone == (1 if jv < j_lo else 3)
+
+
+def test_j_hat_is_zero_inside_zone2() -> None:
+    cm = CurveMap(FWD, D, blend=0.2)
+    for u in np.linspace(0.21, 0.79, 30):
+        kq = cm.kq_lo + u * (cm.kq_hi - cm.kq_lo)
+        assert cm.invert(kq) == (0.0, 2)
+
+
+@given(st.floats(0.0, 1.0))
+def test_j_hat_is_continuous_and_monotone_in_kq(x: float) -> None:
+    cm = CurveMap(FWD, D)
+    kq = cm.kq_min + x * (cm.kq_max - cm.kq_min)
+    dk = 1e-9 * (cm.kq_max - cm.kq_min)
+    j0, _ = cm.invert(kq)
+    j1, _ = cm.invert(kq + dk)
+    # Lipschitz on every piece: |dJ/dK_Q| <= max(1/|K_Q'| on the branches, ramp slope)
+    assert abs(j1 - j0) <= _lipschitz(cm) * dk * 1.001 + 1e-12
+    # J_hat never rises with K_Q (K_Q falls with J on zones 1, 3; the ramps follow)
+    assert j1 <= j0 + 1e-12
+
+
+@given(st.floats(-1.0, 1.0), st.sampled_from(["lo", "hi"]))
+def test_continuous_across_the_zone2_borders(eps: float, side: str) -> None:
+    cm = CurveMap(REV, D)
+    assert cm.zone2 is not None
+    border = cm.kq_lo if side == "lo" else cm.kq_hi
+    j_border = cm.zone2[1] if side == "lo" else cm.zone2[0]
+    j_hat, _ = cm.invert(border + eps * 1e-10)
+    assert j_hat == pytest.approx(j_border, abs=1e-5)
+
+
+@given(
+    st.floats(-60.0, 60.0, allow_nan=False),
+    st.floats(-8.0, 8.0, allow_nan=False),
+    st.floats(-1e-6, 1e-6, allow_nan=False),
+)
+def test_thrust_is_continuous_in_torque_and_speed(omega: float, q: float, d: float) -> None:
+    tm = ThrustMap(PROP)
+    a = tm.evaluate(omega, q)
+    b = tm.evaluate(omega, q + d)
+    c = tm.evaluate(omega + d, q)
+    assert math.isfinite(a.thrust)
+    # |dT/dQ| <= max|G_b| (1/m), |dT/domega| bounded by the c-term's derivative; here < 2e3
+    assert abs(b.thrust - a.thrust) <= 2e3 * abs(d) + 1e-9
+    assert abs(c.thrust - a.thrust) <= 2e3 * abs(d) + 1e-9
+
+
+@pytest.mark.parametrize("omega", [0.0, 1e-300, -1e-300, 1e-9, -1e-9, 1e-3, -1e-3])
+@pytest.mark.parametrize("q", [0.0, 1e-12, -1e-12, 0.5, -0.5, 50.0, -50.0])
+def test_no_nan_and_no_spike_near_zero_speed(omega: float, q: float) -> None:
+    tm = ThrustMap(PROP)
+    res = tm.evaluate(omega, q)
+    for v in (res.thrust, res.j_hat, res.u_a_hat, res.kq_hat):
+        assert math.isfinite(v)
+    # T_hat -> 0 as omega_hat -> 0 from both sides (torque beyond the clamp carries no thrust)
+    c = RHO * D**4 * omega**2 / (4 * math.pi**2)
+    assert abs(res.thrust) <= c * 1.0 + 1e-12
+
+
+def test_thrust_equals_the_table_in_zones_1_and_3_even_where_g_qt_is_singular() -> None:
+    """T_hat = c K_T(J) for the torque of that J, right up to the end where K_Q ~ 0."""
+    tm = ThrustMap(PROP)
+    assert FWD.kq[-1] < 1e-3  # G_QT(J_max) = K_T/(D K_Q) is huge there
+    j_lo, j_hi = tm.forward.zone2  # type: ignore[misc]
+    for omega in (15.0, -15.0):
+        curve = FWD if omega > 0 else REV
+        zone = tm.curve_map(omega).zone2
+        assert zone is not None
+        for jv in np.linspace(curve.j_min, curve.j_max, 300):
+            if zone[0] - 1e-9 <= jv <= zone[1] + 1e-9:
+                continue
+            t_true, q = PROP.thrust_torque(jv * omega * D / (2 * math.pi), omega)
+            res = tm.evaluate(omega, q)
+            assert res.thrust == pytest.approx(t_true, rel=1e-7, abs=1e-9)
+            # M23
+            assert res.u_a_hat == pytest.approx(jv * omega * D / (2 * math.pi), abs=1e-9)
+    assert j_lo < j_hi
+
+
+def test_zone2_uses_g_qt_of_zero() -> None:
+    """001 eq. 28 in zone 2: T_hat = Qp_hat G_QT(0)."""
+    tm = ThrustMap(PROP)
+    cm = tm.forward
+    omega = 20.0
+    c = RHO * D**5 * omega**2 / (4 * math.pi**2)
+    kq = cm.kq_lo + 0.5 * (cm.kq_hi - cm.kq_lo)
+    res = tm.evaluate(omega, c * kq)
+    assert res.zone == 2
+    assert res.j_hat == 0.0
+    assert res.thrust == pytest.approx(c * kq * FWD.gqt(0.0, D), rel=1e-12)
+
+
+def test_clamped_kq_gives_the_table_end() -> None:
+    tm = ThrustMap(PROP)
+    omega = 10.0
+    c = RHO * D**5 * omega**2 / (4 * math.pi**2)
+    hi = tm.evaluate(omega, 10.0 * c * FWD.kq.max())
+    assert hi.j_hat == FWD.j_min
+    assert hi.thrust == pytest.approx(c / D * FWD.kt[0])
+    lo = tm.evaluate(omega, -c)  # negative K_Q, below the table
+    assert lo.j_hat == FWD.j_max
+    assert lo.thrust == pytest.approx(c / D * FWD.kt[-1])
+
+
+def test_explicit_zone2_is_used_and_checked() -> None:
+    params = ThrustMapParams(forward_zone2=(-1.0, 0.4))
+    tm = ThrustMap(PROP, params)
+    assert tm.forward.zone2 == (-1.0, 0.4)
+    assert tm.forward.kq_hi == pytest.approx(FWD.kq_at(-1.0))
+    j_hat, zone = tm.forward.invert(FWD.kq_at(-1.2))
+    assert j_hat == pytest.approx(-1.2)
+    assert zone == 1
+    # too narrow: the bump's K_Q values repeat outside it
+    with pytest.raises(ParameterError) as err:
+        ThrustMap(PROP, ThrustMapParams(forward_zone2=(-0.3, -0.1)))
+    assert err.value.name == "thrust_map.forward_zone2"
+    with pytest.raises(ParameterError) as err:
+        ThrustMap(PROP, ThrustMapParams(reverse_zone2=(-2.0, 0.3)))
+    assert err.value.name == "thrust_map.reverse_zone2"
+
+
+@pytest.mark.parametrize(
+    ("data", "name"),
+    [
+        ({"blend": 0.0}, "thrust_map.blend"),
+        ({"blend": 0.6}, "thrust_map.blend"),
+        ({"kq_floor": 1.0}, "thrust_map.kq_floor"),
+        ({"forward_zone2": [0.3, 0.1]}, "thrust_map.forward_zone2"),
+        ({"forward_zone2": [0.1]}, "thrust_map.forward_zone2"),
+        ({"zone": 1}, "thrust_map.zone"),
+    ],
+)
+def test_params_are_validated(data: dict[str, object], name: str) -> None:
+    with pytest.raises(ParameterError) as err:
+        ThrustMapParams.from_mapping(data)
+    assert err.value.name == name
+
+
+def test_params_from_mapping_defaults_and_empty_zone() -> None:
+    p = ThrustMapParams.from_mapping({"forward_zone2": [], "blend": 0.3})
+    assert p.forward_zone2 is None
+    assert p.blend == 0.3
+    assert ThrustMapParams.from_mapping(None) == ThrustMapParams()
+    assert ThrustMapParams.from_mapping(p.to_mapping()) == p
+
+
+def test_monotone_table_has_no_zone2_and_inverts_everywhere() -> None:
+    prop = _wageningen_prop(0.8)
+    tm = ThrustMap(prop)
+    assert tm.forward.zone2 is None
+    for jv in np.linspace(0.0, 1.0, 50):
+        j_hat, _ = tm.forward.invert(prop.forward.kq_at(float(jv)))
+        assert j_hat == pytest.approx(jv, abs=1e-9)
+    err = g_qt_error(prop)
+    assert err["forward"].max_error < 1e-9
+    assert err["reverse"].max_error < 1e-9
+
+
+def test_a_rising_table_is_handled_by_orientation() -> None:
+    j = FWD.j
+    rising = OpenWaterCurve(j, FWD.kt, FWD.kq[::-1].copy() + 0.01)
+    cm = CurveMap(rising, D)
+    assert cm.zone2 is not None
+    for jv in (-1.4, 1.0):
+        j_hat, _ = cm.invert(rising.kq_at(jv))
+        assert j_hat == pytest.approx(jv, abs=1e-9)
+
+
+def test_skewed_and_scaled_table() -> None:
+    """Another propeller: a bump elsewhere, another scale and J range."""
+    curve = _bump_curve(-0.9, -0.5, 2.5, -2.0, 1.4, n=45)
+    cm = CurveMap(curve, 0.5)
+    assert cm.zone2 is not None
+    assert cm.zone2[0] < -0.9
+    assert cm.zone2[1] > -0.5
+    for jv in (-1.9, 1.3):
+        assert cm.invert(curve.kq_at(jv))[0] == pytest.approx(jv, abs=1e-9)
+
+
+def test_g_qt_error_per_direction() -> None:
+    err = g_qt_error(PROP)
+    assert set(err) == {"forward", "reverse"}
+    for key, curve in (("forward", FWD), ("reverse", REV)):
+        e = err[key]
+        assert e.zone2 is not None
+        # the error sits in zone 2 (zones 1 and 3 are exact)
+        assert e.zone2[0] <= e.j_at <= e.zone2[1]
+        # and is at most what zone 2 can cost: the spread of G_QT over it
+        js = np.linspace(e.zone2[0], e.zone2[1], 200)
+        g = curve.gqt(js, D)
+        spread = float(np.max(np.abs(g[None, :] - g[:, None]) / np.abs(g[:, None])))
+        assert 0.0 < e.max_error <= spread
+
+
+def test_reverse_curve_for_negative_speed() -> None:
+    tm = ThrustMap(PROP)
+    omega = -25.0
+    jv = 0.7  # zone 3 of the reverse table
+    t_true, q = PROP.thrust_torque(jv * omega * D / (2 * math.pi), omega)
+    assert q < 0  # reverse running: negative torque
+    res = tm.evaluate(omega, q)
+    assert res.kq_hat == pytest.approx(REV.kq_at(jv))
+    assert res.j_hat == pytest.approx(jv)
+    assert res.thrust == pytest.approx(t_true, rel=1e-9)
+    assert res.thrust < 0
