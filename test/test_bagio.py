@@ -37,6 +37,14 @@ def _mcap_messages(path: Path) -> list[tuple[str, int, Any]]:
         return [(ch.topic, m.log_time, ros) for _, ch, m, ros in reader.iter_decoded_messages()]
 
 
+def _mcap_chunks(path: Path) -> int:
+    """Number of chunks in the MCAP summary (by the ``mcap`` reader)."""
+    with path.open("rb") as f:
+        summary = make_reader(f).get_summary()
+    assert summary is not None
+    return len(summary.chunk_indexes)
+
+
 def _write_sample_bag(path: Path, storage: bagio.Storage = "mcap", n: int = 5) -> None:
     with BagWriter(path, storage=storage) as bag:
         for k in range(n):
@@ -322,7 +330,7 @@ def test_bad_storage_refused(tmp_path: Path) -> None:
 
 def test_many_messages_span_several_mcap_chunks(tmp_path: Path) -> None:
     path = tmp_path / "big"
-    n = 20_000  # 20000 x ~100 B > 1 MiB chunk
+    n = 12_000  # 12000 x 107 B > 1 MiB chunk
     with BagWriter(path) as bag:
         for k in range(n):
             bag.write_joint_state("shaft/state", k * 1000 + 1, float(k), 0.0)
@@ -331,4 +339,62 @@ def test_many_messages_span_several_mcap_chunks(tmp_path: Path) -> None:
         assert reader.message_count == n
     vel = [float(m.velocity[0]) for _, _, m in read_messages(path)]
     assert vel == [float(k) for k in range(n)]
+    assert _mcap_chunks(next(path.glob("*.mcap"))) >= 2
     assert len(_mcap_messages(next(path.glob("*.mcap")))) == n
+
+
+# ----------------------------------------------------------------------------- group writer
+
+_GROUP = [
+    ("shaft/state", bagio.JOINT_STATE),
+    ("vessel/velocity", bagio.TWIST_STAMPED),
+    ("truth/thrust", bagio.WRENCH_STAMPED),
+    ("thrust/setpoint", bagio.FLOAT64),
+    ("/clock", bagio.CLOCK),
+]
+
+
+def _raw(path: Path) -> list[tuple[str, int, bytes]]:
+    with Reader(path) as reader:
+        return [(c.topic, t, bytes(raw)) for c, t, raw in reader.messages()]
+
+
+@pytest.mark.parametrize("storage", ["mcap", "sqlite3"])
+def test_group_writes_the_same_bytes_as_single_writes(tmp_path: Path, storage: bagio.Storage) -> None:
+    rng = np.random.default_rng(11)
+    values = rng.normal(size=(4_000 if storage == "mcap" else 200, 6)) * 50  # mcap: 1.6 MB, two chunks
+    with BagWriter(tmp_path / "group", storage=storage) as bag:
+        write = bag.group(_GROUP)
+        for k, v in enumerate(values, start=1):
+            write(k * 5_000_000, *v)
+    with BagWriter(tmp_path / "single", storage=storage) as bag:
+        for k, v in enumerate(values, start=1):
+            ts = k * 5_000_000
+            bag.write_joint_state("shaft/state", ts, v[0], v[1])
+            bag.write_twist("vessel/velocity", ts, v[2])
+            bag.write_wrench("truth/thrust", ts, v[3], v[4])
+            bag.write_float64("thrust/setpoint", ts, v[5])
+            bag.write_clock(ts)
+    group, single = _raw(tmp_path / "group"), _raw(tmp_path / "single")
+    assert len(group) == 5 * len(values)
+    assert group == single
+    if storage == "mcap":
+        (mcap_file,) = (tmp_path / "group").glob("*.mcap")
+        assert _mcap_chunks(mcap_file) >= 2
+        msgs = _mcap_messages(mcap_file)
+        assert len(msgs) == 5 * len(values)
+        js = [m for t, _, m in msgs if t == "/shaft/state"]
+        assert js[-1].effort[0] == values[-1][1]
+        assert [m for t, _, m in msgs if t == "/truth/thrust"][7].wrench.torque.x == values[7][4]
+
+
+def test_group_refuses_other_types_and_bad_stamps(tmp_path: Path) -> None:
+    def run(spec: list[tuple[str, str]], stamp: int) -> None:
+        with BagWriter(tmp_path / "b") as bag:
+            bag.group(spec)(stamp, 1.0)
+
+    with pytest.raises(InputError, match="no fixed layout"):
+        run([("/diagnostics", bagio.DIAGNOSTIC_ARRAY)], 1)
+    with pytest.raises(InputError, match="stamp_ns = -1"):
+        run([("x", bagio.FLOAT64)], -1)
+    assert list(tmp_path.iterdir()) == []

@@ -51,7 +51,7 @@ import secrets
 import shutil
 import struct
 from collections import defaultdict
-from collections.abc import Iterable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from io import BytesIO
 from pathlib import Path
@@ -312,6 +312,8 @@ def _remove(path: Path) -> None:
 
 _MCAP_HEADER_FMT: Final = "BQHIQQ"  # message record: opcode, length, channel, sequence, log, publish time
 _MCAP_HEADER_LEN: Final = struct.calcsize("<" + _MCAP_HEADER_FMT)  # 31 bytes
+# Variable fields per message of BagWriter.group.
+_GROUP_FIELDS: Final = {JOINT_STATE: 2, WRENCH_STAMPED: 2, TWIST_STAMPED: 1, FLOAT64: 1, CLOCK: 0}
 
 
 class _Channel:
@@ -569,6 +571,94 @@ class BagWriter:
         mcap.chunk = type(chunk)(2**63 - 1, 0, BytesIO(), defaultdict(list))
         self._bio = mcap.chunk.bio
         self._index = mcap.chunk.msgs
+
+    def group(self, specs: Sequence[tuple[str, str]]) -> Callable[..., None]:
+        """A fast writer of several fixed-layout messages with one stamp, e.g. one plant sample.
+
+        ``specs`` lists ``(topic, msgtype)``; the returned ``write(stamp_ns, *values)``
+        takes, in that order, the variable fields of each message:
+
+        - ``sensor_msgs/msg/JointState``: ``velocity``, ``effort`` (joint ``propeller_shaft``)
+        - ``geometry_msgs/msg/WrenchStamped``: ``force.x``, ``torque.x``
+        - ``geometry_msgs/msg/TwistStamped``: ``linear.x``
+        - ``std_msgs/msg/Float64``: ``data``
+        - ``rosgraph_msgs/msg/Clock``: (none)
+
+        The messages are byte for byte those of the single ``write_*`` methods;
+        all of them are packed with one ``struct`` call.
+        """
+        names: list[str] = []
+        fmt = ["<"]
+        args: list[str] = []
+        env: dict[str, Any] = {"S": None, "W": self, "ENC": _ENC, "NS": _NS, "CHUNK": _MCAP_CHUNK_SIZE}
+        sizes: list[int] = []
+        chans: list[_Channel] = []
+        for i, (topic, msgtype) in enumerate(specs):
+            if msgtype not in _GROUP_FIELDS:
+                raise InputError(f"group: {msgtype} has no fixed layout (one of {', '.join(_GROUP_FIELDS)})")
+            ch = self._channel(topic, msgtype, SHAFT_JOINT if msgtype == JOINT_STATE else "")
+            if msgtype == JOINT_STATE and ch.joint != SHAFT_JOINT:
+                raise InputError(f"group: topic {ch.connection.topic!r} has joint {ch.joint!r}")
+            chans.append(ch)
+            vals = [f"v{i}_{j}" for j in range(_GROUP_FIELDS[msgtype])]
+            names += vals
+            env[f"C1_{i}"], env[f"C2_{i}"], env[f"K{i}"] = ch.c1, ch.c2, ch.id
+            head = ["5", f"L{i}", f"K{i}", "0", "ts", "ts", "ENC"]
+            if msgtype == JOINT_STATE:
+                body, bargs = (
+                    f"4siI{len(ch.c1)}sd{len(ch.c2)}sd",
+                    ["sec", "nsec", f"C1_{i}", vals[0], f"C2_{i}", vals[1]],
+                )
+            elif msgtype == WRENCH_STAMPED:
+                body, bargs = f"4siI{len(ch.c1)}sd16xd16x", ["sec", "nsec", f"C1_{i}", *vals]
+            elif msgtype == TWIST_STAMPED:
+                body, bargs = f"4siI{len(ch.c1)}sd40x", ["sec", "nsec", f"C1_{i}", *vals]
+            elif msgtype == FLOAT64:
+                body, bargs = "4sd", vals
+            else:  # CLOCK
+                body, bargs = "4siI", ["sec", "nsec"]
+            size = struct.calcsize("<" + body)
+            env[f"L{i}"] = _MCAP_HEADER_LEN - 9 + size
+            sizes.append(_MCAP_HEADER_LEN + size)
+            fmt.append(_MCAP_HEADER_FMT + body)
+            args += head + bargs
+        env["S"] = struct.Struct("".join(fmt))
+        env["SLOW"] = self._write_group_slow
+        env["CHANS"] = chans
+        env["SIZES"] = sizes
+        offsets = [sum(sizes[:i]) for i in range(len(sizes))]
+        lines = [
+            f"def write(ts, {', '.join(names)}):" if names else "def write(ts):",
+            "    ts = int(ts)",
+            "    if ts < 0:",
+            "        raise BAD(ts)",
+            "    sec = ts // NS",
+            "    nsec = ts % NS",
+            f"    rec = S.pack({', '.join(args)})",
+            "    w = W",
+            "    if w._mcap is None:",
+            "        SLOW(CHANS, SIZES, ts, rec)",
+            "        return",
+            "    bio = w._bio",
+            "    pos = bio.tell()",
+            "    idx = w._index",
+        ]
+        lines += [f"    idx[K{i}].append((ts, pos + {off}))" for i, off in enumerate(offsets)]
+        lines += ["    bio.write(rec)", "    if pos > CHUNK:", "        w._close_chunk()"]
+        env["BAD"] = _bad_stamp
+        exec("\n".join(lines), env)  # a generated packer of constant, validated layouts
+        write: Callable[..., None] = env["write"]
+        return write
+
+    def _write_group_slow(self, chans: Sequence[_Channel], sizes: Sequence[int], ts: int, rec: bytes) -> None:
+        """The non-MCAP (sqlite3) path of :meth:`group`: one rosbags write per message."""
+        if self._writer is None:
+            raise InputError(f"bag {str(self.path)!r} is not open")
+        view = memoryview(rec)
+        start = 0
+        for ch, size in zip(chans, sizes, strict=True):
+            self._writer.write(ch.connection, ts, bytes(view[start + _MCAP_HEADER_LEN : start + size]))
+            start += size
 
     def write_raw(self, topic: str, msgtype: str, stamp_ns: int, data: bytes) -> None:
         """Write already serialised CDR ``data`` of type ``msgtype`` with log time ``stamp_ns`` [ns]."""

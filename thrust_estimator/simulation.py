@@ -44,7 +44,14 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any, Final, Protocol
 
-from thrust_estimator.bagio import BagWriter, DiagnosticEntry
+from thrust_estimator.bagio import (
+    FLOAT64,
+    JOINT_STATE,
+    TWIST_STAMPED,
+    WRENCH_STAMPED,
+    BagWriter,
+    DiagnosticEntry,
+)
 from thrust_estimator.core.errors import InputError, ParameterError
 from thrust_estimator.core.validation import in_range, positive
 
@@ -73,6 +80,13 @@ T_TRUTH_INFLOW: Final = "/truth/inflow"
 T_SETPOINT: Final = "/thrust/setpoint"
 T_ESTIMATE: Final = "/thrust/estimate"
 T_COMMAND: Final = "/motor/torque_command"
+# The messages of every sample, in the order BagWriter.group packs them.
+_SAMPLE_TOPICS: Final = (
+    (T_SHAFT, JOINT_STATE),
+    (T_VELOCITY, TWIST_STAMPED),
+    (T_TRUTH_THRUST, WRENCH_STAMPED),
+    (T_TRUTH_INFLOW, TWIST_STAMPED),
+)
 
 
 class PlantLike(Protocol):
@@ -300,6 +314,8 @@ def run_simulation(
         s0 = getattr(plant, "sample", None)
         command = 0.0 if s0 is None else _control(controller, dt, s0, None, name, 0)[1]
     next_diag_s = 1  # diagnostics at every whole simulated second
+    write_sample: Callable[..., None] | None = None  # BagWriter.group packers, made on first use
+    write_with_setpoint: Callable[..., None] | None = None
 
     for k in range(1, n_steps + 1):
         s = plant.step(dt, command)
@@ -319,12 +335,25 @@ def run_simulation(
         quadrant_counts[s.quadrant] += 1
         setpoint = s.thrust_setpoint
         if writer is not None:
-            writer.write_joint_state(T_SHAFT, ts, s.omega_meas, s.motor_torque_meas)
-            writer.write_twist(T_VELOCITY, ts, s.surge_speed_meas)
-            writer.write_wrench(T_TRUTH_THRUST, ts, thrust, s.torque)
-            writer.write_twist(T_TRUTH_INFLOW, ts, s.u_a)
-            if setpoint == setpoint:  # not nan
-                writer.write_float64(T_SETPOINT, ts, setpoint)
+            if setpoint == setpoint:  # not nan: the scenario has a set-point
+                if write_with_setpoint is None:
+                    write_with_setpoint = writer.group([*_SAMPLE_TOPICS, (T_SETPOINT, FLOAT64)])
+                write_with_setpoint(
+                    ts,
+                    s.omega_meas,
+                    s.motor_torque_meas,
+                    s.surge_speed_meas,
+                    thrust,
+                    s.torque,
+                    s.u_a,
+                    setpoint,
+                )
+            else:
+                if write_sample is None:
+                    write_sample = writer.group(_SAMPLE_TOPICS)
+                write_sample(
+                    ts, s.omega_meas, s.motor_torque_meas, s.surge_speed_meas, thrust, s.torque, s.u_a
+                )
         estimate = None
         if estimator is not None:
             estimate = estimator.update(ts / _NS, s.omega_meas, s.motor_torque_meas)
