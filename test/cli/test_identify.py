@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -183,3 +184,52 @@ def test_identify_bad_input_exits_2_and_writes_nothing(
     assert main(["identify", "open-water", str(bag), "--output", str(out)]) == 2
     assert "truth/thrust" in capsys.readouterr().err
     assert not out.exists()
+
+
+# ---------------------------------------------------------------------------
+# Acceptance on the plant's own scenarios (bags written by `thrust-estimator simulate`).
+# ---------------------------------------------------------------------------
+def _simulate(tmp_path: Path, scenario: str, *extra: str) -> Path:
+    bag = tmp_path / scenario
+    assert main(["simulate", "--scenario", scenario, "--output", str(bag), *extra]) == 0
+    return bag
+
+
+def _plant_params() -> dict[str, Any]:
+    return config.load_default_params("plant_simulator")
+
+
+def test_identify_friction_on_the_friction_test_scenario(tmp_path: Path) -> None:
+    """M13 recovers the plant's kf1..kf4 and J_m within 2 % (15 s of the scenario at 1 kHz)."""
+    bag = _simulate(tmp_path, "friction_test", "--duration", "15", "--rate", "1000")
+    out = tmp_path / "friction.yaml"
+    assert main(["identify", "friction", str(bag), "--output", str(out)]) == 0
+    got = config.load_params_file(out, "thrust_estimator")["shaft"]
+    true = _plant_params()["shaft"]
+    for key in ("kf1", "kf2", "kf3", "kf4"):
+        assert got["friction"][key] == pytest.approx(true["friction"][key], rel=0.02), key
+    assert got["inertia"] == pytest.approx(true["inertia"], rel=0.02)
+    load_estimator_params(out)
+
+
+def test_identify_open_water_on_the_open_water_test_scenario(tmp_path: Path) -> None:
+    """K_Q (and K_T) tables within 2 % of the plant's four-quadrant curves (M10) at the identified J."""
+    bag = _simulate(tmp_path, "open_water_test", "--duration", "60", "--rate", "50")
+    prop = FourQuadrantPropeller.from_mapping(_plant_params()["propeller"])
+    tables = {}
+    for name, extra in (("inflow", []), ("wake", ["--wake", "0.0"])):
+        out = tmp_path / f"ow_{name}.yaml"
+        assert main(["identify", "open-water", str(bag), "--output", str(out), *extra]) == 0
+        tables[name] = config.load_params_file(out, "thrust_estimator")["propeller"]
+        load_estimator_params(out)
+    got = tables["inflow"]
+    assert got == tables["wake"]  # the plant's wake fraction is 0: vessel/velocity gives the same
+    for key, reverse, count in (("forward", False, 12), ("reverse", True, 5)):
+        j, kt, kq = (np.array(got[key][k]) for k in ("j", "kt", "kq"))
+        assert j.size == count
+        assert np.all(np.diff(j) > 0)
+        kt_ref, kq_ref = prop.kt_kq(j, reverse=reverse)
+        np.testing.assert_allclose(kq, kq_ref, rtol=0.02)
+        np.testing.assert_allclose(kt, kt_ref, rtol=0.02, atol=1e-3)
+    assert got["forward"]["j"][0] == pytest.approx(-1.5, abs=0.01)
+    assert got["forward"]["j"][-1] == pytest.approx(1.1, abs=0.01)

@@ -216,3 +216,23 @@ def test_replay_bad_input_exits_2_and_writes_nothing(
     out.mkdir()
     assert main(["replay", str(sim_bag), "--output", str(out), "--no-progress"]) == 2
     assert list(out.iterdir()) == []
+
+
+def test_replay_of_a_plant_scenario_tracks_the_truth(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A bag of `thrust-estimator simulate` (four quadrants): same stamps, table with quadrant rows."""
+    bag = tmp_path / "trapezoid"
+    assert (
+        main(["simulate", "--scenario", "open_water_trapezoid", "--duration", "12", "--output", str(bag)])
+        == 0
+    )
+    capsys.readouterr()
+    out = tmp_path / "est"
+    assert main(["replay", str(bag), "--output", str(out), "--no-progress"]) == 0
+    text = capsys.readouterr().out
+    assert [e[1] for e in iter_estimates(out)] == _state_stamps(bag)
+    assert len(list(iter_estimates(out, "/thrust/estimate_ct"))) > 0
+    rows = {line.split()[0]: line.split() for line in text.splitlines() if line[:2] in ("al", "Q1", "Q2")}
+    assert "all" in rows
+    assert float(rows["all"][2]) < 15.0  # thrust NRMSE [% of peak] of the estimator

@@ -162,7 +162,7 @@ def fit_friction(
     Coulomb term makes omega_dot jump there, which no smoothing derivative
     follows) and, after a first fit, samples whose residual is beyond
     ``trim_sigma`` robust standard deviations (other steps, e.g. in Q_m); then
-    the fit is repeated on the rest.
+    the fit is repeated once on the rest.
     """
     w_s, w_dot, use = savgol_derivative(omega, dt, window, order)
     half = window // 2 + 1
@@ -175,14 +175,11 @@ def fit_friction(
     fit = identify_friction(
         w_s[use], w_dot[use], motor_torque[use], propeller_torque[use], gear_ratio=gear_ratio, epsilon=epsilon
     )
-    trimmed = 0
-    for _ in range(2):
-        resid = z - fit.friction.torque(w_s) - fit.inertia * w_dot
-        sigma = 1.4826 * float(np.median(np.abs(resid[use] - np.median(resid[use]))))
-        outlier = use & (np.abs(resid) > trim_sigma * max(sigma, 1e-12))
-        if not outlier.any():
-            break
-        trimmed += int(outlier.sum())
+    resid = z - fit.friction.torque(w_s) - fit.inertia * w_dot
+    sigma = 1.4826 * float(np.median(np.abs(resid[use] - np.median(resid[use]))))
+    outlier = use & (np.abs(resid) > trim_sigma * max(sigma, 1e-12))
+    trimmed = int(outlier.sum())
+    if trimmed:
         use &= ~_near(outlier, 1)
         fit = identify_friction(
             w_s[use],
