@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import gc
 import math
 import tracemalloc
@@ -318,6 +319,8 @@ def test_summary_ranges_and_quadrants() -> None:
     assert summary.min_submergence == pytest.approx(4.0 - 10.0)
     text = summary.table()
     assert "quadrants visited" in text
+    tiny = dataclasses.replace(summary, quadrants={1: 0.9996, 2: 0.0004})
+    assert "1 (100.0 %), 2 (< 0.1 %)" in tiny.table()
     assert "omega range" in text
 
 

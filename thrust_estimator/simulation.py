@@ -179,7 +179,7 @@ class SimulationSummary:
             ("thrust range [N]", f"{self.thrust_min:.4g} .. {self.thrust_max:.4g}"),
             (
                 "quadrants visited",
-                ", ".join(f"{q} ({100.0 * self.quadrants[q]:.1f} %)" for q in self.quadrants_visited) or "-",
+                ", ".join(f"{q} ({_percent(self.quadrants[q])})" for q in self.quadrants_visited) or "-",
             ),
             ("min submergence h/R", f"{self.min_submergence:.3g}"),
         ]
@@ -195,6 +195,10 @@ class SimulationSummary:
             )
         width = max(len(k) for k, _ in rows)
         return "\n".join(f"{k:<{width}}  {v}" for k, v in rows)
+
+
+def _percent(fraction: float) -> str:
+    return "< 0.1 %" if fraction < 0.0005 else f"{100.0 * fraction:.1f} %"
 
 
 def stamp_ns(index: int, rate_hz: float) -> int:
