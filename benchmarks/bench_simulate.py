@@ -10,6 +10,7 @@ compares the longer runs with the first one, which stays flat when the
 runner streams instead of holding the run.
 
     .venv/bin/python benchmarks/bench_simulate.py [--scenario NAME] [--rates 200,1000] [--durations 60,240]
+                                                  [--controller MODE] [--estimator]
 
 Target: 60 s of simulated time at 200 Hz in <= 1.2 s wall (>= 50x real time).
 """
@@ -41,10 +42,13 @@ def _rss_kib() -> int:
         return 0
 
 
-def _child(scenario_name: str, duration: float, rate: float) -> dict[str, Any]:
+def _child(
+    scenario_name: str, duration: float, rate: float, controller: str, estimator: bool
+) -> dict[str, Any]:
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
     from thrust_estimator.bagio import BagWriter
+    from thrust_estimator.cli.simulate import build_controller_for, build_estimator_for
     from thrust_estimator.scenario import load_plant_params, load_scenario
     from thrust_estimator.simulation import run_simulation
 
@@ -58,7 +62,15 @@ def _child(scenario_name: str, duration: float, rate: float) -> dict[str, Any]:
         rss0 = _rss_kib()
         t1 = time.perf_counter()
         try:
-            summary = run_simulation(params, scenario, rate_hz=rate, duration=duration, writer=writer)
+            summary = run_simulation(
+                params,
+                scenario,
+                rate_hz=rate,
+                duration=duration,
+                writer=writer,
+                controller=build_controller_for(controller) if controller else None,
+                estimator=build_estimator_for(None) if estimator else None,
+            )
         except BaseException:
             writer.abort()
             raise
@@ -95,10 +107,17 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--scenario", default=None, help="scenario name (default: open_water_trapezoid)")
     ap.add_argument("--rates", default="200", help="comma-separated output rates [Hz]")
     ap.add_argument("--durations", default="60,240", help="comma-separated simulated durations [s]")
+    ap.add_argument(
+        "--controller", default="", metavar="MODE", help="close the loop with this controller mode"
+    )
+    ap.add_argument("--estimator", action="store_true", help="run the thrust estimator too")
     ap.add_argument("--child", nargs=3, metavar=("SCENARIO", "DURATION", "RATE"), help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.child:
-        print(json.dumps(_child(args.child[0], float(args.child[1]), float(args.child[2]))))
+        child = _child(
+            args.child[0], float(args.child[1]), float(args.child[2]), args.controller, args.estimator
+        )
+        print(json.dumps(child))
         return 0
     name = args.scenario
     if name is None:
@@ -110,6 +129,9 @@ def main(argv: list[str] | None = None) -> int:
     durations = [float(d) for d in args.durations.split(",")]
     py = platform.python_version()
     print(f"machine: {os.cpu_count()} CPUs ({_cpu_model()}), Python {py}; one core per run")
+    loop = [f"controller {args.controller}"] if args.controller else []
+    loop += ["estimator"] if args.estimator else []
+    print("plant" + "".join(f" + {p}" for p in loop) + ", every topic streamed to an MCAP bag")
     header = (
         f"{'scenario':<24} {'rate Hz':>7} {'sim s':>6} {'wall s':>7} {'x real':>7} {'msgs':>7} "
         f"{'bag MB':>7} {'open s':>6} {'RSS growth MiB':>14} {'vs first MiB':>12}"
@@ -120,7 +142,16 @@ def main(argv: list[str] | None = None) -> int:
         first_growth: float | None = None
         for dur in durations:
             out = subprocess.run(
-                [sys.executable, __file__, "--child", name, str(dur), str(rate)],
+                [
+                    sys.executable,
+                    __file__,
+                    "--child",
+                    name,
+                    str(dur),
+                    str(rate),
+                    *(["--controller", args.controller] if args.controller else []),
+                    *(["--estimator"] if args.estimator else []),
+                ],
                 check=True,
                 capture_output=True,
                 text=True,
