@@ -50,10 +50,13 @@ Baselines, computed by the same core for comparison (001 §VI):
   ``baseline.wake_fraction_reverse`` for U < 0), through the four-quadrant
   C_T: T = C_T(beta) rho V_r^2 A_0 / 2 (M6–M8).  C_T comes from the optional
   Fourier coefficients ``propeller.four_quadrant.{a_t, b_t, a_q, b_q}`` (M9)
-  when given, otherwise from the K_T tables through M10 with J clamped to the
-  table: C_T = sign(omega) 8 K_T(J) / (pi (J^2 + 0.49 pi^2)).  Inside the table
-  this is exactly K_T(J) rho D^4 |omega| omega / (4 pi^2); beyond it C_T is held at
-  its value at the table end (so T is not 0 at omega = 0, unlike holding K_T).
+  when given, otherwise from the K_T tables through M10:
+  C_T = sign(omega) 8 K_T(J) / (pi (J^2 + 0.49 pi^2)).  Inside a table's J range
+  this is exactly K_T(J) rho D^4 |omega| omega / (4 pi^2).  The two tables cover
+  two arcs of beta (M6); on the two arcs between them (|J| beyond the tables,
+  omega ~ 0 against the inflow, around beta = +-90 deg) C_T is interpolated
+  linearly in beta between the table ends, so T_pCT is continuous through
+  omega = 0 and not 0 there (unlike clamping J and holding K_T).
   NaN when ``baseline.enabled`` is false, before the first surge speed, or when
   the last one is older than ``baseline.max_age``.
 
@@ -313,7 +316,7 @@ class Estimate:
 class _Baselines:
     """Static map and CT baseline (see the module docstring)."""
 
-    __slots__ = ("_a0", "_ct_fq", "_d", "_fwd", "_kt0_f", "_kt0_r", "_rev", "_rho", "_static_c")
+    __slots__ = ("_a0", "_ct_fq", "_d", "_fwd", "_gaps", "_kt0_f", "_kt0_r", "_rev", "_rho", "_static_c")
 
     def __init__(self, params: EstimatorParams, tmap: ThrustMap) -> None:
         prop = params.propeller
@@ -327,6 +330,25 @@ class _Baselines:
         self._static_c = self._rho * self._d**4 / (4.0 * math.pi**2)
         fq = params.four_quadrant
         self._ct_fq = None if fq is None else (np.arange(fq.a_t.size, dtype=np.float64), fq.a_t, fq.b_t)
+        # The tables cover beta in [b(J_min), b(J_max)] per direction (M6 with u_a = J omega D / 2 pi);
+        # between them (omega ~ 0 against the inflow) C_T is interpolated linearly in beta.
+        f, r = tmap.forward.curve, tmap.reverse.curve
+        tip = 0.7 * math.pi
+        bf_lo, bf_hi = math.atan2(f.j_min, tip), math.atan2(f.j_max, tip)
+        br_lo = math.atan2(-r.j_min, -tip) % (2.0 * math.pi)
+        br_hi = math.atan2(-r.j_max, -tip) % (2.0 * math.pi)
+        ct_f_lo, ct_f_hi = self._ct_table(f.j_min, 1.0), self._ct_table(f.j_max, 1.0)
+        ct_r_lo, ct_r_hi = self._ct_table(r.j_min, -1.0), self._ct_table(r.j_max, -1.0)
+        # gap 1 (around +90 deg) and gap 2 (around -90 deg = 270 deg), cyclic in [0, 2 pi)
+        self._gaps = (
+            (bf_hi, ct_f_hi, br_lo, ct_r_lo),
+            (br_hi, ct_r_hi, bf_lo + 2.0 * math.pi, ct_f_lo),
+        )
+
+    def _ct_table(self, j: float, sgn: float) -> float:
+        """C_T from the K_T table through M10: sign(omega) 8 K_T(J) / (pi (J^2 + 0.49 pi^2))."""
+        cm = self._fwd if sgn > 0.0 else self._rev
+        return sgn * 8.0 * cm.kt_at(j) / (math.pi * (j * j + 0.49 * math.pi**2))
 
     def static(self, omega: float) -> float:
         kt0 = self._kt0_f if omega >= 0.0 else self._kt0_r
@@ -342,12 +364,22 @@ class _Baselines:
             k, a, b = self._ct_fq
             beta = math.atan2(u_a, tip)
             ct = float(a @ np.cos(k * beta) + b @ np.sin(k * beta))
-        else:
-            cm = self._fwd if omega >= 0.0 else self._rev
-            j = 2.0 * math.pi * u_a / (omega * d) if omega != 0.0 else math.copysign(math.inf, u_a)
-            j = min(max(j, cm.curve.j_min), cm.curve.j_max)
-            sgn = 1.0 if omega >= 0.0 else -1.0
-            ct = sgn * 8.0 * cm.kt_at(j) / (math.pi * (j * j + 0.49 * math.pi**2))
+            return ct * 0.5 * self._rho * vr2 * self._a0
+        if omega != 0.0:
+            cm = self._fwd if omega > 0.0 else self._rev
+            j = 2.0 * math.pi * u_a / (omega * d)
+            if cm.curve.j_min <= j <= cm.curve.j_max:
+                # inside the table: exactly K_T(J) rho D^4 |omega| omega / (4 pi^2)
+                return cm.kt_at(j) * self._static_c * abs(omega) * omega
+        beta = math.atan2(u_a, tip) % (2.0 * math.pi)
+        ct = 0.0
+        for b0, c0, b1, c1 in self._gaps:
+            bb = beta
+            if bb < b0:
+                bb += 2.0 * math.pi
+            if b0 <= bb <= b1:
+                ct = c0 + (c1 - c0) * (bb - b0) / (b1 - b0)
+                break
         return ct * 0.5 * self._rho * vr2 * self._a0
 
 
