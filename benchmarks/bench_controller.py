@@ -50,6 +50,7 @@ class Trace:
     torque: list[float] = field(default_factory=list)
     u_p: list[float] = field(default_factory=list)
     u_p_hat: list[float] = field(default_factory=list)
+    estimate: list[float] = field(default_factory=list)
 
     def add(self, step: SimulationStep) -> None:
         s, c = step.sample, step.control
@@ -61,6 +62,7 @@ class Trace:
         self.torque.append(step.torque_command if step.torque_command is not None else math.nan)
         self.u_p.append(s.axial_flow_speed)
         self.u_p_hat.append(c.u_p_hat if c is not None else math.nan)
+        self.estimate.append(step.estimate.thrust if step.estimate is not None else math.nan)
 
     def arrays(self) -> dict[str, np.ndarray]:
         return {k: np.asarray(v, dtype=np.float64) for k, v in self.__dict__.items()}
@@ -101,19 +103,24 @@ def steps_of(t_d: np.ndarray) -> list[tuple[int, int]]:
 
 def metrics(tr: dict[str, np.ndarray], rate: float) -> dict[str, Any]:
     win = round(STEADY_WINDOW * rate)
-    errs, stds, levels = [], [], []
+    errs, stds, levels, bias = [], [], [], []
     for i0, i1 in steps_of(tr["t_d"]):
         sl = slice(max(i0, i1 - win), i1)
         td = float(tr["t_d"][i0])
         levels.append(td)
         errs.append(100.0 * (float(np.mean(tr["thrust"][sl])) - td) / td)
         stds.append(float(np.std(tr["torque"][sl])))
+        est = tr["estimate"][sl]
+        bias.append(
+            100.0 * float(np.mean(est - tr["thrust"][sl])) / td if np.isfinite(est).all() else math.nan
+        )
     late = tr["t"] > 5.0
     e_up = tr["u_p"][late] - tr["u_p_hat"][late]
     return {
         "levels": levels,
         "errors": errs,
         "torque_std": stds,
+        "estimate_bias": bias,
         "up_mean": float(np.mean(e_up)),
         "up_rms": float(np.sqrt(np.mean(e_up**2))),
     }
@@ -172,12 +179,14 @@ def main(argv: list[str] | None = None) -> int:
     levels = table["nonlinear"]["levels"]
     head = " | ".join(f"err @{lv:g} N [%]" for lv in levels)
     std_head = " | ".join(f"std Q @{lv:g} N [N m]" for lv in levels)
-    print(f"| mode | {head} | {std_head} | u_p err mean [m/s] | u_p err RMS [m/s] |")
-    print("|" + " --- |" * (3 + 2 * len(levels)))
+    bias_head = "T_hat - T [% of T_d]"
+    print(f"| mode | {head} | {std_head} | u_p err mean [m/s] | u_p err RMS [m/s] | {bias_head} |")
+    print("|" + " --- |" * (4 + 2 * len(levels)))
     for name, m in table.items():
         errs = " | ".join(f"{e:+.2f}" for e in m["errors"])
         stds = " | ".join(f"{s:.3f}" for s in m["torque_std"])
-        print(f"| {name} | {errs} | {stds} | {m['up_mean']:+.4f} | {m['up_rms']:.4f} |")
+        bias = ", ".join(f"{b:+.2f}" for b in m["estimate_bias"]) if name.startswith("thrust") else "-"
+        print(f"| {name} | {errs} | {stds} | {m['up_mean']:+.4f} | {m['up_rms']:.4f} | {bias} |")
     nl = max(abs(e) for e in table["nonlinear"]["errors"])
     pi = min(abs(e) for e in table["pi"]["errors"])
     nl_std = max(table["nonlinear"]["torque_std"])

@@ -122,8 +122,9 @@ shaft_speed_controller:
       ki: 10.0                   # [N m/rev]
 
     thrust_feedback:             # integral of T_d - T_hat_p added to the thrust demand
-      ki: 0.5                    # [1/s]
+      ki: 2.0                    # [1/s]
       max_correction: 20.0       # [N]
+      freeze_speed_error: 0.2    # [rev/s] hold the correction while n_d still ramps this far behind
 
     anti_windup:
       method: conditional        # conditional | back_calculation

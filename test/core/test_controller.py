@@ -60,7 +60,7 @@ CFG: dict[str, Any] = {
     },
     "nonlinear": {"kp": 0.5, "kappa": 0.002, "ki": 1.0},
     "pi": {"kp": 2.0, "ki": 10.0},
-    "thrust_feedback": {"ki": 0.5, "max_correction": 20.0},
+    "thrust_feedback": {"ki": 2.0, "max_correction": 20.0},
     "anti_windup": {"method": "conditional"},
 }
 

@@ -342,14 +342,23 @@ class PIGains:
 
 @dataclass(frozen=True, slots=True)
 class ThrustFeedbackParams:
-    """Outer thrust loop: ``ki`` k_T [1/s] >= 0; ``max_correction`` |dT| limit [N] >= 0."""
+    """Outer thrust loop.
 
-    ki: float = 0.5
+    ``ki`` k_T [1/s] >= 0; ``max_correction`` |dT| limit [N] >= 0;
+    ``freeze_speed_error`` [rev/s] > 0: dT is held (not grown) while the limited
+    reference is further than this from the unlimited one (a ramp in progress).
+    """
+
+    ki: float = 2.0
     max_correction: float = 20.0
+    freeze_speed_error: float = 0.2
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "ki", nonnegative("ki", self.ki))
         object.__setattr__(self, "max_correction", nonnegative("max_correction", self.max_correction))
+        object.__setattr__(
+            self, "freeze_speed_error", positive("freeze_speed_error", self.freeze_speed_error)
+        )
 
 
 @dataclass(frozen=True, slots=True)
@@ -602,7 +611,9 @@ class Controller:
             n_raw = conventional_speed(demand, prop.t_nn, ref.smoothing_band)
         else:
             n_raw = thrust_to_speed(demand, est.v_hat, prop.t_nn, prop.t_nu, ref.smoothing_band)
-        limited = abs(n_raw) > ref.max_speed
+        n_unlimited = n_raw
+        at_max = abs(n_raw) > ref.max_speed
+        limited = at_max
         n_raw = max(-ref.max_speed, min(ref.max_speed, n_raw))
         step = n_raw - self._n_ref
         max_step = ref.rate_limit * dt
@@ -663,7 +674,9 @@ class Controller:
         if cfg.mode == "thrust_feedback" and thrust_estimate is not None:
             tf = cfg.thrust_feedback
             err_t = thrust_setpoint - thrust_estimate
-            frozen = saturated or limited
+            # frozen while the shaft cannot follow: torque limit, speed limit, or a reference
+            # still ramping (further than freeze_speed_error from the unlimited one)
+            frozen = saturated or at_max or abs(n_unlimited - n_ref) > tf.freeze_speed_error
             new = self._thrust_corr + tf.ki * err_t * dt
             if abs(new) > tf.max_correction:
                 new = math.copysign(tf.max_correction, new)
