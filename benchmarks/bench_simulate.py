@@ -1,6 +1,6 @@
 """Benchmark of the batch simulator (``thrust-estimator simulate``), bag writing included.
 
-Each run is a fresh child process pinned to one CPU core; it loads the
+Each run is a fresh single-threaded child process (one core; ``--cpu N`` pins it); it loads the
 scenario and the plant parameters, opens a temporary MCAP bag, then times
 ``run_simulation`` streaming every topic to the bag plus the bag's close
 (the 0.1 s one-off creation of the rosbags typestore happens in ``open`` and
@@ -10,7 +10,7 @@ compares the longer runs with the first one, which stays flat when the
 runner streams instead of holding the run.
 
     .venv/bin/python benchmarks/bench_simulate.py [--scenario NAME] [--rates 200,1000] [--durations 60,240]
-                                                  [--controller MODE] [--estimator]
+                                                  [--controller MODE] [--estimator] [--repeat 3] [--cpu N]
 
 Target: 60 s of simulated time at 200 Hz in <= 1.2 s wall (>= 50x real time).
 """
@@ -45,8 +45,9 @@ def _rss_kib() -> int:
 def _child(
     scenario_name: str, duration: float, rate: float, controller: str, estimator: bool
 ) -> dict[str, Any]:
-    if hasattr(os, "sched_setaffinity"):
-        os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
+    cpu = os.environ.get("BENCH_SIMULATE_CPU")
+    if cpu and hasattr(os, "sched_setaffinity"):
+        os.sched_setaffinity(0, {int(cpu)})
     from thrust_estimator.bagio import BagWriter
     from thrust_estimator.cli.simulate import build_controller_for, build_estimator_for
     from thrust_estimator.scenario import load_plant_params, load_scenario
@@ -111,6 +112,8 @@ def main(argv: list[str] | None = None) -> int:
         "--controller", default="", metavar="MODE", help="close the loop with this controller mode"
     )
     ap.add_argument("--estimator", action="store_true", help="run the thrust estimator too")
+    ap.add_argument("--repeat", type=int, default=3, help="runs per row (median and best reported)")
+    ap.add_argument("--cpu", type=int, default=None, help="pin each run to this CPU (default: any one core)")
     ap.add_argument("--child", nargs=3, metavar=("SCENARIO", "DURATION", "RATE"), help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.child:
@@ -132,37 +135,35 @@ def main(argv: list[str] | None = None) -> int:
     loop = [f"controller {args.controller}"] if args.controller else []
     loop += ["estimator"] if args.estimator else []
     print("plant" + "".join(f" + {p}" for p in loop) + ", every topic streamed to an MCAP bag")
+    print(f"{args.repeat} runs per row: median wall time (best in brackets); RSS of the median run")
     header = (
-        f"{'scenario':<24} {'rate Hz':>7} {'sim s':>6} {'wall s':>7} {'x real':>7} {'msgs':>7} "
+        f"{'scenario':<22} {'rate Hz':>7} {'sim s':>6} {'wall s (best)':>15} {'x real':>7} {'msgs':>7} "
         f"{'bag MB':>7} {'open s':>6} {'RSS growth MiB':>14} {'vs first MiB':>12}"
     )
     print(header)
     print("-" * len(header))
+    extra = [*(["--controller", args.controller] if args.controller else [])]
+    extra += ["--estimator"] if args.estimator else []
+    # single-threaded children (the runner is pure Python; no BLAS threads)
+    env = dict(os.environ, OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1", MKL_NUM_THREADS="1")
+    if args.cpu is not None:
+        env["BENCH_SIMULATE_CPU"] = str(args.cpu)
     for rate in rates:
         first_growth: float | None = None
         for dur in durations:
-            out = subprocess.run(
-                [
-                    sys.executable,
-                    __file__,
-                    "--child",
-                    name,
-                    str(dur),
-                    str(rate),
-                    *(["--controller", args.controller] if args.controller else []),
-                    *(["--estimator"] if args.estimator else []),
-                ],
-                check=True,
-                capture_output=True,
-                text=True,
-            )
-            r = json.loads(out.stdout.strip().splitlines()[-1])
+            runs = []
+            for _ in range(args.repeat):
+                cmd = [sys.executable, __file__, "--child", name, str(dur), str(rate), *extra]
+                out = subprocess.run(cmd, check=True, capture_output=True, text=True, env=env)
+                runs.append(json.loads(out.stdout.strip().splitlines()[-1]))
+            runs.sort(key=lambda r: float(r["wall"]))
+            r = runs[len(runs) // 2]
             growth = (r["peak_kib"] - r["rss0_kib"]) / 1024.0
             if first_growth is None:
                 first_growth = growth
+            wall = f"{r['wall']:.3f} ({runs[0]['wall']:.3f})"
             print(
-                f"{r['scenario']:<24} {r['rate']:>7g} {r['sim']:>6g} {r['wall']:>7.3f} "
-                f"{r['sim'] / r['wall']:>7.1f} "
+                f"{r['scenario']:<22} {r['rate']:>7g} {r['sim']:>6g} {wall:>15} {r['sim'] / r['wall']:>7.1f} "
                 f"{r['messages']:>7d} {r['bag_mb']:>7.2f} {r['open']:>6.3f} {growth:>14.2f} "
                 f"{growth - first_growth:>12.2f}"
             )
