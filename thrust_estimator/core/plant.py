@@ -52,7 +52,7 @@ import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
-from typing import Any
+from typing import Any, NamedTuple
 
 from thrust_estimator.core.errors import InputError, ParameterError
 from thrust_estimator.core.four_quadrant import FourQuadrantPropeller
@@ -360,9 +360,13 @@ class ScenarioSpec:
             object.__setattr__(self, key, MappingProxyType(_plain_mapping(value)))
 
 
-@dataclass(frozen=True, slots=True)
-class PlantSample:
-    """One output sample of the plant at time ``t`` [s].
+class PlantSample(NamedTuple):
+    """One output sample of the plant at time ``t`` [s]; immutable (a NamedTuple: no ``__dict__``, slots).
+
+    A NamedTuple rather than a frozen dataclass because it is built at every
+    output step: a frozen dataclass's ``__init__`` (object.__setattr__ per
+    field) costs ~9 us for these 18 fields, a NamedTuple ~1 us.  Read it by
+    attribute (``sample.thrust``); ``sample._replace(...)`` and ``sample._asdict()`` work.
 
     Measurements (with noise when enabled): ``omega_meas`` [rad/s],
     ``motor_torque_meas`` Q_m [N m], ``surge_speed_meas`` U [m/s].
@@ -396,12 +400,6 @@ class PlantSample:
     shaft_speed_reference: float
     axial_flow_speed: float
     ventilation_factor: float
-
-
-def _quadrant(u_a: float, omega: float) -> int:
-    if omega >= 0.0:
-        return 1 if u_a >= 0.0 else 4
-    return 2 if u_a >= 0.0 else 3
 
 
 _Rhs = Callable[..., tuple[float, ...]]
@@ -454,7 +452,7 @@ _State = tuple[float, float, float, float, float, float]
 _REFINE = 16
 """Substeps a substep is split into where omega crosses zero (the Coulomb kink of M12)."""
 _NEWTON_ITERATIONS = 12
-_ZERO_ZONE = 1000.0
+_ZERO_ZONE = 300.0
 """Refine where |omega| < _ZERO_ZONE * epsilon: sticking, break-away and the Coulomb switch (M12)."""
 
 
@@ -533,7 +531,7 @@ def _implicit_euler(rhs: _Rhs, t: float, h: float, y: _State, cmd: float | None)
         u_s += (u0 + h * f[3] - u_s) / (1.0 - h * f[8])
         u_p += (p0 + h * f[4] - u_p) / (1.0 - h * f[9])
         beta += (b0 + h * f[5] - beta) / (1.0 - h * f[10])
-        if abs(dw) < 1e-12 + 1e-10 * abs(w):
+        if abs(dw) < 1e-9 + 1e-9 * abs(w):
             break
     return (w, integ, q, u_s, u_p, beta)
 
@@ -571,6 +569,11 @@ class Plant:
         self._command = 0.0
         self._rhs = self._build_rhs()
         self._zero_zone = _ZERO_ZONE * params.shaft.friction.epsilon
+        self._max_substep = params.max_substep
+        self._noise_on = params.noise.enabled
+        self._setpoint = scenario.thrust_setpoint
+        self._af_on = params.inflow.axial_flow.enabled
+        self._vent_on = params.losses.ventilation.enabled
         self._still = 1e-2 * params.shaft.friction.epsilon
         self._y: _State = self._initial_state()
         shaft_only = not (
@@ -831,7 +834,8 @@ class Plant:
             rho = self._rho_tq
             self._fT = a
             self._fQ = rho * a + math.sqrt(max(0.0, 1.0 - rho * rho)) * b
-        n = max(1, math.ceil(dt / self.params.max_substep - 1e-9))
+        ms = self._max_substep
+        n = 1 if dt <= ms * (1.0 + 1e-9) else math.ceil(dt / ms - 1e-9)
         h = dt / n
         rhs = self._rhs
         cmd = self._command_for_step
@@ -867,34 +871,37 @@ class Plant:
         return self.sample
 
     def _output(self, out: tuple[float, ...], t: float) -> PlantSample:
-        noise = self.params.noise
-        w = self._y[0]
+        y = self._y
+        w = y[0]
         surge = out[17]
         qm = out[13]
-        if noise.enabled:
+        ua = out[14]
+        if self._noise_on:
+            noise = self.params.noise
             w_meas = w + noise.omega_std * self._n_omega()
             qm_meas = qm + noise.motor_torque_std * self._n_torque()
             u_meas = surge + noise.surge_speed_std * self._n_speed()
         else:
             w_meas, qm_meas, u_meas = w, qm, surge
-        ts = self.scenario.thrust_setpoint
+        ts = self._setpoint
+        quadrant = (1 if ua >= 0.0 else 4) if w >= 0.0 else (2 if ua >= 0.0 else 3)  # MODEL.md quadrants
         return PlantSample(
-            t=t,
-            omega_meas=w_meas,
-            motor_torque_meas=qm_meas,
-            surge_speed_meas=u_meas,
-            omega=w,
-            motor_torque=qm,
-            surge_speed=surge,
-            thrust=out[11],
-            torque=out[12],
-            u_a=out[14],
-            friction_torque=out[15],
-            submergence_ratio=out[16],
-            quadrant=_quadrant(out[14], w),
-            thrust_setpoint=ts(t) if ts is not None else math.nan,
-            torque_command=out[18],
-            shaft_speed_reference=out[19],
-            axial_flow_speed=self._y[4] if self.params.inflow.axial_flow.enabled else math.nan,
-            ventilation_factor=self._y[5] if self.params.losses.ventilation.enabled else 1.0,
+            t,
+            w_meas,
+            qm_meas,
+            u_meas,
+            w,
+            qm,
+            surge,
+            out[11],
+            out[12],
+            ua,
+            out[15],
+            out[16],
+            quadrant,
+            ts(t) if ts is not None else math.nan,
+            out[18],
+            out[19],
+            y[4] if self._af_on else math.nan,
+            y[5] if self._vent_on else 1.0,
         )
