@@ -76,6 +76,7 @@ __all__ = [
     "DiagnosticEntry",
     "bag_topics",
     "read_messages",
+    "read_topics",
     "serialize_clock",
     "serialize_diagnostics",
     "serialize_float64",
@@ -881,3 +882,7 @@ def _iter_messages(path: str | os.PathLike[str], wanted: set[str] | None) -> Ite
                 yield conn.topic, int(log_ns), msg
     finally:
         reader.close()
+
+
+read_topics = read_messages
+"""Alias of :func:`read_messages` (the name docs/ARCHITECTURE.md uses)."""

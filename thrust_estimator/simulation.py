@@ -15,6 +15,7 @@ topic                      type                                content
 ``/thrust/estimate``       geometry_msgs/WrenchStamped         T^_p, Q^_p, when an estimator runs
 ``/motor/torque_command``  std_msgs/Float64                    Q_md [N m], when a controller runs
 ``/diagnostics``           diagnostic_msgs/DiagnosticArray     1 Hz (every whole simulated second)
+``/clock``                 rosgraph_msgs/Clock                 every sample, with ``clock=True``
 =========================  ==================================  =========================================
 
 Time.  Sample ``k = 1 .. N`` (``N = round(duration * rate_hz)``) is the plant
@@ -261,6 +262,7 @@ def run_simulation(
     controller: ControllerLike | None = None,
     estimator: EstimatorLike | None = None,
     on_sample: Callable[[SimulationStep], None] | None = None,
+    clock: bool = False,
     plant_factory: Callable[[Any, Any, int], PlantLike] | None = None,
 ) -> SimulationSummary:
     """Run ``scenario`` on a plant of ``params`` and stream every output sample to ``writer``.
@@ -281,6 +283,8 @@ def run_simulation(
         Optional closed-loop pieces (see the module docstring).
     on_sample:
         Called with a :class:`SimulationStep` after each output step.
+    clock:
+        Also write ``/clock`` (rosgraph_msgs/Clock) at every sample.
     plant_factory:
         ``(params, scenario, seed) -> plant``; default ``core.plant.Plant``
         (tests pass a fake plant).
@@ -358,6 +362,8 @@ def run_simulation(
                 write_sample(
                     ts, s.omega_meas, s.motor_torque_meas, s.surge_speed_meas, thrust, s.torque, s.u_a
                 )
+            if clock:
+                writer.write_clock(ts)
         estimate = None
         if estimator is not None:
             estimate = estimator.update(ts / _NS, s.omega_meas, s.motor_torque_meas)

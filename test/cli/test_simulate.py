@@ -142,6 +142,30 @@ def test_bad_params_file_names_file_key_value_rule(
     assert not bag.exists()
 
 
+def test_invalid_scenario_file_names_file_key_value_rule(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    bad = tmp_path / "bad_scenario.yaml"
+    bad.write_text(SCENARIO.replace("duration: 60.0", "duration: -2.5"))
+    assert main(["simulate", "--scenario", str(bad), "--output", str(tmp_path / "run")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "bad_scenario.yaml" in err
+    assert "duration" in err
+    assert "-2.5" in err
+    assert "must be > 0" in err
+    assert not (tmp_path / "run").exists()
+
+
+def test_clock_option(scenario: str, tmp_path: Path) -> None:
+    bag = tmp_path / "run"
+    assert (
+        main(["simulate", "--scenario", scenario, "--duration", "0.1", "--clock", "--output", str(bag)]) == 0
+    )
+    clocks = [(s, m) for _, s, m in read_messages(bag, ["/clock"])]
+    assert [s for s, _ in clocks] == [k * 5_000_000 for k in range(1, 21)]
+    assert clocks[-1][1].clock.nanosec == 100_000_000
+
+
 def test_failing_run_leaves_no_bag(scenario: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     bag = tmp_path / "run"
     assert main(["simulate", "--scenario", scenario, "--rate", "5000", "--output", str(bag)]) == 2

@@ -3,7 +3,7 @@
 ::
 
     thrust-estimator simulate --scenario NAME [--duration S] [--seed N] [--rate HZ]
-                              [--output BAG | --no-bag] [--storage mcap|sqlite3] [--overwrite]
+                              [--output BAG | --no-bag] [--storage mcap|sqlite3] [--overwrite] [--clock]
                               [--params FILE] [--controller MODE] [--estimator [--estimator-params FILE]]
     thrust-estimator simulate --list
 
@@ -58,6 +58,7 @@ def register(subparsers: Any) -> None:
         "--storage", choices=("mcap", "sqlite3"), default="mcap", help="bag storage (default mcap)"
     )
     p.add_argument("--overwrite", action="store_true", help="replace an existing output bag")
+    p.add_argument("--clock", action="store_true", help="also write /clock at every sample")
     p.add_argument(
         "--params", metavar="FILE", help="plant_simulator parameter file (default: the shipped one)"
     )
@@ -196,7 +197,7 @@ def run(args: argparse.Namespace) -> int:
         output = Path(args.output) if args.output else _default_output(scenario)
         writer = BagWriter(output, storage=args.storage, overwrite=args.overwrite)  # refuses an existing path
         with writer as bag:
-            summary = run_simulation(params, scenario, writer=bag, **kwargs)
+            summary = run_simulation(params, scenario, writer=bag, clock=args.clock, **kwargs)
     print(summary.table())
     if output is not None:
         total = sum(summary.messages.values())
