@@ -243,8 +243,10 @@ def test_no_thrust_leaves_disc_flow_at_advance_speed_only_for_induced_term() -> 
 def test_damping_margin_and_inputs() -> None:
     p = params()
     obs = AxialFlowObserver(p)
-    assert obs.damping_margin(0.0, 0.0) == pytest.approx(12.0)
-    assert obs.damping_margin(8.0, 1.0) == pytest.approx(12.0 + p.propeller.t_nu * 8.0 - 98.2 * 0.8)
+    assert obs.global_damping_bound(0.0, 0.0) == pytest.approx(12.0)
+    assert obs.global_damping_bound(8.0, 1.0) == pytest.approx(12.0 + p.propeller.t_nu * 8.0 - 98.2 * 0.8)
+    obs.reset(1.0, u_p=1.3)
+    assert obs.damping_margin(8.0, 1.0) == pytest.approx(12.0 + p.propeller.t_nu * 8.0 + 98.2 * (2.6 - 0.8))
     with pytest.raises(InputError):
         obs.update(0.0, 1.0, 1.0)
     with pytest.raises(InputError):

@@ -72,8 +72,8 @@ Gain condition (refused with a ParameterError when broken):
 ``observer.k1``: k1 - X_u > 0 [kg/s]; ``observer.k2``: k2 > 0 [kg/rev] (the
 sign that makes p = k2 / ((1 - t) T_|n|u) positive), with ``propeller.t_nu`` > 0
 (otherwise u_p does not show in U at all and cannot be observed).
-:meth:`AxialFlowObserver.damping_margin` returns the lower bound of c(t) without
-A1 for the diagnostics.
+:meth:`AxialFlowObserver.damping_margin` evaluates c(t) at the estimate (for the
+diagnostics), :meth:`AxialFlowObserver.global_damping_bound` the bound without A1.
 
 Discretisation: semi-implicit Euler (the damping of each state implicit, the
 couplings explicit), stable for any dt on the diagonal part.
@@ -512,6 +512,22 @@ class AxialFlowObserver:
         return u_a + u_p - u_ss
 
     def damping_margin(self, n: float, surge_speed: float) -> float:
+        """c(t) of the module docstring at the current estimate [kg/s] (> 0: the error decays).
+
+        d_f0 + T_|n|u |n| + d_f (2 |u_hat_p| - sign(n) u_a), u_a = (1 - w) U, with
+        u_hat_p standing in for the unknown u_p (the A1 form).
+        """
+        p = self._params
+        u_a = (1.0 - p.vehicle.wake_fraction) * surge_speed
+        sigma = 1.0 if n >= 0.0 else -1.0
+        af = p.axial_flow
+        return (
+            af.linear_damping
+            + p.propeller.t_nu * abs(n)
+            + af.quadratic_damping * (2.0 * abs(self._u_p_hat) - sigma * u_a)
+        )
+
+    def global_damping_bound(self, n: float, surge_speed: float) -> float:
         """Lower bound of c(t) without A1: d_f0 + T_|n|u |n| - d_f |u_a| [kg/s] (> 0: GES there)."""
         p = self._params
         u_a = (1.0 - p.vehicle.wake_fraction) * surge_speed
