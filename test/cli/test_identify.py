@@ -67,8 +67,11 @@ def test_identify_open_water_recovers_kq_of_a_four_quadrant_propeller() -> None:
     thrust, torque = prop.thrust_torque(u_a, omega)
     thrust = thrust + rng.normal(0.0, 0.5, t.size)
     torque = torque + rng.normal(0.0, 0.01, t.size)
+    # measured speeds are noisy too (0.1 rad/s, 0.01 m/s): the steadiness test must see through it
+    omega_meas = omega + rng.normal(0.0, 0.1, t.size)
+    u_meas = u_a + rng.normal(0.0, 0.01, t.size)
     res = identify_open_water(
-        t, omega, u_a, thrust, torque, diameter=prop.diameter, water_density=prop.water_density
+        t, omega_meas, u_meas, thrust, torque, diameter=prop.diameter, water_density=prop.water_density
     )
     assert len(res.points) == len(levels)
     assert res.forward is not None

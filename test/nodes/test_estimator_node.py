@@ -108,3 +108,32 @@ def test_malformed_and_rejected_samples_are_counted_in_diagnostics() -> None:
         for key in ("input_rate_hz", "staleness_s", "residual_rad_s", "zone", "gain_check"):
             assert key in values
         assert len(got) == 3
+
+
+def test_ct_baseline_follows_its_parameter() -> None:
+    """baseline.enabled = false at start-up (override): no CT; switched on at run time: CT published."""
+    with RosHarness() as ros:
+        node = ros.add(
+            EstimatorNode(
+                context=ros.context, parameter_overrides=[Parameter("baseline.enabled", value=False)]
+            )
+        )
+        assert node.params.baseline.enabled is False
+        got = ros.collect("thrust/estimate", WrenchStamped)
+        ct = ros.collect("thrust/estimate_ct", WrenchStamped)
+        pub = ros.publisher("shaft/state", JointState)
+        vel = ros.publisher("vessel/velocity", TwistStamped)
+        assert ros.wait_for_subscribers(pub)
+        assert vel.get_subscription_count() == 0  # no vessel/velocity subscription while off
+        assert node.set_parameters([Parameter("baseline.enabled", value=True)])[0].successful
+        assert ros.wait_for_subscribers(vel)
+        t0 = 7 * SEC
+        speed = TwistStamped()
+        speed.header.stamp.sec = 7
+        speed.twist.linear.x = 0.5
+        vel.publish(speed)
+        ros.spin_for(0.2)
+        stamps = _publish_run(ros, pub, got, t0 + 5_000_000, 5)
+        assert ros.spin_until(lambda: len(ct) >= 5)
+        assert [_stamp(m) for m in ct] == stamps
+        assert all(math.isfinite(m.wrench.force.x) and m.wrench.force.x > 0 for m in ct)

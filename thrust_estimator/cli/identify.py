@@ -61,6 +61,7 @@ __all__ = [
     "OpenWaterResult",
     "fit_friction",
     "identify_open_water",
+    "noise_std",
     "read_series",
     "register",
     "run",
@@ -260,6 +261,17 @@ class OpenWaterResult:
     residual_kq: float
 
 
+def noise_std(x: FloatArray) -> float:
+    """Robust white-noise level of a sampled signal: MAD of first differences / (0.6745 sqrt 2).
+
+    Steps and ramps barely move the median of the differences, so this measures the noise only.
+    """
+    if x.size < 3:
+        return 0.0
+    d = np.diff(x)
+    return float(np.median(np.abs(d - np.median(d))) / (0.6745 * math.sqrt(2.0)))
+
+
 def _moving_std(x: FloatArray, window: int) -> FloatArray:
     """Centred moving standard deviation (NaN where the window does not fit)."""
     out = np.full(x.size, np.nan)
@@ -348,15 +360,16 @@ def identify_open_water(
 
     Inputs are equal-length series on one time base ``t`` [s]. Tolerances on
     the moving std default to 0.5 % of max |omega| [rad/s] and 0.5 % of max
-    |u_a| (at least 2 mm/s); windows with |omega| below ``min_speed_fraction``
+    |u_a| (at least 2 mm/s), raised to twice the measurement noise where that is
+    larger (:func:`noise_std`); windows with |omega| below ``min_speed_fraction``
     of max |omega| are dropped (J is ill-conditioned there).
     """
     w_max = float(np.max(np.abs(omega)))
     u_max = float(np.max(np.abs(u_a)))
     if w_max <= 0.0:
         raise InputError("shaft/state: omega is 0 throughout; no open-water point can be formed")
-    tol_w = omega_tol if omega_tol is not None else 0.005 * w_max
-    tol_u = speed_tol if speed_tol is not None else max(0.005 * u_max, 2e-3)
+    tol_w = omega_tol if omega_tol is not None else max(0.005 * w_max, 2.0 * noise_std(omega))
+    tol_u = speed_tol if speed_tol is not None else max(0.005 * u_max, 2e-3, 2.0 * noise_std(u_a))
     ranges = steady_windows(
         t, [(omega, tol_w), (u_a, tol_u)], window_s=window_s, min_duration_s=min_duration_s
     )
