@@ -124,6 +124,7 @@ class PlantSimulatorNode(Node):
         self._command_ns = -1
         self._overruns = 0
         self._failure = ""
+        self._failure_wall = 0.0
         self._stamp_ns = 0  # stamp of the last published step
         self._timer: Any = None
         self._source = self._binder.value.source
@@ -170,6 +171,11 @@ class PlantSimulatorNode(Node):
     # ---------------------------------------------------------------- running
     def _tick(self) -> None:
         now = time.monotonic()
+        if self._failure:  # stopped: keep reporting it once a (wall) second
+            if now - self._failure_wall >= 1.0:
+                self._failure_wall = now
+                self._publish_diagnostics(None)
+            return
         steps = 0
         while now >= self._next_wall and steps < _MAX_BURST and not self._failure:
             self._step()
@@ -186,6 +192,7 @@ class PlantSimulatorNode(Node):
             s = self._plant.step(1.0 / self._rate, torque)
         except ThrustEstimatorError as exc:
             self._failure = str(exc)
+            self._failure_wall = time.monotonic()
             self.get_logger().error(f"plant stopped: {exc} (change a parameter to restart)")
             self._publish_diagnostics(None)
             return
