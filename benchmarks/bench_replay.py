@@ -6,8 +6,10 @@
 2. replay: messages per second of ``replay_bag`` (read, decode, estimate, write the
    MCAP output) against a plain ``rosbags`` read-and-deserialise loop over the same
    bag, in the same run; target: replay at most 2.5x as long as that loop.
-3. live node: JointState published at 1 kHz in-process (a publisher thread paced by
-   the monotonic clock) for a few seconds; estimates counted (target: all).
+3. live node: JointState published at 1 kHz (paced by the monotonic clock) for a few
+   seconds; estimates counted (target: all): in-process with the SingleThreadedExecutor
+   and with the EventsExecutor (publisher thread and node share one GIL), and with the
+   node in its own process started through ``main()`` as ``ros2 run`` does.
 
 Not run by ``make test``; it measures wall-clock speed, which tests never assert.
 """
@@ -174,6 +176,88 @@ def bench_live(seconds: float, *, events: bool = False, listen: bool = True) -> 
         rclpy.try_shutdown(context=ctx)
 
 
+def bench_live_process(seconds: float) -> tuple[int, int, int]:
+    """The node in its own process (``main()``, as ``ros2 run`` starts it), fed at 1 kHz from here.
+
+    Returns (published, estimates the node reports in /diagnostics, estimates received here).
+    Discovery is limited to this host (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, random domain).
+    """
+    import subprocess
+    import sys
+
+    import rclpy
+    from diagnostic_msgs.msg import DiagnosticArray
+    from geometry_msgs.msg import WrenchStamped
+    from rclpy.context import Context
+    from rclpy.experimental import EventsExecutor
+    from rclpy.node import Node
+    from sensor_msgs.msg import JointState
+
+    from thrust_estimator.nodes.common import QOS_PUBLISHER, QOS_SUBSCRIBER
+
+    domain = 100 + os.getpid() % 100
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_DOMAIN_ID=str(domain))
+    code = "import sys; from thrust_estimator.nodes.estimator import main; sys.exit(main())"
+    proc = subprocess.Popen([sys.executable, "-c", code], env=env)
+    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=domain)
+    try:
+        helper = Node("bench_feeder", context=ctx)
+        received = [0]
+        reported = [0]
+
+        def on_estimate(_msg: WrenchStamped) -> None:
+            received[0] += 1
+
+        def on_diag(msg: DiagnosticArray) -> None:
+            for status in msg.status:
+                for kv in status.values:
+                    if kv.key == "estimates":
+                        reported[0] = int(kv.value)
+
+        helper.create_subscription(WrenchStamped, "thrust/estimate", on_estimate, QOS_SUBSCRIBER)
+        helper.create_subscription(DiagnosticArray, "/diagnostics", on_diag, QOS_SUBSCRIBER)
+        pub = helper.create_publisher(JointState, "shaft/state", QOS_PUBLISHER)
+        executor = EventsExecutor(context=ctx)
+        executor.add_node(helper)
+        stop = threading.Event()
+
+        def spin() -> None:
+            while not stop.is_set():
+                executor.spin_once(timeout_sec=0.01)
+
+        spinner = threading.Thread(target=spin, daemon=True)
+        spinner.start()
+        deadline = time.monotonic() + 20.0
+        while pub.get_subscription_count() < 1 and time.monotonic() < deadline:
+            time.sleep(0.05)
+        time.sleep(0.5)
+        msg = JointState()
+        msg.name = ["propeller_shaft"]
+        n = int(seconds * RATE_HZ)
+        start = time.monotonic()
+        for i in range(n):
+            delay = start + i / RATE_HZ - time.monotonic()
+            if delay > 0:
+                time.sleep(delay)
+            stamp = 1_000_000_000 + i * 1_000_000
+            msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp, 1_000_000_000)
+            msg.velocity = [30.0 + 0.1 * math.sin(i * 1e-2)]
+            msg.effort = [2.2]
+            pub.publish(msg)
+        time.sleep(2.5)  # let the 1 Hz diagnostics report the final count
+        stop.set()
+        spinner.join()
+        executor.shutdown()
+        helper.destroy_node()  # type: ignore[no-untyped-call]
+        return n, reported[0], received[0]
+    finally:
+        rclpy.try_shutdown(context=ctx)
+        proc.terminate()
+        proc.wait(timeout=10)
+
+
 def main() -> int:
     """Run the three benchmarks and print the table."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -190,6 +274,8 @@ def main() -> int:
         plain_n, plain_s = bench_plain_loop(bag)
         rep_n, rep_est, rep_s = bench_replay(bag, tmp / "out")
         live_pub, live_prod, live_recv = bench_live(args.live_seconds)
+        ev_pub, ev_prod, ev_recv = bench_live(args.live_seconds, events=True)
+        pr_pub, pr_prod, pr_recv = bench_live_process(args.live_seconds)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     ratio = rep_s / plain_s
@@ -204,12 +290,14 @@ def main() -> int:
     print(
         f"{'replay time / plain loop time':<52} {ratio:>14.2f}  <= 2.5 {'ok' if ratio <= 2.5 else 'MISSED'}"
     )
-    print(f"{'live node: samples published at 1 kHz':<52} {live_pub:>14d}")
-    print(
-        f"{'live node: estimates produced (share)':<52} {live_prod:>14d}  all "
-        f"({100.0 * live_prod / max(live_pub, 1):.1f} %)"
-    )
-    print(f"{'live node: estimates received by a subscriber':<52} {live_recv:>14d}")
+    print()
+    print(f"live node at 1 kHz ({args.live_seconds:g} s)            published   produced   received  share")
+    for label, (n_pub, n_prod, n_recv) in (
+        ("in-process, SingleThreadedExecutor", (live_pub, live_prod, live_recv)),
+        ("in-process, EventsExecutor", (ev_pub, ev_prod, ev_recv)),
+        ("own process (main(), rclpy.spin)", (pr_pub, pr_prod, pr_recv)),
+    ):
+        print(f"{label:<42} {n_pub:>10d} {n_prod:>10d} {n_recv:>10d} {100.0 * n_prod / max(n_pub, 1):5.1f} %")
     return 0
 
 

@@ -236,3 +236,45 @@ def test_identify_open_water_on_the_open_water_test_scenario(tmp_path: Path) -> 
         np.testing.assert_allclose(kt, kt_ref, rtol=0.02, atol=1e-3)
     assert got["forward"]["j"][0] == pytest.approx(-1.5, abs=0.01)
     assert got["forward"]["j"][-1] == pytest.approx(1.1, abs=0.01)
+
+
+def test_identify_open_water_cli_for_another_propeller(tmp_path: Path) -> None:
+    """D = 0.4 m, sea water, K_Q 30 % higher than B4-70: the tables follow (no default-plant leak)."""
+    b4 = _b4_70()
+    prop = FourQuadrantPropeller(0.4, 1025.0, b4.a_t, b4.b_t, 1.3 * b4.a_q, 1.3 * b4.b_q)
+    dt = 0.01
+    bag = tmp_path / "other"
+    levels = [(w, u) for w in (20.0, -20.0) for u in (-0.5, 0.0, 0.4, 0.8)]
+    with BagWriter(bag) as w:
+        i = 0
+        for omega, u_a in levels:
+            thrust, torque = prop.thrust_torque(u_a, omega)
+            for _ in range(int(2.5 / dt)):
+                stamp = 2_000_000_000 + i * 10_000_000
+                w.write_joint_state("shaft/state", stamp, omega, 1.0)
+                w.write_wrench("truth/thrust", stamp, thrust, torque)
+                w.write_twist("truth/inflow", stamp, u_a)
+                i += 1
+    out = tmp_path / "prop.yaml"
+    argv = [
+        "identify",
+        "open-water",
+        str(bag),
+        "-o",
+        str(out),
+        "--diameter",
+        "0.4",
+        "--water-density",
+        "1025",
+    ]
+    assert main(argv) == 0
+    got = config.load_params_file(out, "thrust_estimator")["propeller"]
+    assert (got["diameter"], got["water_density"]) == (0.4, 1025.0)
+    for key, reverse in (("forward", False), ("reverse", True)):
+        j = np.array(got[key]["j"])
+        assert j.size == 4
+        kt_ref, kq_ref = prop.kt_kq(j, reverse=reverse)
+        np.testing.assert_allclose(got[key]["kq"], kq_ref, rtol=1e-6)
+        np.testing.assert_allclose(got[key]["kt"], kt_ref, rtol=1e-6, atol=1e-9)
+    assert main(argv) == 2  # exists: refused without --overwrite
+    assert main([*argv, "--overwrite"]) == 0

@@ -460,7 +460,17 @@ def _emit(
         print(f"wrote {args.output}")
 
 
+def _check_output(args: argparse.Namespace) -> None:
+    """Refuse an existing --output (without --overwrite) before any work is done."""
+    out = args.output
+    if out is not None and out.exists() and not args.overwrite:
+        raise InputError(f"--output {str(out)!r}: exists (pass --overwrite to replace it)")
+    if out is not None and not out.parent.is_dir():
+        raise InputError(f"--output {str(out)!r}: folder {str(out.parent)!r} does not exist")
+
+
 def _run_friction(args: argparse.Namespace) -> int:
+    _check_output(args)
     full, base = _base_params(args.base)
     gear = float(args.gear_ratio if args.gear_ratio is not None else _lookup(full, "shaft.gear_ratio"))
     eps = float(args.epsilon if args.epsilon is not None else _lookup(full, "shaft.friction.epsilon"))
@@ -509,7 +519,9 @@ def _run_friction(args: argparse.Namespace) -> int:
 
 
 def _run_open_water(args: argparse.Namespace) -> int:
+    _check_output(args)
     full, base = _base_params(args.base)
+    source = "--base" if args.base is not None else "the shipped config/estimator.yaml"
     diameter = float(args.diameter if args.diameter is not None else _lookup(full, "propeller.diameter"))
     rho = float(
         args.water_density if args.water_density is not None else _lookup(full, "propeller.water_density")
@@ -555,6 +567,11 @@ def _run_open_water(args: argparse.Namespace) -> int:
     prop: dict[str, Any] = {"diameter": diameter, "water_density": rho}
     out = sys.stdout if args.output is not None else sys.stderr
     print(f"open-water identification (M1-M3) from {args.bag}: {len(res.points)} steady windows", file=out)
+    print(
+        f"D = {diameter:g} m ({'--diameter' if args.diameter is not None else source}), "
+        f"rho = {rho:g} kg/m^3 ({'--water-density' if args.water_density is not None else source})",
+        file=out,
+    )
     for key, table in (("forward", res.forward), ("reverse", res.reverse)):
         if table is None:
             print(f"{key}: fewer than 2 points, table not written (kept from --base/defaults)", file=out)
