@@ -325,6 +325,16 @@ def test_bad_params_name_the_dotted_parameter(overrides: dict[str, Any], name: s
     assert str(info.value).startswith(name + " = ")
 
 
+def test_overrides_apply_to_params_built_directly() -> None:
+    p = params(losses={"ventilation": {"enabled": True}})
+    direct = PlantParams(propeller=p.propeller, shaft=p.shaft, losses=p.losses)
+    assert not direct.source
+    assert PlantParams.from_mapping(direct.to_mapping()) == direct
+    merged = direct.with_overrides({"drive": {"mode": "speed"}})
+    assert merged.drive.mode == "speed"
+    assert merged.losses.ventilation.enabled
+
+
 def test_params_defaults_are_001_table_ii() -> None:
     p = params()
     assert p.shaft.inertia == 6.07e-3

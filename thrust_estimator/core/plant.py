@@ -50,7 +50,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields, is_dataclass
 from types import MappingProxyType
 from typing import Any, NamedTuple
 
@@ -131,6 +131,15 @@ def deep_merge(base: Mapping[str, Any], override: Mapping[str, Any]) -> dict[str
 
 def _plain_mapping(m: Mapping[str, Any]) -> dict[str, Any]:
     return {k: (_plain_mapping(v) if isinstance(v, Mapping) else v) for k, v in m.items()}
+
+
+def _fields_mapping(obj: Any) -> dict[str, Any]:
+    """A flat-or-nested parameter dataclass as a nested mapping of its fields."""
+    out: dict[str, Any] = {}
+    for f in fields(obj):
+        value = getattr(obj, f.name)
+        out[f.name] = _fields_mapping(value) if is_dataclass(value) else value
+    return out
 
 
 def _section(data: Mapping[str, Any], key: str) -> Any:
@@ -296,10 +305,36 @@ class PlantParams:
         return cls(propeller=propeller, shaft=shaft, source=dict(data), **kwargs)
 
     def with_overrides(self, overrides: Mapping[str, Any]) -> PlantParams:
-        """A new PlantParams with ``overrides`` (nested) deep-merged over :attr:`source`."""
+        """A new PlantParams with ``overrides`` (nested) deep-merged over :attr:`source`
+        (or over :meth:`to_mapping` for a PlantParams built directly, without a source)."""
         if not overrides:
             return self
-        return PlantParams.from_mapping(deep_merge(self.source, overrides))
+        base = self.source if self.source else self.to_mapping()
+        return PlantParams.from_mapping(deep_merge(base, overrides))
+
+    def to_mapping(self) -> dict[str, Any]:
+        """The nested parameters (the layout of :meth:`from_mapping`) of this PlantParams."""
+        drive = self.drive
+        return {
+            "propeller": self.propeller.to_mapping(),
+            "shaft": self.shaft.to_mapping(),
+            "drive": {
+                "mode": drive.mode,
+                "max_torque": drive.max_torque,
+                "torque_time_constant": drive.torque_time_constant,
+                "speed_loop": {"kp": drive.speed_loop.kp, "ki": drive.speed_loop.ki},
+            },
+            "vessel": _fields_mapping(self.vessel),
+            "inflow": _fields_mapping(self.inflow),
+            "losses": _fields_mapping(self.losses),
+            "noise": _fields_mapping(self.noise),
+            "rate_hz": self.rate_hz,
+            "scenario": self.scenario,
+            "seed": self.seed,
+            "publish_clock": self.publish_clock,
+            "real_time_factor": self.real_time_factor,
+            "max_substep": self.max_substep,
+        }
 
 
 @dataclass(frozen=True, slots=True)
