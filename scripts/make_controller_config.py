@@ -72,7 +72,8 @@ shaft_speed_controller:
       linear_damping: -21.0      # X_u [kg/s] = -(m - X_udot) / 10 s
       quadratic_damping: -12.6   # X_|u|u [kg/m] = -rho C_d A / 2, C_d = 0.2, A = 0.126 m^2
       thrust_deduction: 0.1      # t [-]
-      wake_fraction: 0.2         # w [-] (M5)
+      wake_fraction: 0.2         # w [-] for U >= 0 (M5)
+      wake_fraction_reverse: 0.2 # w [-] for U < 0
 
     axial_flow:                  # M15 (000 eq. 28, 33-34), damping on the induced velocity
       mass: 6.0                  # m_f [kg] = rho A_p L gamma, A_p = 0.049 m^2, L = 0.25 m, gamma = 0.5

@@ -122,9 +122,19 @@ class ExactPlant:
 
 
 def closed_loop(
-    cfg: dict[str, Any], thrust_d: float, duration: float, *, wake: float | None = None, seed: int = 3
+    cfg: dict[str, Any],
+    thrust_d: float,
+    duration: float,
+    *,
+    wake: float | None = None,
+    seed: int = 3,
+    noise: float = 1.0,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Run from rest with the case-study noise; return (time, true thrust)."""
+    """Run from rest with the case-study noise (times ``noise``); return (time, true thrust).
+
+    The drive turns the controller's drive command into motor torque by the unified
+    DC-motor model of its mode (000 App. A): Q_m = g c - K_n omega.
+    """
     rng = np.random.default_rng(seed)
     dt = 0.01
     ctl = build_controller(cfg)
@@ -132,18 +142,20 @@ def closed_loop(
     steps = round(duration / dt)
     t = np.arange(1, steps + 1) * dt
     thrust = np.zeros(steps)
-    torque_cmd = 0.0
+    motor = ctl.config.motor
+    command = 0.0
     true_t = 0.0
     for k in range(steps):
-        true_t = plant.step(dt, torque_cmd)
+        torque = motor.input_gain * command - motor.damping * plant.omega
+        true_t = plant.step(dt, torque)
         out = ctl.update(
             dt,
             thrust_d,
-            plant.omega + 0.628 * rng.standard_normal(),
-            plant.u + 0.1 * rng.standard_normal(),
-            true_t + 0.5 * rng.standard_normal(),
+            plant.omega + noise * 0.628 * rng.standard_normal(),
+            plant.u + noise * 0.1 * rng.standard_normal(),
+            true_t + noise * 0.5 * rng.standard_normal(),
         )
-        torque_cmd = out.torque_command
+        command = out.drive_command
         thrust[k] = true_t
     return t, thrust
 
@@ -265,9 +277,50 @@ def test_anti_windup_keeps_integral_bounded(method: str, mode: str) -> None:
 # ---------------------------------------------------------------------------
 
 
-def steady_error(mode: str, **kw: Any) -> float:
-    t, thrust = closed_loop(config(mode=mode), 40.0, 25.0, **kw)
-    return float(np.mean(thrust[t > 20.0]) - 40.0) / 40.0
+def steady_error(mode: str, thrust_d: float = 40.0, cfg: dict[str, Any] | None = None, **kw: Any) -> float:
+    t, thrust = closed_loop(cfg or config(mode=mode), thrust_d, 25.0, **kw)
+    return float(np.mean(thrust[t > 20.0]) - thrust_d) / thrust_d
+
+
+def test_reverse_thrust_closed_loop() -> None:
+    # vehicle backing: n < 0, U < 0, u_p < 0 (A1 holds on the reverse side)
+    assert abs(steady_error("nonlinear", thrust_d=-30.0)) < 0.01
+    assert steady_error("pi", thrust_d=-30.0) < -0.10
+
+
+@pytest.mark.parametrize("motor_mode", ["current", "voltage"])
+def test_current_and_voltage_controlled_motor(motor_mode: str) -> None:
+    cfg = config(
+        motor__mode=motor_mode,
+        motor__torque_constant=0.4,
+        motor__back_emf_constant=0.4,
+        motor__armature_resistance=1.5,
+    )
+    assert abs(steady_error("nonlinear", cfg=cfg)) < 0.01
+
+
+def test_other_propeller_and_vehicle() -> None:
+    # generality: a 0.4 m propeller on a 1000 kg vehicle with a heavier shaft, same gains
+    cfg = config(
+        propeller__diameter=0.4,
+        propeller__alpha1=0.40,
+        propeller__alpha2=-0.35,
+        propeller__beta1=0.060,
+        propeller__beta2=-0.045,
+        vehicle__mass=1000.0,
+        vehicle__added_mass=-50.0,
+        vehicle__linear_damping=-60.0,
+        vehicle__quadratic_damping=-40.0,
+        vehicle__wake_fraction=0.3,
+        axial_flow__mass=25.0,
+        axial_flow__linear_damping=50.0,
+        axial_flow__quadratic_damping=250.0,
+        shaft__inertia=0.05,
+        motor__max_torque=200.0,
+    )
+    assert abs(steady_error("nonlinear", thrust_d=150.0, cfg=cfg, noise=0.0)) < 0.01
+    cfg["mode"] = "pi"
+    assert steady_error("pi", thrust_d=150.0, cfg=cfg, noise=0.0) < -0.10
 
 
 def test_nonlinear_reaches_thrust_without_offset_pi_with_offset() -> None:

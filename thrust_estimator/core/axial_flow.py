@@ -165,7 +165,8 @@ class VehicleModel:
     ``mass`` m [kg] > 0; ``added_mass`` X_udot [kg] <= 0 (about -0.05 m, eq. 31);
     ``linear_damping`` X_u [kg/s] <= 0; ``quadratic_damping`` X_|u|u [kg/m] <= 0
     (-rho C_d A / 2, eq. 32); ``thrust_deduction`` t in [0, 1); ``wake_fraction``
-    w in [0, 1).
+    w in [0, 1) for U >= 0; ``wake_fraction_reverse`` w in [0, 1) for U < 0 (None:
+    the same as ``wake_fraction``).
     """
 
     mass: float
@@ -174,6 +175,7 @@ class VehicleModel:
     quadratic_damping: float
     thrust_deduction: float = 0.1
     wake_fraction: float = 0.2
+    wake_fraction_reverse: float | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "mass", positive("mass", self.mass))
@@ -183,6 +185,16 @@ class VehicleModel:
         object.__setattr__(self, "thrust_deduction", t)
         w = in_range("wake_fraction", self.wake_fraction, 0.0, 1.0, high_open=True)
         object.__setattr__(self, "wake_fraction", w)
+        if self.wake_fraction_reverse is not None:
+            wr = in_range("wake_fraction_reverse", self.wake_fraction_reverse, 0.0, 1.0, high_open=True)
+            object.__setattr__(self, "wake_fraction_reverse", wr)
+
+    def advance_speed(self, surge_speed: float) -> float:
+        """u_a = (1 - w) U [m/s] (M5), w by the sign of ``surge_speed`` U [m/s]."""
+        w = self.wake_fraction
+        if surge_speed < 0.0 and self.wake_fraction_reverse is not None:
+            w = self.wake_fraction_reverse
+        return (1.0 - w) * surge_speed
 
     @property
     def total_mass(self) -> float:
@@ -192,7 +204,7 @@ class VehicleModel:
     @classmethod
     def from_mapping(cls, data: Mapping[str, Any], prefix: str = "vehicle") -> VehicleModel:
         """Build from keys mass, added_mass, linear_damping, quadratic_damping (required),
-        thrust_deduction, wake_fraction."""
+        thrust_deduction, wake_fraction, wake_fraction_reverse."""
         _check_keys(data, prefix, tuple(cls.__dataclass_fields__))
         try:
             for key in ("mass", "added_mass", "linear_damping", "quadratic_damping"):
@@ -497,7 +509,7 @@ class AxialFlowObserver:
         if not math.isfinite(u):
             raise InputError(f"surge_speed = {u!r}: must be finite")
         self._u_hat = u
-        self._u_a = (1.0 - self._params.vehicle.wake_fraction) * u
+        self._u_a = self._params.vehicle.advance_speed(u)
         self._u_p_hat = self._u_a if u_p is None else float(u_p)
         self._v_hat = self._u_p_hat if self._params.propeller.inflow == "axial_flow" else self._u_a
         self._thrust_hat = 0.0
@@ -518,7 +530,7 @@ class AxialFlowObserver:
         u_hat_p standing in for the unknown u_p (the A1 form).
         """
         p = self._params
-        u_a = (1.0 - p.vehicle.wake_fraction) * surge_speed
+        u_a = p.vehicle.advance_speed(surge_speed)
         sigma = 1.0 if n >= 0.0 else -1.0
         af = p.axial_flow
         return (
@@ -530,7 +542,7 @@ class AxialFlowObserver:
     def global_damping_bound(self, n: float, surge_speed: float) -> float:
         """Lower bound of c(t) without A1: d_f0 + T_|n|u |n| - d_f |u_a| [kg/s] (> 0: GES there)."""
         p = self._params
-        u_a = (1.0 - p.vehicle.wake_fraction) * surge_speed
+        u_a = p.vehicle.advance_speed(surge_speed)
         return (
             p.axial_flow.linear_damping
             + p.propeller.t_nu * abs(n)
@@ -545,7 +557,7 @@ class AxialFlowObserver:
             raise InputError(f"surge_speed = {surge_speed!r}, n = {n!r}: must be finite")
         p = self._params
         veh, af, prop, g = p.vehicle, p.axial_flow, p.propeller, p.gains
-        u_a = (1.0 - veh.wake_fraction) * surge_speed
+        u_a = veh.advance_speed(surge_speed)
         u_hat, u_p_hat = self._u_hat, self._u_p_hat
         v_hat = self.inflow_velocity(n, u_p_hat, u_a)
         thrust = prop.thrust(n, v_hat)
@@ -573,7 +585,7 @@ class AxialFlowObserver:
         self._u_p_hat = u_p_new
         # Outputs for control use the filtered U_hat in u_a (the raw U would pass its noise
         # straight into v_hat and n_d); the observer equations above use the measured U.
-        u_a_hat = (1.0 - veh.wake_fraction) * u_new
+        u_a_hat = veh.advance_speed(u_new)
         self._u_a = u_a_hat
         self._v_hat = self.inflow_velocity(n, u_p_new, u_a_hat)
         self._thrust_hat = prop.thrust(n, self._v_hat)
