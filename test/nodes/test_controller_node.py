@@ -103,6 +103,7 @@ def test_one_command_per_sample_then_zero_torque_when_stale() -> None:
         status = rig.last_status()
         assert status.level == b"\x02"
         assert "shaft/state" in _values(status)["stale_inputs"]
+        assert _values(status)["gain_condition"].startswith("ok")
         # samples come back: commands resume (the controller restarts from the sample)
         resumed = rig.samples(3)
         assert not rig.node.stale

@@ -225,6 +225,15 @@ class ControllerNode(Node):
             stale.append("thrust/estimate")
         return stale
 
+    def _gain_condition(self) -> str:
+        cfg = self.params
+        obs = cfg.observer
+        return (
+            f"ok (Thm 1: k1 - X_u = {obs.gains.k1 - obs.vehicle.linear_damping:g} > 0,"
+            f" k2 = {obs.gains.k2:g} > 0;"
+            f" Thm 2: K_p = {cfg.nonlinear.kp:g} > 0, kappa = {cfg.nonlinear.kappa:g} > 0)"
+        )
+
     def diagnostic_values(self) -> dict[str, object]:
         """Key/values of the diagnostic status."""
         out = self._last_out
@@ -235,6 +244,7 @@ class ControllerNode(Node):
             "malformed": self._malformed,
             "stale_inputs": ",".join(stale) or "none",
             "thrust_setpoint": self._setpoint,
+            "gain_condition": self._gain_condition(),
         }
         if out is not None and not self._stale:
             obs = self._controller.observer
