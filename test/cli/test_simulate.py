@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -225,3 +226,45 @@ def test_no_bag_prints_summary(
 def test_scenario_required(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["simulate"]) == 2
     assert "--scenario" in capsys.readouterr().err
+
+
+def test_real_controller_and_estimator(
+    scenario: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    bag = tmp_path / "run"
+    args = ["simulate", "--scenario", scenario, "--duration", "1.0", "--controller", "thrust_feedback"]
+    assert main([*args, "--estimator", "--output", str(bag)]) == 0
+    out = capsys.readouterr().out
+    assert "closed loop" in out
+    assert "estimates" in out
+    got: dict[str, list[tuple[int, Any]]] = {}
+    for topic, stamp, msg in read_messages(
+        bag, ["/shaft/state", "/thrust/estimate", "/motor/torque_command"]
+    ):
+        got.setdefault(topic, []).append((stamp, msg))
+    assert len(got["/motor/torque_command"]) == 200
+    assert all(math.isfinite(m.data) for _, m in got["/motor/torque_command"])
+    shaft_stamps = {s for s, _ in got["/shaft/state"]}
+    assert 0 < len(got["/thrust/estimate"]) <= 200
+    assert {s for s, _ in got["/thrust/estimate"]} <= shaft_stamps
+
+
+def test_bad_controller_mode_exit_2(
+    scenario: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    code = main(["simulate", "--scenario", scenario, "--controller", "warp", "--output", str(tmp_path / "r")])
+    assert code == 2
+    err = capsys.readouterr().err
+    assert "warp" in err
+    assert "mode" in err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_controller_unavailable_exit_2(
+    scenario: str, tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setitem(sys.modules, "thrust_estimator.core.controller", None)  # import fails
+    code = main(["simulate", "--scenario", scenario, "--controller", "pi", "--output", str(tmp_path / "r")])
+    assert code == 2
+    assert "controller is not available" in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []
