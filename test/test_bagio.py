@@ -398,3 +398,19 @@ def test_group_refuses_other_types_and_bad_stamps(tmp_path: Path) -> None:
     with pytest.raises(InputError, match="stamp_ns = -1"):
         run([("x", bagio.FLOAT64)], -1)
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("storage", ["mcap", "sqlite3"])
+def test_writes_after_close_refused(tmp_path: Path, storage: bagio.Storage) -> None:
+    bag = BagWriter(tmp_path / "b", storage=storage)
+    with bag:
+        bag.write_float64("x", 1, 1.0)
+        write = bag.group([("y", bagio.FLOAT64)])
+        write(2, 2.0)
+    with pytest.raises(InputError, match="is not open"):
+        bag.write_float64("x", 3, 1.0)
+    with pytest.raises(InputError, match="is not open"):
+        write(4, 2.0)
+    with pytest.raises(InputError, match="is not open"):
+        bag.write_twist("z", 5, 1.0)
+    assert bag_topics(tmp_path / "b") == {"/x": bagio.FLOAT64, "/y": bagio.FLOAT64}

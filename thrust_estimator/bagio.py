@@ -515,6 +515,8 @@ class BagWriter:
     def _emit(self, ch: _Channel, ts: int, record: bytes) -> None:
         """Append an MCAP message ``record`` (header + CDR) to the pending chunk."""
         if self._mcap is None:
+            if self._writer is None:
+                raise InputError(f"bag {str(self.path)!r} is not open")
             self._writer.write(ch.connection, ts, record[_MCAP_HEADER_LEN:])
             return
         bio = self._bio
