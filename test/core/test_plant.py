@@ -286,6 +286,9 @@ def test_api_errors() -> None:
         Plant(params(drive={"mode": "speed"}), sc)
     plant.step(0.01)
     assert plant.t == pytest.approx(0.01)
+    for _ in range(999):
+        plant.step(0.01)
+    assert plant.t == 10.0  # k dt, not a sum of 1000 rounded steps
 
 
 def test_scenario_overrides_are_applied_by_the_plant() -> None:

@@ -581,6 +581,10 @@ class Plant:
         self.params = params
         self.scenario = scenario
         self.t = 0.0
+        # time as anchor + k dt while dt repeats (no drift from summing dt 12 000 times)
+        self._t_anchor = 0.0
+        self._dt_run = math.nan
+        self._k_run = 0
         drive = params.drive
         self.mode = drive.mode
         if self.mode == "speed" and scenario.shaft_speed is None:
@@ -898,7 +902,11 @@ class Plant:
                     y_new = _implicit_euler(rhs, t + j * hs, hs, y_new, cmd)
             y = y_new
             f0 = None
-        self.t = t1 = t0 + dt
+        if dt == self._dt_run:
+            self._k_run += 1
+        else:
+            self._t_anchor, self._dt_run, self._k_run = t0, dt, 1
+        self.t = t1 = self._t_anchor + self._k_run * dt
         self._y = y
         out = rhs(t1, y[0], y[1], y[2], y[3], y[4], y[5], cmd)
         self._last_eval = (cmd, out)
