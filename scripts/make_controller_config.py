@@ -86,6 +86,7 @@ shaft_speed_controller:
       k2: 20.0                   # [kg/rev] u_p injection (times |n|)
       a1_projection: true        # keep u_p_hat on the side of sign(n) (A1)
       a1_min_speed: 1.0          # [rev/s] ... when |n| is at least this
+      surge_model: true          # false: towed rig / unknown surge (U low-passed, no injection)
 
     shaft:                       # M11-M12, 001 Table II
       inertia: 6.07e-3           # J_m [kg m^2]

@@ -255,3 +255,27 @@ def test_damping_margin_and_inputs() -> None:
     obs.reset(0.5)
     assert obs.u_hat == 0.5
     assert obs.u_p_hat == pytest.approx(0.4)
+
+
+def test_without_surge_model_for_a_towed_rig() -> None:
+    # towed: U is imposed (not M14); the disc flow still follows M15 with the true u_a
+    p = params(observer__surge_model=False, observer__k2=0.0, observer__k1=1000.0)  # U filter: M / k1 = 0.2 s
+    af, pr = p.axial_flow, p.propeller
+    obs = AxialFlowObserver(p, surge_speed=0.0, u_p=-0.3)
+    up = 0.0
+    dt = 0.005
+    rng = np.random.default_rng(11)
+    for k in range(int(20.0 / dt)):
+        t = k * dt
+        u = 0.8 + 0.3 * math.sin(0.2 * t)
+        n = shaft_speed(t)
+        ua = (1.0 - p.vehicle.wake_fraction) * u
+        t_ow = pr.t_nn * abs(n) * n - pr.t_nu * abs(n) * ua
+        v = ua + up - steady_axial_flow(af, ua, t_ow, up)
+        thrust = pr.t_nn * abs(n) * n - pr.t_nu * abs(n) * v
+        up += dt * (thrust - af.damping_force(up, ua)) / af.mass
+        est = obs.update(dt, u + 0.1 * rng.standard_normal(), n)
+    assert abs(est.u_p_hat - up) < 0.05
+    assert abs(est.u_hat - u) < 0.05
+    with pytest.raises(ParameterError, match=r"observer\.k1"):
+        params(observer__surge_model=False, observer__k1=0.0)

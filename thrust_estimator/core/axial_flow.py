@@ -337,13 +337,19 @@ class ObserverGains:
 
     ``k1`` [kg/s]: surge injection, gain condition k1 - X_u > 0; ``k2`` [kg/rev]:
     u_p injection -k2 |n| (U - U_hat), gain condition k2 > 0; ``a1_projection``
-    (true): keep u_hat_p on the side of sign(n) when |n| >= ``a1_min_speed`` [rev/s] >= 0.
+    (true): keep u_hat_p on the side of sign(n) when |n| >= ``a1_min_speed`` [rev/s] >= 0;
+    ``surge_model`` (true): use M14.  False for a towed rig or a vehicle whose surge
+    is not M14: U_hat is then U low-passed by M dU_hat/dt = k1 (U - U_hat) (k1 > 0, time
+    constant M / k1), and
+    u_hat_p is the M15 copy driven by u_a with no injection (stable on its own by
+    c(t) > 0; k2 unused).
     """
 
     k1: float = 50.0
     k2: float = 20.0
     a1_projection: bool = True
     a1_min_speed: float = 1.0
+    surge_model: bool = True
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "k1", finite("k1", self.k1))
@@ -351,10 +357,12 @@ class ObserverGains:
         if not isinstance(self.a1_projection, bool):
             raise ParameterError("a1_projection", self.a1_projection, "must be true or false")
         object.__setattr__(self, "a1_min_speed", nonnegative("a1_min_speed", self.a1_min_speed))
+        if not isinstance(self.surge_model, bool):
+            raise ParameterError("surge_model", self.surge_model, "must be true or false")
 
     @classmethod
     def from_mapping(cls, data: Mapping[str, Any], prefix: str = "observer") -> ObserverGains:
-        """Build from keys k1, k2, a1_projection, a1_min_speed (all optional)."""
+        """Build from keys k1, k2, a1_projection, a1_min_speed, surge_model (all optional)."""
         _check_keys(data, prefix, tuple(cls.__dataclass_fields__))
         try:
             return cls(**data)
@@ -381,12 +389,12 @@ class AxialFlowObserverParams:
             attr = "gains" if name == "observer" else name
             if not isinstance(getattr(self, attr), cls):
                 raise ParameterError(name, getattr(self, attr), f"must be a {cls.__name__}")
-        x_u = self.vehicle.linear_damping
+        x_u = self.vehicle.linear_damping if self.gains.surge_model else 0.0
         if not self.gains.k1 - x_u > 0.0:
             raise ParameterError(
                 "observer.k1", self.gains.k1, f"gain condition of Theorem 1: k1 - X_u > 0 (X_u = {x_u:g})"
             )
-        if not self.gains.k2 > 0.0:
+        if self.gains.surge_model and not self.gains.k2 > 0.0:
             raise ParameterError(
                 "observer.k2",
                 self.gains.k2,
@@ -563,10 +571,15 @@ class AxialFlowObserver:
         thrust = prop.thrust(n, v_hat)
         e_u = surge_speed - u_hat
         abs_n = abs(n)
-        # Surge copy (M14): damping implicit.
         big_m = veh.total_mass
-        a_u = (g.k1 - veh.linear_damping - veh.quadratic_damping * abs(u_hat)) / big_m
-        rhs_u = ((1.0 - veh.thrust_deduction) * thrust + g.k1 * surge_speed) / big_m
+        if g.surge_model:  # surge copy (M14): damping implicit
+            a_u = (g.k1 - veh.linear_damping - veh.quadratic_damping * abs(u_hat)) / big_m
+            rhs_u = ((1.0 - veh.thrust_deduction) * thrust + g.k1 * surge_speed) / big_m
+            k2 = g.k2
+        else:  # a low-pass of the measured U, no injection into u_p
+            a_u = g.k1 / big_m
+            rhs_u = g.k1 * surge_speed / big_m
+            k2 = 0.0
         u_new = (u_hat + dt * rhs_u) / (1.0 + dt * a_u)
         # Axial-flow copy (M15 + M16): damping in u_hat_p implicit, the rest explicit.
         d_lin = af.linear_damping + af.quadratic_damping * abs(u_p_hat)
@@ -576,7 +589,7 @@ class AxialFlowObserver:
             - prop.t_nu * abs_n * (v_hat - u_p_hat)
             + af.linear_damping * af.lam * u_a
             + af.quadratic_damping * abs(u_p_hat) * u_a
-            - g.k2 * abs_n * e_u
+            - k2 * abs_n * e_u
         )
         u_p_new = (u_p_hat + dt * forcing / af.mass) / (1.0 + dt * a_p)
         if g.a1_projection and abs_n >= g.a1_min_speed:
