@@ -33,16 +33,28 @@ mode the reference is the scenario's ``shaft_speed`` profile.
 ``Plant`` deep-merges ``scenario.plant_overrides`` over ``params`` (an
 idempotent operation, so params already merged by the loader are unchanged).
 
+The scenario's settings win: a value set there cannot be overridden by params.
+``PlantSample`` is an immutable NamedTuple (see its docstring for why).
+
 Integration: each ``step(dt)`` is split into ``ceil(dt / max_substep)`` equal
-substeps of the two-stage L-stable Rosenbrock method ROS2 (Verwer et al. 1999,
-gamma = 1 + 1/sqrt 2) with a diagonal approximation W of the Jacobian, which
-keeps order 2 for any W.  W holds the analytic slope of the friction (the
-Coulomb term kf1 (2/pi) atan(omega/eps) has slope 2 kf1/(pi eps) ~ 250 N m s/rad,
-a pole near -4e4 1/s with J_m = 6.07e-3), of the speed loop, of the torque lag
-and of the other states, so the stiff shaft is stable at any substep.  The
+substeps (default max_substep 5 ms: one substep per step at 200 Hz) of the
+two-stage L-stable Rosenbrock method ROS2 (Verwer et al. 1999) with gamma =
+1 - 1/sqrt 2 (the L-stable root with the smaller error constant; the paper's
+1 + 1/sqrt 2 is ~15x less accurate at h lambda = -0.3) and a diagonal
+approximation W of the Jacobian, which keeps order 2 for any W; the last
+output evaluation is reused as the next first stage (FSAL) when the inputs
+did not change.  W holds the analytic slope of the friction, of the speed
+loop, of the torque lag and of the other states.  The Coulomb term
+kf1 (2/pi) atan(omega/eps) has slope 2 kf1/(pi eps) ~ 250 N m s/rad (a pole
+near -4e4 1/s with J_m = 6.07e-3): where omega crosses zero or moves within
+300 eps of it, the substep is redone as 16 implicit-Euler steps solved by
+Newton, which has exactly the true equilibria (sticking below the Coulomb
+torque included) where a linearly implicit method can stall on a spurious
+fixed point.  Halving the substep changes omega and thrust by < 0.1 % (max
+over a four-quadrant run, relative to the range) at 50 Hz..1 kHz.  The
 random inputs (load fluctuation) are drawn once per ``step`` and held.
 Inside ``step`` everything is plain Python floats and :mod:`math`; the
-21-harmonic series is evaluated by complex Horner:
+21-harmonic series is one unrolled complex Horner polynomial:
 C(beta) = Re sum_k (A_k - i B_k) z^k, z = e^{i beta} = (0.7 R omega + i u_a)/V_r.
 """
 
@@ -492,7 +504,7 @@ _ZERO_ZONE = 300.0
 
 
 def _ros2(rhs: _Rhs, t: float, h: float, y: _State, cmd: float | None, f: tuple[float, ...] | None) -> _State:
-    """One ROS2 step (Verwer et al. 1999, gamma = 1 + 1/sqrt 2) with the diagonal W of ``rhs``.
+    """One ROS2 step (Verwer et al. 1999; here gamma = 1 - 1/sqrt 2) with the diagonal W of ``rhs``.
 
     (I - gamma h W) k1 = f(t, y);  (I - gamma h W) k2 = f(t + h, y + h k1) - 2 k1;
     y+ = y + h (3/2 k1 + 1/2 k2).  Second order for any W, L-stable in the stiff
