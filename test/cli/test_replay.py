@@ -14,10 +14,12 @@ from thrust_estimator.cli import main
 from thrust_estimator.cli.replay import (
     accuracy_table,
     iter_estimates,
+    load_estimator_params,
     pack_twist_stamped,
     pack_wrench_stamped,
     parse_joint_state,
     parse_vector_stamped,
+    replay_bag,
 )
 
 TS = get_typestore(Stores.ROS2_JAZZY)
@@ -177,7 +179,9 @@ def test_replay_one_estimate_per_sample_same_stamps(
     assert "all" in text
 
 
-def test_replay_sqlite3_input_gives_the_same_estimates(sim_bag: Path, tmp_path: Path) -> None:
+def test_replay_sqlite3_input_gives_the_same_estimates(
+    sim_bag: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     db = tmp_path / "run_sqlite"
     with Reader(sim_bag) as reader, Writer(db, version=9, storage_plugin=StoragePlugin.SQLITE3) as writer:
         conns = {c.id: writer.add_connection(c.topic, c.msgtype, typestore=TS) for c in reader.connections}
@@ -185,7 +189,8 @@ def test_replay_sqlite3_input_gives_the_same_estimates(sim_bag: Path, tmp_path: 
             writer.write(conns[c.id], t, raw)
     out_a, out_b = tmp_path / "a", tmp_path / "b"
     assert main(["replay", str(sim_bag), "--output", str(out_a), "--no-progress"]) == 0
-    assert main(["replay", str(db), "--output", str(out_b), "--no-progress"]) == 0
+    assert main(["replay", str(db), "--output", str(out_b)]) == 0
+    assert capsys.readouterr().err == ""  # no progress bar: stderr is not a terminal
     a, b = list(iter_estimates(out_a)), list(iter_estimates(out_b))
     assert len(a) == len(_state_stamps(sim_bag))
     assert a == b
@@ -236,3 +241,15 @@ def test_replay_of_a_plant_scenario_tracks_the_truth(
     rows = {line.split()[0]: line.split() for line in text.splitlines() if line[:2] in ("al", "Q1", "Q2")}
     assert "all" in rows
     assert float(rows["all"][2]) < 15.0  # thrust NRMSE [% of peak] of the estimator
+
+
+def test_progress_bar_reaches_100_percent(sim_bag: Path, tmp_path: Path) -> None:
+    import io
+
+    stream = io.StringIO()
+    res = replay_bag(sim_bag, load_estimator_params(None), tmp_path / "p", progress=stream)
+    assert res.written == res.samples == 3000
+    text = stream.getvalue()
+    assert text.startswith("\rreplay [")
+    assert "100.0% " in text.rsplit("\r", 1)[-1]
+    assert text.endswith("\n")

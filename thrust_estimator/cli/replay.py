@@ -407,6 +407,7 @@ class _Progress:
 
     def close(self) -> None:
         if self.stream is not None:
+            self.next_at = 0
             self.update(self.total)
             self.stream.write("\n")
             self.stream.flush()
