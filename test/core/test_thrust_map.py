@@ -11,7 +11,14 @@ from hypothesis import strategies as st
 
 from thrust_estimator.core.errors import ParameterError
 from thrust_estimator.core.propeller import OpenWaterCurve, OpenWaterPropeller
-from thrust_estimator.core.thrust_map import CurveMap, ThrustMap, ThrustMapParams, g_qt_error
+from thrust_estimator.core.thrust_map import (
+    CurveMap,
+    ThrustMap,
+    ThrustMapParams,
+    beta_gains,
+    extend_tables,
+    g_qt_error,
+)
 
 D = 0.3
 RHO = 1025.0
@@ -36,6 +43,13 @@ def _bump_curve(j1: float, j2: float, scale: float, j_lo: float, j_hi: float, n:
 FWD = _bump_curve(-0.6, 0.0, 1.0, -1.5, 1.1)
 REV = _bump_curve(-0.7, -0.1, 0.8, -1.4, 0.9)
 PROP = OpenWaterPropeller(D, RHO, FWD, REV)
+_TM = ThrustMap(PROP)
+
+
+def _g_max(tm: ThrustMap) -> float:
+    """Largest |G_b| of the map (table nodes of both extended curves and the beta = +-90 deg gains)."""
+    g = [abs(cm.gqt_bounded(float(j))) for cm in (tm.forward, tm.reverse) for j in cm.curve.j]
+    return max([*g, *map(abs, tm.beta_gains)])
 
 
 def _wageningen_prop(pitch: float) -> OpenWaterPropeller:
@@ -86,17 +100,23 @@ def test_inverse_is_exact_on_zones_1_and_3(curve: OpenWaterCurve) -> None:
     cm = CurveMap(curve, D)
     assert cm.zone2 is not None
     j_lo, j_hi = cm.zone2
+    band_lo, band_hi = cm.blend_band
+    assert band_lo < cm.kq_lo < cm.kq_hi < band_hi
+    checked = 0
     for jv in np.linspace(curve.j_min, curve.j_max, 400):
-        if j_lo - 1e-9 < jv < j_hi + 1e-9:
+        kq = curve.kq_at(float(jv))
+        if j_lo - 1e-9 < jv < j_hi + 1e-9 or band_lo <= kq <= band_hi:
             continue
-        j_hat, zone = cm.invert(curve.kq_at(float(jv)))
+        j_hat, zone = cm.invert(kq)
         assert j_hat == pytest.approx(jv, abs=1e-9)
         assert zone == (1 if jv < j_lo else 3)
+        checked += 1
+    assert checked > 150
 
 
 def test_j_hat_is_zero_inside_zone2() -> None:
     cm = CurveMap(FWD, D, blend=0.2)
-    for u in np.linspace(0.21, 0.79, 30):
+    for u in np.linspace(0.0, 1.0, 30):
         kq = cm.kq_lo + u * (cm.kq_hi - cm.kq_lo)
         assert cm.invert(kq) == (0.0, 2)
 
@@ -115,13 +135,21 @@ def test_j_hat_is_continuous_and_monotone_in_kq(x: float) -> None:
 
 
 @given(st.floats(-1.0, 1.0), st.sampled_from(["lo", "hi"]))
-def test_continuous_across_the_zone2_borders(eps: float, side: str) -> None:
+def test_continuous_across_the_zone2_borders_and_the_blend(eps: float, side: str) -> None:
     cm = CurveMap(REV, D)
     assert cm.zone2 is not None
+    # at the zone-2 border: J_hat = j_rep from both sides (the ramp starts there)
     border = cm.kq_lo if side == "lo" else cm.kq_hi
-    j_border = cm.zone2[1] if side == "lo" else cm.zone2[0]
     j_hat, _ = cm.invert(border + eps * 1e-10)
-    assert j_hat == pytest.approx(j_border, abs=1e-5)
+    assert j_hat == pytest.approx(cm.j_rep, abs=1e-5)
+    # at the outer end of the ramp: the exact inverse from both sides
+    outer = cm.blend_band[0] if side == "lo" else cm.blend_band[1]
+    j_exact = float(np.interp(outer, REV.kq[::-1], REV.j[::-1])) if side == "lo" else None
+    j_hat, _ = cm.invert(outer + eps * 1e-10)
+    j_out, _ = cm.invert(outer + (-1e-6 if side == "lo" else 1e-6))
+    assert j_hat == pytest.approx(j_out, abs=1e-3)
+    if j_exact is not None:
+        assert j_out == pytest.approx(j_exact, abs=1e-3)
 
 
 @given(
@@ -130,39 +158,49 @@ def test_continuous_across_the_zone2_borders(eps: float, side: str) -> None:
     st.floats(-1e-6, 1e-6, allow_nan=False),
 )
 def test_thrust_is_continuous_in_torque_and_speed(omega: float, q: float, d: float) -> None:
-    tm = ThrustMap(PROP)
+    tm = _TM
     a = tm.evaluate(omega, q)
     b = tm.evaluate(omega, q + d)
     c = tm.evaluate(omega + d, q)
     assert math.isfinite(a.thrust)
-    # |dT/dQ| <= max|G_b| (1/m), |dT/domega| bounded by the c-term's derivative; here < 2e3
+    # |dT/dQ| <= max|G_b| (1/m) ~ 1e2 here, |dT/domega| bounded by the c-term's derivative
     assert abs(b.thrust - a.thrust) <= 2e3 * abs(d) + 1e-9
     assert abs(c.thrust - a.thrust) <= 2e3 * abs(d) + 1e-9
 
 
 @pytest.mark.parametrize("omega", [0.0, 1e-300, -1e-300, 1e-9, -1e-9, 1e-3, -1e-3])
 @pytest.mark.parametrize("q", [0.0, 1e-12, -1e-12, 0.5, -0.5, 50.0, -50.0])
-def test_no_nan_and_no_spike_near_zero_speed(omega: float, q: float) -> None:
-    tm = ThrustMap(PROP)
+@pytest.mark.parametrize("extend", [True, False])
+def test_no_nan_and_no_spike_near_zero_speed(omega: float, q: float, extend: bool) -> None:
+    tm = _TM if extend else ThrustMap(PROP, ThrustMapParams(extend=False))
     res = tm.evaluate(omega, q)
     for v in (res.thrust, res.j_hat, res.u_a_hat, res.kq_hat):
         assert math.isfinite(v)
-    # T_hat -> 0 as omega_hat -> 0 from both sides (torque beyond the clamp carries no thrust)
-    c = RHO * D**4 * omega**2 / (4 * math.pi**2)
-    assert abs(res.thrust) <= c * 1.0 + 1e-12
+    # bounded by the torque times the largest G_QT of the map (plus a vanishing c K_T term)
+    assert abs(res.thrust) <= 1.01 * _g_max(tm) * abs(q) + 1e-3
+    # and continuous through omega_hat = 0: the same from both sides
+    other = tm.evaluate(-omega, q)
+    assert other.thrust == pytest.approx(res.thrust, rel=1e-2, abs=1e-2 * (1.0 + abs(q)))
+    if not extend:
+        # without the extension, torque beyond the tables carries no thrust: T_hat -> 0
+        c = RHO * D**4 * omega**2 / (4 * math.pi**2)
+        assert abs(res.thrust) <= c * 1.0 + 1e-12
 
 
 def test_thrust_equals_the_table_in_zones_1_and_3_even_where_g_qt_is_singular() -> None:
     """T_hat = c K_T(J) for the torque of that J, right up to the end where K_Q ~ 0."""
-    tm = ThrustMap(PROP)
+    tm = _TM
     assert FWD.kq[-1] < 1e-3  # G_QT(J_max) = K_T/(D K_Q) is huge there
     j_lo, j_hi = tm.forward.zone2  # type: ignore[misc]
     for omega in (15.0, -15.0):
         curve = FWD if omega > 0 else REV
-        zone = tm.curve_map(omega).zone2
+        cm = tm.curve_map(omega)
+        zone = cm.zone2
         assert zone is not None
         for jv in np.linspace(curve.j_min, curve.j_max, 300):
             if zone[0] - 1e-9 <= jv <= zone[1] + 1e-9:
+                continue
+            if cm.blend_band[0] <= curve.kq_at(float(jv)) <= cm.blend_band[1]:
                 continue
             t_true, q = PROP.thrust_torque(jv * omega * D / (2 * math.pi), omega)
             res = tm.evaluate(omega, q)
@@ -174,7 +212,7 @@ def test_thrust_equals_the_table_in_zones_1_and_3_even_where_g_qt_is_singular() 
 
 def test_zone2_uses_g_qt_of_zero() -> None:
     """001 eq. 28 in zone 2: T_hat = Qp_hat G_QT(0)."""
-    tm = ThrustMap(PROP)
+    tm = _TM
     cm = tm.forward
     omega = 20.0
     c = RHO * D**5 * omega**2 / (4 * math.pi**2)
@@ -185,8 +223,8 @@ def test_zone2_uses_g_qt_of_zero() -> None:
     assert res.thrust == pytest.approx(c * kq * FWD.gqt(0.0, D), rel=1e-12)
 
 
-def test_clamped_kq_gives_the_table_end() -> None:
-    tm = ThrustMap(PROP)
+def test_clamped_kq_gives_the_table_end_without_extension() -> None:
+    tm = ThrustMap(PROP, ThrustMapParams(extend=False))
     omega = 10.0
     c = RHO * D**5 * omega**2 / (4 * math.pi**2)
     hi = tm.evaluate(omega, 10.0 * c * FWD.kq.max())
@@ -278,17 +316,20 @@ def test_g_qt_error_per_direction() -> None:
     for key, curve in (("forward", FWD), ("reverse", REV)):
         e = err[key]
         assert e.zone2 is not None
-        # the error sits in zone 2 (zones 1 and 3 are exact)
-        assert e.zone2[0] <= e.j_at <= e.zone2[1]
-        # and is at most what zone 2 can cost: the spread of G_QT over it
-        js = np.linspace(e.zone2[0], e.zone2[1], 200)
+        cm = _TM.forward if key == "forward" else _TM.reverse
+        # the error sits in zone 2 or its blend band (zones 1 and 3 are exact)
+        band = cm.blend_band
+        assert band[0] <= curve.kq_at(e.j_at) <= band[1]
+        # and is at most what that can cost: the spread of G_QT over it
+        js = np.linspace(curve.j_min, curve.j_max, 2000)
+        js = js[(curve.kq_at(js) >= band[0]) & (curve.kq_at(js) <= band[1])]
         g = curve.gqt(js, D)
         spread = float(np.max(np.abs(g[None, :] - g[:, None]) / np.abs(g[:, None])))
         assert 0.0 < e.max_error <= spread
 
 
 def test_reverse_curve_for_negative_speed() -> None:
-    tm = ThrustMap(PROP)
+    tm = _TM
     omega = -25.0
     jv = 0.7  # zone 3 of the reverse table
     t_true, q = PROP.thrust_torque(jv * omega * D / (2 * math.pi), omega)
@@ -298,3 +339,55 @@ def test_reverse_curve_for_negative_speed() -> None:
     assert res.j_hat == pytest.approx(jv)
     assert res.thrust == pytest.approx(t_true, rel=1e-9)
     assert res.thrust < 0
+
+
+def test_extension_keeps_the_tables_and_continues_the_branches() -> None:
+    ext = extend_tables(PROP)
+    for orig, curve in ((FWD, ext.forward), (REV, ext.reverse)):
+        inside = (curve.j >= orig.j_min) & (curve.j <= orig.j_max)
+        np.testing.assert_array_equal(curve.j[inside], orig.j)
+        np.testing.assert_array_equal(curve.kq[inside], orig.kq)
+        assert curve.j_min < -50.0 < 50.0 < curve.j_max  # out to beta ~ +-90 deg
+        # K_Q keeps falling with J outside the table (the zone-1 / zone-3 branches stay invertible)
+        assert np.all(np.diff(curve.kq[curve.j <= orig.j_min]) < 0)
+        assert np.all(np.diff(curve.kq[curve.j >= orig.j_max]) < 0)
+    # M10 at the new points: K = sign(omega) (pi/8) C (J^2 + 0.49 pi^2) with C between the arc ends
+    j = float(ext.forward.j[-1])
+    ct = ext.forward.kt[-1] * 8 / (math.pi * (j * j + 0.49 * math.pi**2))
+    ct_end = FWD.kt[-1] * 8 / (math.pi * (FWD.j_max**2 + 0.49 * math.pi**2))
+    ct_rev = -REV.kt[0] * 8 / (math.pi * (REV.j_min**2 + 0.49 * math.pi**2))
+    assert min(ct_end, ct_rev) <= ct <= max(ct_end, ct_rev)
+
+
+def test_extension_follows_a_shaft_reversal_without_a_jump() -> None:
+    """Fixed inflow, omega swept through 0: with the table torque the thrust is continuous."""
+    ext = extend_tables(PROP)
+    tm = _TM
+    ua = 1.0
+    prev = None
+    values = []
+    for omega in np.linspace(-3.0, 3.0, 601):
+        j = 2 * math.pi * ua / (omega * D) if omega != 0.0 else math.inf
+        if abs(j) > 200.0:  # beyond the extension the test's clamped "truth" is not physical
+            prev = None
+            continue
+        curve = ext.forward if omega > 0 else ext.reverse
+        c = RHO * D**4 * omega**2 / (4 * math.pi**2) * (1 if omega > 0 else -1)
+        q = c * D * float(curve.kq_at(j))
+        t_true = c * float(curve.kt_at(j))
+        res = tm.evaluate(float(omega), q)
+        assert res.thrust == pytest.approx(t_true, rel=1e-6, abs=1e-6)
+        if prev is not None:
+            assert abs(res.thrust - prev) < 1.0
+        prev = res.thrust
+        values.append(res.thrust)
+    assert max(values) - min(values) > 1.0  # a real swing, followed without jumps
+    g_up, g_dn = beta_gains(PROP)
+    assert math.isfinite(g_up)
+    assert math.isfinite(g_dn)
+
+
+def test_extend_is_validated() -> None:
+    with pytest.raises(ParameterError) as err:
+        ThrustMapParams.from_mapping({"extend": "yes"})
+    assert err.value.name == "thrust_map.extend"

@@ -332,7 +332,7 @@ class _Baselines:
         self._ct_fq = None if fq is None else (np.arange(fq.a_t.size, dtype=np.float64), fq.a_t, fq.b_t)
         # The tables cover beta in [b(J_min), b(J_max)] per direction (M6 with u_a = J omega D / 2 pi);
         # between them (omega ~ 0 against the inflow) C_T is interpolated linearly in beta.
-        f, r = tmap.forward.curve, tmap.reverse.curve
+        f, r = tmap.forward.table, tmap.reverse.table
         tip = 0.7 * math.pi
         bf_lo, bf_hi = math.atan2(f.j_min, tip), math.atan2(f.j_max, tip)
         br_lo = math.atan2(-r.j_min, -tip) % (2.0 * math.pi)
@@ -368,7 +368,7 @@ class _Baselines:
         if omega != 0.0:
             cm = self._fwd if omega > 0.0 else self._rev
             j = 2.0 * math.pi * u_a / (omega * d)
-            if cm.curve.j_min <= j <= cm.curve.j_max:
+            if cm.table.j_min <= j <= cm.table.j_max:
                 # inside the table: exactly K_T(J) rho D^4 |omega| omega / (4 pi^2)
                 return cm.kt_at(j) * self._static_c * abs(omega) * omega
         beta = math.atan2(u_a, tip) % (2.0 * math.pi)

@@ -83,6 +83,8 @@ __all__ = [
     "MapResult",
     "ThrustMap",
     "ThrustMapParams",
+    "beta_gains",
+    "extend_tables",
     "g_qt_error",
 ]
 
@@ -101,6 +103,8 @@ class ThrustMapParams:
       fraction of the largest |K_Q| of the curve.
     - ``min_zone2_width`` (default 0.01, in [0, 0.5]): smallest zone-2 width in
       K_Q, as a fraction of the K_Q range of the curve.
+    - ``extend`` (default true): extend both tables beyond their J range with
+      the four-quadrant interpolation of :func:`extend_tables`.
     """
 
     forward_zone2: tuple[float, float] | None = None
@@ -108,8 +112,11 @@ class ThrustMapParams:
     blend: float = 0.2
     kq_floor: float = 0.02
     min_zone2_width: float = 0.01
+    extend: bool = True
 
     def __post_init__(self) -> None:
+        if not isinstance(self.extend, bool):
+            raise ParameterError("extend", self.extend, "must be true or false")
         for name in ("forward_zone2", "reverse_zone2"):
             value = getattr(self, name)
             if value is not None:
@@ -134,7 +141,7 @@ class ThrustMapParams:
             return cls()
         if not isinstance(data, Mapping):
             raise ParameterError(prefix, data, "must be a mapping")
-        known = {"forward_zone2", "reverse_zone2", "blend", "kq_floor", "min_zone2_width"}
+        known = {"forward_zone2", "reverse_zone2", "blend", "kq_floor", "min_zone2_width", "extend"}
         for key in data:
             if key not in known:
                 raise ParameterError(f"{prefix}.{key}", data[key], "unknown parameter of " + prefix)
@@ -156,6 +163,7 @@ class ThrustMapParams:
             "blend": self.blend,
             "kq_floor": self.kq_floor,
             "min_zone2_width": self.min_zone2_width,
+            "extend": self.extend,
         }
 
 
@@ -206,7 +214,10 @@ class CurveMap:
         "_b3j",
         "_b3k",
         "_blend",
+        "_bw1",
+        "_bw3",
         "_diameter",
+        "_excess",
         "_floor",
         "_j",
         "_kq",
@@ -218,6 +229,7 @@ class CurveMap:
         "kq_lo",
         "kq_max",
         "kq_min",
+        "table",
         "zone2",
     )
 
@@ -231,8 +243,14 @@ class CurveMap:
         kq_floor: float = 0.02,
         min_zone2_width: float = 0.01,
         name: str = "thrust_map.zone2",
+        table: OpenWaterCurve | None = None,
+        excess: tuple[float, float] | None = None,
     ) -> None:
         self.curve = curve
+        self.table = curve if table is None else table
+        self._excess = excess
+        self._bw1 = 0.0
+        self._bw3 = 0.0
         self.zone2: tuple[float, float] | None = None
         self._diameter = float(diameter)
         self._blend = float(blend)
@@ -243,7 +261,8 @@ class CurveMap:
         self._kt = [float(x) for x in curve.kt]
         self.kq_min = min(kq)
         self.kq_max = max(kq)
-        self._floor = kq_floor * max(abs(self.kq_min), abs(self.kq_max))
+        ref_kq = [float(x) for x in self.table.kq]
+        self._floor = kq_floor * max(abs(x) for x in ref_kq)
         sign = 1.0 if kq[0] >= kq[-1] else -1.0
         self._sign = sign
         k = [sign * x for x in kq]  # falls overall
@@ -260,7 +279,7 @@ class CurveMap:
                 b -= 1
             khi = max(k[a:])
             klo = min(k[: b + 1])
-            width_min = min_zone2_width * (max(k) - min(k))
+            width_min = min_zone2_width * (max(ref_kq) - min(ref_kq))
             if khi - klo < width_min:
                 pad = 0.5 * (width_min - (khi - klo))
                 khi = min(khi + pad, k[0])
@@ -269,11 +288,12 @@ class CurveMap:
             j_hi = self._invert_nodes(klo, j[b:], k[b:])
         else:
             j_lo, j_hi = float(zone2[0]), float(zone2[1])
-            if not (j[0] <= j_lo < j_hi <= j[-1]):
+            t_lo, t_hi = self.table.j_min, self.table.j_max
+            if not (t_lo <= j_lo < j_hi <= t_hi):
                 raise ParameterError(
                     name,
                     [j_lo, j_hi],
-                    f"must satisfy {j[0]:g} <= j_lo < j_hi <= {j[-1]:g} (the J range of the table)",
+                    f"must satisfy {t_lo:g} <= j_lo < j_hi <= {t_hi:g} (the J range of the table)",
                 )
             khi = _interp(j_lo, j, k)
             klo = _interp(j_hi, j, k)
@@ -301,6 +321,10 @@ class CurveMap:
         b3k = [klo] + [x for jj, x in zip(j, k, strict=True) if jj > j_hi]
         self._b1j, self._b1k = b1j[::-1], b1k[::-1]
         self._b3j, self._b3k = b3j[::-1], b3k[::-1]
+        # blend ramps just outside zone 2 (capped by the room zones 1 and 3 have)
+        bw = blend * (khi - klo)
+        self._bw1 = max(0.0, min(bw, max(k) - khi))
+        self._bw3 = max(0.0, min(bw, klo - min(k)))
 
     def _no_zone2(self, j: list[float], k: list[float]) -> None:
         self.zone2 = None
@@ -320,6 +344,15 @@ class CurveMap:
         """D [m]."""
         return self._diameter
 
+    @property
+    def blend_band(self) -> tuple[float, float]:
+        """(low, high) K_Q of the blend ramps around zone 2 (in the table's falling orientation).
+
+        Outside this band the exact inverse holds (zones 1 and 3); inside zone 2 J_hat = j_rep.
+        (nan, nan) without zone 2.
+        """
+        return (self.kq_lo - self._bw3, self.kq_hi + self._bw1)
+
     def kq_hat(self, omega_hat: float, torque_hat: float, density: float) -> float:
         """K_Q_hat of M19 (001 eq. 27), clamped to [kq_min, kq_max]; no NaN at omega_hat = 0.
 
@@ -328,10 +361,10 @@ class CurveMap:
         """
         num = torque_hat * 4.0 * math.pi**2
         den = density * abs(omega_hat) * omega_hat * self._diameter**5
-        if den == 0.0:
+        if den == 0.0:  # omega_hat = 0, or |omega_hat| omega_hat underflowed (its sign still counts)
             if num == 0.0:
                 return self.kq_at(self.j_rep)
-            return self.kq_max if num > 0.0 else self.kq_min
+            return self.kq_max if (num > 0.0) == (omega_hat >= 0.0) else self.kq_min
         k = num / den  # may be +-inf for a tiny den: clamped below
         if k >= self.kq_max:
             return self.kq_max
@@ -353,28 +386,26 @@ class CurveMap:
         return j_hat, zone
 
     def _locate(self, kq: float) -> tuple[float, int, float, float]:
-        """(J_hat, zone, J of the nearer zone-2 border, blend weight S in [0, 1])."""
+        """(J_hat, zone, J of the inverse branch, weight s of the branch vs j_rep in [0, 1])."""
         k = self._sign * kq
         if self.zone2 is None:
             jv = _interp(k, self._b1k, self._b1j)
             return jv, (1 if jv < self.j_rep else 3), jv, 1.0
+        jr = self.j_rep
         if k > self.kq_hi:
             jv = _interp(k, self._b1k, self._b1j)
+            bw = self._bw1
+            if k < self.kq_hi + bw:
+                w = _smoothstep((k - self.kq_hi) / bw)
+                return jr + w * (jv - jr), 1, jv, w
             return jv, 1, jv, 1.0
         if k < self.kq_lo:
             jv = _interp(k, self._b3k, self._b3j)
+            bw = self._bw3
+            if k > self.kq_lo - bw:
+                w = _smoothstep((self.kq_lo - k) / bw)
+                return jr + w * (jv - jr), 3, jv, w
             return jv, 3, jv, 1.0
-        j_lo, j_hi = self.zone2
-        width = self.kq_hi - self.kq_lo
-        u = (k - self.kq_lo) / width if width > 0.0 else 0.5
-        b = self._blend
-        jr = self.j_rep
-        if u < b:
-            w = _smoothstep((b - u) / b)
-            return jr + (j_hi - jr) * w, 2, j_hi, w
-        if u > 1.0 - b:
-            w = _smoothstep((u - 1.0 + b) / b)
-            return jr + (j_lo - jr) * w, 2, j_lo, w
         return jr, 2, jr, 0.0
 
     def gqt_bounded(self, j: float) -> float:
@@ -395,14 +426,146 @@ class CurveMap:
         j_hat, zone, j_b, w = self._locate(kq)
         d = self._diameter
         c = density * d**4 * abs(omega_hat) * omega_hat / (4.0 * math.pi**2)
-        if zone == 2:
-            # 001 §V-B: G_QT(0) inside zone 2, joined smoothly to the border's G_QT
+        if w == 1.0:
+            thrust = self._table_thrust(c, kq, j_b)
+        else:
+            # zone 2: 001 eq. 28, Qp_hat G_QT(0); joined smoothly to the zone-1/3 thrust just outside
             inner = c * d * kq * self.gqt_bounded(self.j_rep)
             thrust = inner if w == 0.0 else (1.0 - w) * inner + w * self._table_thrust(c, kq, j_b)
-        else:
-            thrust = self._table_thrust(c, kq, j_hat)
+        ex = self._excess
+        if ex is not None:
+            # torque beyond the clamp of M19 (omega_hat ~ 0 against the inflow): G_QT at beta = +-90 deg
+            rest = torque_hat - c * d * kq
+            if rest != 0.0:
+                thrust += rest * (ex[0] if j_b <= self._j[0] else ex[1])
         u_a = j_hat * omega_hat * d / (2.0 * math.pi)
         return MapResult(thrust=thrust, j_hat=j_hat, u_a_hat=u_a, zone=zone, kq_hat=kq)
+
+
+def _m10_c(curve: OpenWaterCurve, j: float, sgn: float) -> tuple[float, float]:
+    """(C_T, C_Q) at a J of a table by M10 inverted: C = sign(omega) 8 K / (pi (J^2 + 0.49 pi^2))."""
+    f = sgn * 8.0 / (math.pi * (j * j + 0.49 * math.pi**2))
+    return f * float(curve.kt_at(j)), f * float(curve.kq_at(j))
+
+
+_Arc = tuple[tuple[float, float, float], tuple[float, float, float]]
+
+
+def _gaps(propeller: OpenWaterPropeller) -> tuple[_Arc, _Arc]:
+    """The two beta arcs the tables leave uncovered, as ((beta0, C_T0, C_Q0), (beta1, C_T1, C_Q1)).
+
+    Gap 1 runs from the forward table's J_max end across +90 deg to the reverse
+    table's J_min end, gap 2 from the reverse J_max end across 270 deg to the
+    forward J_min end (+ 2 pi); beta in (-pi/2, 5 pi/2).
+    """
+    f, r = propeller.forward, propeller.reverse
+    tip = 0.7 * math.pi
+    two_pi = 2.0 * math.pi
+    f_lo = (math.atan2(f.j_min, tip) + two_pi, *_m10_c(f, f.j_min, 1.0))
+    f_hi = (math.atan2(f.j_max, tip), *_m10_c(f, f.j_max, 1.0))
+    r_lo = (math.atan2(-r.j_min, -tip) % two_pi, *_m10_c(r, r.j_min, -1.0))
+    r_hi = (math.atan2(-r.j_max, -tip) % two_pi, *_m10_c(r, r.j_max, -1.0))
+    return ((f_hi, r_lo), (r_hi, f_lo))
+
+
+def _gap_c(
+    gap: tuple[tuple[float, float, float], tuple[float, float, float]], beta: float
+) -> tuple[float, float]:
+    """(C_T, C_Q) linear in beta across a gap."""
+    (b0, t0, q0), (b1, t1, q1) = gap
+    x = (beta - b0) / (b1 - b0) if b1 != b0 else 0.0
+    return t0 + x * (t1 - t0), q0 + x * (q1 - q0)
+
+
+def beta_gains(propeller: OpenWaterPropeller, kq_floor: float = 0.02) -> tuple[float, float]:
+    """G_QT [1/m] at beta = +90 and -90 deg (omega = 0), gap interpolation of :func:`extend_tables`.
+
+    C_T / (D C_Q) with |C_Q| floored at ``kq_floor`` times the largest |C_Q| of the four table ends.
+    """
+    g1, g2 = _gaps(propeller)
+    cmax = max(abs(e[2]) for g in (g1, g2) for e in g)
+    floor = kq_floor * cmax
+    out = []
+    for gap, beta in ((g1, 0.5 * math.pi), (g2, 1.5 * math.pi)):
+        ct, cq = _gap_c(gap, beta)
+        if abs(cq) < floor:
+            cq = math.copysign(floor, cq) if cq != 0.0 else floor
+        out.append(ct / (propeller.diameter * cq))
+    return out[0], out[1]
+
+
+def extend_tables(
+    propeller: OpenWaterPropeller, points: int = 64, margin_deg: float = 0.5
+) -> OpenWaterPropeller:
+    """Both curves extended beyond their J range by a four-quadrant interpolation (M6, M10).
+
+    A table over [J_min, J_max] covers an arc of the advance angle beta
+    (M6 with u_a = J omega D / 2 pi: tan beta = J / (0.7 pi)); the forward and the
+    reverse table leave two arcs uncovered, around beta = +90 deg (omega ~ 0,
+    u_a > 0) and -90 deg.  On each, C_T and C_Q (from the table ends by M10) are
+    interpolated linearly in beta, and ``points`` J values per table end (beta
+    up to ``margin_deg`` from +-90 deg, i.e. |J| up to 0.7 pi / tan(margin)) are
+    added through M10.  An end is extended only as long as K_Q stays strictly
+    monotone (the zone-1/3 branch must stay invertible).  With it the map
+    follows the propeller through a shaft reversal (|J| -> infinity) instead of
+    saturating at the table ends, and T_hat is continuous through omega = 0.
+    """
+    f, r = propeller.forward, propeller.reverse
+    tip = 0.7 * math.pi
+    gap1, gap2 = _gaps(propeller)
+    margin = math.radians(margin_deg)
+    interp = _gap_c
+
+    def samples(b_from: float, b_to: float) -> list[float]:
+        if abs(b_to - b_from) <= 0.0:
+            return []
+        return [b_from + (b_to - b_from) * (i / points) for i in range(1, points + 1)]
+
+    def grow(
+        curve: OpenWaterCurve,
+        sgn: float,
+        high: bool,
+        gap: _Arc,
+        target: float,
+    ) -> list[tuple[float, float, float]]:
+        end_b = gap[0][0] if high else gap[1][0]
+        if (high and end_b >= target) or (not high and end_b <= target):
+            return []
+        out: list[tuple[float, float, float]] = []
+        j_end = curve.j_max if high else curve.j_min
+        k_prev = float(curve.kq[-1] if high else curve.kq[0])
+        k_in = float(curve.kq[-2] if high else curve.kq[1])
+        rising = k_prev > k_in  # direction of K_Q moving outwards
+        j_prev = j_end
+        for beta in samples(end_b, target):
+            ct, cq = interp(gap, beta)
+            j = tip * math.tan(beta)
+            if (high and not j > j_prev) or (not high and not j < j_prev):
+                break
+            fac = sgn * (math.pi / 8.0) * (j * j + 0.49 * math.pi**2)
+            kt, kq = fac * ct, fac * cq
+            if not math.isfinite(kq) or (kq > k_prev) != rising or kq == k_prev:
+                break
+            out.append((j, kt, kq))
+            j_prev, k_prev = j, kq
+        return out
+
+    half = 0.5 * math.pi
+    f_up = grow(f, 1.0, True, gap1, half - margin)
+    r_dn = grow(r, -1.0, False, gap1, half + margin)
+    r_up = grow(r, -1.0, True, gap2, 3.0 * half - margin)
+    f_dn = grow(f, 1.0, False, gap2, 3.0 * half + margin)
+
+    def build(
+        curve: OpenWaterCurve, lo: list[tuple[float, float, float]], hi: list[tuple[float, float, float]]
+    ) -> OpenWaterCurve:
+        rows = [*reversed(lo), *zip(curve.j.tolist(), curve.kt.tolist(), curve.kq.tolist(), strict=True), *hi]
+        arr = np.array(rows, dtype=np.float64)
+        return OpenWaterCurve(arr[:, 0], arr[:, 1], arr[:, 2])
+
+    return OpenWaterPropeller(
+        propeller.diameter, propeller.water_density, build(f, f_dn, f_up), build(r, r_dn, r_up)
+    )
 
 
 class ThrustMap:
@@ -413,7 +576,7 @@ class ThrustMap:
     forward curve is used for omega_hat >= 0, the reverse one otherwise.
     """
 
-    __slots__ = ("_density", "_diameter", "forward", "params", "propeller", "reverse")
+    __slots__ = ("_density", "_diameter", "beta_gains", "forward", "params", "propeller", "reverse")
 
     def __init__(self, propeller: OpenWaterPropeller, params: ThrustMapParams | None = None) -> None:
         if not isinstance(propeller, OpenWaterPropeller):
@@ -421,12 +584,30 @@ class ThrustMap:
         p = ThrustMapParams() if params is None else params
         self.params = p
         self.propeller = propeller
-        kw = {"blend": p.blend, "kq_floor": p.kq_floor, "min_zone2_width": p.min_zone2_width}
+        ext = extend_tables(propeller) if p.extend else propeller
+        g_up, g_dn = beta_gains(propeller, p.kq_floor) if p.extend else (0.0, 0.0)
+        self.beta_gains = (g_up, g_dn)
         self.forward = CurveMap(
-            propeller.forward, propeller.diameter, p.forward_zone2, name="thrust_map.forward_zone2", **kw
+            ext.forward,
+            propeller.diameter,
+            p.forward_zone2,
+            blend=p.blend,
+            kq_floor=p.kq_floor,
+            min_zone2_width=p.min_zone2_width,
+            name="thrust_map.forward_zone2",
+            table=propeller.forward,
+            excess=(g_dn, g_up) if p.extend else None,  # J -> -inf: beta -> -90 deg; +inf: +90 deg
         )
         self.reverse = CurveMap(
-            propeller.reverse, propeller.diameter, p.reverse_zone2, name="thrust_map.reverse_zone2", **kw
+            ext.reverse,
+            propeller.diameter,
+            p.reverse_zone2,
+            blend=p.blend,
+            kq_floor=p.kq_floor,
+            min_zone2_width=p.min_zone2_width,
+            name="thrust_map.reverse_zone2",
+            table=propeller.reverse,
+            excess=(g_up, g_dn) if p.extend else None,  # J -> -inf: beta -> +90 deg; +inf: 270 deg
         )
         self._density = propeller.water_density
         self._diameter = propeller.diameter
@@ -468,7 +649,7 @@ def g_qt_error(
     out: dict[str, GqtError] = {}
     rho, d = propeller.water_density, propeller.diameter
     for key, cm, om in (("forward", tmap.forward, 1.0), ("reverse", tmap.reverse, -1.0)):
-        js: FloatArray = np.linspace(cm.curve.j_min, cm.curve.j_max, points)
+        js: FloatArray = np.linspace(cm.table.j_min, cm.table.j_max, points)
         worst, at = 0.0, float(js[0])
         c = rho * d**4 * abs(om) * om / (4.0 * math.pi**2)
         for jv in js:
