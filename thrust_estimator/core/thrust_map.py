@@ -28,37 +28,50 @@ outside it or a K_Q value outside it is also met inside it.  A zone 2 narrower
 in K_Q than ``min_zone2_width`` times the K_Q range of the table is widened
 symmetrically (in K_Q) to that width so that the blend below stays continuous.
 
-Blend (zone 2).  With u = (K_Q_hat - kq_lo)/(kq_hi - kq_lo) in [0, 1],
-b = ``thrust_map.blend`` (default 0.2) and the smoothstep S(x) = x^2 (3 - 2x),
-the weight is s = S((b - u)/b) on the ramp next to the zone-3 border (u < b),
-s = S((u - 1 + b)/b) next to the zone-1 border (u > 1 - b), 0 in the middle.
-001 §V-B: "in the border of zone 2, G_QT(J_hat) has been joined smoothly to
-G_QT(0)", so the thrust is T_hat = (1 - s) Qp_hat G_QT(j_rep) + s T_border, T_border
-the zone-1/3 formula below at the border's J (= Qp_hat G_QT(j_border)), and
-J_hat = j_rep + s (j_border - j_rep) (for M23 and diagnostics).  Both are
-continuous in K_Q_hat, exact at the borders and in zones 1 and 3.  j_rep = 0
-(or the nearest point of [j_lo, j_hi] when 0 lies outside the zone).  The ramps
-lie inside zone 2, where J cannot be told from K_Q anyway, so zones 1 and 3
-keep the exact inverse.
+Blend (001 §V-B: "in the border of zone 2, G_QT(J_hat) has been joined
+smoothly to G_QT(0)").  Inside zone 2, T_hat = Qp_hat G_b(j_rep) and J_hat = j_rep
+(j_rep = 0, or the nearest point of [j_lo, j_hi] when 0 lies outside the zone).
+The join lies just OUTSIDE zone 2, on ramps of width b (kq_hi - kq_lo) in K_Q
+(b = ``thrust_map.blend``, default 0.2; capped by the room the zone has): with
+s = S((K_Q_hat - kq_hi) / width) on the zone-1 side (likewise on the zone-3
+side) and the smoothstep S(x) = x^2 (3 - 2x),
+T_hat = (1 - s) Qp_hat G_b(j_rep) + s T_table(J_1(K_Q_hat)) and
+J_hat = j_rep + s (J_1 - j_rep).  Both are continuous in K_Q_hat; beyond the ramps
+(zones 1 and 3) the inverse is exact.  The ramps are outside rather than inside
+zone 2 because the top of zone 2 in K_Q is where the bollard pull sits (K_Q
+peaks near J = 0 on both B4-70 curves): a ramp there would trade the common
+case J ~ 0 for the border J of zone 1 (reverse curve: G_QT 26.4 instead of 22,
+a 20 % error at full thrust).  :func:`g_qt_error` measures what is left.
 
 Bounded G_QT.  G_QT is singular where K_Q -> 0 (the high-J end of a forward
 table, the windmilling point).  The map uses
 G_b(J) = K_T(J) / (D K_Qb(J)), K_Qb = sign(K_Q) max(|K_Q|, f max|K_Q|) with
-f = ``thrust_map.kq_floor`` (default 0.02), and computes M22 as
+f = ``thrust_map.kq_floor`` (default 0.02, max over the configured table), and
+computes M22 in zones 1 and 3 as
 
-    T_hat = c [K_T(J_hat) + D (K_Q_hat - K_Q(J_hat)) G_b(J_hat)],
+    T_table(J_hat) = c [K_T(J_hat) + D (K_Q_hat - K_Q(J_hat)) G_b(J_hat)] = c K_T(J_hat),
     c = rho D^4 |omega_hat| omega_hat / (4 pi^2)
 
-with the CLAMPED K_Q_hat of M19.  This is exactly Qp_hat G_QT(J_hat) (M22)
-wherever K_Q_hat is inside the table range and |K_Q(J_hat)| >= f max|K_Q|; in
-zones 1 and 3, where K_Q(J_hat) = K_Q_hat, it is c K_T(J_hat): no singularity
-at all.  The second term carries the torque that zone 2 cannot explain
-(001's Qp_hat G_QT(0)), with |G_b| <= max|K_T| / (D f max|K_Q|).  Torque beyond
-the clamp of M19 (|J| beyond the table, i.e. omega_hat small against the
-inflow) carries no extra thrust: T_hat saturates at the table end, and tends to
-0 from both sides as omega_hat -> 0 (continuous, no NaN, no spike), where
-Qp_hat G_QT(J_end) would jump between the two curves' ends (and blow up at a
-windmilling end).
+(K_Q(J_hat) = K_Q_hat there), which is exactly Qp_hat G_QT(J_hat) of M22 with no
+singularity at all: the torque and G_QT's pole cancel.  G_b only multiplies
+torque the tables cannot explain (zone 2), |G_b| <= max|K_T| / (D f max|K_Q|).
+
+Four-quadrant extension (``thrust_map.extend``, default true).  During a shaft
+reversal |J| -> infinity: the tables' J range ends (001: "the propeller works
+for a short time outside the range of J that has been considered").  Each
+table covers an arc of the advance angle beta (M6; tan beta = J / (0.7 pi)),
+the two tables leave two arcs uncovered around beta = +-90 deg (omega = 0).
+:func:`extend_tables` interpolates C_T and C_Q (M10 at the table ends) linearly
+in beta across them and appends table points through M10 out to beta within
+0.5 deg of +-90 deg (|J| ~ 250), as long as K_Q stays monotone (so zones 1 and
+3 stay invertible).  Torque beyond even that (omega_hat -> 0 against a
+non-zero inflow, where K_Q_hat -> +-inf) carries the thrust
+(Qp_hat - c D K_Q_hat,clamped) G_90 with G_90 = C_T / (D C_Q) of the
+interpolation at +-90 deg (:func:`beta_gains`): T_hat is then continuous
+through omega_hat = 0 (both curves meet at the same beta), finite, and not 0
+(at omega = 0 a propeller in a current still has thrust and torque).  With
+``extend: false`` that torque carries no thrust: T_hat saturates at the table
+ends and tends to 0 from both sides as omega_hat -> 0.
 """
 
 from __future__ import annotations
