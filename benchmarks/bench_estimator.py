@@ -15,6 +15,9 @@ would: noise, friction drift, losses are the plant's and unknown to it).
    ((1 - w)(1 - w_screen) per direction) and with w = 0, and of the static
    map; overall and per quadrant (same normaliser); RMS of Qp_hat - Q_p [N m]
    and omega_hat - omega [rad/s].
+   Also "open_water_sinusoid+unsteady" and "open_water_trapezoid+unsteady": the same
+   with the plant's ring-vortex fluctuation of thrust and torque in quadrants 2 and 4
+   (``losses.unsteady_load``), which 001 blames for the CT baseline's errors there.
 2. G_QT approximation error per direction of the default propeller (001: 8 %, 13 %).
 3. Sensitivity to tau1 from 0.01 s to 100 s (001 Fig. 12) over the open-water scenarios.
 4. Cost of ``ThrustEstimator.update`` per sample [us] (wall clock; informative only).
@@ -66,14 +69,25 @@ def cpu_model() -> str:
     return platform.processor() or "unknown"
 
 
+UNSTEADY = "+unsteady"
+"""Suffix of a scenario variant with the plant's ring-vortex load fluctuation in quadrants 2 and 4 on."""
+
+
 def record(name: str, rate: float, seed: int) -> tuple[dict[str, FloatArray], tuple[float, float]]:
-    """Run scenario ``name`` on the plant; arrays of the samples and the true wake (forward, reverse)."""
+    """Run scenario ``name`` on the plant; arrays of the samples and the true wake (forward, reverse).
+
+    ``name + "+unsteady"`` runs it with ``losses.unsteady_load.enabled: true`` (the unsteady
+    thrust and torque of the 2nd and 4th quadrants that 001 §IV-B and §VI-B describe).
+    """
     from thrust_estimator.cli.simulate import build_controller_for
     from thrust_estimator.scenario import load_plant_params, load_scenario
     from thrust_estimator.simulation import SimulationStep, run_simulation
 
-    spec = load_scenario(name)
+    unsteady = name.endswith(UNSTEADY)
+    spec = load_scenario(name.removesuffix(UNSTEADY))
     params = load_plant_params()
+    if unsteady:
+        params = params.with_overrides({"losses": {"unsteady_load": {"enabled": True}}})
     merged = params.with_overrides(spec.plant_overrides)
     inflow, screen = merged.inflow, merged.losses.wake_screen
     wf = 1.0 - (1.0 - inflow.wake_forward) * ((1.0 - screen.wake_forward) if screen.enabled else 1.0)
@@ -150,7 +164,7 @@ def table_accuracy(
     recorded: dict[str, dict[str, FloatArray]] = {}
     print("\n1. Thrust NRMSE [% of max|T_p|], t >= 2 s; RMS errors of Qp_hat [N m] and omega_hat [rad/s]\n")
     head = (
-        f"{'scenario':<22}{'T_hat':>7}{'CT(w)':>7}{'CT(0)':>7}{'static':>7}  "
+        f"{'scenario':<30}{'T_hat':>7}{'CT(w)':>7}{'CT(0)':>7}{'static':>7}  "
         f"{'T_hat per quadrant 1/2/3/4':<28}{'CT(0) per quadrant 1/2/3/4':<28}"
         f"{'Q rms':>7}{'w rms':>7}{'max|T|':>8}  target"
     )
@@ -177,7 +191,7 @@ def table_accuracy(
         )
         q_rms = float(np.sqrt(np.mean((ours["torque"][mask] - data["torque"][mask]) ** 2)))
         w_rms = float(np.sqrt(np.mean((ours["omega_hat"][mask] - data["omega"][mask]) ** 2)))
-        target = TARGETS.get(name)
+        target = TARGETS.get(name.removesuffix(UNSTEADY))
         verdict = ""
         if target is not None:
             ok = e_hat <= target
@@ -189,11 +203,11 @@ def table_accuracy(
         if math.isfinite(e_ct0) and e_ct0 < e_hat:
             verdict += " (CT wins)"
         print(
-            f"{name:<22}{pct(e_hat):>7}{pct(e_ctw):>7}{pct(e_ct0):>7}{pct(e_st):>7}  "
+            f"{name:<30}{pct(e_hat):>7}{pct(e_ctw):>7}{pct(e_ct0):>7}{pct(e_st):>7}  "
             f"{per_hat:<28}{per_ct:<28}{q_rms:7.3f}{w_rms:7.3f}{peak:8.1f}  {verdict}"
         )
         if wf or wr:
-            print(f"{'':<22}(true wake of the plant: w = {wf:.2f} for U >= 0, {wr:.2f} for U < 0)")
+            print(f"{'':<30}(true wake of the plant: w = {wf:.2f} for U >= 0, {wr:.2f} for U < 0)")
     return recorded
 
 
@@ -207,7 +221,7 @@ def table_gqt(base: EstimatorParams) -> None:
 
 
 def table_tau(base: EstimatorParams, recorded: Mapping[str, Mapping[str, FloatArray]]) -> None:
-    names = [n for n in OPEN_WATER if n in recorded]
+    names = [n for n in OPEN_WATER if n in recorded]  # the deterministic open-water runs
     if not names:
         return
     print(f"\n3. Sensitivity to tau1 (001 Fig. 12), l1, l2 as shipped; over {', '.join(names)}\n")
@@ -235,7 +249,7 @@ def table_tau(base: EstimatorParams, recorded: Mapping[str, Mapping[str, FloatAr
 
 def table_cost(base: EstimatorParams, recorded: Mapping[str, Mapping[str, FloatArray]], rate: float) -> None:
     print("\n4. Cost of ThrustEstimator.update per sample [us] (wall clock, best of 3)\n")
-    print(f"{'scenario':<22}{'update':>8}{'+velocity':>11}")
+    print(f"{'scenario':<30}{'update':>8}{'+velocity':>11}")
     for name, data in recorded.items():
         t, w, q, u = data["t"], data["omega_meas"], data["motor_torque_meas"], data["surge_speed_meas"]
         n = t.size
@@ -253,7 +267,7 @@ def table_cost(base: EstimatorParams, recorded: Mapping[str, Mapping[str, FloatA
                 est.update_velocity(ts[i], us[i])
                 est.update(ts[i], ws[i], qs[i])
             best[1] = min(best[1], (time.perf_counter() - t0) / n * 1e6)
-        print(f"{name:<22}{best[0]:8.1f}{best[1]:11.1f}")
+        print(f"{name:<30}{best[0]:8.1f}{best[1]:11.1f}")
     print(
         f"(at {rate:g} Hz, i.e. dt = {1e3 / rate:g} ms; observer.max_substep = {1e3 * base.max_substep:g} ms)"
     )
@@ -275,7 +289,11 @@ def main(argv: list[str] | None = None) -> int:
         else config.load_default_params("thrust_estimator")
     )
     base = EstimatorParams.from_mapping(nested)
-    names = [s for s in args.scenarios.split(",") if s] or list_scenarios()
+    names = [s for s in args.scenarios.split(",") if s] or [
+        *list_scenarios(),
+        "open_water_sinusoid" + UNSTEADY,
+        "open_water_trapezoid" + UNSTEADY,
+    ]
     print("bench_estimator: " + " ".join(["benchmarks/bench_estimator.py", *(argv or sys.argv[1:])]))
     print(f"machine: {cpu_model()}, Python {platform.python_version()}, numpy {np.__version__}")
     print(f"estimator: {args.estimator_params or 'config/estimator.yaml'}; {base.observer}; {args.rate:g} Hz")
