@@ -429,22 +429,19 @@ class CurveMap:
             kq = floor if (kq > 0.0 or (kq == 0.0 and self._sign > 0.0)) else -floor
         return self.kt_at(j) / (self._diameter * kq)
 
-    def _table_thrust(self, c: float, kq_hat: float, j: float) -> float:
-        """c [K_T(J) + D (K_Q_hat - K_Q(J)) G_b(J)]: = c K_T(J) when K_Q(J) = K_Q_hat."""
-        return c * (self.kt_at(j) + self._diameter * (kq_hat - self.kq_at(j)) * self.gqt_bounded(j))
-
     def evaluate(self, omega_hat: float, torque_hat: float, density: float) -> MapResult:
         """M19–M23 on this curve at (omega_hat [rad/s], Qp_hat [N m]); see the module docstring."""
         kq = self.kq_hat(omega_hat, torque_hat, density)
         j_hat, zone, j_b, w = self._locate(kq)
         d = self._diameter
         c = density * d**4 * abs(omega_hat) * omega_hat / (4.0 * math.pi**2)
+        # zones 1 and 3: j_b is the exact inverse, K_Q(j_b) = K_Q_hat, so Qp_hat G_QT(j_b) = c K_T(j_b)
         if w == 1.0:
-            thrust = self._table_thrust(c, kq, j_b)
+            thrust = c * self.kt_at(j_b)
         else:
             # zone 2: 001 eq. 28, Qp_hat G_QT(0); joined smoothly to the zone-1/3 thrust just outside
             inner = c * d * kq * self.gqt_bounded(self.j_rep)
-            thrust = inner if w == 0.0 else (1.0 - w) * inner + w * self._table_thrust(c, kq, j_b)
+            thrust = inner if w == 0.0 else (1.0 - w) * inner + w * c * self.kt_at(j_b)
         ex = self._excess
         if ex is not None:
             # torque beyond the clamp of M19 (omega_hat ~ 0 against the inflow): G_QT at beta = +-90 deg
