@@ -71,23 +71,42 @@ def cpu_model() -> str:
 
 UNSTEADY = "+unsteady"
 """Suffix of a scenario variant with the plant's ring-vortex load fluctuation in quadrants 2 and 4 on."""
+DRIFT = "+drift+noise"
+"""Suffix of a variant with friction drift (Q_f -> 0.8 Q_f, tau 300 s) and measurement noise on."""
+VARIANTS: dict[str, dict[str, Any]] = {
+    UNSTEADY: {"losses": {"unsteady_load": {"enabled": True}}},
+    DRIFT: {
+        "losses": {"friction_drift": {"enabled": True, "time_constant": 20.0}},
+        "noise": {"enabled": True},
+    },
+}
+
+
+def _variant(name: str) -> tuple[str, dict[str, Any]]:
+    """(scenario name, plant overrides) of ``name`` with an optional suffix of :data:`VARIANTS`."""
+    for suffix, overrides in VARIANTS.items():
+        if name.endswith(suffix):
+            return name.removesuffix(suffix), overrides
+    return name, {}
 
 
 def record(name: str, rate: float, seed: int) -> tuple[dict[str, FloatArray], tuple[float, float]]:
     """Run scenario ``name`` on the plant; arrays of the samples and the true wake (forward, reverse).
 
     ``name + "+unsteady"`` runs it with ``losses.unsteady_load.enabled: true`` (the unsteady
-    thrust and torque of the 2nd and 4th quadrants that 001 §IV-B and §VI-B describe).
+    thrust and torque of the 2nd and 4th quadrants that 001 §IV-B and §VI-B describe);
+    ``name + "+drift+noise"`` with the friction drifting to 0.8 of the model (time constant
+    20 s) and the plant's measurement noise, both unknown to the estimator.
     """
     from thrust_estimator.cli.simulate import build_controller_for
     from thrust_estimator.scenario import load_plant_params, load_scenario
     from thrust_estimator.simulation import SimulationStep, run_simulation
 
-    unsteady = name.endswith(UNSTEADY)
-    spec = load_scenario(name.removesuffix(UNSTEADY))
+    base_name, overrides = _variant(name)
+    spec = load_scenario(base_name)
     params = load_plant_params()
-    if unsteady:
-        params = params.with_overrides({"losses": {"unsteady_load": {"enabled": True}}})
+    if overrides:
+        params = params.with_overrides(overrides)
     merged = params.with_overrides(spec.plant_overrides)
     inflow, screen = merged.inflow, merged.losses.wake_screen
     wf = 1.0 - (1.0 - inflow.wake_forward) * ((1.0 - screen.wake_forward) if screen.enabled else 1.0)
@@ -191,7 +210,7 @@ def table_accuracy(
         )
         q_rms = float(np.sqrt(np.mean((ours["torque"][mask] - data["torque"][mask]) ** 2)))
         w_rms = float(np.sqrt(np.mean((ours["omega_hat"][mask] - data["omega"][mask]) ** 2)))
-        target = TARGETS.get(name.removesuffix(UNSTEADY))
+        target = TARGETS.get(_variant(name)[0])
         verdict = ""
         if target is not None:
             ok = e_hat <= target
@@ -293,6 +312,7 @@ def main(argv: list[str] | None = None) -> int:
         *list_scenarios(),
         "open_water_sinusoid" + UNSTEADY,
         "open_water_trapezoid" + UNSTEADY,
+        "open_water_trapezoid" + DRIFT,
     ]
     print("bench_estimator: " + " ".join(["benchmarks/bench_estimator.py", *(argv or sys.argv[1:])]))
     print(f"machine: {cpu_model()}, Python {platform.python_version()}, numpy {np.__version__}")
