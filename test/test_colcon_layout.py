@@ -1,0 +1,105 @@
+"""`colcon build` of the checkout puts the executables where `ros2 run` looks, and they start."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+NODES = ("plant_simulator", "estimator", "controller")
+COLCON = Path(sys.executable).with_name("colcon")
+
+
+@pytest.fixture(scope="module")
+def install(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    if not COLCON.exists():
+        pytest.fail(f"colcon is not installed beside {sys.executable} (make setup installs it)")
+    base = tmp_path_factory.mktemp("colcon")
+    src = base / "src" / "thrust_estimator"
+    # Build from a copy without .venv/build/install, as a colcon workspace would hold it.
+    shutil.copytree(
+        REPO,
+        src,
+        ignore=shutil.ignore_patterns(
+            ".venv", ".git", "build", "install", "log", "__pycache__", "*.egg-info"
+        ),
+    )
+    proc = subprocess.run(
+        [str(COLCON), "--log-base", str(base / "log"), "build", "--base-paths", str(base / "src"),
+         "--build-base", str(base / "build"), "--install-base", str(base / "install")],
+        cwd=base, capture_output=True, text=True, timeout=300, check=False,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
+    return base / "install" / "thrust_estimator"
+
+
+def test_executables_are_installed_under_lib(install: Path) -> None:
+    lib = install / "lib" / "thrust_estimator"
+    for exe in (*NODES, "thrust-estimator"):
+        path = lib / exe
+        assert path.is_file(), f"missing {path}"
+        assert os.access(path, os.X_OK)
+        assert path.read_text().startswith(f"#!{sys.executable}") or path.read_text().startswith("#!")
+    share = install / "share" / "thrust_estimator"
+    assert (share / "package.xml").is_file()
+    assert (install / "share" / "ament_index" / "resource_index" / "packages" / "thrust_estimator").is_file()
+    for name in ("plant_simulator.yaml", "estimator.yaml", "controller.yaml"):
+        assert (share / "config" / name).is_file(), f"config/{name} not installed"
+    assert list((share / "config" / "scenarios").glob("*.yaml"))
+
+
+def _env(install: Path) -> dict[str, str]:
+    site = next((install / "lib").glob("python3*/site-packages"))
+    env = dict(os.environ)
+    env["PYTHONPATH"] = str(site) + os.pathsep + env.get("PYTHONPATH", "")
+    env["AMENT_PREFIX_PATH"] = str(install)
+    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "OFF"
+    env.pop("THRUST_ESTIMATOR_CONFIG_DIR", None)
+    return env
+
+
+def test_cli_runs_from_the_install(install: Path) -> None:
+    exe = install / "lib" / "thrust_estimator" / "thrust-estimator"
+    proc = subprocess.run(
+        [str(exe), "--help"], env=_env(install), capture_output=True, text=True, timeout=60, check=False
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert "simulate" in proc.stdout
+
+
+def test_nodes_start_and_stop_cleanly(install: Path, tmp_path: Path) -> None:
+    env = _env(install)
+    procs = {}
+    for exe in NODES:
+        log = (tmp_path / f"{exe}.log").open("w")
+        procs[exe] = (
+            subprocess.Popen(
+                [str(install / "lib" / "thrust_estimator" / exe), "--ros-args", "-r", f"__ns:=/colcon_{exe}"],
+                env=env, stdout=log, stderr=subprocess.STDOUT, cwd=tmp_path,
+            ),
+            log,
+        )  # fmt: skip
+    try:
+        time.sleep(5.0)  # long enough to import and spin; a crash ends the process
+        for exe, (p, _) in procs.items():
+            log_text = (tmp_path / f"{exe}.log").read_text()
+            assert p.poll() is None, f"{exe} exited with {p.returncode}:\n{log_text[-2000:]}"
+    finally:
+        for p, _ in procs.values():
+            if p.poll() is None:
+                p.send_signal(signal.SIGINT)
+        for exe, (p, log) in procs.items():
+            try:
+                rc = p.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                rc = p.wait()
+            log.close()
+            assert rc in (0, 130, -signal.SIGINT), f"{exe} ended with {rc}"
