@@ -6,7 +6,7 @@
 plant_simulator:
   ros__parameters:
     rate_hz: 200.0                 # output rate [Hz] (shaft/state, truth/*), 50..1000
-    scenario: open_water_trapezoid # name of a file in config/scenarios/ (stem), or a path to one
+    scenario: thrust_step          # file stem in config/scenarios/ or a path; thrust_step closes the loop with controller.yaml
     seed: 0                        # seed of every random part (noise, unsteady loads)
     publish_clock: false           # publish /clock (use_sim_time for the other nodes)
     real_time_factor: 1.0          # pace of the node: simulated seconds per wall-clock second

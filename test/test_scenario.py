@@ -61,7 +61,7 @@ def test_default_plant_is_the_b4_70_of_the_001_rig() -> None:
         assert np.array_equal(getattr(p.propeller, key), b4["four_quadrant"][key])
     assert p.shaft.inertia == 6.07e-3
     assert p.rate_hz == 200.0
-    assert p.scenario == "open_water_trapezoid"
+    assert p.scenario == "thrust_step"
     assert p.scenario in list_scenarios()
 
 
