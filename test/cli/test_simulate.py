@@ -268,3 +268,14 @@ def test_controller_unavailable_exit_2(
     assert code == 2
     assert "controller is not available" in capsys.readouterr().err
     assert list(tmp_path.iterdir()) == []
+
+
+def test_thrust_feedback_runs_the_estimator(tmp_path: Path) -> None:
+    from thrust_estimator.bagio import bag_topics
+
+    out = tmp_path / "tf"
+    args = ["simulate", "--scenario", "thrust_step", "--duration", "1", "--controller", "thrust_feedback"]
+    assert main([*args, "--output", str(out)]) == 0
+    topics = bag_topics(out)
+    assert "/thrust/estimate" in topics
+    assert "/motor/torque_command" in topics

@@ -19,7 +19,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from types import TracebackType
-from typing import Any
+from typing import Any, cast
 
 import rclpy
 from rclpy.context import Context
@@ -59,7 +59,7 @@ class RosHarness:
         try:
             self.executor.shutdown()
             for node in self._nodes:
-                node.destroy_node()
+                cast(Any, node).destroy_node()
         finally:
             rclpy.try_shutdown(context=self.context)
 

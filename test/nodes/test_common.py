@@ -57,13 +57,21 @@ def test_binder_accepts_int_for_float_and_refuses_bad_change() -> None:
             {"propeller": {"diameter": 0.25}, "gains": [1.0, 2.0]},
             _Cfg.build,
             descriptions={"propeller.diameter": "D [m]"},
+            ranges={"propeller.diameter": (0.0, 10.0)},
             on_change=seen.append,
         )
+        desc = node.describe_parameter("propeller.diameter")
+        assert desc.description == "D [m]"
+        assert (desc.floating_point_range[0].from_value, desc.floating_point_range[0].to_value) == (0.0, 10.0)
+        out_of_range = node.set_parameters([Parameter("propeller.diameter", value=11.0)])
+        assert not out_of_range[0].successful
+        assert "propeller.diameter" in out_of_range[0].reason
+        assert binder.value.diameter == 0.25
         assert binder.value == _Cfg(0.25, (1.0, 2.0))
         assert sorted(binder.names) == ["gains", "propeller.diameter"]
-        bad = node.set_parameters([Parameter("propeller.diameter", value=-1.0)])
+        bad = node.set_parameters([Parameter("propeller.diameter", value=0.0)])  # in range, refused by build
         assert not bad[0].successful
-        assert bad[0].reason == "propeller.diameter = -1.0: must be > 0"
+        assert bad[0].reason == "propeller.diameter = 0.0: must be > 0"
         assert binder.value.diameter == 0.25
         assert node.get_parameter("propeller.diameter").value == 0.25
         ok = node.set_parameters([Parameter("propeller.diameter", value=1)])  # an int is accepted

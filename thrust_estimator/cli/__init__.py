@@ -61,6 +61,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"{PROG}: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # e.g. `thrust-estimator ... | head`: the reader left, not an error of ours
+        sys.stderr.close()
+        return 0
     return status
 
 

@@ -65,7 +65,8 @@ def register(subparsers: Any) -> None:
     p.add_argument(
         "--controller",
         metavar="MODE",
-        help="close the loop with the shaft-speed controller in MODE (nonlinear, pi, thrust_feedback)",
+        help="close the loop with the shaft-speed controller in MODE (nonlinear, pi, thrust_feedback; "
+        "thrust_feedback runs the estimator too)",
     )
     p.add_argument(
         "--estimator", action="store_true", help="run the thrust estimator and write thrust/estimate"
@@ -181,7 +182,9 @@ def run(args: argparse.Namespace) -> int:
     seed = int(args.seed) if args.seed is not None else int(getattr(params, "seed", 0))
     controller = build_controller_for(args.controller) if args.controller else None
     estimator = (
-        build_estimator_for(args.estimator_params) if (args.estimator or args.estimator_params) else None
+        build_estimator_for(args.estimator_params)
+        if (args.estimator or args.estimator_params or args.controller == "thrust_feedback")
+        else None
     )
     kwargs: dict[str, Any] = {
         "rate_hz": rate,

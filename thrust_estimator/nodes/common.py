@@ -20,7 +20,7 @@ from typing import Any, Generic, TypeVar
 
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -92,8 +92,11 @@ class ParameterBinder(Generic[T]):
 
     ``build(nested) -> T`` validates a complete nested parameter mapping and
     returns the frozen configuration (raising ParameterError on a bad value).
-    ``descriptions`` maps dotted names to one-line descriptions (units, rule).
-    ``on_change(new)`` runs after a change was accepted and applied.
+    ``descriptions`` maps dotted names to one-line descriptions (units, rule);
+    ``ranges`` maps dotted names to an inclusive ``(low, high)`` declared as the
+    descriptor's floating-point range (shown by ``ros2 param describe`` and
+    enforced by rclpy for doubles; ``build`` still applies the exact rule, e.g.
+    a strict ``> 0``). ``on_change(new)`` runs after a change was accepted and applied.
     """
 
     def __init__(
@@ -103,6 +106,7 @@ class ParameterBinder(Generic[T]):
         build: Callable[[Mapping[str, Any]], T],
         *,
         descriptions: Mapping[str, str] | None = None,
+        ranges: Mapping[str, tuple[float, float]] | None = None,
         on_change: Callable[[T], None] | None = None,
     ) -> None:
         self._node = node
@@ -111,10 +115,16 @@ class ParameterBinder(Generic[T]):
         self._names: list[str] = []
         self._pending: T | None = None
         descriptions = descriptions or {}
+        ranges = ranges or {}
         for name, value in flatten(defaults).items():
             descriptor = ParameterDescriptor(
                 name=name, description=descriptions.get(name, ""), dynamic_typing=True
             )
+            if name in ranges:
+                low, high = ranges[name]
+                descriptor.floating_point_range = [
+                    FloatingPointRange(from_value=float(low), to_value=float(high), step=0.0)
+                ]
             node.declare_parameter(name, _ros_value(value), descriptor)
             self._names.append(name)
         self._values: dict[str, Any] = {n: node.get_parameter(n).value for n in self._names}

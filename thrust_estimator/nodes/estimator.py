@@ -97,6 +97,35 @@ DESCRIPTIONS: dict[str, str] = {
 }
 """One-line description (unit, rule, equation) of each parameter; unknown keys get none."""
 
+_INF = math.inf
+RANGES: dict[str, tuple[float, float]] = {
+    **{
+        name: (0.0, _INF)
+        for name in (
+            "propeller.diameter",
+            "propeller.water_density",
+            "shaft.inertia",
+            "shaft.gear_ratio",
+            "shaft.friction.kf1",
+            "shaft.friction.kf2",
+            "shaft.friction.kf3",
+            "shaft.friction.kf4",
+            "shaft.friction.epsilon",
+            "observer.tau1",
+            "observer.max_substep",
+            "input.max_gap",
+            "input.max_backstep",
+            "baseline.max_age",
+        )
+    },
+    "thrust_map.blend": (0.0, 0.5),
+    "thrust_map.kq_floor": (0.0, 1.0),
+    "thrust_map.min_zone2_width": (0.0, 0.5),
+    "baseline.wake_fraction": (0.0, 1.0),
+    "baseline.wake_fraction_reverse": (0.0, 1.0),
+}
+"""Inclusive ranges declared in the parameter descriptors; the exact rules (e.g. > 0) are in DESCRIPTIONS."""
+
 
 class EstimatorNode(Node):
     """The ``thrust_estimator`` node; ``node_kwargs`` go to ``rclpy.node.Node`` (context, overrides, ...)."""
@@ -116,6 +145,7 @@ class EstimatorNode(Node):
             defaults,
             EstimatorParams.from_mapping,
             descriptions=DESCRIPTIONS,
+            ranges=RANGES,
             on_change=self._on_params,
         )
         self._estimator = ThrustEstimator(self._binder.value)
