@@ -15,3 +15,8 @@ surge_speed:                     # U [m/s]
   type: sinusoid
   amplitude: 0.3
   frequency: 0.02
+plant_overrides:
+  # A finer internal step than the default 5 ms: identification differentiates omega, and at 5 ms the
+  # integration error of the stiff Coulomb term (about 0.2 rad/s RMS) spoils kf3/kf4 (and, on the full
+  # 60 s, the whole fit). With 1 ms, `identify friction` recovers every parameter within 2 % at 200 Hz.
+  max_substep: 0.001

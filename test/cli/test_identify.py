@@ -278,3 +278,15 @@ def test_identify_open_water_cli_for_another_propeller(tmp_path: Path) -> None:
         np.testing.assert_allclose(got[key]["kt"], kt_ref, rtol=1e-6, atol=1e-9)
     assert main(argv) == 2  # exists: refused without --overwrite
     assert main([*argv, "--overwrite"]) == 0
+
+
+def test_identify_friction_on_the_full_friction_test_at_the_default_rate(tmp_path: Path) -> None:
+    """The acceptance case as a user runs it: the whole scenario at the default 200 Hz."""
+    bag = _simulate(tmp_path, "friction_test")
+    out = tmp_path / "friction.yaml"
+    assert main(["identify", "friction", str(bag), "--output", str(out)]) == 0
+    got = config.load_params_file(out, "thrust_estimator")["shaft"]
+    true = _plant_params()["shaft"]
+    for key in ("kf1", "kf2", "kf3", "kf4"):
+        assert got["friction"][key] == pytest.approx(true["friction"][key], rel=0.02), key
+    assert got["inertia"] == pytest.approx(true["inertia"], rel=0.02)
