@@ -63,6 +63,7 @@ from thrust_estimator.core.axial_flow import (
     PropellerModel,
 )
 from thrust_estimator.core.errors import InputError, ParameterError
+from thrust_estimator.core.motor import MOTOR_MODES, motor_damping, motor_input_gain
 from thrust_estimator.core.shaft import Friction
 from thrust_estimator.core.validation import as_float, nonnegative, one_of, positive
 
@@ -89,7 +90,6 @@ __all__ = [
 CONTROL_MODES = ("nonlinear", "pi", "thrust_feedback")
 ANTI_WINDUP_METHODS = ("conditional", "back_calculation")
 FEEDFORWARD_SPEEDS = ("measured", "reference")
-MOTOR_MODES = ("torque", "current", "voltage")
 TWO_PI = 2.0 * math.pi
 
 
@@ -258,18 +258,14 @@ class MotorMap:
     @property
     def input_gain(self) -> float:
         """Motor torque per unit command: 1 (torque), K_m (current), K_m / R_a (voltage)."""
-        if self.mode == "voltage":
-            return self.torque_constant / self.armature_resistance
-        if self.mode == "current":
-            return self.torque_constant
-        return 1.0
+        return motor_input_gain(self.mode, self.torque_constant, self.armature_resistance)
 
     @property
     def damping(self) -> float:
         """K_n [N m s/rad]: K_m K_b / R_a (voltage), 0 otherwise (000 Table II)."""
-        if self.mode == "voltage":
-            return self.torque_constant * self.back_emf_constant / self.armature_resistance
-        return 0.0
+        return motor_damping(
+            self.mode, self.torque_constant, self.back_emf_constant, self.armature_resistance
+        )
 
     def command(self, motor_torque: float, omega: float) -> float:
         """Drive command [N m, A or V] giving ``motor_torque`` [N m] at ``omega`` [rad/s]."""

@@ -35,6 +35,8 @@ __all__ = [
     "SpeedLoopDrive",
     "SpeedLoopState",
     "TorqueDrive",
+    "motor_damping",
+    "motor_input_gain",
     "speed_loop_step",
 ]
 
@@ -43,6 +45,24 @@ ArrayLike = float | FloatArray
 
 MOTOR_MODES = ("torque", "current", "voltage")
 """Control modes of :class:`DCMotor` (000 Appendix A)."""
+
+
+def motor_input_gain(mode: str, torque_constant: float, armature_resistance: float) -> float:
+    """u per unit command: K_m / R_a [N m/V] (voltage), K_m [N m/A] (current), 1 (torque)."""
+    if mode == "voltage":
+        return torque_constant / armature_resistance
+    if mode == "current":
+        return torque_constant
+    return 1.0
+
+
+def motor_damping(
+    mode: str, torque_constant: float, back_emf_constant: float, armature_resistance: float
+) -> float:
+    """K_n [N m s/rad]: K_m K_b / R_a for voltage control (back EMF), 0 otherwise (000 Table II)."""
+    if mode == "voltage":
+        return torque_constant * back_emf_constant / armature_resistance
+    return 0.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -161,18 +181,14 @@ class DCMotor:
     @property
     def input_gain(self) -> float:
         """u per unit command: K_m / R_a [N m/V] (voltage), K_m [N m/A] (current), 1 (torque)."""
-        if self.mode == "voltage":
-            return self.torque_constant / self.armature_resistance
-        if self.mode == "current":
-            return self.torque_constant
-        return 1.0
+        return motor_input_gain(self.mode, self.torque_constant, self.armature_resistance)
 
     @property
     def damping(self) -> float:
         """K_n [N m s/rad]: K_m K_b / R_a for voltage control (back EMF), 0 otherwise."""
-        if self.mode == "voltage":
-            return self.torque_constant * self.back_emf_constant / self.armature_resistance
-        return 0.0
+        return motor_damping(
+            self.mode, self.torque_constant, self.back_emf_constant, self.armature_resistance
+        )
 
     @overload
     def shaft_torque(self, command: float, omega: float) -> float: ...
