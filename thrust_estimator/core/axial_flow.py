@@ -98,11 +98,14 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
-from typing import Any
+from dataclasses import dataclass, fields
+from typing import TYPE_CHECKING, Any, TypeVar
 
 from thrust_estimator.core.errors import InputError, ParameterError
 from thrust_estimator.core.validation import finite, in_range, nonnegative, one_of, positive
+
+if TYPE_CHECKING:
+    from _typeshed import DataclassInstance
 
 __all__ = [
     "INFLOW_MODELS",
@@ -158,6 +161,21 @@ def _rebase(prefix: str, err: ParameterError) -> ParameterError:
     return ParameterError(f"{prefix}{err.name}", err.value, err.rule)
 
 
+_D = TypeVar("_D", bound="DataclassInstance")
+
+
+def _build(cls: type[_D], data: Mapping[str, Any], prefix: str, required: tuple[str, ...] = ()) -> _D:
+    """``cls(**data)`` after checking for unknown and missing ``required`` keys (names under ``prefix``)."""
+    _check_keys(data, prefix, tuple(f.name for f in fields(cls)))
+    try:
+        for key in required:
+            if key not in data:
+                raise ParameterError(key, None, "is required")
+        return cls(**data)
+    except ParameterError as err:
+        raise _rebase(prefix + ".", err) from None
+
+
 @dataclass(frozen=True, slots=True)
 class VehicleModel:
     """Surge model M14 (000 eq. 25, guidelines eq. 31-32) and wake M5 (000 eq. 30).
@@ -205,14 +223,7 @@ class VehicleModel:
     def from_mapping(cls, data: Mapping[str, Any], prefix: str = "vehicle") -> VehicleModel:
         """Build from keys mass, added_mass, linear_damping, quadratic_damping (required),
         thrust_deduction, wake_fraction, wake_fraction_reverse."""
-        _check_keys(data, prefix, tuple(cls.__dataclass_fields__))
-        try:
-            for key in ("mass", "added_mass", "linear_damping", "quadratic_damping"):
-                if key not in data:
-                    raise ParameterError(key, None, "is required")
-            return cls(**data)
-        except ParameterError as err:
-            raise _rebase(prefix + ".", err) from None
+        return _build(cls, data, prefix, ("mass", "added_mass", "linear_damping", "quadratic_damping"))
 
 
 @dataclass(frozen=True, slots=True)
@@ -254,14 +265,7 @@ class AxialFlowModel:
     @classmethod
     def from_mapping(cls, data: Mapping[str, Any], prefix: str = "axial_flow") -> AxialFlowModel:
         """Build from keys mass, linear_damping, quadratic_damping, linear_term."""
-        _check_keys(data, prefix, tuple(cls.__dataclass_fields__))
-        try:
-            for key in ("mass", "linear_damping", "quadratic_damping"):
-                if key not in data:
-                    raise ParameterError(key, None, "is required")
-            return cls(**data)
-        except ParameterError as err:
-            raise _rebase(prefix + ".", err) from None
+        return _build(cls, data, prefix, ("mass", "linear_damping", "quadratic_damping"))
 
 
 @dataclass(frozen=True, slots=True)
@@ -363,11 +367,7 @@ class ObserverGains:
     @classmethod
     def from_mapping(cls, data: Mapping[str, Any], prefix: str = "observer") -> ObserverGains:
         """Build from keys k1, k2, a1_projection, a1_min_speed, surge_model (all optional)."""
-        _check_keys(data, prefix, tuple(cls.__dataclass_fields__))
-        try:
-            return cls(**data)
-        except ParameterError as err:
-            raise _rebase(prefix + ".", err) from None
+        return _build(cls, data, prefix)
 
 
 @dataclass(frozen=True, slots=True)
