@@ -1,0 +1,99 @@
+"""The estimator on a plant it was not shipped for: another propeller, shaft and friction.
+
+Nothing in the estimator may depend on the default plant except through its
+parameter file. Here the plant runs a propeller of another diameter and water
+density whose four-quadrant curves are reshaped harmonic by harmonic, on a
+heavier shaft with other friction; the estimator gets that plant's tables
+(M10) and shaft in its parameter file, and nothing else.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from bagcheck import thrust_nrmse
+
+from thrust_estimator import config
+from thrust_estimator.cli import main
+from thrust_estimator.core.four_quadrant import FourQuadrantPropeller
+
+SHAFT: dict[str, Any] = {
+    "inertia": 0.02,
+    "gear_ratio": 1.0,
+    "friction": {"kf1": 0.8, "kf2": 0.02, "kf3": 0.015, "kf4": 0.05, "epsilon": 1.0e-3},
+}
+
+
+def _other_propeller() -> dict[str, Any]:
+    fq = config.load_default_params("plant_simulator")["propeller"]["four_quadrant"]
+    warp = 1.0 + 0.15 * np.cos(0.7 * np.arange(len(fq["a_t"])))
+    coeffs = {key: (np.array(fq[key]) * warp * (0.9 if key.endswith("_t") else 1.0)).tolist() for key in fq}
+    return {"diameter": 0.35, "water_density": 1025.0, "four_quadrant": coeffs}
+
+
+@pytest.fixture(scope="module")
+def files(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path, Path]:
+    tmp = tmp_path_factory.mktemp("generality")
+    prop = _other_propeller()
+    plant = config.deep_merge(
+        config.load_default_params("plant_simulator"),
+        {
+            "propeller": prop,
+            "shaft": SHAFT,
+            "drive": {"max_torque": 300.0, "speed_loop": {"kp": 2.0, "ki": 20.0}},
+        },
+    )
+    config.write_params_file(tmp / "plant.yaml", "plant_simulator", plant)
+    four_q = FourQuadrantPropeller.from_mapping(prop, prefix="propeller")
+    tables = four_q.to_open_water(
+        np.round(np.arange(-1.5, 1.1001, 0.05), 10), np.round(np.arange(-1.5, 0.9001, 0.05), 10)
+    )
+    est = config.deep_merge(
+        config.load_default_params("thrust_estimator"), {"propeller": tables.to_mapping(), "shaft": SHAFT}
+    )
+    config.write_params_file(tmp / "estimator.yaml", "thrust_estimator", est)
+    return tmp, tmp / "plant.yaml", tmp / "estimator.yaml"
+
+
+@pytest.mark.parametrize("scenario", ["open_water_sinusoid", "waves"])
+def test_estimate_tracks_truth_on_another_plant(files: tuple[Path, Path, Path], scenario: str) -> None:
+    tmp, plant, est = files
+    bag, out = tmp / scenario, tmp / f"{scenario}_estimate"
+    sim = [
+        "simulate",
+        "--scenario",
+        scenario,
+        "--params",
+        str(plant),
+        "--duration",
+        "20",
+        "--output",
+        str(bag),
+    ]
+    assert main(sim) == 0
+    assert main(["replay", str(bag), "--params", str(est), "--output", str(out), "--no-progress"]) == 0
+    assert thrust_nrmse(bag, out) < 0.05
+
+
+def test_the_shipped_estimator_file_is_wrong_for_that_plant(files: tuple[Path, Path, Path]) -> None:
+    """The check above is not vacuous: the default propeller's tables misestimate this plant."""
+    tmp, plant, _ = files
+    bag, out = tmp / "mismatch", tmp / "mismatch_estimate"
+    sim = [
+        "simulate",
+        "--scenario",
+        "waves",
+        "--params",
+        str(plant),
+        "--duration",
+        "10",
+        "--output",
+        str(bag),
+    ]
+    assert main(sim) == 0
+    shipped = config.config_dir() / "estimator.yaml"
+    assert main(["replay", str(bag), "--params", str(shipped), "--output", str(out), "--no-progress"]) == 0
+    assert thrust_nrmse(bag, out) > 0.2
