@@ -35,11 +35,11 @@ import sys
 import time
 from collections.abc import Mapping
 from dataclasses import replace
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
+from _common import cpu_model
 
 from thrust_estimator import config
 from thrust_estimator.core.estimator import BaselineParams, EstimatorParams, ThrustEstimator
@@ -56,17 +56,6 @@ TARGETS = {
     "waves": 0.08,
 }
 SETTLE_S = 2.0
-
-
-def cpu_model() -> str:
-    """CPU model name from /proc/cpuinfo (or the platform string)."""
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
 
 
 UNSTEADY = "+unsteady"

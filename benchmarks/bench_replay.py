@@ -24,10 +24,12 @@ import shutil
 import tempfile
 import threading
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from _common import cpu_model
 
 from thrust_estimator import config
 from thrust_estimator.bagio import BagWriter
@@ -35,17 +37,6 @@ from thrust_estimator.cli.replay import load_estimator_params, replay_bag
 from thrust_estimator.core.estimator import ThrustEstimator
 
 RATE_HZ = 1000
-
-
-def cpu_model() -> str:
-    """CPU model name from /proc/cpuinfo (or the platform string)."""
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
 
 
 def make_bag(path: Path, seconds: float, seed: int = 1) -> int:
@@ -105,6 +96,41 @@ def bench_replay(bag: Path, out: Path) -> tuple[int, int, float]:
     return res.samples * 4, res.written, time.perf_counter() - t0
 
 
+def _spin_in_thread(executor: Any) -> Callable[[], None]:
+    """Spin ``executor`` in a daemon thread; returns the function that stops and joins it."""
+    stop = threading.Event()
+
+    def spin() -> None:
+        while not stop.is_set():
+            executor.spin_once(timeout_sec=0.01)
+
+    spinner = threading.Thread(target=spin, daemon=True)
+    spinner.start()
+
+    def stop_spinning() -> None:
+        stop.set()
+        spinner.join()
+
+    return stop_spinning
+
+
+def _feed_shaft_state(pub: Any, msg: Any, seconds: float) -> int:
+    """Publish the JointState ``msg`` at RATE_HZ (paced by the monotonic clock) for ``seconds``; returns n."""
+    msg.name = ["propeller_shaft"]
+    n = int(seconds * RATE_HZ)
+    start = time.monotonic()
+    for i in range(n):
+        delay = start + i / RATE_HZ - time.monotonic()
+        if delay > 0:
+            time.sleep(delay)
+        stamp = 1_000_000_000 + i * 1_000_000
+        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp, 1_000_000_000)
+        msg.velocity = [30.0 + 0.1 * math.sin(i * 1e-2)]
+        msg.effort = [2.2]
+        pub.publish(msg)
+    return n
+
+
 def bench_live(seconds: float, *, events: bool = False, listen: bool = True) -> tuple[int, int, int]:
     """(published, estimates produced by the node, estimates received) for 1 kHz input.
 
@@ -142,31 +168,10 @@ def bench_live(seconds: float, *, events: bool = False, listen: bool = True) -> 
         deadline = time.monotonic() + 5.0
         while pub.get_subscription_count() < 1 and time.monotonic() < deadline:
             executor.spin_once(timeout_sec=0.01)
-        stop = threading.Event()
-
-        def spin() -> None:
-            while not stop.is_set():
-                executor.spin_once(timeout_sec=0.01)
-
-        spinner = threading.Thread(target=spin, daemon=True)
-        spinner.start()
-        msg = JointState()
-        msg.name = ["propeller_shaft"]
-        n = int(seconds * RATE_HZ)
-        start = time.monotonic()
-        for i in range(n):
-            target = start + i / RATE_HZ
-            delay = target - time.monotonic()
-            if delay > 0:
-                time.sleep(delay)
-            stamp = 1_000_000_000 + i * 1_000_000
-            msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp, 1_000_000_000)
-            msg.velocity = [30.0 + 0.1 * math.sin(i * 1e-2)]
-            msg.effort = [2.2]
-            pub.publish(msg)
+        stop_spinning = _spin_in_thread(executor)
+        n = _feed_shaft_state(pub, JointState(), seconds)
         time.sleep(0.5)
-        stop.set()
-        spinner.join()
+        stop_spinning()
         produced = int(node.diagnostic_values()["estimates"])  # type: ignore[call-overload]
         executor.shutdown()
         node.destroy_node()  # type: ignore[no-untyped-call]
@@ -221,34 +226,14 @@ def bench_live_process(seconds: float) -> tuple[int, int, int]:
         pub = helper.create_publisher(JointState, "shaft/state", QOS_PUBLISHER)
         executor = EventsExecutor(context=ctx)
         executor.add_node(helper)
-        stop = threading.Event()
-
-        def spin() -> None:
-            while not stop.is_set():
-                executor.spin_once(timeout_sec=0.01)
-
-        spinner = threading.Thread(target=spin, daemon=True)
-        spinner.start()
+        stop_spinning = _spin_in_thread(executor)
         deadline = time.monotonic() + 20.0
         while pub.get_subscription_count() < 1 and time.monotonic() < deadline:
             time.sleep(0.05)
         time.sleep(0.5)
-        msg = JointState()
-        msg.name = ["propeller_shaft"]
-        n = int(seconds * RATE_HZ)
-        start = time.monotonic()
-        for i in range(n):
-            delay = start + i / RATE_HZ - time.monotonic()
-            if delay > 0:
-                time.sleep(delay)
-            stamp = 1_000_000_000 + i * 1_000_000
-            msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp, 1_000_000_000)
-            msg.velocity = [30.0 + 0.1 * math.sin(i * 1e-2)]
-            msg.effort = [2.2]
-            pub.publish(msg)
+        n = _feed_shaft_state(pub, JointState(), seconds)
         time.sleep(2.5)  # let the 1 Hz diagnostics report the final count
-        stop.set()
-        spinner.join()
+        stop_spinning()
         executor.shutdown()
         helper.destroy_node()  # type: ignore[no-untyped-call]
         return n, reported[0], received[0]

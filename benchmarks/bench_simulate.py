@@ -29,6 +29,8 @@ import time
 from pathlib import Path
 from typing import Any
 
+from _common import cpu_model
+
 __all__ = ["main"]
 
 
@@ -92,16 +94,6 @@ def _child(
     }
 
 
-def _cpu_model() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
-
-
 def main(argv: list[str] | None = None) -> int:
     """Run the benchmark and print the table; returns 0."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0] if __doc__ else None)
@@ -131,7 +123,7 @@ def main(argv: list[str] | None = None) -> int:
     rates = [float(r) for r in args.rates.split(",")]
     durations = [float(d) for d in args.durations.split(",")]
     py = platform.python_version()
-    print(f"machine: {os.cpu_count()} CPUs ({_cpu_model()}), Python {py}; one core per run")
+    print(f"machine: {os.cpu_count()} CPUs ({cpu_model()}), Python {py}; one core per run")
     loop = [f"controller {args.controller}"] if args.controller else []
     loop += ["estimator"] if args.estimator else []
     print("plant" + "".join(f" + {p}" for p in loop) + ", every topic streamed to an MCAP bag")
