@@ -194,8 +194,9 @@ def test_controller_wiring(scenario: str, tmp_path: Path, monkeypatch: pytest.Mo
     ctl = _HoldController()
     modes: list[str] = []
 
-    def fake_build(mode: str) -> _HoldController:
+    def fake_build(mode: str, params_file: str | None = None) -> _HoldController:
         modes.append(mode)
+        assert params_file is None
         return ctl
 
     monkeypatch.setattr(simulate_cli, "build_controller_for", fake_build)
@@ -279,3 +280,26 @@ def test_thrust_feedback_runs_the_estimator(tmp_path: Path) -> None:
     topics = bag_topics(out)
     assert "/thrust/estimate" in topics
     assert "/motor/torque_command" in topics
+
+
+def test_controller_params_file_is_used(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    ctl = config.load_default_params("shaft_speed_controller")
+    bad = config.deep_merge(ctl, {"nonlinear": {"kp": -1.0}})
+    path = tmp_path / "controller.yaml"
+    config.write_params_file(path, "shaft_speed_controller", bad)
+    args = [
+        "simulate",
+        "--scenario",
+        "thrust_step",
+        "--duration",
+        "0.5",
+        "--no-bag",
+        "--controller",
+        "nonlinear",
+    ]
+    assert main([*args, "--controller-params", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert str(path) in err
+    assert "nonlinear.kp" in err
+    assert main(["simulate", "--scenario", "thrust_step", "--no-bag", "--controller-params", str(path)]) == 2
+    assert "needs --controller" in capsys.readouterr().err

@@ -69,6 +69,11 @@ def register(subparsers: Any) -> None:
         "thrust_feedback runs the estimator too)",
     )
     p.add_argument(
+        "--controller-params",
+        metavar="FILE",
+        help="shaft_speed_controller parameter file for --controller (default: the shipped one)",
+    )
+    p.add_argument(
         "--estimator", action="store_true", help="run the thrust estimator and write thrust/estimate"
     )
     p.add_argument(
@@ -84,19 +89,26 @@ def register(subparsers: Any) -> None:
 # --------------------------------------------------------------------------------------------------
 
 
-def build_controller_for(mode: str) -> Any:
-    """Build the shaft-speed controller in ``mode`` from the shipped ``shaft_speed_controller`` defaults."""
+def build_controller_for(mode: str, params_file: str | None = None) -> Any:
+    """Build the shaft-speed controller in ``mode`` from ``params_file`` (node ``shaft_speed_controller``).
+
+    Without a file, the shipped defaults (config/controller.yaml) are used; the
+    file's own ``mode`` is replaced by ``mode``.
+    """
     try:
         from thrust_estimator.core.controller import build_controller
     except ImportError as exc:
         raise InputError(f"--controller: the controller is not available ({exc})") from None
-    from thrust_estimator.config import deep_merge, load_default_params
+    from thrust_estimator.config import deep_merge, load_default_params, load_params_file
 
-    nested = deep_merge(load_default_params("shaft_speed_controller"), {"mode": mode})
+    if params_file is None:
+        nested, where = load_default_params("shaft_speed_controller"), "shipped controller.yaml"
+    else:
+        nested, where = load_params_file(params_file, "shaft_speed_controller"), params_file
     try:
-        return build_controller(nested)
+        return build_controller(deep_merge(nested, {"mode": mode}))
     except ParameterError as exc:
-        raise InputError(f"--controller {mode}: {exc}") from None
+        raise InputError(f"--controller {mode} ({where}): {exc}") from None
 
 
 def build_estimator_for(params_file: str | None) -> Any:
@@ -180,7 +192,9 @@ def run(args: argparse.Namespace) -> int:
     scenario, params = _load(args)
     rate = float(args.rate) if args.rate is not None else float(getattr(params, "rate_hz", 200.0))
     seed = int(args.seed) if args.seed is not None else int(getattr(params, "seed", 0))
-    controller = build_controller_for(args.controller) if args.controller else None
+    if args.controller_params and not args.controller:
+        raise InputError("simulate: --controller-params needs --controller MODE")
+    controller = build_controller_for(args.controller, args.controller_params) if args.controller else None
     estimator = (
         build_estimator_for(args.estimator_params)
         if (args.estimator or args.estimator_params or args.controller == "thrust_feedback")
