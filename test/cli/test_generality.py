@@ -97,3 +97,36 @@ def test_the_shipped_estimator_file_is_wrong_for_that_plant(files: tuple[Path, P
     shipped = config.config_dir() / "estimator.yaml"
     assert main(["replay", str(bag), "--params", str(shipped), "--output", str(out), "--no-progress"]) == 0
     assert thrust_nrmse(bag, out) > 0.2
+
+
+def test_closed_loop_on_another_propeller_and_shaft(files: tuple[Path, Path, Path]) -> None:
+    """The controller model generated for that propeller (scripts/make_controller_config.py) tracks thrust."""
+    import subprocess
+    import sys
+
+    import yaml
+
+    from thrust_estimator.bagio import read_messages
+
+    tmp, plant, est = files
+    (tmp / "prop.yaml").write_text(yaml.safe_dump(_other_propeller()))
+    script = Path(__file__).resolve().parents[2] / "scripts" / "make_controller_config.py"
+    made = subprocess.run(
+        [sys.executable, str(script), str(tmp / "prop.yaml"), str(tmp / "ctl0.yaml")],
+        capture_output=True, text=True, timeout=120, check=False,
+    )  # fmt: skip
+    assert made.returncode == 0, made.stderr
+    ctl = config.load_params_file(tmp / "ctl0.yaml", "shaft_speed_controller")
+    assert ctl["propeller"]["diameter"] == 0.35
+    ctl = config.deep_merge(ctl, {"shaft": {"inertia": SHAFT["inertia"], "friction": SHAFT["friction"]}})
+    config.write_params_file(tmp / "ctl.yaml", "shaft_speed_controller", ctl)
+    bag = tmp / "closed_loop"
+    args = ["simulate", "--scenario", "thrust_step", "--params", str(plant), "--duration", "30"]
+    args += ["--controller", "nonlinear", "--controller-params", str(tmp / "ctl.yaml")]
+    assert main([*args, "--estimator-params", str(est), "--output", str(bag)]) == 0
+    window = [(s, m.wrench.force.x) for _, s, m in read_messages(bag, ["/truth/thrust"]) if s > 22e9]
+    estimate = {s: m.wrench.force.x for _, s, m in read_messages(bag, ["/thrust/estimate"]) if s > 22e9}
+    mean_t = sum(t for _, t in window) / len(window)
+    mean_e = sum(estimate[s] for s, _ in window) / len(window)
+    assert mean_t == pytest.approx(20.0, rel=0.03)  # thrust_step demands 20 N until 40 s
+    assert mean_e == pytest.approx(mean_t, rel=0.03)
