@@ -6,18 +6,26 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
+from diagnostic_msgs.msg import DiagnosticStatus
 from harness import RosHarness
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
 from thrust_estimator.core.errors import ParameterError
 from thrust_estimator.core.validation import positive
 from thrust_estimator.nodes.common import (
     ParameterBinder,
+    diagnostic_level,
+    joint_state,
+    joint_velocity,
+    make_diagnostic_array,
     make_diagnostic_status,
     ns_to_stamp,
     stamp_to_ns,
+    twist_stamped,
+    wrench_stamped,
 )
 
 
@@ -46,6 +54,27 @@ def test_diagnostic_status_values() -> None:
     st = make_diagnostic_status("est", 1, "stale", {"rate_hz": 199.9999, "n": 3})
     assert st.level == b"\x01"
     assert [(kv.key, kv.value) for kv in st.values] == [("rate_hz", "200"), ("n", "3")]
+
+
+def test_diagnostic_array_takes_rclpy_level_constants() -> None:
+    assert diagnostic_level(DiagnosticStatus.WARN) == 1
+    assert diagnostic_level(2) == 2
+    arr = make_diagnostic_array(ns_to_stamp(5), "est", DiagnosticStatus.STALE, "none yet", {"n": 0})
+    assert stamp_to_ns(arr.header.stamp) == 5
+    assert [(st.name, st.level, st.message) for st in arr.status] == [("est", b"\x03", "none yet")]
+
+
+def test_message_builders_and_joint_lookup() -> None:
+    stamp = ns_to_stamp(7)
+    js = joint_state(stamp, "propeller_shaft", 3.5, -0.25)
+    assert (list(js.name), list(js.velocity), list(js.effort)) == (["propeller_shaft"], [3.5], [-0.25])
+    assert joint_velocity(js, "propeller_shaft") == 3.5
+    assert joint_velocity(js, "other") is None
+    assert joint_velocity(JointState(velocity=[2.0]), "propeller_shaft") == 2.0  # no names: index 0
+    assert joint_velocity(JointState(name=["propeller_shaft"], velocity=[float("nan")]), "x") is None
+    assert twist_stamped(stamp, 0.5).twist.linear.x == 0.5
+    wr = wrench_stamped(stamp, 10.0, 1.5)
+    assert (wr.wrench.force.x, wr.wrench.torque.x, stamp_to_ns(wr.header.stamp)) == (10.0, 1.5, 7)
 
 
 def test_binder_accepts_int_for_float_and_refuses_bad_change() -> None:

@@ -1,4 +1,4 @@
-"""Helpers shared by the three nodes: QoS, parameters, stamps, diagnostics, main.
+"""Helpers shared by the three nodes: QoS, parameters, stamps, messages, diagnostics, main.
 
 The QoS follows INTERFACE.md: publishers RELIABLE depth 10, subscribers
 BEST_EFFORT depth 5, so every subscriber matches every publisher and a slow
@@ -14,16 +14,19 @@ ParameterError text and the node keeps its last good configuration.
 
 from __future__ import annotations
 
+import math
 import sys
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any, Generic, TypeVar
 
 from builtin_interfaces.msg import Time
-from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import TwistStamped, WrenchStamped
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
 
 from thrust_estimator.config import flatten, unflatten
 from thrust_estimator.core.errors import ThrustEstimatorError
@@ -32,10 +35,17 @@ __all__ = [
     "QOS_PUBLISHER",
     "QOS_SUBSCRIBER",
     "ParameterBinder",
+    "declare_joint_name",
+    "diagnostic_level",
+    "joint_state",
+    "joint_velocity",
+    "make_diagnostic_array",
     "make_diagnostic_status",
     "ns_to_stamp",
     "run_node",
     "stamp_to_ns",
+    "twist_stamped",
+    "wrench_stamped",
 ]
 
 QOS_PUBLISHER = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
@@ -70,6 +80,63 @@ def make_diagnostic_status(
     status.hardware_id = name
     status.values = [KeyValue(key=str(k), value=_text(v)) for k, v in values.items()]
     return status
+
+
+def diagnostic_level(level: Any) -> int:
+    """DiagnosticStatus levels are bytes constants in rclpy; return the int (an int passes)."""
+    return level[0] if isinstance(level, bytes | bytearray) else int(level)
+
+
+def make_diagnostic_array(
+    stamp: Time, name: str, level: Any, message: str, values: Mapping[str, object]
+) -> DiagnosticArray:
+    """A DiagnosticArray stamped ``stamp`` holding the one status of :func:`make_diagnostic_status`."""
+    array = DiagnosticArray()
+    array.header.stamp = stamp
+    array.status = [make_diagnostic_status(name, diagnostic_level(level), message, values)]
+    return array
+
+
+def declare_joint_name(node: Node) -> str:
+    """Declare the read-only ``joint_name`` parameter (default ``propeller_shaft``); return its value."""
+    descriptor = ParameterDescriptor(description="joint looked up in JointState.name", read_only=True)
+    return str(node.declare_parameter("joint_name", "propeller_shaft", descriptor).value)
+
+
+def joint_velocity(msg: JointState, joint: str) -> float | None:
+    """``velocity`` of ``joint`` in ``msg`` (index 0 when ``name`` is empty); None if absent or not finite."""
+    names = list(msg.name)
+    idx = names.index(joint) if joint in names else (0 if not names else -1)
+    if idx < 0 or idx >= len(msg.velocity) or not math.isfinite(msg.velocity[idx]):
+        return None
+    return float(msg.velocity[idx])
+
+
+def joint_state(stamp: Time, name: str, velocity: float, effort: float) -> JointState:
+    """A JointState of the one joint ``name``: velocity [rad/s], effort [N m]; no position."""
+    msg = JointState()
+    msg.header.stamp = stamp
+    msg.name = [name]
+    msg.velocity = [float(velocity)]
+    msg.effort = [float(effort)]
+    return msg
+
+
+def twist_stamped(stamp: Time, linear_x: float) -> TwistStamped:
+    """A TwistStamped with ``twist.linear.x`` [m/s]; the rest 0."""
+    msg = TwistStamped()
+    msg.header.stamp = stamp
+    msg.twist.linear.x = float(linear_x)
+    return msg
+
+
+def wrench_stamped(stamp: Time, force_x: float, torque_x: float) -> WrenchStamped:
+    """A WrenchStamped with ``force.x`` [N] and ``torque.x`` [N m]; the rest 0."""
+    msg = WrenchStamped()
+    msg.header.stamp = stamp
+    msg.wrench.force.x = float(force_x)
+    msg.wrench.torque.x = float(torque_x)
+    return msg
 
 
 def _text(value: object) -> str:

@@ -29,7 +29,6 @@ from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import TwistStamped, WrenchStamped
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
@@ -40,36 +39,23 @@ from thrust_estimator.nodes.common import (
     QOS_PUBLISHER,
     QOS_SUBSCRIBER,
     ParameterBinder,
-    make_diagnostic_status,
+    declare_joint_name,
+    joint_velocity,
+    make_diagnostic_array,
     run_node,
     stamp_to_ns,
 )
+from thrust_estimator.nodes.parameters import CONTROLLER_DESCRIPTIONS as DESCRIPTIONS
+from thrust_estimator.nodes.parameters import gain_condition_text
 
 __all__ = ["DESCRIPTIONS", "NODE_NAME", "ControllerNode", "main"]
 
 NODE_NAME = "shaft_speed_controller"
 RESTART_DT = 1.0e-3  # [s] step used when the controller restarts from a sample
 WARN_PERIOD_S = 5.0
-
-DESCRIPTIONS: dict[str, str] = {
-    "mode": "nonlinear (000 Thm 2, eq. 95-96) | pi (000 eq. 102) | thrust_feedback",
-    "input_timeout": "[s] > 0: no shaft/state for this long -> zero torque",
-    "estimate_timeout": "[s] > 0: oldest thrust/estimate (by stamp) used in thrust_feedback",
-    "diagnostics_period": "[s] > 0",
-    "observer.k1": "[kg/s] surge injection; gain condition k1 - X_u > 0 (000 Thm 1)",
-    "observer.k2": "[kg/rev] u_p injection times |n|; gain condition k2 > 0 (000 Thm 1)",
-    "nonlinear.kp": "K_p [N m s/rev] >= 0 (000 eq. 95)",
-    "nonlinear.kappa": "kappa [N m s^3/rev^3] >= 0 (000 eq. 95)",
-    "nonlinear.ki": "K_i [N m/rev] >= 0 (000 eq. 95-96)",
-    "pi.kp": "K_p [N m s/rev] > 0 (000 eq. 102)",
-    "pi.ki": "K_i [N m/rev] >= 0 (000 eq. 102)",
-    "motor.max_torque": "motor-torque limit [N m] > 0",
-    "reference.rate_limit": "|dn_d/dt| limit [rev/s^2] > 0",
-    "reference.max_speed": "|n_d| limit [rev/s] > 0",
-    "thrust_feedback.ki": "[1/s] >= 0, integral gain on T_d - T_hat_p",
-    "thrust_feedback.max_correction": "[N] >= 0, limit of the thrust correction",
-}
-"""Descriptions of the main parameters (every parameter is documented in docs/readme/controller.md)."""
+DIAGNOSED_OUTPUTS = ("n_ref", "n", "u_p_hat", "U_hat", "thrust_demand", "thrust_correction", "torque_command",
+                     "saturated", "anti_windup_active", "rate_limited")  # fmt: skip
+"""Fields of the last ControlOutput reported in the diagnostics, in this order."""
 
 
 class ControllerNode(Node):
@@ -77,11 +63,7 @@ class ControllerNode(Node):
 
     def __init__(self, **node_kwargs: Any) -> None:
         super().__init__(NODE_NAME, **node_kwargs)
-        self._joint: str = self.declare_parameter(
-            "joint_name",
-            "propeller_shaft",
-            ParameterDescriptor(description="joint looked up in JointState.name", read_only=True),
-        ).value
+        self._joint = declare_joint_name(self)
         self._binder: ParameterBinder[ControllerConfig] = ParameterBinder(
             self,
             config.load_default_params(NODE_NAME),
@@ -154,15 +136,8 @@ class ControllerNode(Node):
         if math.isfinite(msg.wrench.force.x):
             self._estimate = (stamp_to_ns(msg.header.stamp), float(msg.wrench.force.x))
 
-    def _omega(self, msg: JointState) -> float | None:
-        names = list(msg.name)
-        idx = names.index(self._joint) if self._joint in names else (0 if not names else -1)
-        if idx < 0 or idx >= len(msg.velocity) or not math.isfinite(msg.velocity[idx]):
-            return None
-        return float(msg.velocity[idx])
-
     def _on_state(self, msg: JointState) -> None:
-        omega = self._omega(msg)
+        omega = joint_velocity(msg, self._joint)
         if omega is None:
             self._malformed += 1
             return
@@ -225,15 +200,6 @@ class ControllerNode(Node):
             stale.append("thrust/estimate")
         return stale
 
-    def _gain_condition(self) -> str:
-        cfg = self.params
-        obs = cfg.observer
-        return (
-            f"ok (Thm 1: k1 - X_u = {obs.gains.k1 - obs.vehicle.linear_damping:g} > 0,"
-            f" k2 = {obs.gains.k2:g} > 0;"
-            f" Thm 2: K_p = {cfg.nonlinear.kp:g} > 0, kappa = {cfg.nonlinear.kappa:g} > 0)"
-        )
-
     def diagnostic_values(self) -> dict[str, object]:
         """Key/values of the diagnostic status."""
         out = self._last_out
@@ -244,23 +210,12 @@ class ControllerNode(Node):
             "malformed": self._malformed,
             "stale_inputs": ",".join(stale) or "none",
             "thrust_setpoint": self._setpoint,
-            "gain_condition": self._gain_condition(),
+            "gain_condition": gain_condition_text(self.params),
         }
         if out is not None and not self._stale:
             obs = self._controller.observer
-            values.update(
-                n_ref=out.n_ref,
-                n=out.n,
-                u_p_hat=out.u_p_hat,
-                U_hat=out.U_hat,
-                thrust_demand=out.thrust_demand,
-                thrust_correction=out.thrust_correction,
-                torque_command=out.torque_command,
-                saturated=out.saturated,
-                anti_windup_active=out.anti_windup_active,
-                rate_limited=out.rate_limited,
-                observer_damping_margin=obs.damping_margin(out.n, out.U_hat),
-            )
+            values.update({key: getattr(out, key) for key in DIAGNOSED_OUTPUTS})
+            values["observer_damping_margin"] = obs.damping_margin(out.n, out.U_hat)
         return values
 
     def _publish_diagnostics(self) -> None:
@@ -272,14 +227,8 @@ class ControllerNode(Node):
             level, message = DiagnosticStatus.WARN, f"stale: {stale}; saturated: {values.get('saturated')}"
         else:
             level, message = DiagnosticStatus.OK, f"{self.params.mode} control"
-        arr = DiagnosticArray()
-        arr.header.stamp = self.get_clock().now().to_msg()
-        arr.status = [make_diagnostic_status(f"{NODE_NAME}: control", _level(level), message, values)]
-        self._pub_diag.publish(arr)
-
-
-def _level(level: Any) -> int:
-    return level[0] if isinstance(level, (bytes, bytearray)) else int(level)
+        stamp = self.get_clock().now().to_msg()
+        self._pub_diag.publish(make_diagnostic_array(stamp, f"{NODE_NAME}: control", level, message, values))
 
 
 def main(args: Sequence[str] | None = None) -> int:

@@ -35,7 +35,6 @@ from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import TwistStamped, WrenchStamped
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
@@ -51,11 +50,14 @@ from thrust_estimator.nodes.common import (
     QOS_PUBLISHER,
     QOS_SUBSCRIBER,
     ParameterBinder,
-    make_diagnostic_status,
+    declare_joint_name,
+    make_diagnostic_array,
     run_node,
 )
+from thrust_estimator.nodes.parameters import ESTIMATOR_DESCRIPTIONS as DESCRIPTIONS
+from thrust_estimator.nodes.parameters import ESTIMATOR_RANGES as RANGES
 
-__all__ = ["DESCRIPTIONS", "NODE_NAME", "EstimatorNode", "main"]
+__all__ = ["DESCRIPTIONS", "NODE_NAME", "RANGES", "EstimatorNode", "main"]
 
 NODE_NAME = "thrust_estimator"
 DROP_REASONS = ("nonfinite", "duplicate", "out_of_order")  # counted and dropped: no estimate
@@ -63,80 +65,13 @@ REINIT_REASONS = ("gap", "time_backwards")  # observer re-initialised, estimate 
 DIAGNOSTIC_PERIOD_S = 1.0
 STALE_AFTER_S = 1.0
 
-DESCRIPTIONS: dict[str, str] = {
-    "propeller.diameter": "D [m], > 0",
-    "propeller.water_density": "rho [kg/m^3], > 0",
-    "propeller.forward.j": "advance ratios J [-] of the omega >= 0 table, strictly increasing, >= 2 values",
-    "propeller.forward.kt": "K_T(J) [-] for omega >= 0 (M2), as many values as j",
-    "propeller.forward.kq": "K_Q(J) [-] for omega >= 0 (M3), as many values as j",
-    "propeller.reverse.j": "advance ratios J [-] of the omega < 0 table, strictly increasing, >= 2 values",
-    "propeller.reverse.kt": "K_T(J) [-] for omega < 0 (M2), as many values as j",
-    "propeller.reverse.kq": "K_Q(J) [-] for omega < 0 (M3), as many values as j",
-    "shaft.inertia": "J_m [kg m^2], > 0 (M11)",
-    "shaft.gear_ratio": "R_gb [-], > 0 (M11)",
-    "shaft.friction.kf1": "Coulomb friction kf1 [N m], > 0 (M12)",
-    "shaft.friction.kf2": "linear viscous friction kf2 [N m s/rad], > 0 (M12)",
-    "shaft.friction.kf3": "nonlinear viscous friction kf3 [N m], > 0 (M12)",
-    "shaft.friction.kf4": "nonlinear viscous friction kf4 [s/rad], > 0 (M12)",
-    "shaft.friction.epsilon": "Coulomb smoothing speed epsilon [rad/s], > 0 (M12)",
-    "observer.l1": "observer gain l1 [kg m^2/s] (M17); l1 > -kf2",
-    "observer.l2": "observer gain l2 [kg m^2/s^2] (M18); l2 > -(kf2 + l1)/tau1",
-    "observer.tau1": "propeller-torque time constant tau1 [s], > 0 (M18)",
-    "observer.max_substep": "longest observer integration sub-step [s], > 0",
-    "input.max_gap": "longest stamp step [s] before the observer re-initialises, > 0",
-    "input.max_backstep": "stamp step back [s] up to which a sample is out of order (dropped), > 0",
-    "thrust_map.forward_zone2": "explicit zone 2 [j_lo, j_hi] of the omega >= 0 curve (M20), [] = automatic",
-    "thrust_map.reverse_zone2": "explicit zone 2 [j_lo, j_hi] of the omega < 0 curve (M20), [] = automatic",
-    "thrust_map.blend": "relative width of the zone-2 blend ramps [-], in (0, 0.5]",
-    "thrust_map.kq_floor": "floor of |K_Q| in G_QT (M21) as a fraction of max |K_Q| [-], in (0, 1)",
-    "thrust_map.min_zone2_width": "smallest zone-2 width as a fraction of the K_Q range [-], in [0, 0.5]",
-    "baseline.enabled": "publish the C_T baseline thrust/estimate_ct from vessel/velocity (bool)",
-    "baseline.wake_fraction": "C_T baseline wake fraction w [-] for U >= 0, u_a = (1 - w) U (M5), [0, 1)",
-    "baseline.wake_fraction_reverse": "wake fraction [-] of the C_T baseline for U < 0, in [0, 1)",
-    "baseline.max_age": "oldest surge speed [s] (by stamp) the C_T baseline uses, > 0",
-}
-"""One-line description (unit, rule, equation) of each parameter; unknown keys get none."""
-
-_INF = math.inf
-RANGES: dict[str, tuple[float, float]] = {
-    **{
-        name: (0.0, _INF)
-        for name in (
-            "propeller.diameter",
-            "propeller.water_density",
-            "shaft.inertia",
-            "shaft.gear_ratio",
-            "shaft.friction.kf1",
-            "shaft.friction.kf2",
-            "shaft.friction.kf3",
-            "shaft.friction.kf4",
-            "shaft.friction.epsilon",
-            "observer.tau1",
-            "observer.max_substep",
-            "input.max_gap",
-            "input.max_backstep",
-            "baseline.max_age",
-        )
-    },
-    "thrust_map.blend": (0.0, 0.5),
-    "thrust_map.kq_floor": (0.0, 1.0),
-    "thrust_map.min_zone2_width": (0.0, 0.5),
-    "baseline.wake_fraction": (0.0, 1.0),
-    "baseline.wake_fraction_reverse": (0.0, 1.0),
-}
-"""Inclusive ranges declared in the parameter descriptors; the exact rules (e.g. > 0) are in DESCRIPTIONS."""
-
 
 class EstimatorNode(Node):
     """The ``thrust_estimator`` node; ``node_kwargs`` go to ``rclpy.node.Node`` (context, overrides, ...)."""
 
     def __init__(self, **node_kwargs: Any) -> None:
         super().__init__(NODE_NAME, **node_kwargs)
-        self._joint: str = self.declare_parameter(
-            "joint_name",
-            "propeller_shaft",
-            ParameterDescriptor(description="joint looked up in JointState.name", read_only=True),
-        ).value
+        self._joint = declare_joint_name(self)
         shipped = config.load_default_params(NODE_NAME)
         # every key of config/estimator.yaml, plus the core's optional sections at their defaults
         defaults = config.deep_merge(EstimatorParams.from_mapping(shipped).to_mapping(), shipped)
@@ -266,17 +201,9 @@ class EstimatorNode(Node):
             level, text = DiagnosticStatus.WARN, f"shaft/state stale for {stale:.1f} s"
         else:
             level, text = DiagnosticStatus.OK, f"ok ({rejected} samples rejected or malformed so far)"
-        array = DiagnosticArray()
-        array.header.stamp = self.get_clock().now().to_msg()
-        array.status = [
-            make_diagnostic_status(f"{self.get_name()}: thrust estimator", _level(level), text, values)
-        ]
-        self._pub_diag.publish(array)
-
-
-def _level(level: Any) -> int:
-    """DiagnosticStatus levels are bytes constants in rclpy; return the int."""
-    return level[0] if isinstance(level, bytes | bytearray) else int(level)
+        stamp = self.get_clock().now().to_msg()
+        name = f"{self.get_name()}: thrust estimator"
+        self._pub_diag.publish(make_diagnostic_array(stamp, name, level, text, values))
 
 
 def main(args: Sequence[str] | None = None) -> int:

@@ -32,8 +32,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from collections.abc import Sequence
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray
@@ -45,62 +44,27 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
 from thrust_estimator import config
-from thrust_estimator.core.errors import ParameterError, ThrustEstimatorError
-from thrust_estimator.core.plant import Plant, PlantParams, ScenarioSpec
-from thrust_estimator.core.validation import in_range
+from thrust_estimator.core.errors import ThrustEstimatorError
+from thrust_estimator.core.plant import Plant
 from thrust_estimator.nodes.common import (
     QOS_PUBLISHER,
     QOS_SUBSCRIBER,
     ParameterBinder,
-    make_diagnostic_status,
+    joint_state,
+    make_diagnostic_array,
     ns_to_stamp,
     run_node,
+    twist_stamped,
+    wrench_stamped,
 )
+from thrust_estimator.nodes.parameters import PLANT_SIMULATOR_DEFAULTS, SimulatorConfig, plant_part
+from thrust_estimator.nodes.parameters import build_simulator_config as build_config
 
 __all__ = ["NODE_NAME", "PlantSimulatorNode", "SimulatorConfig", "build_config", "main"]
 
 NODE_NAME = "plant_simulator"
-_NODE_DEFAULTS: dict[str, Any] = {
-    "scenario": "open_water_trapezoid",
-    "seed": 0,
-    "rate_hz": 200.0,
-    "publish_clock": False,
-    "real_time_factor": 1.0,
-}
-_NODE_ONLY = ("publish_setpoint",)  # ours, not PlantParams'
 _MAX_BURST = 200  # plant steps per timer tick at most
 _NS = 1_000_000_000
-
-
-@dataclass(frozen=True, slots=True)
-class SimulatorConfig:
-    """The validated configuration of the node (``plant.rate_hz`` etc. are the node's settings)."""
-
-    plant: PlantParams
-    scenario: ScenarioSpec
-    publish_setpoint: bool
-    source: Mapping[str, Any]
-
-
-def build_config(nested: Mapping[str, Any]) -> SimulatorConfig:
-    """Validate a complete nested parameter set; ParameterError names the bad one."""
-    from thrust_estimator.scenario import load_scenario
-
-    plant_nested = {k: v for k, v in nested.items() if k not in _NODE_ONLY}
-    params = PlantParams.from_mapping(plant_nested)
-    in_range("rate_hz", params.rate_hz, 1.0, 1000.0)
-    in_range("real_time_factor", params.real_time_factor, 0.0, 100.0, low_open=True)
-    publish_setpoint = nested.get("publish_setpoint", False)
-    if not isinstance(publish_setpoint, bool):
-        raise ParameterError("publish_setpoint", publish_setpoint, "must be true or false")
-    try:
-        scenario = load_scenario(params.scenario)
-    except ParameterError:
-        raise
-    except (ThrustEstimatorError, LookupError) as exc:
-        raise ParameterError("scenario", params.scenario, str(exc)) from None
-    Plant(params, scenario, seed=params.seed)  # refuses inconsistent combinations (e.g. speed mode)
-    return SimulatorConfig(params, scenario, publish_setpoint, dict(plant_nested))
 
 
 class PlantSimulatorNode(Node):
@@ -108,7 +72,7 @@ class PlantSimulatorNode(Node):
 
     def __init__(self, **node_kwargs: Any) -> None:
         super().__init__(NODE_NAME, **node_kwargs)
-        defaults = config.deep_merge(_NODE_DEFAULTS, config.load_default_params(NODE_NAME))
+        defaults = config.deep_merge(PLANT_SIMULATOR_DEFAULTS, config.load_default_params(NODE_NAME))
         defaults.setdefault("publish_setpoint", False)
         self._binder = ParameterBinder(self, defaults, build_config, on_change=self._on_change)
         self._pub_shaft = self.create_publisher(JointState, "shaft/state", QOS_PUBLISHER)
@@ -154,7 +118,7 @@ class PlantSimulatorNode(Node):
         )
 
     def _on_change(self, new: SimulatorConfig) -> None:
-        restart = _plant_part(new.source) != _plant_part(self._source)
+        restart = plant_part(new.source) != plant_part(self._source)
         self._source = new.source
         self.get_logger().info("parameters changed" + ("; scenario restarted" if restart else ""))
         self._start(new, restart_plant=restart)
@@ -200,19 +164,10 @@ class PlantSimulatorNode(Node):
         ts = self._base_ns + round(self._k * _NS / self._rate)
         self._stamp_ns = ts
         stamp = ns_to_stamp(ts)
-        js = JointState()
-        js.header.stamp = stamp
-        js.name = ["propeller_shaft"]
-        js.velocity = [float(s.omega_meas)]
-        js.effort = [float(s.motor_torque_meas)]
-        self._pub_shaft.publish(js)
-        self._pub_velocity.publish(_twist(stamp, s.surge_speed_meas))
-        wr = WrenchStamped()
-        wr.header.stamp = stamp
-        wr.wrench.force.x = float(s.thrust)
-        wr.wrench.torque.x = float(s.torque)
-        self._pub_thrust.publish(wr)
-        self._pub_inflow.publish(_twist(stamp, s.u_a))
+        self._pub_shaft.publish(joint_state(stamp, "propeller_shaft", s.omega_meas, s.motor_torque_meas))
+        self._pub_velocity.publish(twist_stamped(stamp, s.surge_speed_meas))
+        self._pub_thrust.publish(wrench_stamped(stamp, s.thrust, s.torque))
+        self._pub_inflow.publish(twist_stamped(stamp, s.u_a))
         if cfg.publish_setpoint and math.isfinite(s.thrust_setpoint):
             self._pub_setpoint.publish(Float64(data=float(s.thrust_setpoint)))
         if cfg.plant.publish_clock:
@@ -248,22 +203,10 @@ class PlantSimulatorNode(Node):
                 level, message = 1, "falling behind real_time_factor"
         if self._failure:
             level, message = 2, f"stopped: {self._failure}"
-        arr = DiagnosticArray()
-        arr.header.stamp = ns_to_stamp(self._stamp_ns)
-        arr.status = [make_diagnostic_status(f"{self.get_name()}: plant", level, message, values)]
-        self._pub_diag.publish(arr)
-
-
-def _plant_part(source: Mapping[str, Any]) -> dict[str, Any]:
-    """The parameters whose change restarts the scenario (all but the pace and publishing flags)."""
-    return {k: v for k, v in source.items() if k not in ("rate_hz", "real_time_factor", "publish_clock")}
-
-
-def _twist(stamp: Any, linear_x: float) -> TwistStamped:
-    msg = TwistStamped()
-    msg.header.stamp = stamp
-    msg.twist.linear.x = float(linear_x)
-    return msg
+        stamp = ns_to_stamp(self._stamp_ns)
+        self._pub_diag.publish(
+            make_diagnostic_array(stamp, f"{self.get_name()}: plant", level, message, values)
+        )
 
 
 def main(args: Sequence[str] | None = None) -> int:

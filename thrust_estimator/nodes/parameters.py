@@ -1,0 +1,177 @@
+"""Parameter tables and validation of the three nodes: pure data, no rclpy (importable without ROS).
+
+- the estimator's :data:`ESTIMATOR_DESCRIPTIONS` and :data:`ESTIMATOR_RANGES` (the
+  descriptors ``ros2 param describe`` shows);
+- the controller's :data:`CONTROLLER_DESCRIPTIONS` and :func:`gain_condition_text`
+  (its stability conditions with the configured values, for the diagnostics);
+- the plant simulator's defaults beyond ``config/plant_simulator.yaml``
+  (:data:`PLANT_SIMULATOR_DEFAULTS`), :class:`SimulatorConfig`, the whole-set
+  validation :func:`build_simulator_config` and :func:`plant_part` (the parameters
+  whose change restarts the scenario).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from thrust_estimator.core.controller import ControllerConfig
+from thrust_estimator.core.errors import ParameterError, ThrustEstimatorError
+from thrust_estimator.core.plant import Plant, PlantParams, ScenarioSpec
+from thrust_estimator.core.validation import in_range
+
+__all__ = [
+    "CONTROLLER_DESCRIPTIONS",
+    "ESTIMATOR_DESCRIPTIONS",
+    "ESTIMATOR_RANGES",
+    "PLANT_SIMULATOR_DEFAULTS",
+    "PLANT_SIMULATOR_ONLY",
+    "SimulatorConfig",
+    "build_simulator_config",
+    "gain_condition_text",
+    "plant_part",
+]
+
+# -- estimator -----------------------------------------------------------------------------------
+ESTIMATOR_DESCRIPTIONS: dict[str, str] = {
+    "propeller.diameter": "D [m], > 0",
+    "propeller.water_density": "rho [kg/m^3], > 0",
+    "propeller.forward.j": "advance ratios J [-] of the omega >= 0 table, strictly increasing, >= 2 values",
+    "propeller.forward.kt": "K_T(J) [-] for omega >= 0 (M2), as many values as j",
+    "propeller.forward.kq": "K_Q(J) [-] for omega >= 0 (M3), as many values as j",
+    "propeller.reverse.j": "advance ratios J [-] of the omega < 0 table, strictly increasing, >= 2 values",
+    "propeller.reverse.kt": "K_T(J) [-] for omega < 0 (M2), as many values as j",
+    "propeller.reverse.kq": "K_Q(J) [-] for omega < 0 (M3), as many values as j",
+    "shaft.inertia": "J_m [kg m^2], > 0 (M11)",
+    "shaft.gear_ratio": "R_gb [-], > 0 (M11)",
+    "shaft.friction.kf1": "Coulomb friction kf1 [N m], > 0 (M12)",
+    "shaft.friction.kf2": "linear viscous friction kf2 [N m s/rad], > 0 (M12)",
+    "shaft.friction.kf3": "nonlinear viscous friction kf3 [N m], > 0 (M12)",
+    "shaft.friction.kf4": "nonlinear viscous friction kf4 [s/rad], > 0 (M12)",
+    "shaft.friction.epsilon": "Coulomb smoothing speed epsilon [rad/s], > 0 (M12)",
+    "observer.l1": "observer gain l1 [kg m^2/s] (M17); l1 > -kf2",
+    "observer.l2": "observer gain l2 [kg m^2/s^2] (M18); l2 > -(kf2 + l1)/tau1",
+    "observer.tau1": "propeller-torque time constant tau1 [s], > 0 (M18)",
+    "observer.max_substep": "longest observer integration sub-step [s], > 0",
+    "input.max_gap": "longest stamp step [s] before the observer re-initialises, > 0",
+    "input.max_backstep": "stamp step back [s] up to which a sample is out of order (dropped), > 0",
+    "thrust_map.forward_zone2": "explicit zone 2 [j_lo, j_hi] of the omega >= 0 curve (M20), [] = automatic",
+    "thrust_map.reverse_zone2": "explicit zone 2 [j_lo, j_hi] of the omega < 0 curve (M20), [] = automatic",
+    "thrust_map.blend": "relative width of the zone-2 blend ramps [-], in (0, 0.5]",
+    "thrust_map.kq_floor": "floor of |K_Q| in G_QT (M21) as a fraction of max |K_Q| [-], in (0, 1)",
+    "thrust_map.min_zone2_width": "smallest zone-2 width as a fraction of the K_Q range [-], in [0, 0.5]",
+    "baseline.enabled": "publish the C_T baseline thrust/estimate_ct from vessel/velocity (bool)",
+    "baseline.wake_fraction": "C_T baseline wake fraction w [-] for U >= 0, u_a = (1 - w) U (M5), [0, 1)",
+    "baseline.wake_fraction_reverse": "wake fraction [-] of the C_T baseline for U < 0, in [0, 1)",
+    "baseline.max_age": "oldest surge speed [s] (by stamp) the C_T baseline uses, > 0",
+}
+"""One-line description (unit, rule, equation) of each parameter; unknown keys get none."""
+
+ESTIMATOR_RANGES: dict[str, tuple[float, float]] = {
+    **{
+        name: (0.0, math.inf)
+        for name in (
+            "propeller.diameter",
+            "propeller.water_density",
+            "shaft.inertia",
+            "shaft.gear_ratio",
+            "shaft.friction.kf1",
+            "shaft.friction.kf2",
+            "shaft.friction.kf3",
+            "shaft.friction.kf4",
+            "shaft.friction.epsilon",
+            "observer.tau1",
+            "observer.max_substep",
+            "input.max_gap",
+            "input.max_backstep",
+            "baseline.max_age",
+        )
+    },
+    "thrust_map.blend": (0.0, 0.5),
+    "thrust_map.kq_floor": (0.0, 1.0),
+    "thrust_map.min_zone2_width": (0.0, 0.5),
+    "baseline.wake_fraction": (0.0, 1.0),
+    "baseline.wake_fraction_reverse": (0.0, 1.0),
+}
+"""Inclusive ranges declared in the descriptors; the exact rules (e.g. > 0) are in the descriptions."""
+
+# -- controller ----------------------------------------------------------------------------------
+CONTROLLER_DESCRIPTIONS: dict[str, str] = {
+    "mode": "nonlinear (000 Thm 2, eq. 95-96) | pi (000 eq. 102) | thrust_feedback",
+    "input_timeout": "[s] > 0: no shaft/state for this long -> zero torque",
+    "estimate_timeout": "[s] > 0: oldest thrust/estimate (by stamp) used in thrust_feedback",
+    "diagnostics_period": "[s] > 0",
+    "observer.k1": "[kg/s] surge injection; gain condition k1 - X_u > 0 (000 Thm 1)",
+    "observer.k2": "[kg/rev] u_p injection times |n|; gain condition k2 > 0 (000 Thm 1)",
+    "nonlinear.kp": "K_p [N m s/rev] >= 0 (000 eq. 95)",
+    "nonlinear.kappa": "kappa [N m s^3/rev^3] >= 0 (000 eq. 95)",
+    "nonlinear.ki": "K_i [N m/rev] >= 0 (000 eq. 95-96)",
+    "pi.kp": "K_p [N m s/rev] > 0 (000 eq. 102)",
+    "pi.ki": "K_i [N m/rev] >= 0 (000 eq. 102)",
+    "motor.max_torque": "motor-torque limit [N m] > 0",
+    "reference.rate_limit": "|dn_d/dt| limit [rev/s^2] > 0",
+    "reference.max_speed": "|n_d| limit [rev/s] > 0",
+    "thrust_feedback.ki": "[1/s] >= 0, integral gain on T_d - T_hat_p",
+    "thrust_feedback.max_correction": "[N] >= 0, limit of the thrust correction",
+}
+"""Descriptions of the main parameters (every parameter is documented in docs/readme/controller.md)."""
+
+
+def gain_condition_text(cfg: ControllerConfig) -> str:
+    """The controller's stability conditions (000 Thm 1 and 2) with the values of ``cfg``, one line."""
+    obs = cfg.observer
+    return (
+        f"ok (Thm 1: k1 - X_u = {obs.gains.k1 - obs.vehicle.linear_damping:g} > 0,"
+        f" k2 = {obs.gains.k2:g} > 0;"
+        f" Thm 2: K_p = {cfg.nonlinear.kp:g} > 0, kappa = {cfg.nonlinear.kappa:g} > 0)"
+    )
+
+
+# -- plant simulator -----------------------------------------------------------------------------
+PLANT_SIMULATOR_DEFAULTS: dict[str, Any] = {
+    "scenario": "open_water_trapezoid",
+    "seed": 0,
+    "rate_hz": 200.0,
+    "publish_clock": False,
+    "real_time_factor": 1.0,
+}
+"""Fallbacks of the node settings a parameter file may leave out (the file's values win)."""
+PLANT_SIMULATOR_ONLY = ("publish_setpoint",)  # ours, not PlantParams'
+
+
+@dataclass(frozen=True, slots=True)
+class SimulatorConfig:
+    """The validated configuration of the node (``plant.rate_hz`` etc. are the node's settings)."""
+
+    plant: PlantParams
+    scenario: ScenarioSpec
+    publish_setpoint: bool
+    source: Mapping[str, Any]
+
+
+def build_simulator_config(nested: Mapping[str, Any]) -> SimulatorConfig:
+    """Validate a complete nested parameter set; ParameterError names the bad one."""
+    from thrust_estimator.scenario import load_scenario
+
+    plant_nested = {k: v for k, v in nested.items() if k not in PLANT_SIMULATOR_ONLY}
+    params = PlantParams.from_mapping(plant_nested)
+    in_range("rate_hz", params.rate_hz, 1.0, 1000.0)
+    in_range("real_time_factor", params.real_time_factor, 0.0, 100.0, low_open=True)
+    publish_setpoint = nested.get("publish_setpoint", False)
+    if not isinstance(publish_setpoint, bool):
+        raise ParameterError("publish_setpoint", publish_setpoint, "must be true or false")
+    try:
+        scenario = load_scenario(params.scenario)
+    except ParameterError:
+        raise
+    except (ThrustEstimatorError, LookupError) as exc:
+        raise ParameterError("scenario", params.scenario, str(exc)) from None
+    Plant(params, scenario, seed=params.seed)  # refuses inconsistent combinations (e.g. speed mode)
+    return SimulatorConfig(params, scenario, publish_setpoint, dict(plant_nested))
+
+
+def plant_part(source: Mapping[str, Any]) -> dict[str, Any]:
+    """The parameters whose change restarts the scenario (all but the pace and publishing flags)."""
+    return {k: v for k, v in source.items() if k not in ("rate_hz", "real_time_factor", "publish_clock")}
