@@ -45,6 +45,17 @@ def _mcap_chunks(path: Path) -> int:
     return len(summary.chunk_indexes)
 
 
+SAMPLE_BAG_COUNTS = {
+    "/shaft/state": 5,
+    "/truth/thrust": 5,
+    "/vessel/velocity": 5,
+    "/thrust/setpoint": 5,
+    "/diagnostics": 1,
+    "/clock": 1,
+}
+"""Messages per topic that :func:`_write_sample_bag` writes."""
+
+
 def _write_sample_bag(path: Path, storage: bagio.Storage = "mcap", n: int = 5) -> None:
     with BagWriter(path, storage=storage) as bag:
         for k in range(n):
@@ -156,14 +167,7 @@ def test_bag_readable_by_rosbags_with_right_values(tmp_path: Path, storage: bagi
     with Reader(path) as reader:
         assert reader.message_count == 4 * 5 + 2
         counts = {c.topic: c.msgcount for c in reader.connections}
-        assert counts == {
-            "/shaft/state": 5,
-            "/truth/thrust": 5,
-            "/vessel/velocity": 5,
-            "/thrust/setpoint": 5,
-            "/diagnostics": 1,
-            "/clock": 1,
-        }
+        assert counts == SAMPLE_BAG_COUNTS
         assert reader.start_time == 1_000_000_000
         assert reader.end_time == 1_000_000_000 + 4 * 5_000_000 + 1
         shaft = [c for c in reader.connections if c.topic == "/shaft/state"]
@@ -189,14 +193,7 @@ def test_mcap_bag_readable_by_mcap_ros2(tmp_path: Path) -> None:
     seen: dict[str, list[tuple[int, Any]]] = {}
     for topic, log_time, msg in _mcap_messages(files[0]):
         seen.setdefault(topic, []).append((log_time, msg))
-    assert {t: len(v) for t, v in seen.items()} == {
-        "/shaft/state": 5,
-        "/truth/thrust": 5,
-        "/vessel/velocity": 5,
-        "/thrust/setpoint": 5,
-        "/diagnostics": 1,
-        "/clock": 1,
-    }
+    assert {t: len(v) for t, v in seen.items()} == SAMPLE_BAG_COUNTS
     log_time, js = seen["/shaft/state"][2]
     assert list(js.name) == ["propeller_shaft"]
     assert js.velocity[0] == 12.0

@@ -202,16 +202,21 @@ def _plant_params() -> dict[str, Any]:
     return config.load_default_params("plant_simulator")
 
 
-def test_identify_friction_on_the_friction_test_scenario(tmp_path: Path) -> None:
-    """M13 recovers the plant's kf1..kf4 and J_m within 2 % (15 s of the scenario at 1 kHz)."""
-    bag = _simulate(tmp_path, "friction_test", "--duration", "15", "--rate", "1000")
-    out = tmp_path / "friction.yaml"
+def _identify_friction_within_2_percent(bag: Path, out: Path) -> Path:
+    """``identify friction`` on ``bag`` into ``out``: kf1..kf4 and J_m within 2 % of the plant's."""
     assert main(["identify", "friction", str(bag), "--output", str(out)]) == 0
     got = config.load_params_file(out, "thrust_estimator")["shaft"]
     true = _plant_params()["shaft"]
     for key in ("kf1", "kf2", "kf3", "kf4"):
         assert got["friction"][key] == pytest.approx(true["friction"][key], rel=0.02), key
     assert got["inertia"] == pytest.approx(true["inertia"], rel=0.02)
+    return out
+
+
+def test_identify_friction_on_the_friction_test_scenario(tmp_path: Path) -> None:
+    """M13 recovers the plant's kf1..kf4 and J_m within 2 % (15 s of the scenario at 1 kHz)."""
+    bag = _simulate(tmp_path, "friction_test", "--duration", "15", "--rate", "1000")
+    out = _identify_friction_within_2_percent(bag, tmp_path / "friction.yaml")
     load_estimator_params(out)
 
 
@@ -283,10 +288,4 @@ def test_identify_open_water_cli_for_another_propeller(tmp_path: Path) -> None:
 def test_identify_friction_on_the_full_friction_test_at_the_default_rate(tmp_path: Path) -> None:
     """The acceptance case as a user runs it: the whole scenario at the default 200 Hz."""
     bag = _simulate(tmp_path, "friction_test")
-    out = tmp_path / "friction.yaml"
-    assert main(["identify", "friction", str(bag), "--output", str(out)]) == 0
-    got = config.load_params_file(out, "thrust_estimator")["shaft"]
-    true = _plant_params()["shaft"]
-    for key in ("kf1", "kf2", "kf3", "kf4"):
-        assert got["friction"][key] == pytest.approx(true["friction"][key], rel=0.02), key
-    assert got["inertia"] == pytest.approx(true["inertia"], rel=0.02)
+    _identify_friction_within_2_percent(bag, tmp_path / "friction.yaml")

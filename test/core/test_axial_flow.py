@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
+from rov_model import ROV_MODEL
 
 from thrust_estimator.core.axial_flow import (
     AxialFlowModel,
@@ -20,26 +21,7 @@ from thrust_estimator.core.axial_flow import (
 )
 from thrust_estimator.core.errors import InputError, ParameterError
 
-BASE: dict[str, Any] = {
-    "propeller": {
-        "diameter": 0.25,
-        "water_density": 1000.0,
-        "alpha1": 0.4674,
-        "alpha2": -0.4166,
-        "beta1": 0.07134,
-        "beta2": -0.05745,
-    },
-    "vehicle": {
-        "mass": 200.0,
-        "added_mass": -10.0,
-        "linear_damping": -21.0,
-        "quadratic_damping": -12.6,
-        "thrust_deduction": 0.1,
-        "wake_fraction": 0.2,
-    },
-    "axial_flow": {"mass": 6.0, "linear_damping": 12.0, "quadratic_damping": 98.2},
-    "observer": {"k1": 50.0, "k2": 20.0},
-}
+BASE: dict[str, Any] = copy.deepcopy(ROV_MODEL)
 
 
 def params(**changes: Any) -> AxialFlowObserverParams:

@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
+from rov_model import ROV_MODEL
 
 from thrust_estimator.core.axial_flow import steady_axial_flow
 from thrust_estimator.core.controller import (
@@ -27,25 +28,7 @@ from thrust_estimator.core.errors import InputError, ParameterError
 
 CFG: dict[str, Any] = {
     "mode": "nonlinear",
-    "propeller": {
-        "diameter": 0.25,
-        "water_density": 1000.0,
-        "alpha1": 0.4674,
-        "alpha2": -0.4166,
-        "beta1": 0.07134,
-        "beta2": -0.05745,
-        "inflow": "quasi_steady",
-    },
-    "vehicle": {
-        "mass": 200.0,
-        "added_mass": -10.0,
-        "linear_damping": -21.0,
-        "quadratic_damping": -12.6,
-        "thrust_deduction": 0.1,
-        "wake_fraction": 0.2,
-    },
-    "axial_flow": {"mass": 6.0, "linear_damping": 12.0, "quadratic_damping": 98.2},
-    "observer": {"k1": 50.0, "k2": 20.0},
+    **copy.deepcopy(ROV_MODEL),
     "shaft": {
         "inertia": 6.07e-3,
         "gear_ratio": 1.0,
@@ -63,6 +46,7 @@ CFG: dict[str, Any] = {
     "thrust_feedback": {"ki": 2.0, "max_correction": 20.0},
     "anti_windup": {"method": "conditional"},
 }
+CFG["propeller"]["inflow"] = "quasi_steady"
 
 T_NN = 1000.0 * 0.25**4 * 0.4674
 T_NU = 1000.0 * 0.25**3 * 0.4166
