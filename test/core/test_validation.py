@@ -19,6 +19,8 @@ from thrust_estimator.core.validation import (
     nonnegative,
     one_of,
     positive,
+    prefixed,
+    require,
     same_length,
     strictly_increasing,
 )
@@ -126,3 +128,23 @@ def test_same_length() -> None:
         same_length(j=a, kt=b)
     assert err.value.name == "kt"
     assert "as many values as j (2)" in err.value.rule
+
+
+def test_prefixed_puts_the_section_in_front_of_the_name() -> None:
+    with pytest.raises(ParameterError) as info, prefixed("shaft"), prefixed("friction"):
+        positive("kf1", -1.0)
+    assert (info.value.name, info.value.value, info.value.rule) == ("shaft.friction.kf1", -1.0, "must be > 0")
+    with prefixed("shaft"):
+        assert positive("inertia", 2) == 2.0  # no error: nothing changes
+    with pytest.raises(InputError), prefixed("shaft"):
+        raise InputError("not a ParameterError: passes unchanged")
+
+
+def test_require_returns_the_value_or_names_the_missing_key() -> None:
+    assert require({"inertia": 0.5}, "inertia", "shaft") == 0.5
+    with pytest.raises(ParameterError) as info:
+        require({}, "inertia", "shaft")
+    assert (info.value.name, info.value.value, info.value.rule) == ("shaft.inertia", None, "is required")
+    with pytest.raises(ParameterError) as info:
+        require([1.0], "inertia", "shaft")
+    assert (info.value.name, info.value.value, info.value.rule) == ("shaft", [1.0], "must be a mapping")

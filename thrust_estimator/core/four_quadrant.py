@@ -32,10 +32,8 @@ from thrust_estimator.core.propeller import (
     _arrays_equal,
     _is_scalar,
     _out,
-    _prefixed,
-    _require,
 )
-from thrust_estimator.core.validation import float_array, positive, same_length
+from thrust_estimator.core.validation import float_array, positive, prefixed, require, same_length
 
 __all__ = ["FourQuadrantPropeller", "advance_angle", "fit_fourier"]
 
@@ -192,9 +190,9 @@ class FourQuadrantPropeller:
         """
         jf = np.asarray(j_forward, dtype=np.float64)
         jr = np.asarray(j_reverse, dtype=np.float64)
-        with _prefixed("forward"):
+        with prefixed("forward"):
             forward = OpenWaterCurve(jf, *self.kt_kq(jf, reverse=False))
-        with _prefixed("reverse"):
+        with prefixed("reverse"):
             reverse = OpenWaterCurve(jr, *self.kt_kq(jr, reverse=True))
         return OpenWaterPropeller(self.diameter, self.water_density, forward, reverse)
 
@@ -204,15 +202,15 @@ class FourQuadrantPropeller:
 
         Errors name the dotted path, e.g. ``propeller.four_quadrant.b_q[4]``.
         """
-        diameter = _require(data, "diameter", prefix)
-        density = _require(data, "water_density", prefix)
+        diameter = require(data, "diameter", prefix)
+        density = require(data, "water_density", prefix)
         fq_prefix = f"{prefix}.four_quadrant"
-        fq = _require(data, "four_quadrant", prefix)
-        coeffs = [_require(fq, k, fq_prefix) for k in ("a_t", "b_t", "a_q", "b_q")]
-        with _prefixed(prefix):
+        fq = require(data, "four_quadrant", prefix)
+        coeffs = [require(fq, k, fq_prefix) for k in ("a_t", "b_t", "a_q", "b_q")]
+        with prefixed(prefix):
             d = positive("diameter", diameter)
             rho = positive("water_density", density)
-        with _prefixed(fq_prefix):
+        with prefixed(fq_prefix):
             return cls(d, rho, *coeffs)
 
     def to_mapping(self) -> dict[str, Any]:

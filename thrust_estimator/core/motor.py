@@ -26,8 +26,8 @@ import numpy as np
 import numpy.typing as npt
 
 from thrust_estimator.core.errors import InputError, ParameterError
-from thrust_estimator.core.propeller import _is_scalar, _out, _prefixed, _require
-from thrust_estimator.core.validation import as_float, nonnegative, one_of, positive
+from thrust_estimator.core.propeller import _is_scalar, _out
+from thrust_estimator.core.validation import as_float, nonnegative, one_of, positive, prefixed, require
 
 __all__ = [
     "MOTOR_MODES",
@@ -92,7 +92,7 @@ class TorqueDrive:
         """Build from key ``max_torque`` [N m] (optional: no limit)."""
         if not isinstance(data, Mapping):
             raise ParameterError(prefix, data, "must be a mapping")
-        with _prefixed(prefix):
+        with prefixed(prefix):
             return cls(data.get("max_torque", math.inf))
 
 
@@ -118,8 +118,8 @@ class SpeedLoopDrive:
     @classmethod
     def from_mapping(cls, data: Mapping[str, Any], prefix: str = "motor") -> SpeedLoopDrive:
         """Build from keys ``kp``, ``ki``, ``max_torque``."""
-        kp, ki, qmax = (_require(data, k, prefix) for k in ("kp", "ki", "max_torque"))
-        with _prefixed(prefix):
+        kp, ki, qmax = (require(data, k, prefix) for k in ("kp", "ki", "max_torque"))
+        with prefixed(prefix):
             return cls(kp, ki, qmax)
 
 
@@ -211,9 +211,9 @@ class DCMotor:
     def from_mapping(cls, data: Mapping[str, Any], prefix: str = "motor") -> DCMotor:
         """Build from keys ``mode`` and (optional, default 1.0) ``torque_constant``,
         ``back_emf_constant``, ``armature_resistance``."""
-        mode = _require(data, "mode", prefix)
+        mode = require(data, "mode", prefix)
         kwargs = {
             k: data[k] for k in ("torque_constant", "back_emf_constant", "armature_resistance") if k in data
         }
-        with _prefixed(prefix):
+        with prefixed(prefix):
             return cls(mode, **kwargs)

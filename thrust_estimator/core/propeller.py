@@ -20,8 +20,7 @@ the paper.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator, Mapping
-from contextlib import contextmanager
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, overload
 
@@ -33,6 +32,8 @@ from thrust_estimator.core.validation import (
     finite,
     float_array,
     positive,
+    prefixed,
+    require,
     same_length,
     strictly_increasing,
 )
@@ -173,24 +174,6 @@ def _is_scalar(*values: Any) -> bool:
 def _arrays_equal(a: tuple[FloatArray, ...], b: tuple[FloatArray, ...]) -> bool:
     """Value equality of tuples of arrays (for the ``__eq__`` of array-holding dataclasses)."""
     return all(x.shape == y.shape and bool(np.array_equal(x, y)) for x, y in zip(a, b, strict=True))
-
-
-@contextmanager
-def _prefixed(prefix: str) -> Iterator[None]:
-    """Re-raise a ParameterError with ``prefix.`` in front of its name (dotted YAML path)."""
-    try:
-        yield
-    except ParameterError as err:
-        raise ParameterError(f"{prefix}.{err.name}", err.value, err.rule) from None
-
-
-def _require(data: Mapping[str, Any], key: str, prefix: str) -> Any:
-    """Return ``data[key]``; a missing key is a ParameterError naming ``prefix.key``."""
-    if not isinstance(data, Mapping):
-        raise ParameterError(prefix, data, "must be a mapping")
-    if key not in data:
-        raise ParameterError(f"{prefix}.{key}", None, "is required")
-    return data[key]
 
 
 # ---------------------------------------------------------------------------
@@ -384,10 +367,10 @@ class OpenWaterCurve:
 
         Errors name the dotted YAML path, e.g. ``propeller.forward.j[3]``.
         """
-        j = _require(data, "j", prefix)
-        kt = _require(data, "kt", prefix)
-        kq = _require(data, "kq", prefix)
-        with _prefixed(prefix):
+        j = require(data, "j", prefix)
+        kt = require(data, "kt", prefix)
+        kq = require(data, "kq", prefix)
+        with prefixed(prefix):
             return cls(j, kt, kq)
 
     def to_mapping(self) -> dict[str, list[float]]:
@@ -458,11 +441,11 @@ class OpenWaterPropeller:
         ``data`` is the mapping *under* ``prefix`` (e.g. ``params["propeller"]``);
         errors name the dotted path, e.g. ``propeller.reverse.kq[2]``.
         """
-        diameter = _require(data, "diameter", prefix)
-        density = _require(data, "water_density", prefix)
-        forward = OpenWaterCurve.from_mapping(_require(data, "forward", prefix), f"{prefix}.forward")
-        reverse = OpenWaterCurve.from_mapping(_require(data, "reverse", prefix), f"{prefix}.reverse")
-        with _prefixed(prefix):
+        diameter = require(data, "diameter", prefix)
+        density = require(data, "water_density", prefix)
+        forward = OpenWaterCurve.from_mapping(require(data, "forward", prefix), f"{prefix}.forward")
+        reverse = OpenWaterCurve.from_mapping(require(data, "reverse", prefix), f"{prefix}.reverse")
+        with prefixed(prefix):
             return cls(diameter, density, forward, reverse)
 
     def to_mapping(self) -> dict[str, Any]:

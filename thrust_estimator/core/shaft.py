@@ -20,8 +20,8 @@ import numpy as np
 import numpy.typing as npt
 
 from thrust_estimator.core.errors import InputError, ParameterError
-from thrust_estimator.core.propeller import _is_scalar, _out, _prefixed, _require
-from thrust_estimator.core.validation import positive
+from thrust_estimator.core.propeller import _is_scalar, _out
+from thrust_estimator.core.validation import positive, prefixed, require
 
 __all__ = ["Friction", "FrictionFit", "Shaft", "identify_friction"]
 
@@ -81,9 +81,9 @@ class Friction:
     @classmethod
     def from_mapping(cls, data: Mapping[str, Any], prefix: str = "shaft.friction") -> Friction:
         """Build from keys ``kf1``..``kf4`` and ``epsilon`` (optional, default 1e-3)."""
-        kf1, kf2, kf3, kf4 = (_require(data, k, prefix) for k in ("kf1", "kf2", "kf3", "kf4"))
+        kf1, kf2, kf3, kf4 = (require(data, k, prefix) for k in ("kf1", "kf2", "kf3", "kf4"))
         eps = data.get("epsilon", 1.0e-3)
-        with _prefixed(prefix):
+        with prefixed(prefix):
             return cls(kf1, kf2, kf3, kf4, epsilon=eps)
 
     def to_mapping(self) -> dict[str, float]:
@@ -133,10 +133,10 @@ class Shaft:
     @classmethod
     def from_mapping(cls, data: Mapping[str, Any], prefix: str = "shaft") -> Shaft:
         """Build from keys ``inertia``, ``gear_ratio`` (default 1.0), ``friction{kf1..kf4, epsilon}``."""
-        inertia = _require(data, "inertia", prefix)
+        inertia = require(data, "inertia", prefix)
         gear = data.get("gear_ratio", 1.0)
-        friction = Friction.from_mapping(_require(data, "friction", prefix), f"{prefix}.friction")
-        with _prefixed(prefix):
+        friction = Friction.from_mapping(require(data, "friction", prefix), f"{prefix}.friction")
+        with prefixed(prefix):
             return cls(inertia, gear, friction)
 
     def to_mapping(self) -> dict[str, Any]:

@@ -9,7 +9,8 @@ immutable.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Iterator, Mapping, Sequence
+from contextlib import contextmanager
 from typing import Any
 
 import numpy as np
@@ -25,6 +26,8 @@ __all__ = [
     "nonnegative",
     "one_of",
     "positive",
+    "prefixed",
+    "require",
     "same_length",
     "strictly_increasing",
 ]
@@ -128,3 +131,29 @@ def same_length(**arrays: FloatArray) -> None:
             raise ParameterError(
                 name, f"<{arr.shape[0]} values>", f"must have as many values as {ref_name} ({ref.shape[0]})"
             )
+
+
+@contextmanager
+def prefixed(prefix: str) -> Iterator[None]:
+    """Context manager: re-raise a ParameterError with ``prefix.`` in front of its name.
+
+    Builds the dotted YAML path of a nested parameter, e.g. ``with prefixed("shaft"):``
+    turns ``ParameterError("inertia", ...)`` into ``ParameterError("shaft.inertia", ...)``.
+    """
+    try:
+        yield
+    except ParameterError as err:
+        raise ParameterError(f"{prefix}.{err.name}", err.value, err.rule) from None
+
+
+def require(data: Mapping[str, Any], key: str, prefix: str) -> Any:
+    """Return ``data[key]``.
+
+    ``data`` not a mapping is ``ParameterError(prefix, data, "must be a mapping")``; a
+    missing key is ``ParameterError("prefix.key", None, "is required")``.
+    """
+    if not isinstance(data, Mapping):
+        raise ParameterError(prefix, data, "must be a mapping")
+    if key not in data:
+        raise ParameterError(f"{prefix}.{key}", None, "is required")
+    return data[key]
