@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import math
 import pickle
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import pytest
@@ -13,6 +15,7 @@ from hypothesis import strategies as st
 from thrust_estimator.core.errors import InputError, ParameterError, ThrustEstimatorError
 from thrust_estimator.core.validation import (
     as_float,
+    build_section,
     finite,
     float_array,
     in_range,
@@ -148,3 +151,28 @@ def test_require_returns_the_value_or_names_the_missing_key() -> None:
     with pytest.raises(ParameterError) as info:
         require([1.0], "inertia", "shaft")
     assert (info.value.name, info.value.value, info.value.rule) == ("shaft", [1.0], "must be a mapping")
+
+
+@dataclass(frozen=True, slots=True)
+class _Gains:
+    kp: float = 1.0
+    ki: float = 0.0
+    inner: Any = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "kp", positive("kp", self.kp))
+
+
+def test_build_section_defaults_unknown_keys_nested_and_names() -> None:
+    assert build_section(_Gains, None, "pi") == _Gains()
+    assert build_section(_Gains, {"kp": 2}, "pi") == _Gains(kp=2.0)
+    nested = {"inner": lambda data, name: (name, data)}
+    assert build_section(_Gains, {"inner": 5}, "pi", nested).inner == ("pi.inner", 5)
+    for data, name, rule in (
+        ({"kp": -1.0}, "pi.kp", "must be > 0"),
+        ({"kd": 1.0}, "pi.kd", "is not a known parameter"),
+        ([1.0], "pi", "must be a mapping"),
+    ):
+        with pytest.raises(ParameterError) as info:
+            build_section(_Gains, data, "pi")
+        assert (info.value.name, info.value.rule) == (name, rule)

@@ -65,7 +65,7 @@ from thrust_estimator.core.axial_flow import (
 from thrust_estimator.core.errors import InputError, ParameterError
 from thrust_estimator.core.motor import MOTOR_MODES, motor_damping, motor_input_gain
 from thrust_estimator.core.shaft import Friction
-from thrust_estimator.core.validation import as_float, nonnegative, one_of, positive
+from thrust_estimator.core.validation import as_float, build_section, nonnegative, one_of, positive
 
 __all__ = [
     "ANTI_WINDUP_METHODS",
@@ -165,15 +165,6 @@ def _check_keys(data: Any, prefix: str, known: tuple[str, ...]) -> Mapping[str, 
         if key not in known:
             raise ParameterError(f"{prefix}.{key}", data[key], "is not a known parameter")
     return data
-
-
-def _build(cls: Any, data: Any, prefix: str) -> Any:
-    known = tuple(cls.__dataclass_fields__)
-    mapping = _check_keys(data, prefix, known)
-    try:
-        return cls(**mapping)
-    except ParameterError as err:
-        raise ParameterError(f"{prefix}.{err.name}", err.value, err.rule) from None
 
 
 def _bool(name: str, value: Any) -> bool:
@@ -434,14 +425,14 @@ class ControllerConfig:
                 mode=one_of("mode", mapping["mode"], CONTROL_MODES),
                 observer=observer,
                 shaft=shaft,
-                motor=_build(MotorMap, mapping.get("motor"), "motor"),
-                reference=_build(ReferenceParams, mapping.get("reference"), "reference"),
-                nonlinear=_build(NonlinearGains, mapping.get("nonlinear"), "nonlinear"),
-                pi=_build(PIGains, mapping.get("pi"), "pi"),
-                thrust_feedback=_build(
+                motor=build_section(MotorMap, mapping.get("motor"), "motor"),
+                reference=build_section(ReferenceParams, mapping.get("reference"), "reference"),
+                nonlinear=build_section(NonlinearGains, mapping.get("nonlinear"), "nonlinear"),
+                pi=build_section(PIGains, mapping.get("pi"), "pi"),
+                thrust_feedback=build_section(
                     ThrustFeedbackParams, mapping.get("thrust_feedback"), "thrust_feedback"
                 ),
-                anti_windup=_build(AntiWindupParams, mapping.get("anti_windup"), "anti_windup"),
+                anti_windup=build_section(AntiWindupParams, mapping.get("anti_windup"), "anti_windup"),
                 input_timeout=mapping.get("input_timeout", 0.2),
                 estimate_timeout=mapping.get("estimate_timeout", 0.5),
                 diagnostics_period=mapping.get("diagnostics_period", 1.0),

@@ -32,13 +32,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from thrust_estimator.core.errors import ParameterError
-from thrust_estimator.core.validation import finite, in_range, nonnegative, positive
+from thrust_estimator.core.validation import build_section, finite, in_range, nonnegative, positive
 
 __all__ = [
     "GRAVITY",
@@ -71,19 +71,6 @@ def _section(data: Any, prefix: str) -> Mapping[str, Any]:
     if not isinstance(data, Mapping):
         raise ParameterError(prefix, data, "must be a mapping")
     return data
-
-
-def _build(cls: Any, data: Any, prefix: str) -> Any:
-    """Build the flat dataclass ``cls`` from ``data``; refuse unknown keys; prefix error names."""
-    section = _section(data, prefix)
-    known = {f.name for f in fields(cls)}
-    for key in section:
-        if key not in known:
-            raise ParameterError(f"{prefix}.{key}", section[key], "is not a known parameter")
-    try:
-        return cls(**dict(section))
-    except ParameterError as err:
-        raise ParameterError(f"{prefix}.{err.name}", err.value, err.rule) from None
 
 
 @dataclass(frozen=True, slots=True)
@@ -315,8 +302,7 @@ class NoiseParams:
     @classmethod
     def from_mapping(cls, data: Any, prefix: str = "noise") -> NoiseParams:
         """Build from the ``noise`` section (missing keys take their defaults)."""
-        result: NoiseParams = _build(cls, data, prefix)
-        return result
+        return build_section(cls, data, prefix)
 
 
 @dataclass(frozen=True, slots=True)
@@ -357,7 +343,9 @@ class LossParams:
                 raise ParameterError(
                     f"{prefix}.{key}", section[key], "is not a known loss (" + ", ".join(kinds) + ")"
                 )
-        built = {name: _build(kind, section.get(name), f"{prefix}.{name}") for name, kind in kinds.items()}
+        built = {
+            name: build_section(kind, section.get(name), f"{prefix}.{name}") for name, kind in kinds.items()
+        }
         return cls(**built)
 
 

@@ -9,17 +9,22 @@ immutable.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
-from typing import Any
+from dataclasses import fields
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import numpy as np
 import numpy.typing as npt
 
 from thrust_estimator.core.errors import ParameterError
 
+if TYPE_CHECKING:
+    from _typeshed import DataclassInstance
+
 __all__ = [
     "as_float",
+    "build_section",
     "finite",
     "float_array",
     "in_range",
@@ -33,6 +38,7 @@ __all__ = [
 ]
 
 FloatArray = npt.NDArray[np.float64]
+_D = TypeVar("_D", bound="DataclassInstance")
 
 
 def as_float(name: str, value: Any) -> float:
@@ -157,3 +163,31 @@ def require(data: Mapping[str, Any], key: str, prefix: str) -> Any:
     if key not in data:
         raise ParameterError(f"{prefix}.{key}", None, "is required")
     return data[key]
+
+
+def build_section(
+    cls: type[_D],
+    data: Any,
+    prefix: str,
+    nested: Mapping[str, Callable[[Any, str], Any]] | None = None,
+) -> _D:
+    """Build the frozen dataclass ``cls`` from the parameter section ``data`` named ``prefix``.
+
+    ``None`` is an empty section (every field at its default); anything but a
+    mapping, or a key that is not a field of ``cls``, is a ParameterError; the
+    fields in ``nested`` are built first by ``builder(data.get(key), "prefix.key")``;
+    a ParameterError of ``cls`` gets ``prefix.`` in front of its name.
+    """
+    if data is None:
+        data = {}
+    if not isinstance(data, Mapping):
+        raise ParameterError(prefix, data, "must be a mapping")
+    known = {f.name for f in fields(cls)}
+    for key in data:
+        if key not in known:
+            raise ParameterError(f"{prefix}.{key}", data[key], "is not a known parameter")
+    kwargs = dict(data)
+    for key, builder in (nested or {}).items():
+        kwargs[key] = builder(data.get(key), f"{prefix}.{key}")
+    with prefixed(prefix):
+        return cls(**kwargs)

@@ -22,12 +22,11 @@ submergence ratio is h/R (001 ran the open-water tests at h/R = 4).
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from typing import Any
 
 from thrust_estimator.core.errors import ParameterError
-from thrust_estimator.core.validation import finite, in_range, nonnegative, one_of, positive
+from thrust_estimator.core.validation import build_section, finite, in_range, nonnegative, one_of, positive
 
 __all__ = [
     "VESSEL_MODES",
@@ -41,24 +40,6 @@ __all__ = [
 ]
 
 VESSEL_MODES = ("towed", "free_running")
-
-
-def _prefixed_build(cls: Any, data: Any, prefix: str, nested: Mapping[str, Any] | None = None) -> Any:
-    if data is None:
-        data = {}
-    if not isinstance(data, Mapping):
-        raise ParameterError(prefix, data, "must be a mapping")
-    known = {f.name for f in fields(cls)}
-    for key in data:
-        if key not in known:
-            raise ParameterError(f"{prefix}.{key}", data[key], "is not a known parameter")
-    kwargs = dict(data)
-    for key, builder in (nested or {}).items():
-        kwargs[key] = builder(data.get(key), f"{prefix}.{key}")
-    try:
-        return cls(**kwargs)
-    except ParameterError as err:
-        raise ParameterError(f"{prefix}.{err.name}", err.value, err.rule) from None
 
 
 @dataclass(frozen=True, slots=True)
@@ -100,8 +81,7 @@ class VesselParams:
     @classmethod
     def from_mapping(cls, data: Any, prefix: str = "vessel") -> VesselParams:
         """Build from the ``vessel`` section; missing keys take their defaults."""
-        result: VesselParams = _prefixed_build(cls, data, prefix)
-        return result
+        return build_section(cls, data, prefix)
 
 
 @dataclass(frozen=True, slots=True)
@@ -146,8 +126,7 @@ class AxialFlowParams:
     @classmethod
     def from_mapping(cls, data: Any, prefix: str = "inflow.axial_flow") -> AxialFlowParams:
         """Build from the ``inflow.axial_flow`` section; missing keys take their defaults."""
-        result: AxialFlowParams = _prefixed_build(cls, data, prefix)
-        return result
+        return build_section(cls, data, prefix)
 
 
 @dataclass(frozen=True, slots=True)
@@ -185,10 +164,7 @@ class InflowParams:
     @classmethod
     def from_mapping(cls, data: Any, prefix: str = "inflow") -> InflowParams:
         """Build from the ``inflow`` section; missing keys take their defaults."""
-        result: InflowParams = _prefixed_build(
-            cls, data, prefix, {"axial_flow": AxialFlowParams.from_mapping}
-        )
-        return result
+        return build_section(cls, data, prefix, {"axial_flow": AxialFlowParams.from_mapping})
 
 
 def advance_speed(inflow: InflowParams, surge_speed: float) -> float:
