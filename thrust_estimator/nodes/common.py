@@ -241,9 +241,11 @@ def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None) -> 
     """Init rclpy, spin the node from ``factory`` until Ctrl-C, shut down; return the exit status.
 
     A configuration error at start-up (a ParameterError from the parameter
-    file) is printed as one line and gives exit status 2.
+    file, or rclpy refusing a value outside a declared range) is printed as
+    one line and gives exit status 2.
     """
     import rclpy
+    from rclpy.exceptions import ParameterException
     from rclpy.executors import ExternalShutdownException
 
     rclpy.init(args=list(args) if args is not None else None)
@@ -251,7 +253,7 @@ def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None) -> 
     try:
         node = factory()
         rclpy.spin(node)
-    except ThrustEstimatorError as exc:
+    except (ThrustEstimatorError, ParameterException) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     except (KeyboardInterrupt, ExternalShutdownException):
