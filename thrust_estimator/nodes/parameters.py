@@ -131,7 +131,7 @@ def gain_condition_text(cfg: ControllerConfig) -> str:
 
 # -- plant simulator -----------------------------------------------------------------------------
 PLANT_SIMULATOR_DEFAULTS: dict[str, Any] = {
-    "scenario": "open_water_trapezoid",
+    "scenario": "thrust_step",
     "seed": 0,
     "rate_hz": 200.0,
     "publish_clock": False,
