@@ -8,9 +8,13 @@ import numpy as np
 import pytest
 
 from thrust_estimator.config import (
+    DEFAULT_FILES,
     config_dir,
     deep_merge,
+    default_descriptions,
+    describe_params_file,
     flatten,
+    load_default_params,
     load_params_file,
     read_yaml,
     unflatten,
@@ -76,3 +80,35 @@ def test_write_params_file_atomic_and_refuses_existing(tmp_path: Path) -> None:
 def test_config_dir_holds_the_shipped_files() -> None:
     d = config_dir()
     assert (d / "scenarios").is_dir() or (d / "estimator.yaml").is_file()
+
+
+def test_describe_params_file_reads_end_of_line_comments(tmp_path: Path) -> None:
+    f = tmp_path / "p.yaml"
+    f.write_text(
+        "# header\n"
+        "/ns/thrust_estimator:\n"
+        "  ros__parameters:\n"
+        "    rate_hz: 200.0      # output rate [Hz]\n"
+        "    propeller:          # the propeller\n"
+        "      diameter: 0.25    # D [m] # not a second comment\n"
+        "      j: [1.0,\n"
+        "         2.0]\n"
+        "    name: 'a # b'\n"
+        "other_node:\n"
+        "  ros__parameters:\n"
+        "    x: 1.0  # not ours\n"
+    )
+    got = describe_params_file(f, "/ns/thrust_estimator")
+    assert got == {
+        "rate_hz": "output rate [Hz]",
+        "propeller.diameter": "D [m] # not a second comment",
+        "propeller.j": "the propeller",  # no comment of its own: the section's
+        "name": "",  # the '#' is inside the string
+    }
+
+
+def test_every_shipped_parameter_has_a_description() -> None:
+    for node in DEFAULT_FILES:
+        described = default_descriptions(node)
+        for name in flatten(load_default_params(node)):
+            assert described.get(name), f"{node}: {name} has no comment in its YAML"

@@ -68,7 +68,7 @@ class ControllerNode(Node):
             self,
             config.load_default_params(NODE_NAME),
             ControllerConfig.from_mapping,
-            descriptions=DESCRIPTIONS,
+            descriptions={**config.default_descriptions(NODE_NAME), **DESCRIPTIONS},
             on_change=self._on_params,
         )
         self._controller = build_controller(self._binder.value)

@@ -79,7 +79,7 @@ class EstimatorNode(Node):
             self,
             defaults,
             EstimatorParams.from_mapping,
-            descriptions=DESCRIPTIONS,
+            descriptions={**config.default_descriptions(NODE_NAME), **DESCRIPTIONS},
             ranges=RANGES,
             on_change=self._on_params,
         )

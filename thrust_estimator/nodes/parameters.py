@@ -116,7 +116,7 @@ CONTROLLER_DESCRIPTIONS: dict[str, str] = {
     "thrust_feedback.ki": "[1/s] >= 0, integral gain on T_d - T_hat_p",
     "thrust_feedback.max_correction": "[N] >= 0, limit of the thrust correction",
 }
-"""Descriptions of the main parameters (every parameter is documented in docs/readme/controller.md)."""
+"""Descriptions of the main parameters; the others take theirs from the comments of config/controller.yaml."""
 
 
 def gain_condition_text(cfg: ControllerConfig) -> str:

@@ -74,7 +74,13 @@ class PlantSimulatorNode(Node):
         super().__init__(NODE_NAME, **node_kwargs)
         defaults = config.deep_merge(PLANT_SIMULATOR_DEFAULTS, config.load_default_params(NODE_NAME))
         defaults.setdefault("publish_setpoint", False)
-        self._binder = ParameterBinder(self, defaults, build_config, on_change=self._on_change)
+        descriptions = {
+            **config.default_descriptions(NODE_NAME),
+            "publish_setpoint": "publish the scenario's T_d on thrust/setpoint (bool, extension)",
+        }
+        self._binder = ParameterBinder(
+            self, defaults, build_config, descriptions=descriptions, on_change=self._on_change
+        )
         self._pub_shaft = self.create_publisher(JointState, "shaft/state", QOS_PUBLISHER)
         self._pub_velocity = self.create_publisher(TwistStamped, "vessel/velocity", QOS_PUBLISHER)
         self._pub_thrust = self.create_publisher(WrenchStamped, "truth/thrust", QOS_PUBLISHER)
