@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import sys
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -258,16 +257,6 @@ def test_bad_controller_mode_exit_2(
     err = capsys.readouterr().err
     assert "warp" in err
     assert "mode" in err
-    assert list(tmp_path.iterdir()) == []
-
-
-def test_controller_unavailable_exit_2(
-    scenario: str, tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
-) -> None:
-    monkeypatch.setitem(sys.modules, "thrust_estimator.core.controller", None)  # import fails
-    code = main(["simulate", "--scenario", scenario, "--controller", "pi", "--output", str(tmp_path / "r")])
-    assert code == 2
-    assert "controller is not available" in capsys.readouterr().err
     assert list(tmp_path.iterdir()) == []
 
 

@@ -89,22 +89,25 @@ def register(subparsers: Any) -> None:
 # --------------------------------------------------------------------------------------------------
 
 
+def _node_params(node_name: str, params_file: str | None) -> tuple[dict[str, Any], str]:
+    """The nested parameters of ``node_name`` from ``params_file``, or the shipped ones; and where from."""
+    from thrust_estimator.config import DEFAULT_FILES, load_default_params, load_params_file
+
+    if params_file is None:
+        return load_default_params(node_name), f"shipped {DEFAULT_FILES[node_name]}"
+    return load_params_file(params_file, node_name), params_file
+
+
 def build_controller_for(mode: str, params_file: str | None = None) -> Any:
     """Build the shaft-speed controller in ``mode`` from ``params_file`` (node ``shaft_speed_controller``).
 
     Without a file, the shipped defaults (config/controller.yaml) are used; the
     file's own ``mode`` is replaced by ``mode``.
     """
-    try:
-        from thrust_estimator.core.controller import build_controller
-    except ImportError as exc:
-        raise InputError(f"--controller: the controller is not available ({exc})") from None
-    from thrust_estimator.config import deep_merge, load_default_params, load_params_file
+    from thrust_estimator.config import deep_merge
+    from thrust_estimator.core.controller import build_controller
 
-    if params_file is None:
-        nested, where = load_default_params("shaft_speed_controller"), "shipped controller.yaml"
-    else:
-        nested, where = load_params_file(params_file, "shaft_speed_controller"), params_file
+    nested, where = _node_params("shaft_speed_controller", params_file)
     try:
         return build_controller(deep_merge(nested, {"mode": mode}))
     except ParameterError as exc:
@@ -113,16 +116,9 @@ def build_controller_for(mode: str, params_file: str | None = None) -> Any:
 
 def build_estimator_for(params_file: str | None) -> Any:
     """Build the thrust estimator from ``params_file`` (node ``thrust_estimator``) or the shipped defaults."""
-    try:
-        from thrust_estimator.core.estimator import EstimatorParams, ThrustEstimator
-    except ImportError as exc:
-        raise InputError(f"--estimator: the estimator is not available ({exc})") from None
-    from thrust_estimator.config import load_default_params, load_params_file
+    from thrust_estimator.core.estimator import EstimatorParams, ThrustEstimator
 
-    if params_file is None:
-        nested, where = load_default_params("thrust_estimator"), "shipped estimator.yaml"
-    else:
-        nested, where = load_params_file(params_file, "thrust_estimator"), params_file
+    nested, where = _node_params("thrust_estimator", params_file)
     try:
         return ThrustEstimator(EstimatorParams.from_mapping(nested))
     except ParameterError as exc:
