@@ -5,7 +5,7 @@
 # `plant_overrides` (and its `losses`, `noise`, `drive_mode`) over these values.
 plant_simulator:
   ros__parameters:
-    rate_hz: 200.0                 # output rate [Hz] (shaft/state, truth/*), 50..1000
+    rate_hz: 200.0                 # output rate [Hz] (shaft/state, truth/*): node 1..1000, simulate 50..1000
     scenario: thrust_step          # file stem in config/scenarios/ or a path; thrust_step closes the loop with controller.yaml
     seed: 0                        # seed of every random part (noise, unsteady loads)
     publish_clock: false           # publish /clock (use_sim_time for the other nodes)

@@ -166,3 +166,11 @@ def test_bad_plant_params_file_names_file_key_value_rule(tmp_path: Path) -> None
             f.with_name("plant.yaml"),
             overrides={"shaft": {"friction": {"kf1": 0.4}}, "inflow": {"propeller_depth": 0.0}},
         )
+
+
+def test_a_partial_params_file_is_merged_over_the_shipped_plant(tmp_path: Path) -> None:
+    f = tmp_path / "mine.yaml"
+    f.write_text("plant_simulator:\n  ros__parameters:\n    shaft:\n      inertia: 0.02\n")
+    p = load_plant_params(f)
+    assert p.shaft.inertia == 0.02
+    assert p.propeller.diameter == load_plant_params().propeller.diameter

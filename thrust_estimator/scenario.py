@@ -226,12 +226,17 @@ def load_plant_params(
 ) -> PlantParams:
     """The plant parameters of node ``plant_simulator`` in ``path`` (default ``config/plant_simulator.yaml``).
 
+    A user's file is deep-merged over the shipped defaults, so it needs to hold
+    only what differs (as ``replay --params`` and the nodes treat their files).
     ``overrides`` (a scenario's ``plant_overrides``) are deep-merged over the
     file's values.  A bad value raises :class:`ParamsFileError` naming the file,
     the dotted key, the value and the rule.
     """
-    p = Path(path) if path is not None else default_plant_file()
+    default = default_plant_file()
+    p = Path(path) if path is not None else default
     nested = load_params_file(p, PLANT_NODE)
+    if p != default:
+        nested = deep_merge(load_params_file(default, PLANT_NODE), nested)
     if overrides:
         nested = deep_merge(nested, overrides)
     try:

@@ -292,3 +292,13 @@ def test_controller_params_file_is_used(tmp_path: Path, capsys: pytest.CaptureFi
     assert "nonlinear.kp" in err
     assert main(["simulate", "--scenario", "thrust_step", "--no-bag", "--controller-params", str(path)]) == 2
     assert "needs --controller" in capsys.readouterr().err
+
+
+def test_partial_controller_file_is_merged_over_the_shipped_one(tmp_path: Path) -> None:
+    from thrust_estimator.cli.simulate import build_controller_for
+
+    path = tmp_path / "ctl.yaml"
+    config.write_params_file(path, "shaft_speed_controller", {"nonlinear": {"kp": 0.7}})
+    ctl = build_controller_for("nonlinear", str(path))
+    assert ctl.config.nonlinear.kp == 0.7
+    assert ctl.config.nonlinear.ki == config.load_default_params("shaft_speed_controller")["nonlinear"]["ki"]

@@ -90,12 +90,13 @@ def register(subparsers: Any) -> None:
 
 
 def _node_params(node_name: str, params_file: str | None) -> tuple[dict[str, Any], str]:
-    """The nested parameters of ``node_name`` from ``params_file``, or the shipped ones; and where from."""
-    from thrust_estimator.config import DEFAULT_FILES, load_default_params, load_params_file
+    """The shipped parameters of ``node_name`` with ``params_file`` merged over them; and where from."""
+    from thrust_estimator.config import DEFAULT_FILES, deep_merge, load_default_params, load_params_file
 
+    shipped = load_default_params(node_name)
     if params_file is None:
-        return load_default_params(node_name), f"shipped {DEFAULT_FILES[node_name]}"
-    return load_params_file(params_file, node_name), params_file
+        return shipped, f"shipped {DEFAULT_FILES[node_name]}"
+    return deep_merge(shipped, load_params_file(params_file, node_name)), params_file
 
 
 def build_controller_for(mode: str, params_file: str | None = None) -> Any:

@@ -258,7 +258,7 @@ class PlantParams:
     losses: LossParams = field(default_factory=LossParams)
     noise: NoiseParams = field(default_factory=NoiseParams)
     rate_hz: float = 200.0
-    scenario: str = "open_water_trapezoid"
+    scenario: str = "thrust_step"
     seed: int = 0
     publish_clock: bool = False
     real_time_factor: float = 1.0
