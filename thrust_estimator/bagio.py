@@ -704,56 +704,39 @@ class BagWriter:
             ),
         )
 
-    def write_wrench(self, topic: str, stamp_ns: int, force_x: float, torque_x: float = 0.0) -> None:
-        """``geometry_msgs/WrenchStamped``: ``force.x`` = T [N], ``torque.x`` = Q [N m]; the rest 0."""
+    def _fixed(self, topic: str, msgtype: str, stamp_ns: int) -> tuple[_Channel, int]:
+        """The channel of ``topic`` for ``msgtype`` and the checked stamp [ns] (fixed-layout writers)."""
         ch = self._alias.get(topic)
-        if ch is None or ch.msgtype != WRENCH_STAMPED:
-            ch = self._channel(topic, WRENCH_STAMPED)
+        if ch is None or ch.msgtype != msgtype:
+            ch = self._channel(topic, msgtype)
         ts = int(stamp_ns)
         if ts < 0:
             raise _bad_stamp(stamp_ns)
+        return ch, ts
+
+    def _write_stamped_pair(self, topic: str, msgtype: str, stamp_ns: int, a: float, b: float) -> None:
+        """A header + two float64 fields (WrenchStamped force.x/torque.x, TwistStamped linear.x/angular.z)."""
+        ch, ts = self._fixed(topic, msgtype, stamp_ns)
         self._emit(
-            ch,
-            ts,
-            ch.packer.pack(
-                5, ch.reclen, ch.id, 0, ts, ts, _ENC, ts // _NS, ts % _NS, ch.c1, force_x, torque_x
-            ),
+            ch, ts, ch.packer.pack(5, ch.reclen, ch.id, 0, ts, ts, _ENC, ts // _NS, ts % _NS, ch.c1, a, b)
         )
+
+    def write_wrench(self, topic: str, stamp_ns: int, force_x: float, torque_x: float = 0.0) -> None:
+        """``geometry_msgs/WrenchStamped``: ``force.x`` = T [N], ``torque.x`` = Q [N m]; the rest 0."""
+        self._write_stamped_pair(topic, WRENCH_STAMPED, stamp_ns, force_x, torque_x)
 
     def write_twist(self, topic: str, stamp_ns: int, linear_x: float, angular_z: float = 0.0) -> None:
         """``geometry_msgs/TwistStamped``: ``linear.x`` [m/s] (U or u_a), ``angular.z`` [rad/s]; rest 0."""
-        ch = self._alias.get(topic)
-        if ch is None or ch.msgtype != TWIST_STAMPED:
-            ch = self._channel(topic, TWIST_STAMPED)
-        ts = int(stamp_ns)
-        if ts < 0:
-            raise _bad_stamp(stamp_ns)
-        self._emit(
-            ch,
-            ts,
-            ch.packer.pack(
-                5, ch.reclen, ch.id, 0, ts, ts, _ENC, ts // _NS, ts % _NS, ch.c1, linear_x, angular_z
-            ),
-        )
+        self._write_stamped_pair(topic, TWIST_STAMPED, stamp_ns, linear_x, angular_z)
 
     def write_float64(self, topic: str, stamp_ns: int, value: float) -> None:
         """``std_msgs/Float64`` ``data = value``, log time ``stamp_ns`` [ns]."""
-        ch = self._alias.get(topic)
-        if ch is None or ch.msgtype != FLOAT64:
-            ch = self._channel(topic, FLOAT64)
-        ts = int(stamp_ns)
-        if ts < 0:
-            raise _bad_stamp(stamp_ns)
+        ch, ts = self._fixed(topic, FLOAT64, stamp_ns)
         self._emit(ch, ts, ch.packer.pack(5, ch.reclen, ch.id, 0, ts, ts, _ENC, value))
 
     def write_clock(self, stamp_ns: int, topic: str = "/clock") -> None:
         """``rosgraph_msgs/Clock`` holding ``stamp_ns`` [ns]."""
-        ch = self._alias.get(topic)
-        if ch is None or ch.msgtype != CLOCK:
-            ch = self._channel(topic, CLOCK)
-        ts = int(stamp_ns)
-        if ts < 0:
-            raise _bad_stamp(stamp_ns)
+        ch, ts = self._fixed(topic, CLOCK, stamp_ns)
         self._emit(ch, ts, ch.packer.pack(5, ch.reclen, ch.id, 0, ts, ts, _ENC, ts // _NS, ts % _NS))
 
     def write_diagnostics(
