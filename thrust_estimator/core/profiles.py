@@ -163,8 +163,8 @@ def _points(times: Any, values: Any) -> tuple[tuple[float, ...], tuple[float, ..
 
 
 @dataclass(frozen=True, slots=True)
-class StepsProfile:
-    """Zero-order hold: ``values[i]`` for ``times[i] <= t < times[i+1]``, ``values[0]`` before."""
+class _PointsProfile:
+    """Validated ``(times[i], values[i])`` points (times [s] strictly increasing) of the profiles below."""
 
     times: tuple[float, ...]
     values: tuple[float, ...]
@@ -173,6 +173,11 @@ class StepsProfile:
         ts, vs = _points(self.times, self.values)
         object.__setattr__(self, "times", ts)
         object.__setattr__(self, "values", vs)
+
+
+@dataclass(frozen=True, slots=True)
+class StepsProfile(_PointsProfile):
+    """Zero-order hold: ``values[i]`` for ``times[i] <= t < times[i+1]``, ``values[0]`` before."""
 
     def __call__(self, t: float) -> float:
         """Value at ``t`` [s]."""
@@ -181,16 +186,8 @@ class StepsProfile:
 
 
 @dataclass(frozen=True, slots=True)
-class PiecewiseLinearProfile:
+class PiecewiseLinearProfile(_PointsProfile):
     """Linear interpolation between ``(times[i], values[i])``; held constant outside the points."""
-
-    times: tuple[float, ...]
-    values: tuple[float, ...]
-
-    def __post_init__(self) -> None:
-        ts, vs = _points(self.times, self.values)
-        object.__setattr__(self, "times", ts)
-        object.__setattr__(self, "values", vs)
 
     def __call__(self, t: float) -> float:
         """Value at ``t`` [s]."""
