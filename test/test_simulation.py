@@ -15,6 +15,7 @@ import pytest
 
 from thrust_estimator.bagio import BagWriter, read_messages
 from thrust_estimator.core.errors import InputError, ParameterError
+from thrust_estimator.core.plant import PlantSample
 from thrust_estimator.simulation import SimulationStep, run_simulation, stamp_ns
 
 
@@ -23,24 +24,6 @@ class FakeScenario:
     name: str = "fake"
     duration: float = 2.0
     setpoint: float | None = 50.0
-
-
-@dataclass(frozen=True, slots=True)
-class FakeSample:
-    t: float
-    omega_meas: float
-    motor_torque_meas: float
-    surge_speed_meas: float
-    omega: float
-    motor_torque: float
-    surge_speed: float
-    thrust: float
-    torque: float
-    u_a: float
-    friction_torque: float
-    submergence_ratio: float
-    quadrant: int
-    thrust_setpoint: float
 
 
 class FakePlant:
@@ -54,12 +37,12 @@ class FakePlant:
         self.commands: list[float | None] = [] if params.get("record", True) else None  # type: ignore[assignment]
         self.sample = self._sample(0.0)
 
-    def _sample(self, qm: float) -> FakeSample:
+    def _sample(self, qm: float) -> PlantSample:
         u_a = 0.8 * math.sin(2 * math.pi * 0.5 * self.t)
         thrust = 0.1 * self.w * abs(self.w) - 2.0 * u_a
         sp = self.scenario.setpoint
         quadrant = (1 if u_a >= 0 else 4) if self.w >= 0 else (2 if u_a >= 0 else 3)
-        return FakeSample(
+        return PlantSample(
             t=self.t,
             omega_meas=self.w + 0.01 * float(self.rng.standard_normal()),
             motor_torque_meas=qm,
@@ -74,9 +57,13 @@ class FakePlant:
             submergence_ratio=4.0 - self.t,
             quadrant=quadrant,
             thrust_setpoint=math.nan if sp is None else sp,
+            torque_command=qm,
+            shaft_speed_reference=math.nan,
+            axial_flow_speed=math.nan,
+            ventilation_factor=1.0,
         )
 
-    def step(self, dt: float, torque_command: float | None = None) -> FakeSample:
+    def step(self, dt: float, torque_command: float | None = None) -> PlantSample:
         if self.commands is not None:
             self.commands.append(torque_command)
         qm = 2.0 if torque_command is None else torque_command
