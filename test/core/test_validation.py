@@ -14,18 +14,24 @@ from hypothesis import strategies as st
 
 from thrust_estimator.core.errors import InputError, ParameterError, ThrustEstimatorError
 from thrust_estimator.core.validation import (
+    ParamSpec,
     as_float,
     build_section,
+    check_fields,
+    describe,
     finite,
     float_array,
     in_range,
     nonnegative,
     one_of,
+    param,
     positive,
     prefixed,
     require,
     same_length,
+    section,
     strictly_increasing,
+    unknown_key,
 )
 
 
@@ -176,3 +182,70 @@ def test_build_section_defaults_unknown_keys_nested_and_names() -> None:
         with pytest.raises(ParameterError) as info:
             build_section(_Gains, data, "pi")
         assert (info.value.name, info.value.rule) == (name, rule)
+
+
+# -- ParamSpec / param / section / check_fields / describe -----------------------------------------
+
+
+@dataclass(frozen=True, slots=True)
+class _Inner:
+    kf1: float = param(1.0, doc="Coulomb friction", unit="N m", low=0.0, low_open=True)
+    mode: str = param("torque", doc="drive input", kind="str", choices=("torque", "voltage"))
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+
+
+@dataclass(frozen=True, slots=True)
+class _Outer:
+    inner: _Inner = section(_Inner, doc="friction", default_factory=_Inner)
+    wake: float = param(0.0, doc="wake fraction w", unit="-", low=0.0, high=1.0, high_open=True)
+    enabled: bool = param(True, doc="publish", kind="bool")
+    table: Any = param(
+        default_factory=lambda: [0.0, 1.0], doc="J table", unit="-", kind="float_array", min_len=2
+    )
+    not_a_param: int = 3
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+
+
+def test_describe_walks_sections_and_skips_plain_fields() -> None:
+    specs = describe(_Outer)
+    assert list(specs) == ["inner.kf1", "inner.mode", "wake", "enabled", "table"]
+    assert specs["inner.kf1"].describe() == "Coulomb friction [N m], > 0"
+    assert specs["wake"].describe() == "wake fraction w [-], in [0, 1)"
+    assert specs["inner.mode"].rule == "one of 'torque', 'voltage'"
+    assert specs["enabled"].rule == "true or false"
+    assert specs["wake"].bounds == (0.0, 1.0)
+    assert specs["inner.kf1"].bounds == (0.0, math.inf)
+
+
+def test_check_fields_converts_and_refuses_with_the_rule() -> None:
+    o = _Outer(wake=0, table=[0, 2])
+    assert isinstance(o.wake, float)
+    assert isinstance(o.table, np.ndarray)
+    assert not o.table.flags.writeable
+    with pytest.raises(ParameterError, match=r"wake = 1\.0: must be in \[0, 1\)"):
+        _Outer(wake=1.0)
+    with pytest.raises(ParameterError, match="kf1 = 0: must be > 0"):
+        _Inner(kf1=0)
+    with pytest.raises(ParameterError, match="mode"):
+        _Inner(mode="current")
+    with pytest.raises(ParameterError, match="enabled = 1: must be true or false"):
+        _Outer(enabled=1)  # type: ignore[arg-type]
+    with pytest.raises(ParameterError, match="must hold at least 2 values"):
+        _Outer(table=[1.0])
+    with pytest.raises(ParameterError, match="inner"):
+        _Outer(inner="x")  # type: ignore[arg-type]
+
+
+def test_paramspec_rule_text_overrides_and_kinds_are_checked() -> None:
+    assert ParamSpec(doc="l1", rule_text="l1 > -kf2").describe() == "l1, l1 > -kf2"
+    with pytest.raises(ValueError, match="kind"):
+        ParamSpec(doc="x", kind="complex")
+
+
+def test_unknown_key_wording() -> None:
+    err = unknown_key("observer.l3", 2.0)
+    assert str(err) == "observer.l3 = 2.0: is not a known parameter"

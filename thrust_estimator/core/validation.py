@@ -11,8 +11,8 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
-from dataclasses import fields
-from typing import TYPE_CHECKING, Any, TypeVar
+from dataclasses import MISSING, dataclass, field, fields, is_dataclass
+from typing import TYPE_CHECKING, Any, Final, TypeVar
 
 import numpy as np
 import numpy.typing as npt
@@ -23,18 +23,25 @@ if TYPE_CHECKING:
     from _typeshed import DataclassInstance
 
 __all__ = [
+    "PARAM_SPEC",
+    "ParamSpec",
     "as_float",
     "build_section",
+    "check_fields",
+    "describe",
     "finite",
     "float_array",
     "in_range",
     "nonnegative",
     "one_of",
+    "param",
     "positive",
     "prefixed",
     "require",
     "same_length",
+    "section",
     "strictly_increasing",
+    "unknown_key",
 ]
 
 FloatArray = npt.NDArray[np.float64]
@@ -185,9 +192,204 @@ def build_section(
     known = {f.name for f in fields(cls)}
     for key in data:
         if key not in known:
-            raise ParameterError(f"{prefix}.{key}", data[key], "is not a known parameter")
+            raise unknown_key(f"{prefix}.{key}", data[key])
     kwargs = dict(data)
     for key, builder in (nested or {}).items():
         kwargs[key] = builder(data.get(key), f"{prefix}.{key}")
     with prefixed(prefix):
         return cls(**kwargs)
+
+
+def unknown_key(name: str, value: Any) -> ParameterError:
+    """The one wording of a key that is not a parameter: ``name = value: is not a known parameter``."""
+    return ParameterError(name, value, "is not a known parameter")
+
+
+# -- one source for each parameter's description and range ----------------------------------------
+
+PARAM_SPEC: Final = "thrust_estimator.param"
+"""Key of a dataclass field's ``metadata`` that holds its :class:`ParamSpec`."""
+
+_KINDS = ("float", "int", "bool", "str", "float_array", "float_list", "section", "any")
+
+
+@dataclass(frozen=True, slots=True)
+class ParamSpec:
+    """What one parameter means and which values it takes: the one source of its docs and checks.
+
+    ``doc`` is one line (meaning, with the MODEL.md equation where there is one), ``unit`` the SI unit
+    (``"-"`` for a ratio, ``""`` for none).  For numbers, ``low``/``high`` bound the value (``None`` =
+    unbounded; ``low_open``/``high_open`` exclude the end); ``choices`` lists the strings a ``str``
+    takes; ``min_len`` the shortest ``float_array``.  ``kind="section"`` marks a nested parameter
+    section whose dataclass is ``section``.  ``rule_text`` replaces the generated rule where the rule
+    is a condition on other parameters (checked by the dataclass's own ``__post_init__``).
+    """
+
+    doc: str
+    unit: str = ""
+    kind: str = "float"
+    low: float | None = None
+    high: float | None = None
+    low_open: bool = False
+    high_open: bool = False
+    choices: tuple[str, ...] = ()
+    min_len: int = 1
+    section: type | None = None
+    rule_text: str = ""
+
+    def __post_init__(self) -> None:
+        if self.kind not in _KINDS:
+            raise ValueError(f"ParamSpec kind {self.kind!r} is not one of {_KINDS}")
+
+    @property
+    def rule(self) -> str:
+        """The admissible values in words, e.g. ``> 0``, ``in [0, 1)``, ``one of 'a', 'b'``."""
+        if self.rule_text:
+            return self.rule_text
+        if self.kind == "bool":
+            return "true or false"
+        if self.choices:
+            return "one of " + ", ".join(repr(c) for c in self.choices)
+        lo, hi = self.low, self.high
+        if lo is not None and hi is not None:
+            return f"in {'(' if self.low_open else '['}{lo:g}, {hi:g}{')' if self.high_open else ']'}"
+        if lo is not None:
+            return f"{'>' if self.low_open else '>='} {lo:g}"
+        if hi is not None:
+            return f"{'<' if self.high_open else '<='} {hi:g}"
+        return ""
+
+    @property
+    def bounds(self) -> tuple[float, float]:
+        """(low, high) with -inf/inf for a missing end (for ROS parameter descriptor ranges)."""
+        return (-math.inf if self.low is None else self.low, math.inf if self.high is None else self.high)
+
+    def describe(self) -> str:
+        """One line for a descriptor, a YAML comment or a docs table: ``doc [unit], rule``."""
+        text = self.doc
+        if self.unit:
+            text += f" [{self.unit}]"
+        if self.rule:
+            text += f", {self.rule}"
+        return text
+
+    def check(self, name: str, value: Any) -> Any:
+        """Return ``value`` validated (and converted: floats, read-only arrays) or raise ParameterError."""
+        if self.kind in ("section", "any"):
+            return value
+        if self.kind == "bool":
+            if not isinstance(value, bool):
+                raise ParameterError(name, value, "must be true or false")
+            return value
+        if self.kind == "str":
+            if self.choices:
+                return one_of(name, value, self.choices)
+            if not isinstance(value, str):
+                raise ParameterError(name, value, "must be a string")
+            return value
+        if self.kind == "float_array":
+            return float_array(name, value, min_len=self.min_len)
+        if self.kind == "float_list":
+            return tuple(float(v) for v in float_array(name, value, min_len=0))
+        if self.kind == "int":
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+                raise ParameterError(name, value, "must be an integer")
+            self._bounded(name, value, float(value))
+            return int(value)
+        v = finite(name, value) if self.low is not None or self.high is not None else as_float(name, value)
+        self._bounded(name, value, v)
+        return v
+
+    def _bounded(self, name: str, raw: Any, v: float) -> None:
+        lo, hi = self.low, self.high
+        if lo is not None and (v <= lo if self.low_open else v < lo):
+            raise ParameterError(name, raw, f"must be {self.rule}")
+        if hi is not None and (v >= hi if self.high_open else v > hi):
+            raise ParameterError(name, raw, f"must be {self.rule}")
+
+
+def param(
+    default: Any = MISSING,
+    *,
+    doc: str,
+    unit: str = "",
+    kind: str = "float",
+    low: float | None = None,
+    high: float | None = None,
+    low_open: bool = False,
+    high_open: bool = False,
+    choices: Sequence[str] = (),
+    min_len: int = 1,
+    rule: str = "",
+    default_factory: Any = MISSING,
+) -> Any:
+    """A dataclass field carrying its :class:`ParamSpec` (the one source of its description and range).
+
+    ``positive`` is ``low=0.0, low_open=True``; ``[0, 1)`` is ``low=0.0, high=1.0, high_open=True``.
+    The dataclass calls :func:`check_fields` in ``__post_init__`` to validate every such field.
+    """
+    spec = ParamSpec(
+        doc=doc,
+        unit=unit,
+        kind=kind,
+        low=low,
+        high=high,
+        low_open=low_open,
+        high_open=high_open,
+        choices=tuple(choices),
+        min_len=min_len,
+        rule_text=rule,
+    )
+    if default_factory is not MISSING:
+        return field(default_factory=default_factory, metadata={PARAM_SPEC: spec})
+    return field(default=default, metadata={PARAM_SPEC: spec})
+
+
+def section(cls: type, *, doc: str, default_factory: Any = MISSING, optional: bool = False) -> Any:
+    """A dataclass field holding the nested parameter section ``cls`` (walked by :func:`describe`)."""
+    spec = ParamSpec(doc=doc, kind="section", section=cls)
+    if optional:
+        return field(default=None, metadata={PARAM_SPEC: spec})
+    if default_factory is not MISSING:
+        return field(default_factory=default_factory, metadata={PARAM_SPEC: spec})
+    return field(metadata={PARAM_SPEC: spec})
+
+
+def check_fields(obj: Any) -> None:
+    """Validate (and convert in place) every field of the frozen dataclass ``obj`` that has a ParamSpec.
+
+    A refused value raises ``ParameterError(field_name, value, rule)``; callers add the section
+    prefix (:func:`prefixed`, :func:`build_section`).  A nested section must be an instance of its
+    dataclass (or ``None`` where optional).
+    """
+    for f in fields(obj):
+        spec = f.metadata.get(PARAM_SPEC)
+        if spec is None:
+            continue
+        value = getattr(obj, f.name)
+        if spec.kind == "section":
+            if value is not None and spec.section is not None and not isinstance(value, spec.section):
+                raise ParameterError(f.name, value, f"must be a {spec.section.__name__}")
+            continue
+        object.__setattr__(obj, f.name, spec.check(f.name, value))
+
+
+def describe(cls: type, prefix: str = "") -> dict[str, ParamSpec]:
+    """Every parameter of the dataclass ``cls`` (nested sections walked) as ``{dotted key: ParamSpec}``.
+
+    The node descriptors, the YAML comments of the shipped files and the docs' parameter tables are
+    all made from this.  Fields without a ParamSpec are not parameters and are left out.
+    """
+    out: dict[str, ParamSpec] = {}
+    if not is_dataclass(cls):
+        raise TypeError(f"{cls!r} is not a dataclass")
+    for f in fields(cls):
+        spec = f.metadata.get(PARAM_SPEC)
+        if spec is None:
+            continue
+        key = f"{prefix}.{f.name}" if prefix else f.name
+        if spec.kind == "section" and spec.section is not None:
+            out.update(describe(spec.section, key))
+        else:
+            out[key] = spec
+    return out
