@@ -20,6 +20,7 @@ from typing import Any
 import yaml
 
 from thrust_estimator.core.errors import InputError
+from thrust_estimator.core.validation import deep_merge
 
 __all__ = [
     "DEFAULT_FILES",
@@ -210,18 +211,6 @@ def unflatten(flat: Mapping[str, Any]) -> dict[str, Any]:
                 raise InputError(f"parameter '{name}' clashes with the value of '{part}'")
             node = child
         node[parts[-1]] = value
-    return out
-
-
-def deep_merge(base: Mapping[str, Any], override: Mapping[str, Any]) -> dict[str, Any]:
-    """Return ``base`` with ``override`` merged in, recursively; neither is modified."""
-    out: dict[str, Any] = dict(base)
-    for key, value in override.items():
-        old = out.get(key)
-        if isinstance(old, Mapping) and isinstance(value, Mapping):
-            out[key] = deep_merge(old, value)
-        else:
-            out[key] = value
     return out
 
 

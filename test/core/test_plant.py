@@ -11,7 +11,7 @@ import pytest
 
 from thrust_estimator.config import read_yaml
 from thrust_estimator.core.errors import InputError, ParameterError
-from thrust_estimator.core.plant import Plant, PlantParams, PlantSample, ScenarioSpec, deep_merge
+from thrust_estimator.core.plant import Plant, PlantParams, PlantSample, ScenarioSpec
 from thrust_estimator.core.profiles import (
     ConstantProfile,
     PiecewiseLinearProfile,
@@ -20,6 +20,7 @@ from thrust_estimator.core.profiles import (
     SumProfile,
     TrapezoidProfile,
 )
+from thrust_estimator.core.validation import deep_merge
 
 PROPELLER = read_yaml(Path(__file__).resolve().parents[2] / "config" / "propellers" / "b4_70.yaml")
 

@@ -78,7 +78,7 @@ from thrust_estimator.core.losses import (
 from thrust_estimator.core.motor import SpeedLoopDrive, TorqueDrive
 from thrust_estimator.core.profiles import Profile
 from thrust_estimator.core.shaft import Shaft
-from thrust_estimator.core.validation import finite, nonnegative, one_of, positive
+from thrust_estimator.core.validation import deep_merge, finite, nonnegative, one_of, plain_mapping, positive
 from thrust_estimator.core.vessel import (
     InflowParams,
     VesselParams,
@@ -94,7 +94,6 @@ __all__ = [
     "PlantParams",
     "PlantSample",
     "ScenarioSpec",
-    "deep_merge",
 ]
 
 DRIVE_MODES = ("torque", "speed")
@@ -127,22 +126,6 @@ _TOP_KEYS = {
     "max_substep",
 }
 _IGNORED_KEYS = {"use_sim_time"}
-
-
-def deep_merge(base: Mapping[str, Any], override: Mapping[str, Any]) -> dict[str, Any]:
-    """Return ``base`` with ``override`` merged in, recursively (mappings merge, the rest replaces)."""
-    out: dict[str, Any] = {k: (_plain_mapping(v) if isinstance(v, Mapping) else v) for k, v in base.items()}
-    for key, value in override.items():
-        old = out.get(key)
-        if isinstance(old, Mapping) and isinstance(value, Mapping):
-            out[key] = deep_merge(old, value)
-        else:
-            out[key] = _plain_mapping(value) if isinstance(value, Mapping) else value
-    return out
-
-
-def _plain_mapping(m: Mapping[str, Any]) -> dict[str, Any]:
-    return {k: (_plain_mapping(v) if isinstance(v, Mapping) else v) for k, v in m.items()}
 
 
 def _fields_mapping(obj: Any) -> dict[str, Any]:
@@ -282,7 +265,7 @@ class PlantParams:
         if ms > 0.1:
             raise ParameterError("max_substep", self.max_substep, "must be <= 0.1 s")
         object.__setattr__(self, "max_substep", ms)
-        object.__setattr__(self, "source", MappingProxyType(_plain_mapping(self.source)))
+        object.__setattr__(self, "source", MappingProxyType(plain_mapping(self.source)))
 
     @classmethod
     def from_mapping(cls, data: Mapping[str, Any], *, strict: bool = True) -> PlantParams:
@@ -404,7 +387,7 @@ class ScenarioSpec:
             value = getattr(self, key)
             if not isinstance(value, Mapping):
                 raise ParameterError(key, value, "must be a mapping")
-            object.__setattr__(self, key, MappingProxyType(_plain_mapping(value)))
+            object.__setattr__(self, key, MappingProxyType(plain_mapping(value)))
 
 
 class PlantSample(NamedTuple):

@@ -28,6 +28,7 @@ __all__ = [
     "as_float",
     "build_section",
     "check_fields",
+    "deep_merge",
     "describe",
     "finite",
     "float_array",
@@ -35,6 +36,7 @@ __all__ = [
     "nonnegative",
     "one_of",
     "param",
+    "plain_mapping",
     "positive",
     "prefixed",
     "require",
@@ -198,6 +200,26 @@ def build_section(
         kwargs[key] = builder(data.get(key), f"{prefix}.{key}")
     with prefixed(prefix):
         return cls(**kwargs)
+
+
+def deep_merge(base: Mapping[str, Any], override: Mapping[str, Any]) -> dict[str, Any]:
+    """Return ``base`` with ``override`` merged in, recursively (mappings merge, the rest replaces).
+
+    Neither input is modified: nested mappings of the result are fresh dicts.
+    """
+    out: dict[str, Any] = {k: (plain_mapping(v) if isinstance(v, Mapping) else v) for k, v in base.items()}
+    for key, value in override.items():
+        old = out.get(key)
+        if isinstance(old, Mapping) and isinstance(value, Mapping):
+            out[key] = deep_merge(old, value)
+        else:
+            out[key] = plain_mapping(value) if isinstance(value, Mapping) else value
+    return out
+
+
+def plain_mapping(m: Mapping[str, Any]) -> dict[str, Any]:
+    """A nested mapping as fresh nested dicts (the inner mappings copied, the leaves shared)."""
+    return {k: (plain_mapping(v) if isinstance(v, Mapping) else v) for k, v in m.items()}
 
 
 def unknown_key(name: str, value: Any) -> ParameterError:
