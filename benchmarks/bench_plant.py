@@ -20,8 +20,8 @@ import time
 
 import numpy as np
 
+from thrust_estimator.core.identification import identify_friction
 from thrust_estimator.core.plant import Plant, PlantSample
-from thrust_estimator.core.shaft import identify_friction
 from thrust_estimator.core.validation import deep_merge
 from thrust_estimator.scenario import list_scenarios, load_plant_params, load_scenario
 

@@ -19,17 +19,14 @@ from typing import Any, overload
 import numpy as np
 import numpy.typing as npt
 
-from thrust_estimator.core.errors import InputError, ParameterError
+from thrust_estimator.core.errors import ParameterError
 from thrust_estimator.core.propeller import _is_scalar, _out
 from thrust_estimator.core.validation import positive, prefixed, require
 
-__all__ = ["Friction", "FrictionFit", "Shaft", "identify_friction"]
+__all__ = ["Friction", "Shaft"]
 
 FloatArray = npt.NDArray[np.float64]
 ArrayLike = float | FloatArray
-
-_MIN_SAMPLES = 10
-"""Fewest samples :func:`identify_friction` accepts (5 unknowns, and some margin)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -146,125 +143,3 @@ class Shaft:
             "gear_ratio": self.gear_ratio,
             "friction": self.friction.to_mapping(),
         }
-
-
-@dataclass(frozen=True, slots=True)
-class FrictionFit:
-    """Result of :func:`identify_friction` (M13).
-
-    ``friction`` the identified Q_f, ``inertia`` J_m [kg m^2], ``residual_rms``
-    the RMS of z - Q_f(omega) - J_m omega_dot [N m], ``samples`` how many were used.
-    """
-
-    friction: Friction
-    inertia: float
-    residual_rms: float
-    samples: int
-
-
-def _column(name: str, values: Any) -> FloatArray:
-    try:
-        arr = np.asarray(values, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise InputError(f"{name}: must be a 1-D sequence of numbers") from None
-    if arr.ndim != 1:
-        raise InputError(f"{name}: must be 1-D, got shape {arr.shape}")
-    bad = ~np.isfinite(arr)
-    if bad.any():
-        i = int(np.argmax(bad))
-        raise InputError(f"{name}[{i}] = {float(arr[i])!r}: must be finite")
-    return arr
-
-
-def identify_friction(
-    omega: FloatArray,
-    omega_dot: FloatArray,
-    motor_torque: FloatArray,
-    propeller_torque: FloatArray,
-    *,
-    gear_ratio: float = 1.0,
-    epsilon: float = 1.0e-3,
-) -> FrictionFit:
-    """Identify kf1..kf4 and J_m by least squares (M13, 001 eq. 3–4).
-
-    Minimises sum_i |z_i - Q_f(omega_i) - J_m omega_dot_i|^2 with
-    z = R_gb Q_m - Q_p, over samples of ``omega`` [rad/s], ``omega_dot``
-    [rad/s^2], ``motor_torque`` Q_m [N m] and ``propeller_torque`` Q_p [N m]
-    (measured, e.g. on a rig with a torque sensor at the propeller).
-    ``epsilon`` [rad/s] of M12 is fixed, not identified.
-
-    kf4 enters nonlinearly; the others linearly.  The fit is by variable
-    projection: for a given kf4 the best [kf1, kf2, kf3, J_m] is a linear
-    least-squares solve, and kf4 itself is found by a bounded 1-D search over
-    log kf4 (a grid with kf4 max|omega| in [1e-2, 1e3], then golden-section
-    refinement).
-
-    Raises :class:`InputError` (naming the field) for arrays of unequal length,
-    fewer than 10 samples, non-finite values, data with no speed excursion, or
-    a fit whose parameters are not all > 0 (data that do not excite the model).
-    """
-    w = _column("omega", omega)
-    wd = _column("omega_dot", omega_dot)
-    qm = _column("motor_torque", motor_torque)
-    qp = _column("propeller_torque", propeller_torque)
-    for name, arr in (("omega_dot", wd), ("motor_torque", qm), ("propeller_torque", qp)):
-        if arr.shape[0] != w.shape[0]:
-            raise InputError(f"{name}: {arr.shape[0]} samples, but omega has {w.shape[0]}")
-    if w.shape[0] < _MIN_SAMPLES:
-        raise InputError(f"omega: {w.shape[0]} samples, need at least {_MIN_SAMPLES}")
-    r_gb = positive("gear_ratio", gear_ratio)
-    eps = positive("epsilon", epsilon)
-    w_max = float(np.max(np.abs(w)))
-    if w_max == 0.0:
-        raise InputError("omega: all samples are 0; the friction model needs a speed excursion")
-
-    z = r_gb * qm - qp
-    coulomb = (2.0 / math.pi) * np.arctan(w / eps)
-
-    def design(kf4: float) -> FloatArray:
-        return np.column_stack((coulomb, w, np.arctan(kf4 * w), wd))
-
-    # Column scaling keeps the linear solve well conditioned.
-    def solve(kf4: float) -> tuple[FloatArray, float]:
-        a = design(kf4)
-        scale = np.linalg.norm(a, axis=0)
-        scale[scale == 0.0] = 1.0
-        coef, *_ = np.linalg.lstsq(a / scale, z, rcond=None)
-        theta = np.asarray(coef / scale, dtype=np.float64)
-        resid = z - a @ theta
-        return theta, float(resid @ resid)
-
-    def cost(x: float) -> float:
-        return solve(math.exp(x))[1]
-
-    lo, hi = math.log(1.0e-2 / w_max), math.log(1.0e3 / w_max)
-    grid = np.linspace(lo, hi, 161)
-    costs = np.array([cost(float(x)) for x in grid])
-    i = int(np.argmin(costs))
-    a_x, b_x = float(grid[max(i - 1, 0)]), float(grid[min(i + 1, grid.size - 1)])
-    # golden-section search on [a_x, b_x]
-    g = (math.sqrt(5.0) - 1.0) / 2.0
-    c_x, d_x = b_x - g * (b_x - a_x), a_x + g * (b_x - a_x)
-    fc, fd = cost(c_x), cost(d_x)
-    for _ in range(200):
-        if b_x - a_x < 1.0e-12:
-            break
-        if fc < fd:
-            b_x, d_x, fd = d_x, c_x, fc
-            c_x = b_x - g * (b_x - a_x)
-            fc = cost(c_x)
-        else:
-            a_x, c_x, fc = c_x, d_x, fd
-            d_x = a_x + g * (b_x - a_x)
-            fd = cost(d_x)
-    kf4 = math.exp(0.5 * (a_x + b_x))
-    theta, sse = solve(kf4)
-    kf1, kf2, kf3, j_m = (float(v) for v in theta)
-    for name, value in (("kf1", kf1), ("kf2", kf2), ("kf3", kf3), ("inertia", j_m)):
-        if not value > 0.0:
-            raise InputError(
-                f"identified {name} = {value:.6g} is not > 0: the data do not excite the friction model "
-                "(cover both signs of omega over a wide speed range, with acceleration)"
-            )
-    friction = Friction(kf1, kf2, kf3, kf4, epsilon=eps)
-    return FrictionFit(friction, j_m, math.sqrt(sse / w.shape[0]), int(w.shape[0]))

@@ -1,0 +1,293 @@
+"""Estimator parameters from a recorded run: bag series in, identified params file out.
+
+:func:`read_series` reads the topics of a rosbag2 bag into arrays;
+:func:`friction_from_bag` and :func:`open_water_from_bag` run the numerics of
+:mod:`thrust_estimator.core.identification` (M13; M1–M3) on them;
+:func:`validate` checks a result as a whole estimator configuration and
+:func:`params_document` / :func:`write_result` give the ROS params file (node key
+``thrust_estimator``, INTERFACE.md layout) that ``replay --params`` and the
+estimator node accept.  ``thrust-estimator identify`` is the command line over it.
+"""
+
+from __future__ import annotations
+
+import struct
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+import yaml
+
+from thrust_estimator import config
+from thrust_estimator.cli.replay import (
+    DEFAULT_JOINT,
+    _norm,
+    open_bag_reader,
+    parse_joint_state,
+    parse_vector_stamped,
+)
+from thrust_estimator.core.errors import InputError
+from thrust_estimator.core.identification import (
+    FrictionFit,
+    OpenWaterResult,
+    fit_friction,
+    identify_open_water,
+    resample_uniform,
+)
+from thrust_estimator.factory import ESTIMATOR_NODE, load_node_params
+
+__all__ = [
+    "FrictionRun",
+    "base_params",
+    "check_output",
+    "friction_from_bag",
+    "lookup",
+    "open_water_from_bag",
+    "open_water_params",
+    "params_document",
+    "read_series",
+    "validate",
+    "write_result",
+]
+
+FloatArray = npt.NDArray[np.float64]
+
+
+# ---------------------------------------------------------------------------
+# Bag reading
+# ---------------------------------------------------------------------------
+def read_series(bag: Path, topics: Mapping[str, str], joint: str = DEFAULT_JOINT) -> dict[str, FloatArray]:
+    """Read topics of ``bag`` into arrays.
+
+    ``topics`` maps a role to a topic name; the role ``state`` is decoded as a
+    JointState (keys ``state.t`` [s], ``state.omega``, ``state.effort``), any
+    other role as a WrenchStamped/TwistStamped (keys ``<role>.t``, ``<role>.x``
+    = force.x / linear.x, ``<role>.tx`` = torque.x / angular.x).  Times are
+    seconds from the first stamp of the bag.  Malformed messages are skipped.
+    A missing topic raises :class:`InputError`.
+    """
+    reader = open_bag_reader(bag)
+    try:
+        by_topic = {_norm(c.topic): c for c in reader.connections}
+        wanted = {}
+        for role, topic in topics.items():
+            name = _norm(topic)
+            if name not in by_topic:
+                raise InputError(
+                    f"bag {str(bag)!r}: no topic {name!r} for {role} (topics: {', '.join(sorted(by_topic))})"
+                )
+            wanted[name] = role
+        stamps: dict[str, list[int]] = {r: [] for r in topics}
+        a: dict[str, list[float]] = {r: [] for r in topics}
+        b: dict[str, list[float]] = {r: [] for r in topics}
+        for conn, _t, raw in reader.messages(connections=[by_topic[n] for n in wanted]):
+            role = wanted[_norm(conn.topic)]
+            try:
+                if role == "state":
+                    stamp, x, y = parse_joint_state(raw, joint)
+                else:
+                    stamp, v = parse_vector_stamped(raw)
+                    x, y = v[0], v[3]
+            except (ValueError, struct.error):
+                continue
+            stamps[role].append(stamp)
+            a[role].append(x)
+            b[role].append(y)
+    finally:
+        reader.close()
+    firsts = [s[0] for s in stamps.values() if s]
+    t0 = min(firsts) if firsts else 0
+    out: dict[str, FloatArray] = {}
+    for role in topics:
+        ns = np.asarray(stamps[role], dtype=np.int64)
+        order = np.argsort(ns, kind="stable")
+        t = np.asarray((ns - t0) * 1e-9, dtype=np.float64)[order]
+        xa = np.asarray(a[role], dtype=np.float64)[order]
+        xb = np.asarray(b[role], dtype=np.float64)[order]
+        ok = np.isfinite(xa) & np.isfinite(xb)
+        if ok.sum() < 2:
+            raise InputError(f"bag {str(bag)!r}: topic {topics[role]!r} has fewer than 2 usable messages")
+        suffix = ("omega", "effort") if role == "state" else ("x", "tx")
+        out[f"{role}.t"] = t[ok]
+        out[f"{role}.{suffix[0]}"] = xa[ok]
+        out[f"{role}.{suffix[1]}"] = xb[ok]
+    return out
+
+
+# ---------------------------------------------------------------------------
+# Identification runs
+# ---------------------------------------------------------------------------
+@dataclass(frozen=True, slots=True)
+class FrictionRun:
+    """A friction identification (M13) of a bag: the fit and how it was made.
+
+    ``used`` samples entered the fit, ``trimmed`` were dropped as outliers;
+    ``dt`` [s] is the (resampled) step and ``window`` the derivative window in samples.
+    """
+
+    fit: FrictionFit
+    gear_ratio: float
+    epsilon: float
+    used: int
+    trimmed: int
+    dt: float
+    window: int
+
+    def params(self) -> dict[str, Any]:
+        """The identified ``shaft.*`` parameters (inertia, gear_ratio, friction.kf1..kf4, epsilon)."""
+        f = self.fit.friction
+        return {
+            "shaft": {
+                "inertia": self.fit.inertia,
+                "gear_ratio": self.gear_ratio,
+                "friction": {"kf1": f.kf1, "kf2": f.kf2, "kf3": f.kf3, "kf4": f.kf4, "epsilon": self.epsilon},
+            }
+        }
+
+
+def friction_from_bag(
+    bag: Path,
+    *,
+    state_topic: str,
+    torque_topic: str,
+    joint: str,
+    window_s: float,
+    gear_ratio: float,
+    epsilon: float,
+) -> FrictionRun:
+    """M13 from a run with measured propeller torque (``torque.x`` of ``torque_topic``).
+
+    omega [rad/s] and Q_m [N m] are the velocity and effort of ``state_topic``;
+    the series is resampled to a uniform step where needed, the propeller torque
+    interpolated onto it, and the derivative window is ``window_s`` [s] (odd, at
+    least 7 samples).
+    """
+    data = read_series(bag, {"state": state_topic, "torque": torque_topic}, joint)
+    t, (omega, qm), dt = resample_uniform(
+        data["state.t"], data["state.omega"], data["state.effort"], name="shaft/state"
+    )
+    qp = np.interp(t, data["torque.t"], data["torque.tx"])
+    inside = (t >= data["torque.t"][0]) & (t <= data["torque.t"][-1])
+    window = max(round(window_s / dt) | 1, 7)
+    fit, used, trimmed = fit_friction(
+        omega, qm, qp, dt, window, gear_ratio=gear_ratio, epsilon=epsilon, valid=inside
+    )
+    return FrictionRun(fit, gear_ratio, epsilon, used, trimmed, dt, window)
+
+
+def open_water_from_bag(
+    bag: Path,
+    *,
+    state_topic: str,
+    truth_topic: str,
+    speed_topic: str,
+    wake: float | None,
+    joint: str,
+    diameter: float,
+    water_density: float,
+    window_s: float,
+    min_duration_s: float,
+    j_resolution: float,
+) -> OpenWaterResult:
+    """K_T(J), K_Q(J) tables (M1–M3) from the steady windows of a run.
+
+    T and Q are ``force.x`` and ``torque.x`` of ``truth_topic``; the advance
+    speed u_a is ``linear.x`` of ``speed_topic``, or with ``wake`` W
+    u_a = (1 - W) U of it (M5).  Raises :class:`InputError` when the topics
+    overlap in fewer than 10 samples or no direction has 2 steady points.
+    """
+    data = read_series(bag, {"state": state_topic, "truth": truth_topic, "speed": speed_topic}, joint)
+    t = data["state.t"]
+    lo = max(data["truth.t"][0], data["speed.t"][0])
+    hi = min(data["truth.t"][-1], data["speed.t"][-1])
+    keep = (t >= lo) & (t <= hi)
+    t = t[keep]
+    if t.size < 10:
+        raise InputError("bag: shaft/state, thrust and speed topics overlap in fewer than 10 samples")
+    omega = data["state.omega"][keep]
+    u = np.interp(t, data["speed.t"], data["speed.x"])
+    u_a = (1.0 - wake) * u if wake is not None else u
+    res = identify_open_water(
+        t,
+        omega,
+        u_a,
+        np.interp(t, data["truth.t"], data["truth.x"]),
+        np.interp(t, data["truth.t"], data["truth.tx"]),
+        diameter=diameter,
+        water_density=water_density,
+        window_s=window_s,
+        min_duration_s=min_duration_s,
+        j_resolution=j_resolution,
+    )
+    if res.forward is None and res.reverse is None:
+        raise InputError(
+            f"bag {str(bag)!r}: found {len(res.points)} steady points, need at least 2 in one direction"
+        )
+    return res
+
+
+def open_water_params(res: OpenWaterResult, diameter: float, water_density: float) -> dict[str, Any]:
+    """The identified ``propeller.*`` parameters: D, rho and the tables of the directions identified."""
+    prop: dict[str, Any] = {"diameter": diameter, "water_density": water_density}
+    for key, table in (("forward", res.forward), ("reverse", res.reverse)):
+        if table is not None:
+            j, kt, kq = table
+            prop[key] = {
+                "j": [float(v) for v in j],
+                "kt": [float(v) for v in kt],
+                "kq": [float(v) for v in kq],
+            }
+    return {"propeller": prop}
+
+
+# ---------------------------------------------------------------------------
+# Parameter files
+# ---------------------------------------------------------------------------
+def base_params(path: Path | None) -> tuple[dict[str, Any], dict[str, Any]]:
+    """(defaults merged with the base file, the base file alone or {})."""
+    return load_node_params(ESTIMATOR_NODE, path, "--base")
+
+
+def lookup(nested: Mapping[str, Any], dotted: str) -> Any:
+    """The value at dotted key ``dotted`` (e.g. ``shaft.gear_ratio``) of a nested mapping."""
+    node: Any = nested
+    for part in dotted.split("."):
+        node = node[part]
+    return node
+
+
+def validate(full: Mapping[str, Any]) -> None:
+    """Refuse a result the estimator would not accept (same rules as replay and the node)."""
+    from thrust_estimator.core.estimator import EstimatorParams
+
+    EstimatorParams.from_mapping(full)
+
+
+def check_output(output: Path | None, overwrite: bool) -> None:
+    """Refuse an existing ``output`` (without ``overwrite``) before any work is done."""
+    if output is not None and output.exists() and not overwrite:
+        raise InputError(f"--output {str(output)!r}: exists (pass --overwrite to replace it)")
+    if output is not None and not output.parent.is_dir():
+        raise InputError(f"--output {str(output)!r}: folder {str(output.parent)!r} does not exist")
+
+
+def params_document(base: Mapping[str, Any], identified: Mapping[str, Any], header: str) -> str:
+    """The params file text: ``header`` as comment lines, then ``identified`` merged into ``base``.
+
+    Both hold builtins only (as :class:`FrictionRun` and :func:`open_water_params` give them).
+    """
+    doc = config.deep_merge(base, identified)
+    text = yaml.safe_dump({ESTIMATOR_NODE: {"ros__parameters": doc}}, sort_keys=False, width=100)
+    return "".join(f"# {line}\n" for line in header.splitlines()) + text
+
+
+def write_result(
+    output: Path, base: Mapping[str, Any], identified: Mapping[str, Any], header: str, *, overwrite: bool
+) -> None:
+    """Write ``identified`` merged into ``base`` to the params file ``output``, atomically."""
+    config.write_params_file(
+        output, ESTIMATOR_NODE, config.deep_merge(base, identified), overwrite=overwrite, header=header
+    )
