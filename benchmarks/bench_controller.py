@@ -27,9 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from thrust_estimator.config import load_default_params
-from thrust_estimator.core.controller import build_controller
-from thrust_estimator.core.estimator import EstimatorParams, ThrustEstimator
+from thrust_estimator.factory import build_controller_for, build_estimator_for
 from thrust_estimator.scenario import load_plant_params, load_scenario
 from thrust_estimator.simulation import SimulationStep, run_simulation
 
@@ -76,12 +74,8 @@ def run(mode: str, *, rate: float, seed: int, wake: float | None = None) -> dict
     # the Plant merges scenario.plant_overrides over the params itself: override there
     scenario = dataclasses.replace(scenario, plant_overrides=overrides)
     params = load_plant_params(overrides=overrides)
-    cfg = copy.deepcopy(load_default_params("shaft_speed_controller"))
-    cfg["mode"] = mode
-    controller = build_controller(cfg)
-    estimator = None
-    if mode == "thrust_feedback":
-        estimator = ThrustEstimator(EstimatorParams.from_mapping(load_default_params("thrust_estimator")))
+    controller = build_controller_for(mode)
+    estimator = build_estimator_for() if mode == "thrust_feedback" else None
     trace = Trace()
     run_simulation(
         params,

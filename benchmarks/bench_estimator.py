@@ -35,13 +35,13 @@ import sys
 import time
 from collections.abc import Mapping
 from dataclasses import replace
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 from _common import cpu_model
 
-from thrust_estimator import config
 from thrust_estimator.core.estimator import BaselineParams, EstimatorParams, ThrustEstimator
 from thrust_estimator.core.observer import ObserverGains
 from thrust_estimator.core.thrust_map import g_qt_error
@@ -87,7 +87,7 @@ def record(name: str, rate: float, seed: int) -> tuple[dict[str, FloatArray], tu
     ``name + "+drift+noise"`` with the friction drifting to 0.8 of the model (time constant
     20 s) and the plant's measurement noise, both unknown to the estimator.
     """
-    from thrust_estimator.cli.simulate import build_controller_for
+    from thrust_estimator.factory import build_controller_for
     from thrust_estimator.scenario import load_plant_params, load_scenario
     from thrust_estimator.simulation import SimulationStep, run_simulation
 
@@ -282,6 +282,7 @@ def table_cost(base: EstimatorParams, recorded: Mapping[str, Mapping[str, FloatA
 
 
 def main(argv: list[str] | None = None) -> int:
+    from thrust_estimator.factory import load_estimator_params
     from thrust_estimator.scenario import list_scenarios
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0] if __doc__ else None)
@@ -291,12 +292,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-tau", action="store_true", help="skip the tau1 sweep")
     ap.add_argument("--estimator-params", default=None, help="estimator YAML (default: shipped)")
     args = ap.parse_args(argv)
-    nested: Any = (
-        config.load_params_file(args.estimator_params, "thrust_estimator")
-        if args.estimator_params
-        else config.load_default_params("thrust_estimator")
-    )
-    base = EstimatorParams.from_mapping(nested)
+    base = load_estimator_params(Path(args.estimator_params) if args.estimator_params else None)
     names = [s for s in args.scenarios.split(",") if s] or [
         *list_scenarios(),
         "open_water_sinusoid" + UNSTEADY,

@@ -13,17 +13,13 @@ the estimator (001 scheme, RMS error over peak |T| after the first 2 s).
 from __future__ import annotations
 
 import argparse
-import math
 from collections.abc import Sequence
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from thrust_estimator.core.errors import InputError
+from thrust_estimator.demo import MODES, ModeResult, run_mode
 
-__all__ = ["ModeResult", "register", "run", "run_mode"]
-
-MODES: tuple[str, ...] = ("nonlinear", "pi", "thrust_feedback")
+__all__ = ["register", "run"]
 
 
 def register(subparsers: Any) -> None:
@@ -40,123 +36,6 @@ def register(subparsers: Any) -> None:
     p.add_argument("--seed", type=int, default=0, help="noise seed (default 0)")
     p.add_argument("--output", type=Path, default=None, help="folder to write one bag per mode into")
     p.set_defaults(func=run)
-
-
-@dataclass
-class _Window:
-    """Running sums over the steady part of one thrust step."""
-
-    demand: float
-    n: int = 0
-    thrust: float = 0.0
-    cmd: float = 0.0
-    cmd_sq: float = 0.0
-
-    def add(self, thrust: float, cmd: float) -> None:
-        self.n += 1
-        self.thrust += thrust
-        self.cmd += cmd
-        self.cmd_sq += cmd * cmd
-
-    @property
-    def mean_thrust(self) -> float:
-        return self.thrust / self.n if self.n else math.nan
-
-    @property
-    def error_pct(self) -> float:
-        return 100.0 * (self.mean_thrust - self.demand) / abs(self.demand) if self.demand else math.nan
-
-    @property
-    def cmd_std(self) -> float:
-        if self.n < 2:
-            return math.nan
-        mean = self.cmd / self.n
-        return math.sqrt(max(self.cmd_sq / self.n - mean * mean, 0.0))
-
-
-@dataclass
-class ModeResult:
-    """Figures of one closed-loop run."""
-
-    mode: str
-    windows: list[_Window] = field(default_factory=list)
-    est_sq: float = 0.0
-    est_n: int = 0
-    peak_thrust: float = 0.0
-    up_sq: float = 0.0
-    up_n: int = 0
-
-    @property
-    def estimate_nrmse_pct(self) -> float:
-        if not self.est_n or self.peak_thrust <= 0.0:
-            return math.nan
-        return 100.0 * math.sqrt(self.est_sq / self.est_n) / self.peak_thrust
-
-    @property
-    def u_p_rms(self) -> float:
-        return math.sqrt(self.up_sq / self.up_n) if self.up_n else math.nan
-
-
-def _steps(prof: Any, duration: float) -> list[tuple[float, float]]:
-    """(start, end) of each constant-setpoint interval of a thrust profile."""
-    times = [float(t) for t in getattr(prof, "times", (0.0,))]
-    ends = [*times[1:], duration]
-    return [(a, min(b, duration)) for a, b in zip(times, ends, strict=True) if min(b, duration) > a]
-
-
-def run_mode(
-    mode: str, *, scenario_name: str, duration: float | None, seed: int, output: Path | None
-) -> ModeResult:
-    """Run one closed loop and return its figures."""
-    from thrust_estimator.bagio import BagWriter
-    from thrust_estimator.cli.simulate import build_controller_for, build_estimator_for
-    from thrust_estimator.scenario import load_plant_params, load_scenario
-    from thrust_estimator.simulation import SimulationStep, run_simulation
-
-    scenario = load_scenario(scenario_name)
-    profile = scenario.thrust_setpoint
-    if profile is None:
-        raise InputError(f"scenario '{scenario.name}' has no thrust_setpoint profile: the demo needs one")
-    params = load_plant_params(overrides=scenario.plant_overrides)
-    total = float(duration if duration is not None else scenario.duration)
-    steps = _steps(profile, total)
-    result = ModeResult(mode)
-    windows = []
-    for a, b in steps:
-        w = _Window(demand=float(profile(0.5 * (a + b))))
-        windows.append((a + 0.75 * (b - a), b, w))
-        result.windows.append(w)
-
-    def on_sample(step: SimulationStep) -> None:
-        s = step.sample
-        t = s.t
-        cmd = step.torque_command if step.torque_command is not None else 0.0
-        for a, b, w in windows:
-            if a <= t <= b:
-                w.add(s.thrust, cmd)
-        if t > 2.0:
-            result.peak_thrust = max(result.peak_thrust, abs(s.thrust))
-            if step.estimate is not None:
-                result.est_sq += (step.estimate.thrust - s.thrust) ** 2
-                result.est_n += 1
-            if step.control is not None and math.isfinite(s.axial_flow_speed):
-                result.up_sq += (step.control.u_p_hat - s.axial_flow_speed) ** 2
-                result.up_n += 1
-
-    kwargs: dict[str, Any] = {
-        "duration": total,
-        "seed": seed,
-        "controller": build_controller_for(mode),
-        "estimator": build_estimator_for(None),
-        "on_sample": on_sample,
-    }
-    if output is None:
-        run_simulation(params, scenario, **kwargs)
-    else:
-        output.mkdir(parents=True, exist_ok=True)
-        with BagWriter(output / f"demo_{mode}", overwrite=True) as bag:
-            run_simulation(params, scenario, writer=bag, **kwargs)
-    return result
 
 
 def _table(results: Sequence[ModeResult]) -> str:

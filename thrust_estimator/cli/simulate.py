@@ -29,8 +29,9 @@ from pathlib import Path
 from typing import Any
 
 from thrust_estimator.core.errors import InputError, ParameterError
+from thrust_estimator.factory import build_controller_for, build_estimator_for
 
-__all__ = ["build_controller_for", "build_estimator_for", "register", "run"]
+__all__ = ["register", "run"]
 
 
 def register(subparsers: Any) -> None:
@@ -82,51 +83,6 @@ def register(subparsers: Any) -> None:
         help="thrust_estimator parameter file (default: the shipped one)",
     )
     p.set_defaults(func=run)
-
-
-# --------------------------------------------------------------------------------------------------
-# Wiring of the controller and the estimator (issue 5 / issue 4). ADAPT HERE when their APIs change.
-# --------------------------------------------------------------------------------------------------
-
-
-def _node_params(node_name: str, params_file: str | None) -> tuple[dict[str, Any], str]:
-    """The shipped parameters of ``node_name`` with ``params_file`` merged over them; and where from."""
-    from thrust_estimator.config import DEFAULT_FILES, deep_merge, load_default_params, load_params_file
-
-    shipped = load_default_params(node_name)
-    if params_file is None:
-        return shipped, f"shipped {DEFAULT_FILES[node_name]}"
-    return deep_merge(shipped, load_params_file(params_file, node_name)), params_file
-
-
-def build_controller_for(mode: str, params_file: str | None = None) -> Any:
-    """Build the shaft-speed controller in ``mode`` from ``params_file`` (node ``shaft_speed_controller``).
-
-    Without a file, the shipped defaults (config/controller.yaml) are used; the
-    file's own ``mode`` is replaced by ``mode``.
-    """
-    from thrust_estimator.config import deep_merge
-    from thrust_estimator.core.controller import build_controller
-
-    nested, where = _node_params("shaft_speed_controller", params_file)
-    try:
-        return build_controller(deep_merge(nested, {"mode": mode}))
-    except ParameterError as exc:
-        raise InputError(f"--controller {mode} ({where}): {exc}") from None
-
-
-def build_estimator_for(params_file: str | None) -> Any:
-    """Build the thrust estimator from ``params_file`` (node ``thrust_estimator``) or the shipped defaults."""
-    from thrust_estimator.core.estimator import EstimatorParams, ThrustEstimator
-
-    nested, where = _node_params("thrust_estimator", params_file)
-    try:
-        return ThrustEstimator(EstimatorParams.from_mapping(nested))
-    except ParameterError as exc:
-        raise InputError(f"{where}: {exc}") from None
-
-
-# --------------------------------------------------------------------------------------------------
 
 
 def _list(out: Any) -> int:
