@@ -251,6 +251,131 @@ def _control(
     return control, command
 
 
+def _estimate(estimator: EstimatorLike, ts: int, s: Any, tally: _Tally, channels: _Channels | None) -> Any:
+    """The estimator's answer to sample ``s`` (or None), counted and written to the bag."""
+    estimate = estimator.update(ts / _NS, s.omega_meas, s.motor_torque_meas)
+    if estimate is not None:
+        tally.n_est += 1
+        tally.err_sq += (estimate.thrust - s.thrust) ** 2
+        if channels is not None:
+            channels.writer.write_wrench(T_ESTIMATE, ts, estimate.thrust, estimate.torque)
+    return estimate
+
+
+def _steps(rate_hz: float, duration: float, seed: int) -> tuple[float, int]:
+    """The checked rate [Hz] and the number of output steps of a run (ParameterError if out of range)."""
+    rate = in_range("rate_hz", rate_hz, MIN_RATE_HZ, MAX_RATE_HZ)
+    dur = positive("duration", duration)
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ParameterError("seed", seed, "must be an integer >= 0")
+    n_steps = round(dur * rate)
+    if n_steps < 1:
+        raise ParameterError("duration", dur, f"must be at least one step (1/{rate:g} s)")
+    if n_steps > 100_000_000:
+        raise ParameterError("duration", dur, "must be at most 1e8 steps")
+    return rate, n_steps
+
+
+class _Channels:
+    """The bag side of a run: the messages of each sample, the estimate, the command, 1 Hz diagnostics.
+
+    The :meth:`BagWriter.group` packers are made on first use (a scenario
+    with a set-point writes it with every sample).
+    """
+
+    __slots__ = ("_plain", "_with_setpoint", "clock", "next_diag_s", "writer")
+
+    def __init__(self, writer: BagWriter, clock: bool) -> None:
+        self.writer = writer
+        self.clock = clock
+        self.next_diag_s = 1  # diagnostics at every whole simulated second
+        self._plain: Callable[..., None] | None = None
+        self._with_setpoint: Callable[..., None] | None = None
+
+    def sample(self, ts: int, s: Any) -> None:
+        """Measurements, truth and (when the scenario has one) the set-point of sample ``s``; /clock."""
+        setpoint = s.thrust_setpoint
+        if setpoint == setpoint:  # not nan: the scenario has a set-point
+            if self._with_setpoint is None:
+                self._with_setpoint = self.writer.group([*_SAMPLE_TOPICS, (T_SETPOINT, FLOAT64)])
+            self._with_setpoint(
+                ts, s.omega_meas, s.motor_torque_meas, s.surge_speed_meas, s.thrust, s.torque, s.u_a, setpoint
+            )
+        else:
+            if self._plain is None:
+                self._plain = self.writer.group(_SAMPLE_TOPICS)
+            self._plain(ts, s.omega_meas, s.motor_torque_meas, s.surge_speed_meas, s.thrust, s.torque, s.u_a)
+        if self.clock:
+            self.writer.write_clock(ts)
+
+    def diagnostics(self, name: str, k: int, ts: int, s: Any, rate: float, estimates: int | None) -> None:
+        """The 1 Hz diagnostics, at the first sample of each whole simulated second."""
+        if ts >= self.next_diag_s * _NS:
+            self.next_diag_s = ts // _NS + 1
+            extra = {"estimates": str(estimates)} if estimates is not None else {}
+            self.writer.write_diagnostics(ts, [_diagnostics(name, k, ts, s, rate, extra)])
+
+
+class _Tally:
+    """The running figures of :class:`SimulationSummary`: ranges, quadrant counts, estimate errors."""
+
+    __slots__ = (
+        "err_sq",
+        "n_est",
+        "omega_max",
+        "omega_min",
+        "quadrants",
+        "sub_min",
+        "thrust_max",
+        "thrust_min",
+    )
+
+    def __init__(self) -> None:
+        self.omega_min = self.thrust_min = self.sub_min = math.inf
+        self.omega_max = self.thrust_max = -math.inf
+        self.quadrants = [0, 0, 0, 0, 0]
+        self.n_est = 0
+        self.err_sq = 0.0
+
+    def add(self, s: Any) -> None:
+        """Count the true omega, thrust, submergence and quadrant of sample ``s``."""
+        omega = s.omega
+        thrust = s.thrust
+        if omega < self.omega_min:
+            self.omega_min = omega
+        if omega > self.omega_max:
+            self.omega_max = omega
+        if thrust < self.thrust_min:
+            self.thrust_min = thrust
+        if thrust > self.thrust_max:
+            self.thrust_max = thrust
+        if s.submergence_ratio < self.sub_min:
+            self.sub_min = s.submergence_ratio
+        self.quadrants[s.quadrant] += 1
+
+    def summary(
+        self, name: str, n_steps: int, rate: float, controller: bool, messages: Mapping[str, int], wall: float
+    ) -> SimulationSummary:
+        total = float(n_steps)
+        return SimulationSummary(
+            scenario=name,
+            samples=n_steps,
+            rate_hz=rate,
+            duration=n_steps / rate,
+            omega_min=self.omega_min,
+            omega_max=self.omega_max,
+            thrust_min=self.thrust_min,
+            thrust_max=self.thrust_max,
+            quadrants={q: self.quadrants[q] / total for q in range(1, 5) if self.quadrants[q]},
+            min_submergence=self.sub_min,
+            estimates=self.n_est,
+            thrust_error_rms=math.sqrt(self.err_sq / self.n_est) if self.n_est else math.nan,
+            controller=controller,
+            messages=messages,
+            wall_time=wall,
+        )
+
+
 def run_simulation(
     params: Any,
     scenario: Any,
@@ -297,110 +422,37 @@ def run_simulation(
         A controller without a thrust set-point in the scenario, or a
         controller command that is not finite.
     """
-    rate = in_range("rate_hz", rate_hz, MIN_RATE_HZ, MAX_RATE_HZ)
-    dur = positive("duration", scenario.duration if duration is None else duration)
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise ParameterError("seed", seed, "must be an integer >= 0")
-    n_steps = round(dur * rate)
-    if n_steps < 1:
-        raise ParameterError("duration", dur, f"must be at least one step (1/{rate:g} s)")
-    if n_steps > 100_000_000:
-        raise ParameterError("duration", dur, "must be at most 1e8 steps")
+    rate, n_steps = _steps(rate_hz, scenario.duration if duration is None else duration, seed)
     name = str(getattr(scenario, "name", "scenario"))
     plant = (plant_factory or _default_plant)(params, scenario, seed)
     dt = 1.0 / rate
     wall0 = time.perf_counter()
-
-    omega_min = thrust_min = math.inf
-    omega_max = thrust_max = -math.inf
-    min_sub = math.inf
-    quadrant_counts = [0, 0, 0, 0, 0]
-    n_est = 0
-    err_sq = 0.0
+    tally = _Tally()
+    channels = _Channels(writer, clock) if writer is not None else None
     command: float | None = None
     if controller is not None:  # the command over the first step, from the initial state
         s0 = getattr(plant, "sample", None)
         command = 0.0 if s0 is None else _control(controller, dt, s0, None, name, 0)[1]
-    next_diag_s = 1  # diagnostics at every whole simulated second
-    write_sample: Callable[..., None] | None = None  # BagWriter.group packers, made on first use
-    write_with_setpoint: Callable[..., None] | None = None
 
     for k in range(1, n_steps + 1):
         s = plant.step(dt, command)
         ts = round(k * _NS / rate)
-        omega = s.omega
-        thrust = s.thrust
-        if omega < omega_min:
-            omega_min = omega
-        if omega > omega_max:
-            omega_max = omega
-        if thrust < thrust_min:
-            thrust_min = thrust
-        if thrust > thrust_max:
-            thrust_max = thrust
-        if s.submergence_ratio < min_sub:
-            min_sub = s.submergence_ratio
-        quadrant_counts[s.quadrant] += 1
-        setpoint = s.thrust_setpoint
-        if writer is not None:
-            if setpoint == setpoint:  # not nan: the scenario has a set-point
-                if write_with_setpoint is None:
-                    write_with_setpoint = writer.group([*_SAMPLE_TOPICS, (T_SETPOINT, FLOAT64)])
-                write_with_setpoint(
-                    ts,
-                    s.omega_meas,
-                    s.motor_torque_meas,
-                    s.surge_speed_meas,
-                    thrust,
-                    s.torque,
-                    s.u_a,
-                    setpoint,
-                )
-            else:
-                if write_sample is None:
-                    write_sample = writer.group(_SAMPLE_TOPICS)
-                write_sample(
-                    ts, s.omega_meas, s.motor_torque_meas, s.surge_speed_meas, thrust, s.torque, s.u_a
-                )
-            if clock:
-                writer.write_clock(ts)
-        estimate = None
+        tally.add(s)
+        if channels is not None:
+            channels.sample(ts, s)
+        estimate = control = None
         if estimator is not None:
-            estimate = estimator.update(ts / _NS, s.omega_meas, s.motor_torque_meas)
-            if estimate is not None:
-                n_est += 1
-                err_sq += (estimate.thrust - thrust) ** 2
-                if writer is not None:
-                    writer.write_wrench(T_ESTIMATE, ts, estimate.thrust, estimate.torque)
-        control = None
+            estimate = _estimate(estimator, ts, s, tally, channels)
         if controller is not None:
             control, command = _control(
                 controller, dt, s, estimate.thrust if estimate is not None else None, name, ts
             )
-            if writer is not None:
-                writer.write_float64(T_COMMAND, ts, command)
-        if writer is not None and ts >= next_diag_s * _NS:
-            next_diag_s = ts // _NS + 1
-            extra = {"estimates": str(n_est)} if estimator is not None else {}
-            writer.write_diagnostics(ts, [_diagnostics(name, k, ts, s, rate, extra)])
+            if channels is not None:
+                channels.writer.write_float64(T_COMMAND, ts, command)
+        if channels is not None:
+            channels.diagnostics(name, k, ts, s, rate, tally.n_est if estimator is not None else None)
         if on_sample is not None:
             on_sample(SimulationStep(k, ts, s, estimate, control, command))
 
-    total = float(n_steps)
-    return SimulationSummary(
-        scenario=name,
-        samples=n_steps,
-        rate_hz=rate,
-        duration=n_steps / rate,
-        omega_min=omega_min,
-        omega_max=omega_max,
-        thrust_min=thrust_min,
-        thrust_max=thrust_max,
-        quadrants={q: quadrant_counts[q] / total for q in range(1, 5) if quadrant_counts[q]},
-        min_submergence=min_sub,
-        estimates=n_est,
-        thrust_error_rms=math.sqrt(err_sq / n_est) if n_est else math.nan,
-        controller=controller is not None,
-        messages=writer.message_counts if writer is not None else {},
-        wall_time=time.perf_counter() - wall0,
-    )
+    messages = writer.message_counts if writer is not None else {}
+    return tally.summary(name, n_steps, rate, controller is not None, messages, time.perf_counter() - wall0)
