@@ -125,7 +125,8 @@ def test_import_scan_sees_function_level_and_relative_imports(tmp_path: Path) ->
     pkg.mkdir(parents=True)
     src = pkg / "x.py"
     src.write_text(
-        "def f():\n    from thrust_estimator.cli import main\n\nfrom ..nodes import common\nfrom .. import bag\n"
+        "def f():\n    from thrust_estimator.cli import main\n\n"
+        "from ..nodes import common\nfrom .. import bag\n"
     )
     names = _imported_names(src, root=tmp_path)
     assert "thrust_estimator.cli" in names
