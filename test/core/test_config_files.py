@@ -21,6 +21,7 @@ ROOT = Path(__file__).resolve().parents[2]
 B4_70 = ROOT / "config" / "propellers" / "b4_70.yaml"
 ESTIMATOR = ROOT / "config" / "estimator.yaml"
 SCRIPT = ROOT / "scripts" / "make_estimator_config.py"
+REFERENCE = ROOT / "test" / "data" / "reference"  # published figures, source in its README.md
 
 
 def _load(path: Path) -> Any:
@@ -57,28 +58,19 @@ def test_every_number_is_a_float(path: Path) -> None:
         assert "." in token, token
 
 
-def test_b4_70_file_reproduces_published_check_values() -> None:
+def test_b4_70_file_layout() -> None:
+    """The propeller file; its check values are in test_four_quadrant.py (test_published_check_values)."""
     data = _load(B4_70)
     assert data["diameter"] == 0.25
     assert data["water_density"] == 1000.0
     p = FourQuadrantPropeller.from_mapping(data)
     assert p.a_t.shape == (21,)
-    assert p.ct(0.0) == pytest.approx(0.2344, abs=1e-4)
-    assert p.ct(math.pi) == pytest.approx(-0.1828, abs=1e-4)
-    kt, kq = p.kt_kq(0.0, reverse=False)
-    assert (kt, kq) == pytest.approx((0.4451, 0.0666), abs=1e-4)
-    kt, kq = p.kt_kq(0.0, reverse=True)
-    assert (kt, kq) == pytest.approx((0.3471, 0.0628), abs=1e-4)
-    kt, kq = p.kt_kq(0.5, reverse=False)
-    assert kt == pytest.approx(0.2598, abs=1e-4)
-    assert kq == pytest.approx(0.04267, abs=1e-5)
 
 
 def test_b4_70_matches_reference_table() -> None:
-    ref = Path(__file__).resolve().parents[2].parent / "shared" / "reference" / "four_quadrant_b4_70.tsv"
-    if not ref.exists():
-        pytest.skip("shared reference not mounted")
-    table = np.loadtxt(ref, comments="#", skiprows=7)
+    table = np.loadtxt(REFERENCE / "four_quadrant_b4_70.tsv", skiprows=1)
+    assert table.shape == (21, 5)
+    np.testing.assert_array_equal(table[:, 0], np.arange(21))
     fq = _load(B4_70)["four_quadrant"]
     for col, key in enumerate(("a_t", "b_t", "a_q", "b_q"), start=1):
         np.testing.assert_array_equal(np.array(fq[key]), table[:, col])

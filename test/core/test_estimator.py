@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 import pytest
 
+from thrust_estimator import config
 from thrust_estimator.core.errors import ParameterError
 from thrust_estimator.core.estimator import (
     COUNTER_KEYS,
@@ -25,6 +26,7 @@ from thrust_estimator.core.estimator import (
     InputParams,
     ThrustEstimator,
 )
+from thrust_estimator.core.four_quadrant import FourQuadrantPropeller
 from thrust_estimator.core.propeller import OpenWaterCurve, wageningen
 
 
@@ -94,12 +96,7 @@ def test_from_mapping_builds_everything_with_defaults() -> None:
 
 
 def test_the_shipped_parameter_file_loads() -> None:
-    config = pytest.importorskip("thrust_estimator.config")
-    try:
-        data = config.load_default_params("thrust_estimator")
-    except Exception as exc:  # the file belongs to another issue; skip until it lands
-        pytest.skip(f"shipped estimator.yaml not loadable yet: {exc}")
-    p = EstimatorParams.from_mapping(data)
+    p = EstimatorParams.from_mapping(config.load_default_params("thrust_estimator"))
     est = ThrustEstimator(p)
     assert est.gain_report.prop1_holds
     assert est.thrust_map.forward.zone2 is not None
@@ -482,7 +479,6 @@ def test_ct_baseline_beyond_the_table_is_continuous_in_speed() -> None:
 
 
 def test_ct_baseline_from_four_quadrant_coefficients() -> None:
-    fq = pytest.importorskip("thrust_estimator.core.four_quadrant")
     data = _nested()
     coeffs = {
         "a_t": [0.025, 0.178, 0.015],
@@ -492,7 +488,7 @@ def test_ct_baseline_from_four_quadrant_coefficients() -> None:
     }
     data["propeller"]["four_quadrant"] = coeffs
     est = ThrustEstimator(EstimatorParams.from_mapping(data))
-    ref = fq.FourQuadrantPropeller.from_mapping(data["propeller"])
+    ref = FourQuadrantPropeller.from_mapping(data["propeller"])
     est.update_velocity(0.0, -0.8)
     for k, w in enumerate((25.0, -25.0, 0.0)):
         e = est.update(0.005 * k, w, 0.5)

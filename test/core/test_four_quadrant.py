@@ -16,6 +16,8 @@ from thrust_estimator.core.four_quadrant import FourQuadrantPropeller, advance_a
 from thrust_estimator.core.propeller import advance_ratio
 
 B4_70_FILE = Path(__file__).resolve().parents[2] / "config" / "propellers" / "b4_70.yaml"
+# published figures, with their sources in its README.md
+REFERENCE = Path(__file__).resolve().parents[1] / "data" / "reference"
 
 
 @pytest.fixture(scope="module")
@@ -46,18 +48,14 @@ def test_advance_angle_quadrants() -> None:
 
 
 def test_published_check_values(b4_70: FourQuadrantPropeller) -> None:
-    # shared/reference/four_quadrant_b4_70.tsv header
-    assert b4_70.ct(0.0) == pytest.approx(0.2344, abs=1e-4)
-    assert b4_70.ct(math.pi) == pytest.approx(-0.1828, abs=1e-4)
-    kt, kq = b4_70.kt_kq(0.0, reverse=False)
-    assert kt == pytest.approx(0.4451, abs=1e-4)
-    assert kq == pytest.approx(0.0666, abs=1e-4)
-    kt, kq = b4_70.kt_kq(0.0, reverse=True)
-    assert kt == pytest.approx(0.3471, abs=1e-4)
-    assert kq == pytest.approx(0.0628, abs=1e-4)
-    kt, kq = b4_70.kt_kq(0.5, reverse=False)
-    assert kt == pytest.approx(0.2598, abs=1e-4)
-    assert kq == pytest.approx(0.04267, abs=1e-5)
+    checks = np.genfromtxt(
+        REFERENCE / "four_quadrant_b4_70_check_values.tsv", names=True, dtype=None, encoding="utf-8"
+    )
+    assert len(checks) == 8
+    for quantity, argument, reverse, value, tol in checks:
+        kt, kq = b4_70.kt_kq(float(argument), reverse=bool(reverse))
+        got = {"C_T": b4_70.ct(float(argument)), "K_T": kt, "K_Q": kq}[str(quantity)]
+        assert got == pytest.approx(value, abs=tol), (quantity, argument, reverse)
     assert b4_70.harmonics == 20
 
 

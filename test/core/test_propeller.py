@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -22,16 +23,13 @@ from thrust_estimator.core.propeller import (
     wageningen,
 )
 
-# shared/reference/README.md: J, P/D, A_E/A_0, Z, K_T, K_Q
+# published figures, with their sources in its README.md
+REFERENCE = Path(__file__).resolve().parents[1] / "data" / "reference"
 CHECK_VALUES = [
-    (0.0, 1.0, 0.718, 3, 0.4566, 0.0700),
-    (0.6632, 1.0, 0.718, 3, 0.1798, 0.0312),
-    (0.0, 1.0, 0.70, 4, 0.4547, 0.0675),
-    (0.5, 1.0, 0.70, 4, 0.2710, 0.0434),
-    (0.0, 1.0, 0.55, 4, 0.4243, 0.0613),
-    (0.5, 1.0, 0.55, 4, 0.2652, 0.0418),
-    (0.8, 1.0, 0.55, 4, 0.1356, 0.0248),
+    (j, pd, ae, int(z), kt, kq)
+    for j, pd, ae, z, kt, kq in np.genfromtxt(REFERENCE / "wageningen_check_values.tsv", names=True).tolist()
 ]
+"""(J, P/D, A_E/A_0, Z, K_T, K_Q) of the Wageningen B-series table."""
 
 finite_speed = st.floats(-100.0, 100.0, allow_nan=False)
 finite_flow = st.floats(-5.0, 5.0, allow_nan=False)
@@ -45,9 +43,12 @@ def _b4_55() -> OpenWaterPropeller:
     return OpenWaterPropeller(0.25, 1000.0, fwd, rev)
 
 
-def test_wageningen_term_counts() -> None:
-    assert len(WAGENINGEN_KT_TERMS) == 39
-    assert len(WAGENINGEN_KQ_TERMS) == 47
+def test_wageningen_terms_are_the_published_table() -> None:
+    table = np.genfromtxt(REFERENCE / "wageningen_b_series.tsv", names=True, dtype=None, encoding="utf-8")
+    for curve, terms, count in (("KT", WAGENINGEN_KT_TERMS, 39), ("KQ", WAGENINGEN_KQ_TERMS, 47)):
+        rows = [(float(c), int(s), int(t), int(u), int(v)) for name, c, s, t, u, v in table if name == curve]
+        assert len(rows) == count
+        assert list(terms) == rows, curve
 
 
 @pytest.mark.parametrize(("j", "pd", "ae", "z", "kt_ref", "kq_ref"), CHECK_VALUES)
