@@ -12,6 +12,8 @@ from pathlib import Path
 
 import pytest
 
+pytestmark = [pytest.mark.ros, pytest.mark.slow]  # a colcon build; starts the node executables
+
 REPO = Path(__file__).resolve().parents[1]
 NODES = ("plant_simulator", "estimator", "controller")
 COLCON = Path(sys.executable).with_name("colcon")

@@ -69,6 +69,7 @@ def _shaft_run_bag(path: Path, shaft: Shaft, seed: int = 5, duration: float = 12
             bag.write_wrench("truth/thrust", stamp, 0.0, qp[i])
 
 
+@pytest.mark.slow
 def test_identify_friction_recovers_a_non_default_shaft(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -138,6 +139,7 @@ def _identify_friction_within_2_percent(bag: Path, out: Path) -> Path:
     return out
 
 
+@pytest.mark.slow
 def test_identify_friction_on_the_friction_test_scenario(tmp_path: Path) -> None:
     """M13 recovers the plant's kf1..kf4 and J_m within 2 % (15 s of the scenario at 1 kHz)."""
     bag = _simulate(tmp_path, "friction_test", "--duration", "15", "--rate", "1000")

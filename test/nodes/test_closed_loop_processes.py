@@ -23,6 +23,8 @@ from geometry_msgs.msg import WrenchStamped
 from harness import RosHarness
 from std_msgs.msg import Float64
 
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
+
 REPO = Path(__file__).resolve().parents[2]
 BIN = Path(sys.executable).parent
 DOMAIN_ID = 40 + os.getpid() % 50

@@ -6,6 +6,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
+import pytest
 from diagnostic_msgs.msg import DiagnosticStatus
 from harness import RosHarness
 from rclpy.node import Node
@@ -27,6 +28,8 @@ from thrust_estimator.nodes.common import (
     twist_stamped,
     wrench_stamped,
 )
+
+pytestmark = pytest.mark.ros
 
 
 @dataclass(frozen=True, slots=True)

@@ -130,6 +130,7 @@ def test_refuses_bad_parameter_and_keeps_running() -> None:
         assert rig.node.params.nonlinear.ki == 2.0
 
 
+@pytest.mark.slow
 def test_mode_switch_at_run_time() -> None:
     with RosHarness() as ros:
         rig = Rig(ros)

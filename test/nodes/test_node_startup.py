@@ -9,6 +9,8 @@ from pathlib import Path
 
 import pytest
 
+pytestmark = pytest.mark.ros  # starts the node executables
+
 BIN = Path(sys.executable).parent
 
 

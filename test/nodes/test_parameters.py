@@ -1,0 +1,210 @@
+"""thrust_estimator.nodes.parameters without rclpy: the nodes' parameter tables and validation.
+
+No import of rclpy or a message package here (test/conftest.py would then demand
+the ``ros`` marker); the first test checks that the module imports and works
+with every ROS 2 package blocked.
+"""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from thrust_estimator import config
+from thrust_estimator.core.controller import ControllerConfig
+from thrust_estimator.core.errors import ParameterError
+from thrust_estimator.core.estimator import EstimatorParams
+from thrust_estimator.nodes.parameters import (
+    CONTROLLER_DESCRIPTIONS,
+    ESTIMATOR_DESCRIPTIONS,
+    ESTIMATOR_RANGES,
+    PLANT_SIMULATOR_DEFAULTS,
+    PLANT_SIMULATOR_ONLY,
+    SimulatorConfig,
+    build_simulator_config,
+    gain_condition_text,
+    plant_part,
+)
+from thrust_estimator.scenario import list_scenarios
+
+REPO = Path(__file__).resolve().parents[2]
+
+_WITHOUT_ROS = """
+import importlib.abc, sys
+class _Block(importlib.abc.MetaPathFinder):
+    def find_spec(self, name, path=None, target=None):
+        root = name.split(".")[0]
+        if root in ("rclpy", "rosbags", "mcap") or root.startswith(("rosidl", "rmw")) or root.endswith(
+            ("_msgs", "_interfaces")
+        ):
+            raise ImportError(f"blocked in this test: {name}")
+        return None
+sys.meta_path.insert(0, _Block())
+from thrust_estimator import config
+from thrust_estimator.core.controller import ControllerConfig
+from thrust_estimator.nodes import parameters as p
+nested = config.deep_merge(p.PLANT_SIMULATOR_DEFAULTS, config.load_default_params("plant_simulator"))
+print(p.build_simulator_config(nested).scenario.name)
+print(p.gain_condition_text(ControllerConfig.from_mapping(config.load_default_params("shaft_speed_controller"))))
+print(sorted(m for m in sys.modules if m.split(".")[0] in ("rclpy", "rosbags")))
+"""
+
+
+def _estimator_node_parameters() -> dict[str, Any]:
+    """What the estimator node declares: config/estimator.yaml plus the core's optional sections."""
+    shipped = config.load_default_params("thrust_estimator")
+    return config.flatten(config.deep_merge(EstimatorParams.from_mapping(shipped).to_mapping(), shipped))
+
+
+def _plant_defaults(**over: Any) -> dict[str, Any]:
+    """What the plant_simulator node starts from: its fallbacks under config/plant_simulator.yaml."""
+    nested = config.deep_merge(PLANT_SIMULATOR_DEFAULTS, config.load_default_params("plant_simulator"))
+    return config.deep_merge(nested, over)
+
+
+def test_imports_and_runs_with_ros_blocked() -> None:
+    proc = subprocess.run(
+        [sys.executable, "-c", _WITHOUT_ROS],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    scenario, gains, loaded = proc.stdout.splitlines()
+    assert scenario == "thrust_step"
+    assert gains.startswith("ok (Thm 1: k1 - X_u = ")
+    assert loaded == "[]"
+
+
+# -- estimator ---------------------------------------------------------------------------------
+
+
+def test_every_estimator_parameter_is_described_and_no_description_is_stale() -> None:
+    declared = _estimator_node_parameters()
+    missing = {name for name in declared if not ESTIMATOR_DESCRIPTIONS.get(name)}
+    # thrust_map.extend has no description yet (nor a comment: it is not in config/estimator.yaml)
+    assert missing <= {"thrust_map.extend"}
+    assert set(ESTIMATOR_DESCRIPTIONS) <= set(declared)
+    assert all("\n" not in text for text in ESTIMATOR_DESCRIPTIONS.values())
+
+
+def test_estimator_ranges_hold_the_defaults_and_agree_with_the_core() -> None:
+    """Each declared range holds the default, and a value beyond it is refused by the core too."""
+    declared = _estimator_node_parameters()
+    assert set(ESTIMATOR_RANGES) <= set(ESTIMATOR_DESCRIPTIONS)
+    shipped = EstimatorParams.from_mapping(config.load_default_params("thrust_estimator"))
+    assert EstimatorParams.from_mapping(config.unflatten(declared)) == shipped
+    for name, (low, high) in ESTIMATOR_RANGES.items():
+        assert low <= declared[name] <= high, name
+        beyond = [low - 1e-3 * (1.0 + abs(low))]
+        if math.isfinite(high):
+            beyond.append(high + 1e-3 * (1.0 + abs(high)))
+        for value in beyond:
+            with pytest.raises(ParameterError) as info:
+                EstimatorParams.from_mapping(config.unflatten({**declared, name: value}))
+            assert info.value.name == name
+
+
+# -- controller --------------------------------------------------------------------------------
+
+
+def test_controller_descriptions_name_shipped_parameters() -> None:
+    shipped = config.flatten(config.load_default_params("shaft_speed_controller"))
+    assert set(CONTROLLER_DESCRIPTIONS) <= set(shipped)
+    assert {"mode", "nonlinear.kp", "nonlinear.kappa", "observer.k1", "observer.k2"} <= set(
+        CONTROLLER_DESCRIPTIONS
+    )
+    assert all(text and "\n" not in text for text in CONTROLLER_DESCRIPTIONS.values())
+
+
+def test_gain_condition_text_carries_the_configured_values() -> None:
+    shipped = config.load_default_params("shaft_speed_controller")
+    cfg = ControllerConfig.from_mapping(
+        config.deep_merge(
+            shipped, {"observer": {"k1": 40.0, "k2": 7.5}, "nonlinear": {"kp": 0.7, "kappa": 0.003}}
+        )
+    )
+    x_u = cfg.observer.vehicle.linear_damping
+    assert x_u < 0.0  # so that k1 - X_u differs from k1
+    assert gain_condition_text(cfg) == (
+        f"ok (Thm 1: k1 - X_u = {40.0 - x_u:g} > 0, k2 = 7.5 > 0; Thm 2: K_p = 0.7 > 0, kappa = 0.003 > 0)"
+    )
+    default = gain_condition_text(ControllerConfig.from_mapping(shipped))
+    assert default != gain_condition_text(cfg)
+    assert "\n" not in default
+
+
+# -- plant simulator ---------------------------------------------------------------------------
+
+
+def test_the_shipped_plant_parameters_build_a_config() -> None:
+    shipped = config.load_default_params("plant_simulator")
+    assert set(PLANT_SIMULATOR_DEFAULTS) <= set(shipped)  # fallbacks of keys the file has
+    assert not set(PLANT_SIMULATOR_ONLY) & set(shipped)
+    cfg = build_simulator_config(_plant_defaults())
+    assert isinstance(cfg, SimulatorConfig)
+    assert cfg.scenario.name == shipped["scenario"] == "thrust_step"
+    assert cfg.plant.rate_hz == shipped["rate_hz"]
+    assert cfg.plant.seed == shipped["seed"]
+    assert cfg.publish_setpoint is False
+    assert dict(cfg.source) == _plant_defaults()
+    on = build_simulator_config(_plant_defaults(publish_setpoint=True))
+    assert on.publish_setpoint is True
+    assert not set(PLANT_SIMULATOR_ONLY) & set(on.source)  # node settings are not plant parameters
+    assert on.plant == cfg.plant
+
+
+def test_the_fallbacks_fill_what_a_file_leaves_out() -> None:
+    shipped = config.load_default_params("plant_simulator")
+    partial = {k: v for k, v in shipped.items() if k not in PLANT_SIMULATOR_DEFAULTS}
+    cfg = build_simulator_config(config.deep_merge(PLANT_SIMULATOR_DEFAULTS, partial))
+    assert cfg.scenario.name == PLANT_SIMULATOR_DEFAULTS["scenario"]
+    assert cfg.plant.rate_hz == PLANT_SIMULATOR_DEFAULTS["rate_hz"]
+
+
+@pytest.mark.parametrize(
+    ("over", "name", "fragment"),
+    [
+        ({"rate_hz": 0.5}, "rate_hz", "must be in [1, 1000]"),
+        ({"rate_hz": 1001.0}, "rate_hz", "must be in [1, 1000]"),
+        ({"real_time_factor": 0.0}, "real_time_factor", "must be > 0"),
+        ({"real_time_factor": 101.0}, "real_time_factor", "must be in (0, 100]"),
+        ({"publish_setpoint": "yes"}, "publish_setpoint", "must be true or false"),
+        ({"seed": -1}, "seed", ">= 0"),
+        ({"shaft": {"inertia": 0.0}}, "shaft.inertia", "must be > 0"),
+        ({"colour": 1}, "colour", "is not a known parameter"),
+    ],
+)
+def test_a_bad_value_is_refused_naming_it(over: dict[str, Any], name: str, fragment: str) -> None:
+    with pytest.raises(ParameterError) as info:
+        build_simulator_config(_plant_defaults(**over))
+    assert info.value.name == name
+    assert fragment in info.value.rule
+    assert "\n" not in str(info.value)
+
+
+def test_an_unknown_scenario_is_a_parameter_error_listing_the_known_ones() -> None:
+    with pytest.raises(ParameterError) as info:
+        build_simulator_config(_plant_defaults(scenario="no_such_scenario"))
+    assert info.value.name == "scenario"
+    assert info.value.value == "no_such_scenario"
+    assert all(known in info.value.rule for known in list_scenarios())
+
+
+def test_plant_part_leaves_out_only_the_pace_and_the_clock() -> None:
+    source = dict(build_simulator_config(_plant_defaults()).source)
+    part = plant_part(source)
+    assert set(source) - set(part) == {"rate_hz", "real_time_factor", "publish_clock"}
+    assert all(part[k] == source[k] for k in part)
+    assert "rate_hz" in source  # plant_part returns a new mapping
+    faster = plant_part({**source, "rate_hz": 100.0, "real_time_factor": 5.0, "publish_clock": True})
+    assert faster == part  # a change of pace does not restart the scenario
+    assert plant_part({**source, "seed": 7}) != part
+    assert plant_part({**source, "shaft": {**source["shaft"], "inertia": 0.02}}) != part
