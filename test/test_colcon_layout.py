@@ -48,7 +48,9 @@ def test_executables_are_installed_under_lib(install: Path) -> None:
         path = lib / exe
         assert path.is_file(), f"missing {path}"
         assert os.access(path, os.X_OK)
-        assert path.read_text().startswith(f"#!{sys.executable}") or path.read_text().startswith("#!")
+        shebang = path.read_text().splitlines()[0]
+        assert shebang.startswith("#!"), shebang
+        assert "python" in shebang, shebang
     share = install / "share" / "thrust_estimator"
     assert (share / "package.xml").is_file()
     assert (install / "share" / "ament_index" / "resource_index" / "packages" / "thrust_estimator").is_file()

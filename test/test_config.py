@@ -79,7 +79,10 @@ def test_write_params_file_atomic_and_refuses_existing(tmp_path: Path) -> None:
 
 def test_config_dir_holds_the_shipped_files() -> None:
     d = config_dir()
-    assert (d / "scenarios").is_dir() or (d / "estimator.yaml").is_file()
+    for name in DEFAULT_FILES.values():
+        assert (d / name).is_file(), name
+    assert (d / "propellers" / "b4_70.yaml").is_file()
+    assert list((d / "scenarios").glob("*.yaml"))
 
 
 def test_describe_params_file_reads_end_of_line_comments(tmp_path: Path) -> None:

@@ -94,8 +94,8 @@ def test_identify_friction_recovers_a_non_default_shaft(
     for key in ("kf1", "kf2", "kf3", "kf4"):
         assert f[key] == pytest.approx(getattr(true.friction, key), rel=0.02), key
     assert got["shaft"]["inertia"] == pytest.approx(true.inertia, rel=0.02)
-    # the file is accepted by replay's loader (the node uses the same validation)
-    load_estimator_params(out)
+    # the file is accepted by replay's loader (the node uses the same validation), which uses its shaft
+    assert load_estimator_params(out).shaft == Shaft.from_mapping(got["shaft"])
 
 
 def test_identify_bad_input_exits_2_and_writes_nothing(
@@ -144,7 +144,8 @@ def test_identify_friction_on_the_friction_test_scenario(tmp_path: Path) -> None
     """M13 recovers the plant's kf1..kf4 and J_m within 2 % (15 s of the scenario at 1 kHz)."""
     bag = _simulate(tmp_path, "friction_test", "--duration", "15", "--rate", "1000")
     out = _identify_friction_within_2_percent(bag, tmp_path / "friction.yaml")
-    load_estimator_params(out)
+    shaft = config.load_params_file(out, "thrust_estimator")["shaft"]
+    assert load_estimator_params(out).shaft == Shaft.from_mapping(shaft)
 
 
 def test_identify_open_water_on_the_open_water_test_scenario(tmp_path: Path) -> None:
@@ -156,7 +157,9 @@ def test_identify_open_water_on_the_open_water_test_scenario(tmp_path: Path) -> 
         out = tmp_path / f"ow_{name}.yaml"
         assert main(["identify", "open-water", str(bag), "--output", str(out), *extra]) == 0
         tables[name] = config.load_params_file(out, "thrust_estimator")["propeller"]
-        load_estimator_params(out)
+        loaded = load_estimator_params(out).propeller  # replay's loader takes the identified tables
+        np.testing.assert_array_equal(loaded.forward.kq, tables[name]["forward"]["kq"])
+        np.testing.assert_array_equal(loaded.reverse.j, tables[name]["reverse"]["j"])
     got = tables["inflow"]
     assert got == tables["wake"]  # the plant's wake fraction is 0: vessel/velocity gives the same
     for key, reverse, count in (("forward", False, 12), ("reverse", True, 5)):

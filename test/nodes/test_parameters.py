@@ -25,7 +25,6 @@ from thrust_estimator.nodes.parameters import (
     ESTIMATOR_RANGES,
     PLANT_SIMULATOR_DEFAULTS,
     PLANT_SIMULATOR_ONLY,
-    SimulatorConfig,
     build_simulator_config,
     gain_condition_text,
     plant_part,
@@ -149,7 +148,6 @@ def test_the_shipped_plant_parameters_build_a_config() -> None:
     assert set(PLANT_SIMULATOR_DEFAULTS) <= set(shipped)  # fallbacks of keys the file has
     assert not set(PLANT_SIMULATOR_ONLY) & set(shipped)
     cfg = build_simulator_config(_plant_defaults())
-    assert isinstance(cfg, SimulatorConfig)
     assert cfg.scenario.name == shipped["scenario"] == "thrust_step"
     assert cfg.plant.rate_hz == shipped["rate_hz"]
     assert cfg.plant.seed == shipped["seed"]

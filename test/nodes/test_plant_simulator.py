@@ -94,7 +94,7 @@ def test_refuses_a_bad_parameter_and_keeps_publishing(scenario_file: str) -> Non
         for param in bad:
             (result,) = node.set_parameters([param])
             assert not result.successful
-            assert param.name.split(".")[-1] in result.reason or "scenario" in result.reason
+            assert result.reason.startswith(f"{param.name} = "), result.reason
             assert "\n" not in result.reason
         assert node.get_parameter("rate_hz").value == 100.0
         assert node.config.plant.rate_hz == 100.0
