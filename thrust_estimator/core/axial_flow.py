@@ -103,6 +103,7 @@ from typing import TYPE_CHECKING, Any, TypeVar
 
 from thrust_estimator.core.errors import InputError, ParameterError
 from thrust_estimator.core.validation import finite, in_range, nonnegative, one_of, positive
+from thrust_estimator.core.vessel import steady_axial_flow  # steady M15, one home (shared with the plant)
 
 if TYPE_CHECKING:
     from _typeshed import DataclassInstance
@@ -423,37 +424,6 @@ class AxialFlowObserverParams:
             return cls(vehicle, axial, prop, gains)
         except ParameterError as err:
             raise _rebase(p, err) from None
-
-
-def steady_axial_flow(model: AxialFlowModel, u_a: float, thrust: float, guess: float) -> float:
-    """u_p,ss [m/s]: steady solution of M15, d_f0 (u - lam u_a) + d_f |u| (u - u_a) = T.
-
-    Closed form per sign of u; where several roots exist (u_a and T of opposite
-    signs) the one nearest ``guess`` is returned, so u_p,ss moves continuously.
-    """
-    d0 = model.linear_damping
-    d = model.quadratic_damping
-    lam = model.lam
-    if d == 0.0:
-        return lam * u_a + thrust / d0
-    roots: list[float] = []
-    # u >= 0:  d u^2 + (d0 - d u_a) u - (d0 lam u_a + T) = 0
-    b = d0 - d * u_a
-    c = -(d0 * lam * u_a + thrust)
-    disc = b * b - 4.0 * d * c
-    if disc >= 0.0:
-        sq = math.sqrt(disc)
-        roots.extend(r for r in ((-b + sq) / (2.0 * d), (-b - sq) / (2.0 * d)) if r >= 0.0)
-    # u < 0:  -d u^2 + (d0 + d u_a) u - (d0 lam u_a + T) = 0
-    b = -(d0 + d * u_a)
-    c = d0 * lam * u_a + thrust
-    disc = b * b - 4.0 * d * c
-    if disc >= 0.0:
-        sq = math.sqrt(disc)
-        roots.extend(r for r in ((-b + sq) / (2.0 * d), (-b - sq) / (2.0 * d)) if r < 0.0)
-    if not roots:
-        return guess
-    return min(roots, key=lambda r: abs(r - guess))
 
 
 @dataclass(frozen=True, slots=True)

@@ -14,14 +14,14 @@ draw from :class:`NormalStream` generators spawned from one integer seed
   propeller depth z (k = omega_w^2 / g), free-surface elevation a cos(...),
   and a vertical sinusoidal motion of the propeller d(t) (positive up).
 - :class:`VentilationParams` ventilation / in-and-out-of-water loss: factors
-  beta_T, beta_Q in (0, 1] on thrust and torque that fall as h/R falls from
-  ``onset_ratio`` to ``full_ratio``; beta_T follows its static value through a
+  vent_T, vent_Q in (0, 1] on thrust and torque that fall as h/R falls from
+  ``onset_ratio`` to ``full_ratio``; vent_T follows its static value through a
   first-order lag that is faster on the way down (``tau_drop``) than up
-  (``tau_recover``); beta_Q = beta_T ** ``torque_exponent`` (< 1: the torque
+  (``tau_recover``); vent_Q = vent_T ** ``torque_exponent`` (< 1: the torque
   drop is smaller than the thrust drop).
 - :class:`UnsteadyLoadParams` ring-vortex load fluctuation in the 2nd and 4th
   quadrants (001 §IV-B.2): multiplicative, seeded coloured (Ornstein-Uhlenbeck)
-  noise weighted by max(0, -sin 2 beta), which is 0 in quadrants 1 and 3.
+  noise weighted by max(0, -sin 2 beta) of the advance angle beta (M6), 0 in quadrants 1 and 3.
 - :class:`FrictionDriftParams` slow scaling of the friction torque with time
   (temperature of gears, bearings, oil; 001 §IV-A): s(t) = 1 + (final_scale - 1)(1 - exp(-t/tau)).
 - :class:`NoiseParams`       seeded Gaussian measurement noise on omega [rad/s],
@@ -31,14 +31,22 @@ draw from :class:`NormalStream` generators spawned from one integer seed
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, fields
+from functools import partial
 from typing import Any
 
 import numpy as np
 
 from thrust_estimator.core.errors import ParameterError
-from thrust_estimator.core.validation import build_section, finite, in_range, nonnegative, positive
+from thrust_estimator.core.validation import (
+    PARAM_SPEC,
+    build_section,
+    check_fields,
+    finite,
+    param,
+    positive,
+    section,
+)
 
 __all__ = [
     "GRAVITY",
@@ -58,37 +66,19 @@ __all__ = [
 GRAVITY = 9.81
 """Acceleration of gravity g [m/s^2], for the deep-water dispersion relation k = omega^2 / g."""
 
-
-def _flag(name: str, value: Any) -> bool:
-    if not isinstance(value, bool):
-        raise ParameterError(name, value, "must be true or false")
-    return value
-
-
-def _section(data: Any, prefix: str) -> Mapping[str, Any]:
-    if data is None:
-        return {}
-    if not isinstance(data, Mapping):
-        raise ParameterError(prefix, data, "must be a mapping")
-    return data
+_FRACTION: dict[str, Any] = {"low": 0.0, "high": 1.0, "high_open": True}  # in [0, 1)
 
 
 @dataclass(frozen=True, slots=True)
 class WakeScreenParams:
-    """Wake screen (001 §VI-C): u_a is multiplied by (1 - w), w depending on the sign of U.
+    """Wake screen (001 §VI-C): u_a is multiplied by (1 - w), w depending on the sign of U (M5)."""
 
-    ``wake_forward`` w for U > 0 [-] in [0, 1) (001: 0.3), ``wake_reverse`` w for
-    U < 0 (001: 0.0: the grid upstream does not affect a reversed inflow).
-    """
-
-    enabled: bool = False
-    wake_forward: float = 0.3
-    wake_reverse: float = 0.0
+    enabled: bool = param(False, doc="wake screen upstream of the propeller (001 §VI-C)", kind="bool")
+    wake_forward: float = param(0.3, doc="wake fraction w of the screen for U > 0", unit="-", **_FRACTION)
+    wake_reverse: float = param(0.0, doc="wake fraction w of the screen for U < 0", unit="-", **_FRACTION)
 
     def __post_init__(self) -> None:
-        _flag("enabled", self.enabled)
-        for name in ("wake_forward", "wake_reverse"):
-            object.__setattr__(self, name, in_range(name, getattr(self, name), 0.0, 1.0, high_open=True))
+        check_fields(self)
 
     def factor(self, surge_speed: float) -> float:
         """(1 - w) for the sign of ``surge_speed`` U [m/s]; 1.0 when disabled."""
@@ -101,28 +91,26 @@ class WakeScreenParams:
 class WavesParams:
     """Regular deep-water waves and vertical propeller motion (001 §VI-D, Fig. 18).
 
-    ``amplitude`` a [m] (0.05), ``frequency`` f_w [Hz] (0.69), ``phase`` [rad];
-    ``motion_amplitude`` [m] and ``motion_frequency`` [Hz] of the vertical
-    sinusoidal motion d(t) = motion_amplitude sin(2 pi motion_frequency t +
-    motion_phase) of the propeller (positive up, towards the surface).
+    The vertical sinusoidal motion d(t) = motion_amplitude sin(2 pi motion_frequency t +
+    motion_phase) of the propeller is positive up, towards the surface.
     """
 
-    enabled: bool = False
-    amplitude: float = 0.05
-    frequency: float = 0.69
-    phase: float = 0.0
-    motion_amplitude: float = 0.0
-    motion_frequency: float = 0.1
-    motion_phase: float = 0.0
+    enabled: bool = param(False, doc="regular deep-water waves and vertical propeller motion", kind="bool")
+    amplitude: float = param(0.05, doc="wave amplitude a", unit="m", low=0.0)
+    frequency: float = param(0.69, doc="wave frequency f_w", unit="Hz", low=0.0, low_open=True)
+    phase: float = param(0.0, doc="wave phase", unit="rad", rule="finite")
+    motion_amplitude: float = param(
+        0.0, doc="vertical motion of the propeller (positive up)", unit="m", low=0.0
+    )
+    motion_frequency: float = param(
+        0.1, doc="frequency of the vertical motion", unit="Hz", low=0.0, low_open=True
+    )
+    motion_phase: float = param(0.0, doc="phase of the vertical motion", unit="rad", rule="finite")
 
     def __post_init__(self) -> None:
-        _flag("enabled", self.enabled)
-        object.__setattr__(self, "amplitude", nonnegative("amplitude", self.amplitude))
-        object.__setattr__(self, "frequency", positive("frequency", self.frequency))
-        object.__setattr__(self, "phase", finite("phase", self.phase))
-        object.__setattr__(self, "motion_amplitude", nonnegative("motion_amplitude", self.motion_amplitude))
-        object.__setattr__(self, "motion_frequency", positive("motion_frequency", self.motion_frequency))
-        object.__setattr__(self, "motion_phase", finite("motion_phase", self.motion_phase))
+        check_fields(self)
+        for name in ("phase", "motion_phase"):
+            finite(name, getattr(self, name))
 
     @property
     def wave_number(self) -> float:
@@ -155,48 +143,45 @@ class WavesParams:
 class VentilationParams:
     """Ventilation and in-and-out-of-water losses as the submergence ratio h/R falls.
 
-    Static thrust factor beta_T,ss(h/R) = 1 - max_loss * s(x), x = (onset_ratio -
-    h/R)/(onset_ratio - full_ratio) clipped to [0, 1], s(x) = 3x^2 - 2x^3
-    (smooth).  ``onset_ratio`` (1.5) > ``full_ratio`` (0.5) >= 0 [-];
-    ``max_loss`` in [0, 1) (0.8: "up to most of their value");
-    ``torque_exponent`` m in (0, 1] (0.8): beta_Q = beta_T^m >= beta_T;
-    ``tau_drop`` [s] (0.03) < ``tau_recover`` [s] (0.4): first-order lag of
-    beta_T towards beta_T,ss with the time constant for the direction it moves.
+    Static thrust factor vent_T,ss(h/R) = 1 - max_loss * s(x), x = (onset_ratio -
+    h/R)/(onset_ratio - full_ratio) clipped to [0, 1], s(x) = 3x^2 - 2x^3 (smooth);
+    the torque factor vent_Q = vent_T ** torque_exponent >= vent_T; vent_T follows
+    vent_T,ss through a first-order lag with the time constant for the direction it moves.
     """
 
-    enabled: bool = False
-    onset_ratio: float = 1.5
-    full_ratio: float = 0.5
-    max_loss: float = 0.8
-    torque_exponent: float = 0.8
-    tau_drop: float = 0.03
-    tau_recover: float = 0.4
+    enabled: bool = param(
+        False, doc="thrust/torque loss as h/R falls (two-speed first-order lag)", kind="bool"
+    )
+    onset_ratio: float = param(1.5, doc="h/R where the loss starts", unit="-", rule="finite, > full_ratio")
+    full_ratio: float = param(0.5, doc="h/R where the loss is full", unit="-", low=0.0)
+    max_loss: float = param(0.8, doc="fraction of the thrust lost at full ventilation", unit="-", **_FRACTION)
+    torque_exponent: float = param(
+        0.8,
+        doc="m in vent_Q = vent_T ** m; m < 1: the torque drops less than the thrust",
+        unit="-",
+        low=0.0,
+        high=1.0,
+        low_open=True,
+    )
+    tau_drop: float = param(0.03, doc="time constant of the drop", unit="s", low=0.0, low_open=True)
+    tau_recover: float = param(
+        0.4, doc="time constant of the recovery", unit="s", low=0.0, low_open=True, rule="> 0, >= tau_drop"
+    )
 
     def __post_init__(self) -> None:
-        _flag("enabled", self.enabled)
-        object.__setattr__(self, "full_ratio", nonnegative("full_ratio", self.full_ratio))
+        check_fields(self)
         onset = finite("onset_ratio", self.onset_ratio)
         if onset <= self.full_ratio:
             raise ParameterError(
                 "onset_ratio", self.onset_ratio, f"must be > full_ratio ({self.full_ratio:g})"
             )
-        object.__setattr__(self, "onset_ratio", onset)
-        object.__setattr__(self, "max_loss", in_range("max_loss", self.max_loss, 0.0, 1.0, high_open=True))
-        object.__setattr__(
-            self,
-            "torque_exponent",
-            in_range("torque_exponent", self.torque_exponent, 0.0, 1.0, low_open=True),
-        )
-        object.__setattr__(self, "tau_drop", positive("tau_drop", self.tau_drop))
-        tau_r = positive("tau_recover", self.tau_recover)
-        if tau_r < self.tau_drop:
+        if self.tau_recover < self.tau_drop:
             raise ParameterError(
                 "tau_recover", self.tau_recover, f"must be >= tau_drop ({self.tau_drop:g} s)"
             )
-        object.__setattr__(self, "tau_recover", tau_r)
 
     def static_factor(self, submergence_ratio: float) -> float:
-        """beta_T,ss [-] at ``submergence_ratio`` h/R; 1.0 when disabled."""
+        """vent_T,ss [-] at ``submergence_ratio`` h/R; 1.0 when disabled."""
         if not self.enabled:
             return 1.0
         x = (self.onset_ratio - submergence_ratio) / (self.onset_ratio - self.full_ratio)
@@ -206,15 +191,15 @@ class VentilationParams:
             x = 1.0
         return 1.0 - self.max_loss * x * x * (3.0 - 2.0 * x)
 
-    def rate(self, beta: float, submergence_ratio: float) -> tuple[float, float]:
-        """(d beta_T / dt [1/s], its derivative with respect to beta_T [1/s]) of the two-speed lag."""
+    def rate(self, vent_factor: float, submergence_ratio: float) -> tuple[float, float]:
+        """(d vent_T / dt [1/s], its derivative with respect to vent_T [1/s]) of the two-speed lag."""
         target = self.static_factor(submergence_ratio)
-        tau = self.tau_drop if target < beta else self.tau_recover
-        return (target - beta) / tau, -1.0 / tau
+        tau = self.tau_drop if target < vent_factor else self.tau_recover
+        return (target - vent_factor) / tau, -1.0 / tau
 
-    def torque_factor(self, beta: float) -> float:
-        """beta_Q = beta_T ** torque_exponent [-]."""
-        return beta**self.torque_exponent if beta > 0.0 else 0.0
+    def torque_factor(self, vent_factor: float) -> float:
+        """vent_Q = vent_T ** torque_exponent [-] of the thrust factor ``vent_factor`` vent_T."""
+        return vent_factor**self.torque_exponent if vent_factor > 0.0 else 0.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -222,26 +207,24 @@ class UnsteadyLoadParams:
     """Ring-vortex load fluctuation in the 2nd and 4th quadrants (001 §IV-B.2, Fig. 7).
 
     T -> T (1 + intensity g(beta) x_T), Q -> Q (1 + intensity g(beta) x_Q) with
-    g(beta) = max(0, -sin 2 beta) (1 at beta = 135 deg and -45 deg, 0 in
-    quadrants 1 and 3), x_T, x_Q unit-variance Ornstein-Uhlenbeck processes of
-    ``correlation_time`` [s] (0.3) and mutual correlation ``thrust_torque_correlation``
-    in [-1, 1] (0.8).  ``intensity`` [-] >= 0 (0.15) is the relative std at g = 1.
+    g(beta) = max(0, -sin 2 beta) of the advance angle beta (1 at beta = 135 deg and
+    -45 deg, 0 in quadrants 1 and 3), x_T, x_Q unit-variance Ornstein-Uhlenbeck
+    processes of ``correlation_time`` with mutual correlation ``thrust_torque_correlation``.
     """
 
-    enabled: bool = False
-    intensity: float = 0.15
-    correlation_time: float = 0.3
-    thrust_torque_correlation: float = 0.8
+    enabled: bool = param(
+        False, doc="ring-vortex fluctuation in quadrants 2 and 4 (multiplicative)", kind="bool"
+    )
+    intensity: float = param(0.15, doc="relative std at the worst advance angle", unit="-", low=0.0)
+    correlation_time: float = param(
+        0.3, doc="correlation time of the fluctuation", unit="s", low=0.0, low_open=True
+    )
+    thrust_torque_correlation: float = param(
+        0.8, doc="correlation of the thrust and torque fluctuations", unit="-", low=-1.0, high=1.0
+    )
 
     def __post_init__(self) -> None:
-        _flag("enabled", self.enabled)
-        object.__setattr__(self, "intensity", nonnegative("intensity", self.intensity))
-        object.__setattr__(self, "correlation_time", positive("correlation_time", self.correlation_time))
-        object.__setattr__(
-            self,
-            "thrust_torque_correlation",
-            in_range("thrust_torque_correlation", self.thrust_torque_correlation, -1.0, 1.0),
-        )
+        check_fields(self)
 
 
 def unsteady_weight(u_a: float, blade_speed: float) -> float:
@@ -261,18 +244,25 @@ def unsteady_weight(u_a: float, blade_speed: float) -> float:
 class FrictionDriftParams:
     """Friction that drifts with temperature: Q_f -> s(t) Q_f (M12 scaled).
 
-    s(t) = 1 + (final_scale - 1)(1 - exp(-t / time_constant)); ``final_scale`` [-] > 0
-    (0.8: warm oil, less friction), ``time_constant`` [s] > 0 (300).
+    s(t) = 1 + (final_scale - 1)(1 - exp(-t / time_constant)).
     """
 
-    enabled: bool = False
-    final_scale: float = 0.8
-    time_constant: float = 300.0
+    enabled: bool = param(
+        False, doc="Q_f scaled by s(t) = 1 + (final_scale - 1)(1 - exp(-t/tau)) (M12)", kind="bool"
+    )
+    final_scale: float = param(
+        0.8,
+        doc="final scale of the friction (0.8: warm oil, less friction)",
+        unit="-",
+        low=0.0,
+        low_open=True,
+    )
+    time_constant: float = param(
+        300.0, doc="time constant tau of the drift", unit="s", low=0.0, low_open=True
+    )
 
     def __post_init__(self) -> None:
-        _flag("enabled", self.enabled)
-        object.__setattr__(self, "final_scale", positive("final_scale", self.final_scale))
-        object.__setattr__(self, "time_constant", positive("time_constant", self.time_constant))
+        check_fields(self)
 
     def scale(self, t: float) -> float:
         """s(t) [-]; 1.0 when disabled."""
@@ -283,21 +273,15 @@ class FrictionDriftParams:
 
 @dataclass(frozen=True, slots=True)
 class NoiseParams:
-    """Gaussian measurement noise (section ``noise``): standard deviations per signal.
+    """Gaussian measurement noise (section ``noise``): standard deviations per signal, off unless enabled."""
 
-    ``omega_std`` [rad/s] (0.1), ``motor_torque_std`` [N m] (0.02),
-    ``surge_speed_std`` [m/s] (0.01); all >= 0.  Off unless ``enabled``.
-    """
-
-    enabled: bool = False
-    omega_std: float = 0.1
-    motor_torque_std: float = 0.02
-    surge_speed_std: float = 0.01
+    enabled: bool = param(False, doc="Gaussian measurement noise, seeded", kind="bool")
+    omega_std: float = param(0.1, doc="standard deviation of the measured omega", unit="rad/s", low=0.0)
+    motor_torque_std: float = param(0.02, doc="standard deviation of the measured Q_m", unit="N m", low=0.0)
+    surge_speed_std: float = param(0.01, doc="standard deviation of the measured U", unit="m/s", low=0.0)
 
     def __post_init__(self) -> None:
-        _flag("enabled", self.enabled)
-        for name in ("omega_std", "motor_torque_std", "surge_speed_std"):
-            object.__setattr__(self, name, nonnegative(name, getattr(self, name)))
+        check_fields(self)
 
     @classmethod
     def from_mapping(cls, data: Any, prefix: str = "noise") -> NoiseParams:
@@ -309,44 +293,38 @@ class NoiseParams:
 class LossParams:
     """The ``losses`` section: one sub-section per effect, each off by default."""
 
-    wake_screen: WakeScreenParams = field(default_factory=WakeScreenParams)
-    waves: WavesParams = field(default_factory=WavesParams)
-    ventilation: VentilationParams = field(default_factory=VentilationParams)
-    unsteady_load: UnsteadyLoadParams = field(default_factory=UnsteadyLoadParams)
-    friction_drift: FrictionDriftParams = field(default_factory=FrictionDriftParams)
+    wake_screen: WakeScreenParams = section(
+        WakeScreenParams, doc="001 VI-C: u_a scaled by (1 - w)", default_factory=WakeScreenParams
+    )
+    waves: WavesParams = section(
+        WavesParams,
+        doc="001 VI-D: regular deep-water waves and vertical propeller motion",
+        default_factory=WavesParams,
+    )
+    ventilation: VentilationParams = section(
+        VentilationParams, doc="thrust/torque loss as h/R falls", default_factory=VentilationParams
+    )
+    unsteady_load: UnsteadyLoadParams = section(
+        UnsteadyLoadParams,
+        doc="ring-vortex fluctuation in quadrants 2 and 4",
+        default_factory=UnsteadyLoadParams,
+    )
+    friction_drift: FrictionDriftParams = section(
+        FrictionDriftParams, doc="slow drift of the friction torque", default_factory=FrictionDriftParams
+    )
 
     def __post_init__(self) -> None:
-        kinds = {
-            "wake_screen": WakeScreenParams,
-            "waves": WavesParams,
-            "ventilation": VentilationParams,
-            "unsteady_load": UnsteadyLoadParams,
-            "friction_drift": FrictionDriftParams,
-        }
-        for name, kind in kinds.items():
-            if not isinstance(getattr(self, name), kind):
-                raise ParameterError(name, getattr(self, name), f"must be a {kind.__name__}")
+        check_fields(self)
 
     @classmethod
     def from_mapping(cls, data: Any, prefix: str = "losses") -> LossParams:
         """Build from the ``losses`` section; missing sub-sections and keys take their defaults."""
-        section = _section(data, prefix)
-        kinds: dict[str, Any] = {
-            "wake_screen": WakeScreenParams,
-            "waves": WavesParams,
-            "ventilation": VentilationParams,
-            "unsteady_load": UnsteadyLoadParams,
-            "friction_drift": FrictionDriftParams,
+        nested = {
+            f.name: partial(build_section, f.metadata[PARAM_SPEC].section)
+            for f in fields(cls)
+            if PARAM_SPEC in f.metadata
         }
-        for key in section:
-            if key not in kinds:
-                raise ParameterError(
-                    f"{prefix}.{key}", section[key], "is not a known loss (" + ", ".join(kinds) + ")"
-                )
-        built = {
-            name: build_section(kind, section.get(name), f"{prefix}.{name}") for name, kind in kinds.items()
-        }
-        return cls(**built)
+        return build_section(cls, data, prefix, nested)
 
 
 class NormalStream:

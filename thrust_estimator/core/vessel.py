@@ -22,56 +22,52 @@ submergence ratio is h/R (001 ran the open-water tests at h/R = 4).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
-from typing import Any
+from dataclasses import dataclass
+from typing import Any, Protocol
 
 from thrust_estimator.core.errors import ParameterError
-from thrust_estimator.core.validation import build_section, finite, in_range, nonnegative, one_of, positive
+from thrust_estimator.core.validation import build_section, check_fields, param, section
 
 __all__ = [
     "VESSEL_MODES",
     "AxialFlowParams",
     "InflowParams",
+    "M15Damping",
     "VesselParams",
     "advance_speed",
     "axial_flow_rate",
     "axial_flow_steady",
+    "steady_axial_flow",
     "surge_acceleration",
 ]
 
 VESSEL_MODES = ("towed", "free_running")
 
+_SNAME: dict[str, Any] = {"high": 0.0, "rule": "<= 0 (SNAME sign convention)"}
+
 
 @dataclass(frozen=True, slots=True)
 class VesselParams:
-    """Surge model of the vehicle (M14, 000 eq. 25, guidelines 000 eq. 31-32).
+    """Surge model of the vehicle (M14, 000 eq. 25, guidelines 000 eq. 31-32), SNAME signs."""
 
-    ``mode`` 'towed' (default) or 'free_running'; ``mass`` m [kg] > 0 (200);
-    ``added_mass`` X_udot [kg] <= 0 (-10, about -0.05 m for a slender body);
-    ``linear_damping`` X_u [kg/s] <= 0 (-20); ``quadratic_damping`` X_|u|u
-    [kg/m] <= 0 (-30, = -rho C_d A / 2); ``thrust_deduction`` t [-] in [0, 1) (0.1).
-    """
-
-    mode: str = "towed"
-    mass: float = 200.0
-    added_mass: float = -10.0
-    linear_damping: float = -20.0
-    quadratic_damping: float = -30.0
-    thrust_deduction: float = 0.1
+    mode: str = param(
+        "towed",
+        doc="'towed' (U from the scenario's profile) or 'free_running' (M14)",
+        kind="str",
+        choices=VESSEL_MODES,
+    )
+    mass: float = param(200.0, doc="vessel mass m", unit="kg", low=0.0, low_open=True)
+    added_mass: float = param(-10.0, doc="added mass X_udot (about -0.05 m)", unit="kg", **_SNAME)
+    linear_damping: float = param(-20.0, doc="linear surge damping X_u", unit="kg/s", **_SNAME)
+    quadratic_damping: float = param(
+        -30.0, doc="quadratic surge damping X_|u|u (-rho C_d A / 2)", unit="kg/m", **_SNAME
+    )
+    thrust_deduction: float = param(
+        0.1, doc="thrust deduction t", unit="-", low=0.0, high=1.0, high_open=True
+    )
 
     def __post_init__(self) -> None:
-        one_of("mode", self.mode, VESSEL_MODES)
-        object.__setattr__(self, "mass", positive("mass", self.mass))
-        for name in ("added_mass", "linear_damping", "quadratic_damping"):
-            v = finite(name, getattr(self, name))
-            if v > 0.0:
-                raise ParameterError(name, getattr(self, name), "must be <= 0 (SNAME sign convention)")
-            object.__setattr__(self, name, v)
-        object.__setattr__(
-            self,
-            "thrust_deduction",
-            in_range("thrust_deduction", self.thrust_deduction, 0.0, 1.0, high_open=True),
-        )
+        check_fields(self)
 
     @property
     def total_mass(self) -> float:
@@ -86,38 +82,30 @@ class VesselParams:
 
 @dataclass(frozen=True, slots=True)
 class AxialFlowParams:
-    """Axial-flow dynamics in the propeller disc, M15 (000 eq. 28) as corrected here.
+    """Axial-flow dynamics in the propeller disc, M15 (000 eq. 28) as corrected (docs/MODEL.md).
 
-    m_f du_p/dt + d_f0 (u_p - u_a) + d_f |u_p| (u_p - u_a) = T.
-
-    MODEL.md (and, as reconstructed, 000) writes the linear term as d_f0 u_p.
-    That is not right physically: with no thrust the water in the disc must
-    settle at the ambient inflow, u_p = u_a, but d_f0 u_p + d_f |u_p|(u_p - u_a) = 0
-    gives u_p != u_a for any d_f0 > 0 (e.g. u_p -> u_a d_f|u_p|/(d_f0 + d_f|u_p|)),
-    i.e. a drag on the water that holds it back with no propeller at all.  Both
-    damping terms therefore act on the induced velocity u_p - u_a.  With
-    d_f = 2 rho A_p the quadratic term is actuator-disc momentum theory
-    (T = 2 rho A_p |u_p| (u_p - u_a)).
-
-    ``enabled`` (false); ``mass`` m_f [kg] > 0 (6.0 = rho A_p L gamma with A_p =
-    0.049 m^2, L = 0.25 m, gamma = 0.5; 000 eq. 33); ``linear_damping`` d_f0
-    [kg/s] >= 0 (12.0 = m_f / 0.5 s; 000 eq. 34); ``quadratic_damping`` d_f
-    [kg/m] >= 0 (98.2 = 2 rho A_p); d_f0 + d_f > 0.
+    m_f du_p/dt + d_f0 (u_p - u_a) + d_f |u_p| (u_p - u_a) = T: both damping terms act on the
+    induced velocity u_p - u_a (with no thrust the water settles at u_a), i.e. ``lam`` = 1 of
+    :func:`steady_axial_flow`; d_f = 2 rho A_p is actuator-disc momentum theory.  Cross-field
+    rule: d_f0 + d_f > 0.
     """
 
-    enabled: bool = False
-    mass: float = 6.0
-    linear_damping: float = 12.0
-    quadratic_damping: float = 98.2
+    enabled: bool = param(False, doc="axial-flow dynamics M15 as corrected (000 eq. 28)", kind="bool")
+    mass: float = param(6.0, doc="m_f = rho A_p L gamma (000 eq. 33)", unit="kg", low=0.0, low_open=True)
+    linear_damping: float = param(
+        12.0,
+        doc="d_f0 = m_f / (0.5 s) (000 eq. 34)",
+        unit="kg/s",
+        low=0.0,
+        rule=">= 0, > 0 when quadratic_damping is 0",
+    )
+    quadratic_damping: float = param(98.2, doc="d_f = 2 rho A_p (momentum theory)", unit="kg/m", low=0.0)
+
+    lam = 1.0
+    """The linear term damps the induced velocity, d_f0 (u_p - lam u_a) with lam = 1 (a class constant)."""
 
     def __post_init__(self) -> None:
-        if not isinstance(self.enabled, bool):
-            raise ParameterError("enabled", self.enabled, "must be true or false")
-        object.__setattr__(self, "mass", positive("mass", self.mass))
-        object.__setattr__(self, "linear_damping", nonnegative("linear_damping", self.linear_damping))
-        object.__setattr__(
-            self, "quadratic_damping", nonnegative("quadratic_damping", self.quadratic_damping)
-        )
+        check_fields(self)
         if self.linear_damping + self.quadratic_damping <= 0.0:
             raise ParameterError(
                 "linear_damping", self.linear_damping, "must be > 0 when quadratic_damping is 0"
@@ -131,35 +119,38 @@ class AxialFlowParams:
 
 @dataclass(frozen=True, slots=True)
 class InflowParams:
-    """Inflow to the propeller (section ``inflow``).
+    """Inflow to the propeller (section ``inflow``): M5 and, optionally, the corrected M15.
 
-    ``wake_forward`` w [-] in [0, 1) for U >= 0 (0.0: the 001 rig's housing made
-    no significant wake), ``wake_reverse`` w for U < 0 (0.0) (M5);
-    ``propeller_depth`` h [m] > 0 (0.5: h/R = 4 for D = 0.25 m);
-    ``axial_flow`` (:class:`AxialFlowParams`, off by default).
-
-    Which speed enters the propeller map when ``axial_flow`` is on: the
-    open-water (and four-quadrant) curves are measured against the advance
-    speed u_a in steady state, and already hold the steady induced velocity.
-    Evaluating them at u_p would count the induced velocity twice (at bollard
-    pull, omega = 60 rad/s, it would cut the thrust by ~40 %).  The plant
-    therefore evaluates the map at u_map = u_a + (u_p - u_p,ss), where u_p,ss
-    solves M15 in steady state for the open-water thrust T(u_a, omega): u_map =
-    u_a in steady state (so the open-water curves hold) and the lag of the
-    water in the disc shows in transients (a thrust overshoot when the load rises).
+    With ``axial_flow`` on, the plant evaluates the propeller map at u_map = u_a + (u_p -
+    u_p,ss), u_p,ss the steady M15 solution for the open-water thrust T(u_a, omega): u_map = u_a
+    in steady state (the open-water curves already hold the steady induced velocity) and the lag
+    of the water in the disc shows in transients (docs/MODEL.md).
     """
 
-    wake_forward: float = 0.0
-    wake_reverse: float = 0.0
-    propeller_depth: float = 0.5
-    axial_flow: AxialFlowParams = field(default_factory=AxialFlowParams)
+    wake_forward: float = param(
+        0.0,
+        doc="wake fraction w for U >= 0 (M5; the 001 rig: 0)",
+        unit="-",
+        low=0.0,
+        high=1.0,
+        high_open=True,
+    )
+    wake_reverse: float = param(
+        0.0, doc="wake fraction w for U < 0 (M5)", unit="-", low=0.0, high=1.0, high_open=True
+    )
+    propeller_depth: float = param(
+        0.5,
+        doc="shaft depth h below still water (h/R = 4: 001 open-water tests)",
+        unit="m",
+        low=0.0,
+        low_open=True,
+    )
+    axial_flow: AxialFlowParams = section(
+        AxialFlowParams, doc="M15 as corrected (damping on u_p - u_a)", default_factory=AxialFlowParams
+    )
 
     def __post_init__(self) -> None:
-        for name in ("wake_forward", "wake_reverse"):
-            object.__setattr__(self, name, in_range(name, getattr(self, name), 0.0, 1.0, high_open=True))
-        object.__setattr__(self, "propeller_depth", positive("propeller_depth", self.propeller_depth))
-        if not isinstance(self.axial_flow, AxialFlowParams):
-            raise ParameterError("axial_flow", self.axial_flow, "must be an AxialFlowParams")
+        check_fields(self)
 
     @classmethod
     def from_mapping(cls, data: Any, prefix: str = "inflow") -> InflowParams:
@@ -202,28 +193,40 @@ def axial_flow_rate(af: AxialFlowParams, u_p: float, u_a: float, thrust: float) 
     return rate, jac
 
 
-def axial_flow_steady(af: AxialFlowParams, u_a: float, thrust: float, guess: float) -> float:
-    """u_p,ss [m/s]: the steady solution of the corrected M15, (d_f0 + d_f |u|)(u - u_a) = T.
+class M15Damping(Protocol):
+    """The damping of M15 :func:`steady_axial_flow` needs (the plant's and the observer's models)."""
 
-    The left side is not monotonic in u when u_a and T have opposite signs
-    (the vortex-ring state: two or three solutions); the one nearest to
+    @property
+    def linear_damping(self) -> float: ...  # d_f0 [kg/s]
+    @property
+    def quadratic_damping(self) -> float: ...  # d_f [kg/m]
+    @property
+    def lam(self) -> float: ...  # 1: d_f0 damps u_p - u_a (corrected); 0: d_f0 u_p (as MODEL.md writes M15)
+
+
+def steady_axial_flow(model: M15Damping, u_a: float, thrust: float, guess: float) -> float:
+    """u_p,ss [m/s]: steady solution of M15, d_f0 (u - lam u_a) + d_f |u| (u - u_a) = T.
+
+    Closed form per sign of u.  The left side is not monotonic in u when u_a and T have
+    opposite signs (the vortex-ring state: two or three solutions); the one nearest to
     ``guess`` (the current u_p) is returned, so u_p,ss moves continuously.
     """
-    d0 = af.linear_damping
-    d = af.quadratic_damping
+    d0 = model.linear_damping
+    d = model.quadratic_damping
+    lam = model.lam
     if d == 0.0:
-        return u_a + thrust / d0
+        return lam * u_a + thrust / d0
     roots: list[float] = []
-    # u >= 0:  d u^2 + (d0 - d u_a) u - (d0 u_a + T) = 0
+    # u >= 0:  d u^2 + (d0 - d u_a) u - (d0 lam u_a + T) = 0
     b = d0 - d * u_a
-    c = -(d0 * u_a + thrust)
+    c = -(d0 * lam * u_a + thrust)
     disc = b * b - 4.0 * d * c
     if disc >= 0.0:
         sq = math.sqrt(disc)
         roots.extend(r for r in ((-b + sq) / (2.0 * d), (-b - sq) / (2.0 * d)) if r >= 0.0)
-    # u < 0:  d u^2 - (d0 + d u_a) u + (d0 u_a + T) = 0
+    # u < 0:  -d u^2 + (d0 + d u_a) u - (d0 lam u_a + T) = 0
     b = -(d0 + d * u_a)
-    c = d0 * u_a + thrust
+    c = d0 * lam * u_a + thrust
     disc = b * b - 4.0 * d * c
     if disc >= 0.0:
         sq = math.sqrt(disc)
@@ -231,3 +234,8 @@ def axial_flow_steady(af: AxialFlowParams, u_a: float, thrust: float, guess: flo
     if not roots:  # cannot happen (the left side runs from -inf to +inf); keep the guess
         return guess
     return min(roots, key=lambda r: abs(r - guess))
+
+
+def axial_flow_steady(af: AxialFlowParams, u_a: float, thrust: float, guess: float) -> float:
+    """u_p,ss [m/s] of the plant's corrected M15: :func:`steady_axial_flow` with lam = 1."""
+    return steady_axial_flow(af, u_a, thrust, guess)

@@ -4,8 +4,9 @@
   descriptors ``ros2 param describe`` shows);
 - the controller's :data:`CONTROLLER_DESCRIPTIONS` and :func:`gain_condition_text`
   (its stability conditions with the configured values, for the diagnostics);
-- the plant simulator's defaults beyond ``config/plant_simulator.yaml``
-  (:data:`PLANT_SIMULATOR_DEFAULTS`), :class:`SimulatorConfig`, the whole-set
+- the plant simulator's own settings :class:`SimulatorSettings` (pace, publishing), its
+  defaults beyond ``config/plant_simulator.yaml`` (:data:`PLANT_SIMULATOR_DEFAULTS`),
+  :class:`SimulatorConfig`, the whole-set
   validation :func:`build_simulator_config` and :func:`plant_part` (the parameters
   whose change restarts the scenario).
 """
@@ -20,7 +21,7 @@ from typing import Any
 from thrust_estimator.core.controller import ControllerConfig
 from thrust_estimator.core.errors import ParameterError, ThrustEstimatorError
 from thrust_estimator.core.plant import Plant, PlantParams, ScenarioSpec
-from thrust_estimator.core.validation import in_range
+from thrust_estimator.core.validation import check_fields, describe, in_range, param
 
 __all__ = [
     "CONTROLLER_DESCRIPTIONS",
@@ -28,7 +29,9 @@ __all__ = [
     "ESTIMATOR_RANGES",
     "PLANT_SIMULATOR_DEFAULTS",
     "PLANT_SIMULATOR_ONLY",
+    "SIMULATOR_RATE_HZ",
     "SimulatorConfig",
+    "SimulatorSettings",
     "build_simulator_config",
     "gain_condition_text",
     "plant_part",
@@ -130,6 +133,29 @@ def gain_condition_text(cfg: ControllerConfig) -> str:
 
 
 # -- plant simulator -----------------------------------------------------------------------------
+@dataclass(frozen=True, slots=True)
+class SimulatorSettings:
+    """The plant_simulator node's own settings (its pace and what it publishes), not the plant model's."""
+
+    publish_clock: bool = param(False, doc="publish /clock (use_sim_time for the other nodes)", kind="bool")
+    real_time_factor: float = param(
+        1.0,
+        doc="pace of the node: simulated seconds per wall-clock second",
+        unit="-",
+        low=0.0,
+        high=100.0,
+        low_open=True,
+    )
+    publish_setpoint: bool = param(
+        False, doc="publish the scenario's T_d on thrust/setpoint (extension)", kind="bool"
+    )
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+
+
+PLANT_SIMULATOR_ONLY = tuple(describe(SimulatorSettings))
+"""The node's own keys (:class:`SimulatorSettings`), taken out before the rest builds the PlantParams."""
 PLANT_SIMULATOR_DEFAULTS: dict[str, Any] = {
     "scenario": "thrust_step",
     "seed": 0,
@@ -138,16 +164,17 @@ PLANT_SIMULATOR_DEFAULTS: dict[str, Any] = {
     "real_time_factor": 1.0,
 }
 """Fallbacks of the node settings a parameter file may leave out (the file's values win)."""
-PLANT_SIMULATOR_ONLY = ("publish_setpoint",)  # ours, not PlantParams'
+SIMULATOR_RATE_HZ = (1.0, 1000.0)
+"""The node's range of ``rate_hz`` [Hz] (the batch simulate allows 50..1000)."""
 
 
 @dataclass(frozen=True, slots=True)
 class SimulatorConfig:
-    """The validated configuration of the node (``plant.rate_hz`` etc. are the node's settings)."""
+    """The validated configuration of the node: the plant (with ``rate_hz``, ``seed``), scenario, settings."""
 
     plant: PlantParams
     scenario: ScenarioSpec
-    publish_setpoint: bool
+    settings: SimulatorSettings
     source: Mapping[str, Any]
 
 
@@ -157,11 +184,8 @@ def build_simulator_config(nested: Mapping[str, Any]) -> SimulatorConfig:
 
     plant_nested = {k: v for k, v in nested.items() if k not in PLANT_SIMULATOR_ONLY}
     params = PlantParams.from_mapping(plant_nested)
-    in_range("rate_hz", params.rate_hz, 1.0, 1000.0)
-    in_range("real_time_factor", params.real_time_factor, 0.0, 100.0, low_open=True)
-    publish_setpoint = nested.get("publish_setpoint", False)
-    if not isinstance(publish_setpoint, bool):
-        raise ParameterError("publish_setpoint", publish_setpoint, "must be true or false")
+    in_range("rate_hz", params.rate_hz, *SIMULATOR_RATE_HZ)
+    settings = SimulatorSettings(**{k: nested[k] for k in PLANT_SIMULATOR_ONLY if k in nested})
     try:
         scenario = load_scenario(params.scenario)
     except ParameterError:
@@ -169,7 +193,7 @@ def build_simulator_config(nested: Mapping[str, Any]) -> SimulatorConfig:
     except (ThrustEstimatorError, LookupError) as exc:
         raise ParameterError("scenario", params.scenario, str(exc)) from None
     Plant(params, scenario, seed=params.seed)  # refuses inconsistent combinations (e.g. speed mode)
-    return SimulatorConfig(params, scenario, publish_setpoint, dict(plant_nested))
+    return SimulatorConfig(params, scenario, settings, plant_nested)
 
 
 def plant_part(source: Mapping[str, Any]) -> dict[str, Any]:

@@ -46,6 +46,7 @@ from std_msgs.msg import Float64
 from thrust_estimator import config
 from thrust_estimator.core.errors import ThrustEstimatorError
 from thrust_estimator.core.plant import Plant
+from thrust_estimator.core.validation import describe
 from thrust_estimator.nodes.common import (
     QOS_PUBLISHER,
     QOS_SUBSCRIBER,
@@ -57,7 +58,12 @@ from thrust_estimator.nodes.common import (
     twist_stamped,
     wrench_stamped,
 )
-from thrust_estimator.nodes.parameters import PLANT_SIMULATOR_DEFAULTS, SimulatorConfig, plant_part
+from thrust_estimator.nodes.parameters import (
+    PLANT_SIMULATOR_DEFAULTS,
+    SimulatorConfig,
+    SimulatorSettings,
+    plant_part,
+)
 from thrust_estimator.nodes.parameters import build_simulator_config as build_config
 
 __all__ = ["NODE_NAME", "PlantSimulatorNode", "SimulatorConfig", "build_config", "main"]
@@ -73,10 +79,10 @@ class PlantSimulatorNode(Node):
     def __init__(self, **node_kwargs: Any) -> None:
         super().__init__(NODE_NAME, **node_kwargs)
         defaults = config.deep_merge(PLANT_SIMULATOR_DEFAULTS, config.load_default_params(NODE_NAME))
-        defaults.setdefault("publish_setpoint", False)
+        defaults.setdefault("publish_setpoint", SimulatorSettings().publish_setpoint)
         descriptions = {
             **config.default_descriptions(NODE_NAME),
-            "publish_setpoint": "publish the scenario's T_d on thrust/setpoint (bool, extension)",
+            "publish_setpoint": describe(SimulatorSettings)["publish_setpoint"].describe(),
         }
         self._binder = ParameterBinder(
             self, defaults, build_config, descriptions=descriptions, on_change=self._on_change
@@ -113,7 +119,7 @@ class PlantSimulatorNode(Node):
         self._rate = cfg.plant.rate_hz
         self._base_ns, self._k = self._stamp_ns, 0
         self._next_diag_s = self._stamp_ns // _NS + 1
-        step_wall = 1.0 / (cfg.plant.rate_hz * cfg.plant.real_time_factor)
+        step_wall = 1.0 / (cfg.plant.rate_hz * cfg.settings.real_time_factor)
         self._step_wall = step_wall
         self._next_wall = time.monotonic() + step_wall
         self._wall0, self._sim0 = time.monotonic(), self._stamp_ns
@@ -174,9 +180,9 @@ class PlantSimulatorNode(Node):
         self._pub_velocity.publish(twist_stamped(stamp, s.surge_speed_meas))
         self._pub_thrust.publish(wrench_stamped(stamp, s.thrust, s.torque))
         self._pub_inflow.publish(twist_stamped(stamp, s.u_a))
-        if cfg.publish_setpoint and math.isfinite(s.thrust_setpoint):
+        if cfg.settings.publish_setpoint and math.isfinite(s.thrust_setpoint):
             self._pub_setpoint.publish(Float64(data=float(s.thrust_setpoint)))
-        if cfg.plant.publish_clock:
+        if cfg.settings.publish_clock:
             self._pub_clock.publish(ClockMsg(clock=stamp))
         if ts >= self._next_diag_s * _NS:
             self._next_diag_s = ts // _NS + 1
@@ -189,7 +195,7 @@ class PlantSimulatorNode(Node):
             "scenario": cfg.scenario.name,
             "sim_time_s": self._stamp_ns / _NS,
             "rate_hz": self._rate,
-            "real_time_factor": cfg.plant.real_time_factor,
+            "real_time_factor": cfg.settings.real_time_factor,
             "measured_real_time_factor": (self._stamp_ns - self._sim0) / _NS / wall if wall > 0 else 0.0,
             "torque_commands": self._commands,
             "command_age_s": (self._stamp_ns - self._command_ns) / _NS if self._command_ns >= 0 else "none",
