@@ -10,7 +10,7 @@ plant_simulator:
     seed: 0                        # seed of every random part (noise, unsteady loads)
     publish_clock: false           # publish /clock (use_sim_time for the other nodes)
     real_time_factor: 1.0          # pace of the node: simulated seconds per wall-clock second
-    max_substep: 0.005             # longest integration substep [s] (ROS2 Rosenbrock; see README)
+    max_substep: 0.005             # longest integration substep [s] (L-stable Rosenbrock method; see README)
 
     propeller:                     # Wageningen B4-70, P/D about 1.0, from config/propellers/b4_70.yaml
       diameter: 0.25               # D [m] (001 Table I)
@@ -75,7 +75,7 @@ plant_simulator:
         onset_ratio: 1.5           # h/R where the loss starts [-]
         full_ratio: 0.5            # h/R where the loss is full [-]
         max_loss: 0.8              # fraction of the thrust lost at full ventilation [-]
-        torque_exponent: 0.8       # beta_Q = beta_T ** m, m < 1: torque drops less than thrust
+        torque_exponent: 0.8       # vent_Q = vent_T ** m, m < 1: torque drops less than thrust
         tau_drop: 0.03             # time constant of the drop [s]
         tau_recover: 0.4           # time constant of the recovery [s]
       unsteady_load:               # ring-vortex fluctuation in quadrants 2 and 4 (multiplicative)

@@ -57,8 +57,8 @@ def test_ventilation_thrust_drops_more_than_torque_and_recovers_slower() -> None
     assert v.static_factor(2.0) == 1.0
     assert v.static_factor(0.5) == pytest.approx(0.2)
     assert v.static_factor(1.0) < 1.0
-    beta = v.static_factor(0.7)
-    assert v.torque_factor(beta) > beta  # beta_Q = beta_T^m, m < 1
+    vent = v.static_factor(0.7)
+    assert v.torque_factor(vent) > vent  # vent_Q = vent_T^m, m < 1
 
     def time_to_cover(start: float, ratio: float) -> float:
         b, t, dt = start, 0.0, 1e-4

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import pytest
 
+from thrust_estimator.core.axial_flow import AxialFlowModel
 from thrust_estimator.core.errors import ParameterError
 from thrust_estimator.core.vessel import (
     AxialFlowParams,
@@ -12,6 +13,7 @@ from thrust_estimator.core.vessel import (
     advance_speed,
     axial_flow_rate,
     axial_flow_steady,
+    steady_axial_flow,
     surge_acceleration,
 )
 
@@ -80,3 +82,17 @@ def test_from_mapping_names_dotted_keys() -> None:
         VesselParams.from_mapping({"weight": 3.0})
     assert info.value.name == "vessel.weight"
     assert VesselParams.from_mapping({"mass": 50.0}).mass == 50.0
+
+
+def test_steady_m15_has_one_home_for_the_plant_and_the_observer() -> None:
+    """The plant's corrected M15 is the observer model's with linear_term 'induced' (lam = 1)."""
+    plant = AxialFlowParams(enabled=True, mass=6.0, linear_damping=12.0, quadratic_damping=98.2)
+    observer = AxialFlowModel(6.0, 12.0, 98.2, "induced")
+    assert plant.lam == observer.lam == 1.0
+    for u_a in (-2.0, -0.5, 0.0, 0.4, 1.5):
+        for thrust in (-80.0, -5.0, 0.0, 3.0, 60.0):
+            for guess in (-3.0, 0.0, 2.5):
+                u = axial_flow_steady(plant, u_a, thrust, guess)
+                assert u == steady_axial_flow(observer, u_a, thrust, guess)
+                rate, _ = axial_flow_rate(plant, u, u_a, thrust)
+                assert rate == pytest.approx(0.0, abs=1e-9)  # it solves M15

@@ -1,64 +1,27 @@
-"""The plant: physics of the truth it produces, numerics of its integrator, its API."""
+"""The plant: physics of the truth it produces, its randomness and its API."""
 
 from __future__ import annotations
 
 import math
-from pathlib import Path
-from typing import Any
 
 import numpy as np
 import pytest
+from plant_helpers import (
+    column,
+    four_quadrant_scenario,
+    params,
+    run,
+    speed_plant,
+)
 
-from thrust_estimator.config import read_yaml
 from thrust_estimator.core.errors import InputError, ParameterError
-from thrust_estimator.core.plant import Plant, PlantParams, PlantSample, ScenarioSpec
+from thrust_estimator.core.plant import Plant, ScenarioSpec
 from thrust_estimator.core.profiles import (
     ConstantProfile,
     PiecewiseLinearProfile,
-    SinusoidProfile,
     StepsProfile,
-    SumProfile,
-    TrapezoidProfile,
 )
 from thrust_estimator.core.validation import deep_merge
-
-PROPELLER = read_yaml(Path(__file__).resolve().parents[2] / "config" / "propellers" / "b4_70.yaml")
-
-
-def params(**overrides: Any) -> PlantParams:
-    return PlantParams.from_mapping(deep_merge({"propeller": PROPELLER}, overrides))
-
-
-def run(plant: Plant, seconds: float, rate: float = 200.0) -> list[PlantSample]:
-    dt = 1.0 / rate
-    return [plant.step(dt) for _ in range(round(seconds * rate))]
-
-
-def column(samples: list[PlantSample], name: str) -> np.ndarray:
-    return np.array([getattr(s, name) for s in samples])
-
-
-def speed_plant(omega: float, u: float, **overrides: Any) -> Plant:
-    sc = ScenarioSpec(
-        name="steady", duration=10.0, surge_speed=ConstantProfile(u), shaft_speed=ConstantProfile(omega)
-    )
-    return Plant(params(drive={"mode": "speed"}, **overrides), sc)
-
-
-TRAPEZOID_U = TrapezoidProfile(low=-1.0, high=1.0, rise=2.0, hold=1.0, fall=2.0, period=6.0, delay=0.5)
-TRAPEZOID_W = TrapezoidProfile(low=-60.0, high=60.0, rise=1.5, hold=1.0, fall=1.5, period=5.0)
-TORQUE = SumProfile((SinusoidProfile(8.0, 0.25), SinusoidProfile(1.5, 1.1)))
-
-
-def four_quadrant_scenario(mode: str) -> ScenarioSpec:
-    return ScenarioSpec(
-        name="four_quadrants",
-        duration=8.0,
-        surge_speed=TRAPEZOID_U,
-        shaft_speed=TRAPEZOID_W if mode == "speed" else None,
-        motor_torque=TORQUE if mode == "torque" else None,
-    )
-
 
 # ------------------------------------------------------------------ physics
 
@@ -241,38 +204,6 @@ def test_noise_and_unsteady_loads_reproducible_from_the_seed() -> None:
     assert 0.07 < noise.std() < 0.13  # omega_std = 0.1 rad/s
 
 
-# ----------------------------------------------------------------- numerics
-
-
-@pytest.mark.parametrize("mode", ["speed", "torque"])
-@pytest.mark.parametrize(("rate", "substep"), [(50.0, 5e-3), (1000.0, 1e-3)])
-def test_halving_the_substep_changes_the_trajectory_by_less_than_0p1_percent(
-    mode: str, rate: float, substep: float
-) -> None:
-    def trajectory(max_substep: float) -> np.ndarray:
-        plant = Plant(params(drive={"mode": mode}, max_substep=max_substep), four_quadrant_scenario(mode))
-        samples = run(plant, 8.0, rate)
-        return np.column_stack([column(samples, "omega"), column(samples, "thrust")])
-
-    coarse, fine = trajectory(substep), trajectory(substep / 2.0)
-    assert np.min(np.abs(coarse[:, 0])) < 1.0  # the run passes through omega = 0
-    rel = np.max(np.abs(coarse - fine), axis=0) / np.max(np.abs(fine), axis=0)
-    assert np.all(rel < 1e-3), rel
-
-
-def test_stiff_coulomb_friction_is_stable_at_a_long_substep() -> None:
-    """Below the Coulomb torque the shaft sticks; the integrator finds that equilibrium at any substep."""
-    sc = ScenarioSpec(
-        name="stiff", duration=2.0, surge_speed=ConstantProfile(0.0), motor_torque=ConstantProfile(0.2)
-    )
-    p = params(max_substep=0.02)  # friction pole ~ -4e4 1/s, h = 20 ms
-    samples = run(Plant(p, sc), 2.0, rate=50.0)
-    w = column(samples, "omega")
-    assert np.all(np.isfinite(w))
-    assert np.max(np.abs(w)) < 2e-3  # stuck: omega of the order of eps
-    assert p.shaft.friction.torque(float(w[-1])) == pytest.approx(0.2, abs=1e-6)  # exactly at Q_f = Q_m
-
-
 # ---------------------------------------------------------------------- API
 
 
@@ -303,46 +234,3 @@ def test_scenario_overrides_are_applied_by_the_plant() -> None:
     plant = Plant(params(), sc)
     assert plant.params.drive.mode == "speed"
     assert plant.sample.submergence_ratio == pytest.approx(2.0)
-
-
-@pytest.mark.parametrize(
-    ("overrides", "name"),
-    [
-        ({"shaft": {"friction": {"kf1": -1.0}}}, "shaft.friction.kf1"),
-        ({"shaft": {"inertia": 0.0}}, "shaft.inertia"),
-        ({"drive": {"mode": "pwm"}}, "drive.mode"),
-        ({"drive": {"speed_loop": {"kp": -1.0}}}, "drive.speed_loop.kp"),
-        ({"drive": {"max_torque": 0.0}}, "drive.max_torque"),
-        ({"vessel": {"mass": -5.0}}, "vessel.mass"),
-        ({"losses": {"ventilation": {"max_loss": 1.5}}}, "losses.ventilation.max_loss"),
-        ({"noise": {"enabled": 1}}, "noise.enabled"),
-        ({"rate_hz": 0.0}, "rate_hz"),
-        ({"max_substep": 1.0}, "max_substep"),
-        ({"seed": -1}, "seed"),
-        ({"turbo": True}, "turbo"),
-    ],
-)
-def test_bad_params_name_the_dotted_parameter(overrides: dict[str, Any], name: str) -> None:
-    with pytest.raises(ParameterError) as info:
-        params(**overrides)
-    assert info.value.name == name
-    assert str(info.value).startswith(name + " = ")
-
-
-def test_overrides_apply_to_params_built_directly() -> None:
-    p = params(losses={"ventilation": {"enabled": True}})
-    direct = PlantParams(propeller=p.propeller, shaft=p.shaft, losses=p.losses)
-    assert not direct.source
-    assert PlantParams.from_mapping(direct.to_mapping()) == direct
-    merged = direct.with_overrides({"drive": {"mode": "speed"}})
-    assert merged.drive.mode == "speed"
-    assert merged.losses.ventilation.enabled
-
-
-def test_params_defaults_are_001_table_ii() -> None:
-    p = params()
-    assert p.shaft.inertia == 6.07e-3
-    assert p.shaft.friction.kf1 == 0.397
-    assert p.shaft.friction.epsilon == 1e-3
-    assert p.drive.mode == "torque"
-    assert p.with_overrides({"drive": {"mode": "speed"}}).drive.mode == "speed"
