@@ -1,7 +1,7 @@
 """The plant's integrators: the two-stage L-stable Rosenbrock method and implicit Euler (no I/O).
 
 The state is ``(omega, speed-loop integral, delivered torque, surge speed, axial flow u_p,
-ventilation factor beta_T)`` (:data:`State`); ``rhs(t, *state, command)`` returns a
+ventilation factor vent_T)`` (:data:`State`); ``rhs(t, *state, command)`` returns a
 :class:`~thrust_estimator.core.plant.rhs.RhsOutput` whose ``d_*`` slots are the derivatives and
 whose ``j_*`` slots are the diagonal W of the Jacobian (a stabilising approximation: the
 Rosenbrock method keeps order 2 for any W).
@@ -33,7 +33,7 @@ __all__ = [
 ]
 
 State = tuple[float, float, float, float, float, float]
-"""(omega [rad/s], speed-loop integral [rad], delivered Q_m [N m], U [m/s], u_p [m/s], beta_T [-])."""
+"""(omega [rad/s], speed-loop integral [rad], delivered Q_m [N m], U [m/s], u_p [m/s], vent_T [-])."""
 
 Rhs = Callable[[float, float, float, float, float, float, float, "float | None"], RhsOutput]
 """rhs(t, omega, integral, torque, surge, u_p, vent_factor, torque_command) -> RhsOutput."""

@@ -57,7 +57,7 @@ class PlantSample(NamedTuple):
     (nan when the scenario has none), ``torque_command`` [N m] (the demand
     before the drive's limit and lag; the PI output in speed mode),
     ``shaft_speed_reference`` [rad/s] (nan in torque mode), ``axial_flow_speed``
-    u_p [m/s] (nan without axial-flow dynamics), ``ventilation_factor`` beta_T [-].
+    u_p [m/s] (nan without axial-flow dynamics), ``ventilation_factor`` vent_T [-].
     """
 
     t: float
@@ -143,8 +143,7 @@ class Plant:
         else:
             w0 = sc.initial_shaft_speed
         u0 = sc.initial_surge_speed
-        beta0 = 1.0
-        y = [w0, 0.0, 0.0, u0, 0.0, beta0]
+        y = [w0, 0.0, 0.0, u0, 0.0, 1.0]  # vent_T = 1: no ventilation loss
         # ventilation starts at its static value; axial flow at its steady solution
         first = self._evaluate(0.0, y)
         if p.losses.ventilation.enabled:

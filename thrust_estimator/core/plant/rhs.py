@@ -33,7 +33,7 @@ class RhsOutput(NamedTuple):
     """What one evaluation of the right-hand side returns (a NamedTuple: built ~24 000 times per minute).
 
     ``d_*``: the derivatives of the state (omega, speed-loop integral, delivered torque, surge
-    speed, axial flow u_p, ventilation factor beta_T); ``j_*``: the diagonal W of the Jacobian
+    speed, axial flow u_p, ventilation factor vent_T); ``j_*``: the diagonal W of the Jacobian
     (the integral's own slope is 0); then the outputs: ``thrust`` T_p [N] and ``torque`` Q_p
     [N m] after the losses, ``motor_torque`` Q_m delivered [N m], ``u_map`` [m/s] the speed that
     enters the propeller map, ``friction_torque`` Q_f [N m] (M12 with drift),
@@ -204,7 +204,7 @@ def build_rhs(
         else:
             h = depth
         h_ratio = h * inv_r
-        # --- loss factors: ventilation beta_T (the state), beta_Q = beta_T ** m
+        # --- loss factors: ventilation vent_T (the state), vent_Q = vent_T ** m
         if vent_on:
             vent_t = vent_t if vent_t > 0.0 else 0.0
             vent_q = vent_t**vent_m
