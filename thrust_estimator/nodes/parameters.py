@@ -21,7 +21,7 @@ from typing import Any
 from thrust_estimator.core.controller import ControllerConfig
 from thrust_estimator.core.errors import ParameterError, ThrustEstimatorError
 from thrust_estimator.core.plant import Plant, PlantParams, ScenarioSpec
-from thrust_estimator.core.validation import check_fields, describe, in_range, param
+from thrust_estimator.core.validation import check_fields, describe, in_range, param, positive
 
 __all__ = [
     "CONTROLLER_DESCRIPTIONS",
@@ -29,6 +29,7 @@ __all__ = [
     "ESTIMATOR_RANGES",
     "PLANT_SIMULATOR_DEFAULTS",
     "PLANT_SIMULATOR_ONLY",
+    "SIMULATOR_KEYS",
     "SIMULATOR_RATE_HZ",
     "SimulatorConfig",
     "SimulatorSettings",
@@ -151,11 +152,14 @@ class SimulatorSettings:
     )
 
     def __post_init__(self) -> None:
+        positive("real_time_factor", self.real_time_factor)  # "> 0" before the range, as the node always said
         check_fields(self)
 
 
-PLANT_SIMULATOR_ONLY = tuple(describe(SimulatorSettings))
+SIMULATOR_KEYS = tuple(describe(SimulatorSettings))
 """The node's own keys (:class:`SimulatorSettings`), taken out before the rest builds the PlantParams."""
+PLANT_SIMULATOR_ONLY = ("publish_setpoint",)
+"""The node's keys that config/plant_simulator.yaml does not hold (not in :attr:`SimulatorConfig.source`)."""
 PLANT_SIMULATOR_DEFAULTS: dict[str, Any] = {
     "scenario": "thrust_step",
     "seed": 0,
@@ -177,15 +181,19 @@ class SimulatorConfig:
     settings: SimulatorSettings
     source: Mapping[str, Any]
 
+    @property
+    def publish_setpoint(self) -> bool:
+        """Publish the scenario's T_d on thrust/setpoint (:attr:`SimulatorSettings.publish_setpoint`)."""
+        return self.settings.publish_setpoint
+
 
 def build_simulator_config(nested: Mapping[str, Any]) -> SimulatorConfig:
     """Validate a complete nested parameter set; ParameterError names the bad one."""
     from thrust_estimator.scenario import load_scenario
 
-    plant_nested = {k: v for k, v in nested.items() if k not in PLANT_SIMULATOR_ONLY}
-    params = PlantParams.from_mapping(plant_nested)
+    params = PlantParams.from_mapping({k: v for k, v in nested.items() if k not in SIMULATOR_KEYS})
     in_range("rate_hz", params.rate_hz, *SIMULATOR_RATE_HZ)
-    settings = SimulatorSettings(**{k: nested[k] for k in PLANT_SIMULATOR_ONLY if k in nested})
+    settings = SimulatorSettings(**{k: nested[k] for k in SIMULATOR_KEYS if k in nested})
     try:
         scenario = load_scenario(params.scenario)
     except ParameterError:
@@ -193,7 +201,8 @@ def build_simulator_config(nested: Mapping[str, Any]) -> SimulatorConfig:
     except (ThrustEstimatorError, LookupError) as exc:
         raise ParameterError("scenario", params.scenario, str(exc)) from None
     Plant(params, scenario, seed=params.seed)  # refuses inconsistent combinations (e.g. speed mode)
-    return SimulatorConfig(params, scenario, settings, plant_nested)
+    source = {k: v for k, v in nested.items() if k not in PLANT_SIMULATOR_ONLY}
+    return SimulatorConfig(params, scenario, settings, source)
 
 
 def plant_part(source: Mapping[str, Any]) -> dict[str, Any]:
