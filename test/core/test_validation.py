@@ -249,3 +249,17 @@ def test_paramspec_rule_text_overrides_and_kinds_are_checked() -> None:
 def test_unknown_key_wording() -> None:
     err = unknown_key("observer.l3", 2.0)
     assert str(err) == "observer.l3 = 2.0: is not a known parameter"
+
+
+def test_paramspec_floats_are_finite_unless_a_bound_is_infinite() -> None:
+    free = ParamSpec(doc="x")
+    assert free.check("x", -3) == -3.0
+    for bad in (math.nan, math.inf, -math.inf):
+        with pytest.raises(ParameterError, match=r"x = .*: must be finite"):
+            free.check("x", bad)
+    limit = ParamSpec(doc="rate limit", low=0.0, low_open=True, high=math.inf)
+    assert limit.check("r", math.inf) == math.inf
+    with pytest.raises(ParameterError, match="must be finite"):
+        limit.check("r", math.nan)
+    with pytest.raises(ParameterError, match="must be > 0"):
+        limit.check("r", 0.0)

@@ -243,8 +243,10 @@ class ParamSpec:
     (``"-"`` for a ratio, ``""`` for none).  For numbers, ``low``/``high`` bound the value (``None`` =
     unbounded; ``low_open``/``high_open`` exclude the end); ``choices`` lists the strings a ``str``
     takes; ``min_len`` the shortest ``float_array``.  ``kind="section"`` marks a nested parameter
-    section whose dataclass is ``section``.  ``rule_text`` replaces the generated rule where the rule
-    is a condition on other parameters (checked by the dataclass's own ``__post_init__``).
+    section whose dataclass is ``section``.  A float is finite unless its bound on that side is
+    explicitly infinite (``high=math.inf`` admits +inf, e.g. "no rate limit").  ``rule_text``
+    replaces the generated rule where the rule is a condition on other parameters (checked by the
+    dataclass's own ``__post_init__``).
     """
 
     doc: str
@@ -272,7 +274,8 @@ class ParamSpec:
             return "true or false"
         if self.choices:
             return "one of " + ", ".join(repr(c) for c in self.choices)
-        lo, hi = self.low, self.high
+        lo = None if self.low == -math.inf else self.low
+        hi = None if self.high == math.inf else self.high
         if lo is not None and hi is not None:
             return f"in {'(' if self.low_open else '['}{lo:g}, {hi:g}{')' if self.high_open else ']'}"
         if lo is not None:
@@ -318,7 +321,13 @@ class ParamSpec:
                 raise ParameterError(name, value, "must be an integer")
             self._bounded(name, value, float(value))
             return int(value)
-        v = finite(name, value) if self.low is not None or self.high is not None else as_float(name, value)
+        v = as_float(name, value)
+        if (
+            math.isnan(v)
+            or (v == math.inf and self.high != math.inf)
+            or (v == -math.inf and self.low != -math.inf)
+        ):
+            raise ParameterError(name, value, "must be finite")
         self._bounded(name, value, v)
         return v
 
