@@ -32,9 +32,10 @@ import numpy as np
 from _common import cpu_model
 
 from thrust_estimator import config
-from thrust_estimator.bagio import BagWriter
-from thrust_estimator.cli.replay import load_estimator_params, replay_bag
+from thrust_estimator.bag import BagWriter
 from thrust_estimator.core.estimator import ThrustEstimator
+from thrust_estimator.factory import load_estimator_params
+from thrust_estimator.replay import replay_bag
 
 RATE_HZ = 1000
 

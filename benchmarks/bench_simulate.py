@@ -50,7 +50,7 @@ def _child(
     cpu = os.environ.get("BENCH_SIMULATE_CPU")
     if cpu and hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {int(cpu)})
-    from thrust_estimator.bagio import BagWriter
+    from thrust_estimator.bag import BagWriter
     from thrust_estimator.factory import build_controller_for, build_estimator_for
     from thrust_estimator.scenario import load_plant_params, load_scenario
     from thrust_estimator.simulation import run_simulation

@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from thrust_estimator.bagio import BagWriter, read_messages
+from thrust_estimator.bag import BagWriter, read_messages
 from thrust_estimator.core.errors import InputError, ParameterError
 from thrust_estimator.core.plant import PlantSample
 from thrust_estimator.simulation import SimulationStep, run_simulation, stamp_ns

@@ -105,7 +105,7 @@ def run_mode(
 ) -> ModeResult:
     """Run one closed loop and return its figures; with ``output``, also write ``output/demo_<mode>``."""
     # imported on use: the command line imports this module to build its parser
-    from thrust_estimator.bagio import BagWriter
+    from thrust_estimator.bag import BagWriter
     from thrust_estimator.scenario import load_plant_params, load_scenario
     from thrust_estimator.simulation import run_simulation
 

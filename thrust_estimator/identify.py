@@ -22,13 +22,10 @@ import numpy.typing as npt
 import yaml
 
 from thrust_estimator import config
-from thrust_estimator.cli.replay import (
-    DEFAULT_JOINT,
-    _norm,
-    open_bag_reader,
-    parse_joint_state,
-    parse_vector_stamped,
-)
+from thrust_estimator.bag.codec import parse_joint_state, parse_vector_stamped
+from thrust_estimator.bag.metadata import SHAFT_JOINT as DEFAULT_JOINT
+from thrust_estimator.bag.metadata import absolute_topic as _norm
+from thrust_estimator.bag.reader import open_bag_reader
 from thrust_estimator.core.errors import InputError
 from thrust_estimator.core.identification import (
     FrictionFit,

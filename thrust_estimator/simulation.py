@@ -45,7 +45,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any, Final, Protocol
 
-from thrust_estimator.bagio import (
+from thrust_estimator.bag import (
     FLOAT64,
     JOINT_STATE,
     TWIST_STAMPED,

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from thrust_estimator.bagio import read_messages
+from thrust_estimator.bag import read_messages
 
 __all__ = ["thrust_nrmse"]
 

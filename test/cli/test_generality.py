@@ -106,7 +106,7 @@ def test_closed_loop_on_another_propeller_and_shaft(files: tuple[Path, Path, Pat
 
     import yaml
 
-    from thrust_estimator.bagio import read_messages
+    from thrust_estimator.bag import read_messages
 
     tmp, plant, est = files
     (tmp / "prop.yaml").write_text(yaml.safe_dump(_other_propeller()))

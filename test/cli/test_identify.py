@@ -11,7 +11,7 @@ import pytest
 import yaml
 
 from thrust_estimator import config
-from thrust_estimator.bagio import BagWriter
+from thrust_estimator.bag import BagWriter
 from thrust_estimator.cli import main
 from thrust_estimator.core.four_quadrant import FourQuadrantPropeller
 from thrust_estimator.core.shaft import Friction, Shaft

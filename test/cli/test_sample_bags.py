@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 from bagcheck import thrust_nrmse
 
-from thrust_estimator.bagio import bag_topics
+from thrust_estimator.bag import bag_topics
 from thrust_estimator.cli import main
 
 REPO = Path(__file__).resolve().parents[2]

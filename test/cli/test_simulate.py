@@ -13,7 +13,7 @@ from mcap_ros2.decoder import DecoderFactory
 from rosbags.rosbag2 import Reader
 
 from thrust_estimator import config
-from thrust_estimator.bagio import bag_topics, read_messages
+from thrust_estimator.bag import bag_topics, read_messages
 from thrust_estimator.cli import main
 from thrust_estimator.cli import simulate as simulate_cli
 from thrust_estimator.scenario import list_scenarios
@@ -261,7 +261,7 @@ def test_bad_controller_mode_exit_2(
 
 
 def test_thrust_feedback_runs_the_estimator(tmp_path: Path) -> None:
-    from thrust_estimator.bagio import bag_topics
+    from thrust_estimator.bag import bag_topics
 
     out = tmp_path / "tf"
     args = ["simulate", "--scenario", "thrust_step", "--duration", "1", "--controller", "thrust_feedback"]

@@ -40,7 +40,7 @@ from typing import Any, TextIO
 
 from thrust_estimator import config
 from thrust_estimator import identify as ident
-from thrust_estimator.cli.replay import DEFAULT_JOINT
+from thrust_estimator.bag.metadata import SHAFT_JOINT as DEFAULT_JOINT
 from thrust_estimator.core.errors import InputError
 
 __all__ = ["register", "run"]

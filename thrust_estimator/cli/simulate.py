@@ -133,7 +133,7 @@ def _default_output(scenario: Any) -> Path:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``simulate``; return the exit status (0 ok, 2 bad input)."""
-    from thrust_estimator.bagio import BagWriter
+    from thrust_estimator.bag import BagWriter
     from thrust_estimator.simulation import run_simulation
 
     if args.list:

@@ -39,7 +39,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from thrust_estimator import config
-from thrust_estimator.cli.replay import (
+from thrust_estimator.bag.codec import (
     pack_twist_stamped,
     pack_wrench_stamped,
     parse_joint_state,

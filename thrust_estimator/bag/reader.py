@@ -1,0 +1,125 @@
+"""Reading rosbag2 bags (MCAP or sqlite3, as written by :class:`BagWriter` or ``ros2 bag record``).
+
+:func:`read_messages` yields ``(topic, stamp_ns, msg)`` with ``rosbags`` message objects (attribute
+access as in rclpy, array fields are numpy arrays) and ``stamp_ns`` = ``header.stamp`` where the
+message has a header, else the log time; :func:`bag_topics` lists ``topic -> type``;
+:func:`open_bag_reader` gives the raw ``rosbags`` reader for the fast codec of
+:mod:`thrust_estimator.bag.codec`, as :func:`iter_estimates` uses it.  A path is a bag folder with
+``metadata.yaml`` or a bare ``.mcap`` / ``.db3`` file.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterable, Iterator
+from pathlib import Path
+from typing import Any, Final
+
+from thrust_estimator.bag.codec import parse_vector_stamped
+from thrust_estimator.bag.errors import BagError
+from thrust_estimator.bag.metadata import absolute_topic, is_bag, register_bag_types, typestore
+
+__all__ = ["bag_topics", "iter_estimates", "one_line", "open_bag_reader", "read_messages", "read_topics"]
+
+_NS: Final = 1_000_000_000
+
+
+def one_line(err: BaseException) -> str:
+    """The first line of ``str(err)`` (the type name when empty), for one-line error reports."""
+    text = str(err).strip().splitlines()
+    return text[0] if text else type(err).__name__
+
+
+def open_bag_reader(path: str | os.PathLike[str]) -> Any:
+    """Open a bag for raw reading; returns an open ``rosbags.rosbag2.Reader`` (close it).
+
+    Raises :class:`BagError` with a one-line reason when ``path`` is not a readable bag.
+    """
+    from rosbags.rosbag2 import Reader  # local import: keeps `--help` fast
+
+    p = Path(path)
+    if not p.exists():
+        raise BagError(f"bag {str(p)!r} does not exist")
+    if not is_bag(p):
+        raise BagError(
+            f"{str(p)!r} is not a rosbag2 bag (expected a folder with metadata.yaml, or a .mcap / .db3 file)"
+        )
+    try:
+        reader = Reader(p)
+        reader.open()
+    except Exception as err:  # rosbags raises several unrelated types
+        raise BagError(f"cannot read bag {str(p)!r}: {one_line(err)}") from None
+    return reader
+
+
+def bag_topics(path: str | os.PathLike[str]) -> dict[str, str]:
+    """Return ``{topic: message type}`` of a bag (MCAP or sqlite3); BagError when not a bag."""
+    reader = open_bag_reader(path)
+    try:
+        return {conn.topic: conn.msgtype for conn in reader.connections}
+    finally:
+        reader.close()
+
+
+def read_messages(
+    path: str | os.PathLike[str], topics: Iterable[str] | None = None
+) -> Iterator[tuple[str, int, Any]]:
+    """Yield ``(topic, stamp_ns, msg)`` from a bag, in log-time order.
+
+    ``topics`` filters by name (``"shaft/state"`` and ``"/shaft/state"`` are
+    the same); ``None`` reads every topic.  ``stamp_ns`` is ``header.stamp``
+    [ns] where the message has a header, else the log time.  ``msg`` is a
+    ``rosbags`` message object.  A path that is not a bag raises
+    :class:`BagError` at once (not when the iterator is first advanced).
+    """
+    open_bag_reader(path).close()
+    wanted = None if topics is None else {absolute_topic(t) for t in topics}
+    return _iter_messages(path, wanted)
+
+
+read_topics = read_messages
+"""Alias of :func:`read_messages`."""
+
+
+def _iter_messages(path: str | os.PathLike[str], wanted: set[str] | None) -> Iterator[tuple[str, int, Any]]:
+    reader = open_bag_reader(path)
+    try:
+        conns = list(reader.connections)
+        if wanted is not None:
+            conns = [c for c in conns if absolute_topic(c.topic) in wanted]
+            if not conns:
+                return
+        register_bag_types(conns)
+        ts = typestore()
+        for conn, log_ns, raw in reader.messages(connections=conns):
+            try:
+                msg = ts.deserialize_cdr(raw, conn.msgtype)
+            except Exception as err:
+                raise BagError(
+                    f"bag {str(path)!r}: cannot decode a {conn.msgtype} on {conn.topic}: {err}"
+                ) from None
+            header = getattr(msg, "header", None)
+            stamp = getattr(header, "stamp", None)
+            if stamp is not None:
+                yield conn.topic, int(stamp.sec) * _NS + int(stamp.nanosec), msg
+            else:
+                yield conn.topic, int(log_ns), msg
+    finally:
+        reader.close()
+
+
+def iter_estimates(
+    path: str | os.PathLike[str], topic: str = "/thrust/estimate"
+) -> Iterator[tuple[int, int, float, float]]:
+    """Read back (log time, stamp [ns], force.x, torque.x) of a WrenchStamped ``topic`` of a bag."""
+    reader = open_bag_reader(path)
+    try:
+        want = absolute_topic(topic)
+        conns = [c for c in reader.connections if absolute_topic(c.topic) == want]
+        if not conns:
+            return
+        for _conn, t_log, raw in reader.messages(connections=conns):
+            stamp, v = parse_vector_stamped(raw)
+            yield t_log, stamp, v[0], v[3]
+    finally:
+        reader.close()

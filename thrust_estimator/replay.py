@@ -1,0 +1,419 @@
+"""Offline replay: run the estimator over a recorded rosbag2 bag and write its estimates as a bag.
+
+Every ``shaft/state`` sample of the input (MCAP or sqlite3, as ``ros2 bag record`` writes them)
+goes through the same core as the live node (:class:`thrust_estimator.core.estimator.
+ThrustEstimator`, MODEL.md M17-M23), in the bag's order, computed from ``header.stamp`` (never
+the record time).  The output is an MCAP bag (metadata version 9) holding
+
+- ``thrust/estimate`` (WrenchStamped): ``force.x`` = T_hat [N], ``torque.x`` = Qp_hat [N m],
+  ``header.stamp`` = the input sample's stamp (also the log time), one per *accepted* sample;
+- ``inflow/estimate`` (TwistStamped, extension): ``linear.x`` = u_a_hat [m/s] (M23), one per
+  accepted sample;
+- ``thrust/estimate_ct`` (WrenchStamped, ``force.x`` = the C_T baseline thrust, ``torque.x`` =
+  NaN) when the CT baseline is enabled and the bag holds ``vessel/velocity``.
+
+A sample the core drops (``nonfinite``, ``duplicate``, ``out_of_order``) and a malformed message
+produce no output message; both are counted by reason.  A ``gap`` or ``time_backwards``
+re-initialises the observer and still gives an estimate.  Where the bag holds ``truth/thrust``
+the accuracy table (:func:`accuracy_table`) is computed.  The output is written atomically by
+:class:`thrust_estimator.bag.BagWriter`: a failed run leaves nothing at the output path.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Final, TextIO
+
+import numpy as np
+import numpy.typing as npt
+
+from thrust_estimator.bag.codec import parse_joint_state, parse_vector_stamped
+from thrust_estimator.bag.errors import MalformedMessageError
+from thrust_estimator.bag.metadata import SHAFT_JOINT, absolute_topic, is_bag
+from thrust_estimator.bag.reader import open_bag_reader
+from thrust_estimator.bag.writer import BagWriter
+from thrust_estimator.core.errors import InputError
+
+if TYPE_CHECKING:
+    from thrust_estimator.core.estimator import Estimate, EstimatorParams, ThrustEstimator
+
+__all__ = [
+    "DROP_REASONS",
+    "ESTIMATE_CT_TOPIC",
+    "ESTIMATE_TOPIC",
+    "INFLOW_TOPIC",
+    "REINIT_REASONS",
+    "AccuracyRow",
+    "Progress",
+    "ReplayResult",
+    "TopicNames",
+    "accuracy_table",
+    "check_output",
+    "format_accuracy_table",
+    "format_counts",
+    "replay_bag",
+]
+
+FloatArray = npt.NDArray[np.float64]
+
+ESTIMATE_TOPIC: Final = "/thrust/estimate"
+ESTIMATE_CT_TOPIC: Final = "/thrust/estimate_ct"
+INFLOW_TOPIC: Final = "/inflow/estimate"
+DROP_REASONS: Final = ("nonfinite", "duplicate", "out_of_order")  # dropped by the core: no output
+REINIT_REASONS: Final = ("gap", "time_backwards")  # observer re-initialised, estimate still written
+_WARMUP_S: Final = 2.0  # accuracy is evaluated after the first 2 s (observer transient)
+
+
+@dataclass(frozen=True, slots=True)
+class TopicNames:
+    """Topic names looked up in the input bag (matched with or without the leading '/')."""
+
+    state: str = "/shaft/state"
+    velocity: str = "/vessel/velocity"
+    truth: str = "/truth/thrust"
+    inflow: str = "/truth/inflow"
+
+
+def check_output(bag: Path, output: Path, overwrite: bool) -> None:
+    """Refuse an output that is the input, has no parent folder, or exists without ``overwrite``."""
+    if output.resolve() == bag.resolve():
+        raise InputError(f"--output {str(output)!r}: must differ from the input bag")
+    if not output.parent.is_dir():
+        raise InputError(f"--output {str(output)!r}: folder {str(output.parent)!r} does not exist")
+    if output.exists() and not overwrite:
+        raise InputError(f"--output {str(output)!r}: exists already (use --overwrite)")
+    if output.exists() and output.is_dir() and any(output.iterdir()) and not is_bag(output):
+        raise InputError(f"--output {str(output)!r}: exists and is not a rosbag2 bag; refusing to replace it")
+
+
+def format_counts(counts: Mapping[str, int]) -> str:
+    """``"a: 1, b: 2"``, sorted by key."""
+    return ", ".join(f"{k}: {v}" for k, v in sorted(counts.items()))
+
+
+# --------------------------------------------------------------------------- accuracy
+
+
+@dataclass(frozen=True, slots=True)
+class AccuracyRow:
+    """One row of the accuracy table: NRMSE [% of peak |T|] and RMS torque error [N m]."""
+
+    label: str
+    samples: int
+    nrmse: float
+    nrmse_ct: float
+    nrmse_static: float
+    rms_torque: float
+
+
+def _nrmse(est: FloatArray, truth: FloatArray, peak: float) -> float:
+    ok = np.isfinite(est)
+    if not ok.any() or peak <= 0.0:
+        return math.nan
+    return float(100.0 * np.sqrt(np.mean((est[ok] - truth[ok]) ** 2)) / peak)
+
+
+def accuracy_table(
+    stamps_ns: npt.NDArray[np.int64],
+    omega: FloatArray,
+    thrust: FloatArray,
+    torque: FloatArray,
+    thrust_ct: FloatArray,
+    thrust_static: FloatArray,
+    truth_stamps_ns: npt.NDArray[np.int64],
+    truth_thrust: FloatArray,
+    truth_torque: FloatArray,
+    inflow_stamps_ns: npt.NDArray[np.int64] | None = None,
+    inflow: FloatArray | None = None,
+    *,
+    warmup_s: float = _WARMUP_S,
+) -> list[AccuracyRow]:
+    """Compare estimates with the truth; rows 'all' and one per quadrant (MODEL.md M6 quadrants).
+
+    Truth is linearly interpolated to the estimate stamps (no extrapolation);
+    samples in the first ``warmup_s`` seconds after the first estimate are
+    left out.  Thrust NRMSE is the RMS error over the peak |T_true| of all
+    evaluated samples, in percent (one normaliser for every row, so rows are
+    comparable); the quadrant is taken from the measured omega and, when
+    given, the true advance speed u_a (else the rows split by the sign of
+    omega only).  NaN baselines (switched off) give NaN entries.
+    """
+    if stamps_ns.size == 0 or truth_stamps_ns.size == 0:
+        return []
+    t0 = int(stamps_ns[0])
+    ts = (stamps_ns - t0) * 1e-9
+    tt = (truth_stamps_ns - t0) * 1e-9
+    order = np.argsort(tt, kind="stable")
+    tt, tT, tQ = tt[order], truth_thrust[order], truth_torque[order]
+    keep = (ts >= warmup_s) & (ts >= tt[0]) & (ts <= tt[-1])
+    if not keep.any():
+        return []
+    t_eval = ts[keep]
+    T_true = np.interp(t_eval, tt, tT)
+    Q_true = np.interp(t_eval, tt, tQ)
+    est, q_est, ct, st, w = thrust[keep], torque[keep], thrust_ct[keep], thrust_static[keep], omega[keep]
+    peak = float(np.max(np.abs(T_true)))
+    groups: list[tuple[str, npt.NDArray[np.bool_]]] = [("all", np.ones(t_eval.size, dtype=bool))]
+    if inflow_stamps_ns is not None and inflow is not None and inflow_stamps_ns.size:
+        ti = (inflow_stamps_ns - t0) * 1e-9
+        o = np.argsort(ti, kind="stable")
+        ua = np.interp(t_eval, ti[o], inflow[o])
+        groups += [
+            ("Q1 u_a>=0 w>=0", (ua >= 0) & (w >= 0)),
+            ("Q2 u_a>=0 w<0", (ua >= 0) & (w < 0)),
+            ("Q3 u_a<0 w<0", (ua < 0) & (w < 0)),
+            ("Q4 u_a<0 w>=0", (ua < 0) & (w >= 0)),
+        ]
+    else:
+        groups += [("w>=0", w >= 0), ("w<0", w < 0)]
+    rows = []
+    for label, m in groups:
+        n = int(m.sum())
+        if n == 0:
+            continue
+        rows.append(
+            AccuracyRow(
+                label=label,
+                samples=n,
+                nrmse=_nrmse(est[m], T_true[m], peak),
+                nrmse_ct=_nrmse(ct[m], T_true[m], peak),
+                nrmse_static=_nrmse(st[m], T_true[m], peak),
+                rms_torque=float(np.sqrt(np.mean((q_est[m] - Q_true[m]) ** 2))),
+            )
+        )
+    return rows
+
+
+def format_accuracy_table(rows: list[AccuracyRow], peak_note: str = "") -> str:
+    """Render the accuracy rows as a fixed-width text table."""
+
+    def pct(v: float) -> str:
+        return "     -" if not math.isfinite(v) else f"{v:6.2f}"
+
+    lines = [
+        "accuracy (thrust NRMSE in % of peak |T|, after the first 2 s" + peak_note + ")",
+        f"{'region':<16} {'samples':>8} {'T_hat':>7} {'T_CT':>7} {'T_stat':>7} {'RMS Qp err [N m]':>17}",
+    ]
+    for r in rows:
+        lines.append(
+            f"{r.label:<16} {r.samples:>8d} {pct(r.nrmse):>7} {pct(r.nrmse_ct):>7} "
+            f"{pct(r.nrmse_static):>7} {r.rms_torque:>17.4g}"
+        )
+    return "\n".join(lines)
+
+
+# --------------------------------------------------------------------------- the replay
+
+
+@dataclass
+class ReplayResult:
+    """What a replay did: counts, the estimate series and (with truth) the accuracy rows."""
+
+    samples: int = 0
+    written: int = 0
+    written_ct: int = 0
+    malformed: dict[str, int] = field(default_factory=dict)
+    rejected: dict[str, int] = field(default_factory=dict)
+    reinitialised: dict[str, int] = field(default_factory=dict)
+    accuracy: list[AccuracyRow] = field(default_factory=list)
+    seconds: float = 0.0
+
+
+class Progress:
+    """A one-line progress bar on ``stream`` (a terminal's stderr); silent when ``stream`` is None."""
+
+    def __init__(self, total: int, stream: TextIO | None, label: str = "replay") -> None:
+        self.total = max(total, 1)
+        self.stream = stream
+        self.label = label
+        self.next_at = 0
+        self.step = max(self.total // 200, 1)
+
+    def update(self, done: int) -> None:
+        """Redraw the bar for ``done`` of ``total`` items (at most about 200 times in all)."""
+        if self.stream is None or done < self.next_at:
+            return
+        self.next_at = done + self.step
+        frac = min(done / self.total, 1.0)
+        bar = "#" * int(30 * frac)
+        self.stream.write(f"\r{self.label} [{bar:<30}] {100 * frac:5.1f}% {done}/{self.total}")
+        self.stream.flush()
+
+    def close(self) -> None:
+        """Draw the full bar and end its line."""
+        if self.stream is not None:
+            self.next_at = 0
+            self.update(self.total)
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+@dataclass(frozen=True, slots=True)
+class _Plan:
+    """The input connections of a replay by role (absolute topic names)."""
+
+    state: str
+    velocity: str | None  # None: the CT baseline is off or the bag has no surge speed
+    truth: str
+    inflow: str
+    connections: list[Any]
+
+
+def _plan(bag: Path, reader: Any, topics: TopicNames, params: EstimatorParams) -> _Plan:
+    """The connections to read; InputError when the bag has no state topic."""
+    by_topic = {absolute_topic(c.topic): c for c in reader.connections}
+    state, vel, truth, inflow = (
+        absolute_topic(t) for t in (topics.state, topics.velocity, topics.truth, topics.inflow)
+    )
+    if state not in by_topic:
+        raise InputError(f"bag {str(bag)!r}: no topic {state!r} (topics: {', '.join(sorted(by_topic))})")
+    velocity = vel if bool(params.baseline.enabled) and vel in by_topic else None
+    roles = (state, velocity, truth, inflow)
+    return _Plan(
+        state, velocity, truth, inflow, [by_topic[t] for t in roles if t is not None and t in by_topic]
+    )
+
+
+class _Replay:
+    """The per-message step of a replay: decode, estimate, write, and collect the series."""
+
+    def __init__(
+        self,
+        estimator: ThrustEstimator,
+        out: BagWriter,
+        plan: _Plan,
+        joint: str,
+        result: ReplayResult,
+        on_estimate: Callable[[int, Any], None] | None,
+    ) -> None:
+        self.estimator = estimator
+        self.out = out
+        self.plan = plan
+        self.joint = joint
+        self.result = result
+        self.on_estimate = on_estimate
+        self.t0: int | None = None
+        self.series: list[tuple[int, float, float, float, float, float]] = []  # stamp, w, T, Q, T_CT, T_st
+        self.truth: list[tuple[int, float, float]] = []
+        self.inflow: list[tuple[int, float]] = []
+
+    def _malformed(self, key: str) -> None:
+        m = self.result.malformed
+        m[key] = m.get(key, 0) + 1
+
+    def _seconds(self, stamp: int) -> float:
+        if self.t0 is None:
+            self.t0 = stamp
+        return (stamp - self.t0) * 1e-9
+
+    def message(self, topic: str, raw: bytes) -> None:
+        """Handle one raw input message of ``topic`` (absolute)."""
+        if topic == self.plan.state:
+            self.state(raw)
+            return
+        try:
+            stamp, values = parse_vector_stamped(raw)
+        except MalformedMessageError:
+            self._malformed(f"{topic}: malformed")
+            return
+        if topic == self.plan.velocity:
+            self.estimator.update_velocity(self._seconds(stamp), values[0])
+        elif topic == self.plan.truth:
+            self.truth.append((stamp, values[0], values[3]))
+        elif topic == self.plan.inflow:
+            self.inflow.append((stamp, values[0]))
+
+    def state(self, raw: bytes) -> None:
+        """One shaft/state sample: estimate and write the estimate messages."""
+        self.result.samples += 1
+        try:
+            stamp, omega, qm = parse_joint_state(raw, self.joint)
+        except MalformedMessageError as err:
+            self._malformed(str(err))
+            return
+        est = self.estimator.update(self._seconds(stamp), omega, qm)
+        if est is not None:
+            self._write(stamp, omega, est)
+
+    def _write(self, stamp: int, omega: float, est: Estimate) -> None:
+        out, result = self.out, self.result
+        out.write_wrench(ESTIMATE_TOPIC, stamp, est.thrust, est.torque)
+        out.write_twist(INFLOW_TOPIC, stamp, est.u_a_hat)
+        if self.plan.velocity is not None and math.isfinite(est.thrust_ct):
+            out.write_wrench(ESTIMATE_CT_TOPIC, stamp, est.thrust_ct, math.nan)
+            result.written_ct += 1
+        result.written += 1
+        self.series.append((stamp, omega, est.thrust, est.torque, est.thrust_ct, est.thrust_static))
+        if self.on_estimate is not None:
+            self.on_estimate(stamp, est)
+
+    def finish(self) -> None:
+        """Fill the result's counters and, with truth in the bag, its accuracy rows."""
+        counters = self.estimator.counters
+        result = self.result
+        result.rejected = {k: int(counters[k]) for k in DROP_REASONS if counters.get(k)}
+        result.reinitialised = {k: int(counters[k]) for k in REINIT_REASONS if counters.get(k)}
+        if not (self.truth and self.series):
+            return
+        stamps = np.array([s[0] for s in self.series], dtype=np.int64)
+        est = np.array([s[1:] for s in self.series], dtype=np.float64)
+        truth = np.array([(x[1], x[2]) for x in self.truth], dtype=np.float64)
+        inflow = self.inflow
+        result.accuracy = accuracy_table(
+            stamps,
+            est[:, 0],
+            est[:, 1],
+            est[:, 2],
+            est[:, 3],
+            est[:, 4],
+            np.array([x[0] for x in self.truth], dtype=np.int64),
+            truth[:, 0],
+            truth[:, 1],
+            np.array([x[0] for x in inflow], dtype=np.int64) if inflow else None,
+            np.array([x[1] for x in inflow], dtype=np.float64) if inflow else None,
+        )
+
+
+def replay_bag(
+    bag: Path,
+    params: EstimatorParams,
+    output: Path,
+    *,
+    overwrite: bool = False,
+    topics: TopicNames = TopicNames(),
+    joint: str = SHAFT_JOINT,
+    progress: TextIO | None = None,
+    on_estimate: Callable[[int, Any], None] | None = None,
+) -> ReplayResult:
+    """Run the estimator over ``bag`` and write ``output`` (see the module docstring).
+
+    Raises :class:`InputError` for an unreadable bag, a bag without the state
+    topic, or an unusable output path; nothing is left at ``output`` then.
+    """
+    from thrust_estimator.core.estimator import ThrustEstimator
+
+    check_output(bag, output, overwrite)
+    reader = open_bag_reader(bag)
+    result = ReplayResult()
+    started = time.perf_counter()
+    try:
+        plan = _plan(bag, reader, topics, params)
+        bar = Progress(sum(int(c.msgcount) for c in plan.connections), progress)
+        with BagWriter(output, storage="mcap", overwrite=overwrite) as out:
+            step = _Replay(ThrustEstimator(params), out, plan, joint, result, on_estimate)
+            names = {c.id: absolute_topic(c.topic) for c in plan.connections}
+            for done, (conn, _t_log, raw) in enumerate(reader.messages(connections=plan.connections), 1):
+                if progress is not None:
+                    bar.update(done)
+                step.message(names[conn.id], raw)
+            if progress is not None:
+                bar.close()
+        step.finish()
+    finally:
+        reader.close()
+    result.seconds = time.perf_counter() - started
+    return result
