@@ -4,8 +4,9 @@
 
 1. core: ThrustEstimator.update cost per sample [us] (MODEL.md M17-M23 + baselines).
 2. replay: messages per second of ``replay_bag`` (read, decode, estimate, write the
-   MCAP output) against a plain ``rosbags`` read-and-deserialise loop over the same
-   bag, in the same run; target: replay at most 2.5x as long as that loop.
+   MCAP output) against a hand-written ``rosbags`` loop that reads the same topics and
+   writes the same output (deserialise, estimate, serialise, write), in the same run;
+   target: replay at most 1.5x as long as that loop.
 3. live node: JointState published at 1 kHz (paced by the monotonic clock) for a few
    seconds; estimates counted (target: all): in-process with the SingleThreadedExecutor
    and with the EventsExecutor (publisher thread and node share one GIL), and with the
@@ -74,19 +75,71 @@ def bench_core(samples: int) -> float:
     return (time.perf_counter() - t0) / samples * 1e6
 
 
-def bench_plain_loop(bag: Path) -> tuple[int, float]:
-    """(messages, seconds) of reading and deserialising every message with rosbags."""
-    from rosbags.rosbag2 import Reader
+def bench_plain_loop(bag: Path, out: Path) -> tuple[int, int, float]:
+    """(input messages, estimates, seconds) of a hand-written rosbags loop doing replay's work.
+
+    It reads the same four topics, deserialises every message with the rosbags typestore, runs
+    the same ThrustEstimator and serialises and writes the same output messages
+    (thrust/estimate, inflow/estimate and, with the CT baseline, thrust/estimate_ct) to an MCAP
+    bag with rosbags' Writer; it skips replay's accuracy table and atomic rename.
+    """
+    from rosbags.rosbag2 import Reader, StoragePlugin, Writer
     from rosbags.typesys import Stores, get_typestore
 
     store = get_typestore(Stores.ROS2_JAZZY)
-    t0 = time.perf_counter()
-    count = 0
-    with Reader(bag) as reader:
-        for conn, _t, raw in reader.messages():
-            store.deserialize_cdr(raw, conn.msgtype)
+    types = store.types
+    wrench_t, twist_t = "geometry_msgs/msg/WrenchStamped", "geometry_msgs/msg/TwistStamped"
+    Wrench, Twist, Vector3 = (types[f"geometry_msgs/msg/{n}"] for n in ("Wrench", "Twist", "Vector3"))
+    WrenchStamped, TwistStamped = types[wrench_t], types[twist_t]
+    params = load_estimator_params(None)
+    est = ThrustEstimator(params)
+    use_velocity = bool(params.baseline.enabled)
+    wanted = {"/shaft/state", "/truth/thrust", "/truth/inflow"} | (
+        {"/vessel/velocity"} if use_velocity else set()
+    )
+    zero = Vector3(x=0.0, y=0.0, z=0.0)
+    t_start = time.perf_counter()
+    count = written = 0
+    first: int | None = None
+    truth: list[tuple[int, float]] = []
+    with Reader(bag) as reader, Writer(out, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
+        c_est = writer.add_connection("/thrust/estimate", wrench_t, typestore=store)
+        c_inflow = writer.add_connection("/inflow/estimate", twist_t, typestore=store)
+        c_ct = writer.add_connection("/thrust/estimate_ct", wrench_t, typestore=store)
+        conns = [c for c in reader.connections if c.topic in wanted]
+        for conn, _t, raw in reader.messages(connections=conns):
+            msg: Any = store.deserialize_cdr(raw, conn.msgtype)
             count += 1
-    return count, time.perf_counter() - t0
+            stamp = int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
+            if first is None:
+                first = stamp
+            s = (stamp - first) * 1e-9
+            if conn.topic == "/shaft/state":
+                e = est.update(s, float(msg.velocity[0]), float(msg.effort[0]))
+                if e is None:
+                    continue
+                hdr = msg.header
+                wr = Wrench(force=Vector3(x=e.thrust, y=0.0, z=0.0), torque=Vector3(x=e.torque, y=0.0, z=0.0))
+                writer.write(
+                    c_est, stamp, store.serialize_cdr(WrenchStamped(header=hdr, wrench=wr), wrench_t)
+                )
+                tw = Twist(linear=Vector3(x=e.u_a_hat, y=0.0, z=0.0), angular=zero)
+                writer.write(
+                    c_inflow, stamp, store.serialize_cdr(TwistStamped(header=hdr, twist=tw), twist_t)
+                )
+                if use_velocity and math.isfinite(e.thrust_ct):
+                    ct = Wrench(
+                        force=Vector3(x=e.thrust_ct, y=0.0, z=0.0), torque=Vector3(x=math.nan, y=0.0, z=0.0)
+                    )
+                    writer.write(
+                        c_ct, stamp, store.serialize_cdr(WrenchStamped(header=hdr, wrench=ct), wrench_t)
+                    )
+                written += 1
+            elif conn.topic == "/vessel/velocity":
+                est.update_velocity(s, float(msg.twist.linear.x))
+            elif conn.topic == "/truth/thrust":
+                truth.append((stamp, float(msg.wrench.force.x)))
+    return count, written, time.perf_counter() - t_start
 
 
 def bench_replay(bag: Path, out: Path) -> tuple[int, int, float]:
@@ -257,7 +310,7 @@ def main() -> int:
         bag = tmp / "in"
         make_bag(bag, args.seconds)
         us = bench_core(args.core_samples)
-        plain_n, plain_s = bench_plain_loop(bag)
+        plain_n, plain_est, plain_s = bench_plain_loop(bag, tmp / "plain_out")
         rep_n, rep_est, rep_s = bench_replay(bag, tmp / "out")
         live_pub, live_prod, live_recv = bench_live(args.live_seconds)
         ev_pub, ev_prod, ev_recv = bench_live(args.live_seconds, events=True)
@@ -270,11 +323,13 @@ def main() -> int:
     print()
     print(f"{'measurement':<52} {'value':>14}  target")
     print(f"{'core ThrustEstimator.update [us/sample]':<52} {us:>14.1f}  < 1000 (1 kHz)")
-    print(f"{'plain rosbags read+deserialise [msg/s]':<52} {plain_n / plain_s:>14,.0f}")
+    print(f"{'hand-written rosbags loop (same output) [msg/s]':<52} {plain_n / plain_s:>14,.0f}")
+    print(f"{'hand-written loop estimates written':<52} {plain_est:>14d}  = replay's")
     print(f"{'replay (read, estimate, write MCAP) [msg/s]':<52} {rep_n / rep_s:>14,.0f}")
     print(f"{'replay estimates written':<52} {rep_est:>14d}  = samples")
     print(
-        f"{'replay time / plain loop time':<52} {ratio:>14.2f}  <= 2.5 {'ok' if ratio <= 2.5 else 'MISSED'}"
+        f"{'replay time / hand-written loop time':<52} {ratio:>14.2f}  <= 1.5 "
+        + ("ok" if ratio <= 1.5 else "MISSED")
     )
     print()
     print(f"live node at 1 kHz ({args.live_seconds:g} s)            published   produced   received  share")

@@ -42,14 +42,14 @@ def test_fast_cdr_equals_rosbags(frame_id: str, stamp_ns: int) -> None:
         header=header(stamp_ns, frame_id),
         wrench=T["geometry_msgs/msg/Wrench"](force=vec(*f), torque=vec(*q)),
     )
-    assert bagpkg.serialize_wrench(stamp_ns, f, q, frame_id=frame_id) == bytes(
+    assert bagpkg.serialize_vector_stamped(stamp_ns, f, q, frame_id=frame_id) == bytes(
         TS.serialize_cdr(wr, bagpkg.WRENCH_STAMPED)
     )
     tw = T[bagpkg.TWIST_STAMPED](
         header=header(stamp_ns, frame_id),
         twist=T["geometry_msgs/msg/Twist"](linear=vec(*f), angular=vec(*q)),
     )
-    assert bagpkg.serialize_twist(stamp_ns, f, q, frame_id=frame_id) == bytes(
+    assert bagpkg.serialize_vector_stamped(stamp_ns, f, q, frame_id=frame_id) == bytes(
         TS.serialize_cdr(tw, bagpkg.TWIST_STAMPED)
     )
     assert bagpkg.serialize_float64(v) == bytes(TS.serialize_cdr(T[bagpkg.FLOAT64](data=v), bagpkg.FLOAT64))

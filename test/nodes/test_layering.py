@@ -34,16 +34,9 @@ def _node_modules() -> list[str]:
 def test_importing_the_nodes_loads_no_cli_module() -> None:
     modules = _node_modules()
     assert "thrust_estimator.nodes.estimator" in modules
-    proc = subprocess.run(
-        [sys.executable, "-c", _PROBE, *modules],
-        cwd=REPO,
-        capture_output=True,
-        text=True,
-        timeout=120,
-        check=False,
-    )
-    assert proc.returncode == 0, proc.stderr[-3000:]
-    assert proc.stdout.strip() == "cli modules:"
+    # a fresh interpreter: this test session may have imported the CLI already
+    out = subprocess.check_output([sys.executable, "-c", _PROBE, *modules], cwd=REPO, text=True, timeout=120)
+    assert out.strip() == "cli modules:"
 
 
 def test_node_sources_do_not_name_the_cli() -> None:

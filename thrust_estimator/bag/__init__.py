@@ -19,8 +19,7 @@ from thrust_estimator.bag.codec import (
     serialize_diagnostics,
     serialize_float64,
     serialize_joint_state,
-    serialize_twist,
-    serialize_wrench,
+    serialize_vector_stamped,
 )
 from thrust_estimator.bag.errors import BagError, MalformedMessageError
 from thrust_estimator.bag.metadata import (
@@ -78,7 +77,6 @@ __all__ = [
     "serialize_diagnostics",
     "serialize_float64",
     "serialize_joint_state",
-    "serialize_twist",
-    "serialize_wrench",
+    "serialize_vector_stamped",
     "typestore",
 ]

@@ -33,8 +33,7 @@ __all__ = [
     "serialize_diagnostics",
     "serialize_float64",
     "serialize_joint_state",
-    "serialize_twist",
-    "serialize_wrench",
+    "serialize_vector_stamped",
 ]
 
 _NS: Final = 1_000_000_000
@@ -44,7 +43,6 @@ _CDR_BE: Final = b"\x00\x00"
 _U32: Final = struct.Struct("<I")
 _FLOAT64: Final = struct.Struct("<4sd")
 _CLOCK: Final = struct.Struct("<4siI")
-_ZERO3: Final = (0.0, 0.0, 0.0)
 
 # --------------------------------------------------------------------------- encoding
 
@@ -125,44 +123,29 @@ def serialize_joint_state(
     return lay.struct.pack(_ENC, sec, nsec, lay.const1, velocity, lay.const2, effort)
 
 
-def _vector6(stamp_ns: int, frame_id: str, a: Sequence[float], b: Sequence[float]) -> bytes:
+def serialize_vector_stamped(
+    stamp_ns: int, first: Sequence[float], second: Sequence[float], *, frame_id: str = ""
+) -> bytes:
+    """CDR bytes of a ``geometry_msgs/WrenchStamped`` or ``TwistStamped``: one layout of two Vector3.
+
+    ``first``, ``second`` are (force [N], torque [N m]) of a wrench or (linear [m/s], angular
+    [rad/s]) of a twist; the inverse of :func:`parse_vector_stamped`.
+    """
     lay = _vector6_layout(frame_id)
     sec, nsec = divmod(int(stamp_ns), _NS)
-    return lay.struct.pack(_ENC, sec, nsec, lay.const1, *a, *b)
-
-
-def serialize_wrench(
-    stamp_ns: int,
-    force: Sequence[float] = _ZERO3,
-    torque: Sequence[float] = _ZERO3,
-    *,
-    frame_id: str = "",
-) -> bytes:
-    """CDR bytes of a ``geometry_msgs/WrenchStamped`` (force [N], torque [N m])."""
-    return _vector6(stamp_ns, frame_id, force, torque)
-
-
-def serialize_twist(
-    stamp_ns: int,
-    linear: Sequence[float] = _ZERO3,
-    angular: Sequence[float] = _ZERO3,
-    *,
-    frame_id: str = "",
-) -> bytes:
-    """CDR bytes of a ``geometry_msgs/TwistStamped`` (linear [m/s], angular [rad/s])."""
-    return _vector6(stamp_ns, frame_id, linear, angular)
+    return lay.struct.pack(_ENC, sec, nsec, lay.const1, *first, *second)
 
 
 def pack_wrench_stamped(stamp_ns: int, force_x: float, torque_x: float = 0.0, *, frame_id: str = "") -> bytes:
     """WrenchStamped with ``force.x`` [N] and ``torque.x`` [N m] (the rest 0), as on ``thrust/estimate``."""
-    return _vector6(stamp_ns, frame_id, (force_x, 0.0, 0.0), (torque_x, 0.0, 0.0))
+    return serialize_vector_stamped(stamp_ns, (force_x, 0.0, 0.0), (torque_x, 0.0, 0.0), frame_id=frame_id)
 
 
 def pack_twist_stamped(
     stamp_ns: int, linear_x: float, angular_z: float = 0.0, *, frame_id: str = ""
 ) -> bytes:
     """TwistStamped with ``linear.x`` [m/s] and ``angular.z`` [rad/s] (the rest 0)."""
-    return _vector6(stamp_ns, frame_id, (linear_x, 0.0, 0.0), (0.0, 0.0, angular_z))
+    return serialize_vector_stamped(stamp_ns, (linear_x, 0.0, 0.0), (0.0, 0.0, angular_z), frame_id=frame_id)
 
 
 def serialize_float64(value: float) -> bytes:
