@@ -211,7 +211,7 @@ def format_accuracy_table(rows: list[AccuracyRow], peak_note: str = "") -> str:
 
 @dataclass
 class ReplayResult:
-    """What a replay did: counts, the estimate series and (with truth) the accuracy rows."""
+    """What a replay did: message counts by outcome, the run time and (with truth) the accuracy rows."""
 
     samples: int = 0
     written: int = 0
