@@ -30,5 +30,10 @@ def test_chains_through_a_helper_the_package_or_directly(tmp_path: Path) -> None
 
 
 def test_no_chain_where_there_is_no_ros() -> None:
-    for path in ("nodes/test_parameters.py", "core/test_estimator.py", "test_bagio.py", "cli/test_replay.py"):
+    for path in (
+        "nodes/test_parameters.py",
+        "core/test_estimator.py",
+        "bag/test_codec.py",
+        "cli/test_replay_command.py",
+    ):
         assert ros_import_chain(TEST / path) == (), path
