@@ -105,11 +105,6 @@ def test_core_sources_import_no_upper_layer() -> None:
     assert {k: v for k, v in bad.items() if v} == {}
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="until the bag branch lands: thrust_estimator/identify.py and nodes/estimator.py still take the "
-    "CDR codec from cli/replay.py; strict, so the fixed imports make this XPASS fail until the mark goes",
-)
 def test_library_modules_import_no_cli() -> None:
     """Only thrust_estimator/cli/ (and the ``python -m`` entry point) may import thrust_estimator.cli."""
     entry = {PACKAGE / "__main__.py"}

@@ -13,7 +13,7 @@ The plant parameters are the shipped ``config/plant_simulator.yaml`` (node
 the file's ``rate_hz`` and ``seed``.  Without ``--output`` the bag is written
 to ``./sim_<scenario>_<YYYY_MM_DD-HH_MM_SS>`` (UTC), as ``ros2 bag record``
 names its bags; ``--no-bag`` writes none.  The bag appears only when the run
-succeeds (see :class:`thrust_estimator.bagio.BagWriter`).
+succeeds (see :class:`thrust_estimator.bag.BagWriter`).
 
 Exit status: 0 success; 2 bad input (unknown scenario, invalid scenario or
 parameter file, existing output without ``--overwrite``, a controller or

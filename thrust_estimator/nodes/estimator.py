@@ -21,7 +21,7 @@ accepted for a double); a change at run time is validated as a whole by
 configuration.  The estimator computes from ``header.stamp`` only, never the arrival time.
 
 For 1 kHz input the node takes and publishes serialized messages (the small CDR codec of
-``thrust_estimator.cli.replay``), skipping rclpy's per-message conversion to Python objects.
+``thrust_estimator.bag.codec``), skipping rclpy's per-message conversion to Python objects.
 """
 
 from __future__ import annotations
