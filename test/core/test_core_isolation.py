@@ -10,8 +10,6 @@ import subprocess
 import sys
 from pathlib import Path
 
-import pytest
-
 import thrust_estimator.core
 
 REPO = Path(__file__).resolve().parents[2]
