@@ -43,7 +43,7 @@ import numpy.typing as npt
 from _common import cpu_model
 
 from thrust_estimator.core.estimator import BaselineParams, EstimatorParams, ThrustEstimator
-from thrust_estimator.core.observer import ObserverGains
+from thrust_estimator.core.observer import ShaftObserverGains
 from thrust_estimator.core.thrust_map import g_qt_error
 
 FloatArray = npt.NDArray[np.float64]
@@ -235,7 +235,7 @@ def table_tau(base: EstimatorParams, recorded: Mapping[str, Mapping[str, FloatAr
     print(f"\n3. Sensitivity to tau1 (001 Fig. 12), l1, l2 as shipped; over {', '.join(names)}\n")
     print(f"{'tau1 [s]':>9}{'omega rms':>11}{'Qp rms':>9}{'T NRMSE %':>11}")
     for tau1 in (0.01, 0.03, 0.1, 0.3, 1.0, 3.0, 10.0, 30.0, 100.0):
-        g = ObserverGains(base.observer.l1, base.observer.l2, tau1)
+        g = ShaftObserverGains(base.observer.l1, base.observer.l2, tau1)
         params = replace(base, observer=g)
         sw = sq = 0.0
         n = 0

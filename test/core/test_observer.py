@@ -18,7 +18,7 @@ from thrust_estimator.core.errors import ParameterError
 from thrust_estimator.core.observer import (
     GainReport,
     Observer,
-    ObserverGains,
+    ShaftObserverGains,
     check_gains,
     linear_step_matrices,
 )
@@ -26,10 +26,10 @@ from thrust_estimator.core.shaft import Friction, Shaft
 
 # 001 Table II and the paper's gains
 PAPER_SHAFT = Shaft(6.07e-3, 1.0, Friction(0.397, 9.28e-3, 6.61e-3, 8.94e-2, 1.0e-3))
-PAPER_GAINS = ObserverGains(3.0, 80.0, 10.0)
+PAPER_GAINS = ShaftObserverGains(3.0, 80.0, 10.0)
 # another shaft: heavier, geared, other friction (Coulomb 4x smaller and smoother, viscous 5x)
 OTHER_SHAFT = Shaft(0.02, 2.0, Friction(0.1, 0.05, 0.02, 0.2, 1.0e-2))
-OTHER_GAINS = ObserverGains(8.0, 300.0, 5.0)
+OTHER_GAINS = ShaftObserverGains(8.0, 300.0, 5.0)
 
 Signal = Callable[[float], float]
 
@@ -41,7 +41,7 @@ def _friction(shaft: Shaft, w: float) -> float:
 
 def _joint_rk4(
     shaft: Shaft,
-    gains: ObserverGains,
+    gains: ShaftObserverGains,
     qm: Signal,
     qp: Signal,
     t_end: float,
@@ -85,7 +85,7 @@ def _joint_rk4(
 
 
 def _run_sampled(
-    shaft: Shaft, gains: ObserverGains, t: np.ndarray, w: np.ndarray, qm: Signal, every: int, **kw: float
+    shaft: Shaft, gains: ShaftObserverGains, t: np.ndarray, w: np.ndarray, qm: Signal, every: int, **kw: float
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     obs = Observer(shaft, gains, **kw)
     idx = np.arange(0, t.size, every)
@@ -116,16 +116,16 @@ def _run_sampled(
 )
 def test_gains_refuse_bad_values(kwargs: dict[str, float], name: str) -> None:
     with pytest.raises(ParameterError) as err:
-        ObserverGains(**kwargs)
+        ShaftObserverGains(**kwargs)
     assert err.value.name == name
 
 
 def test_gains_from_mapping_names_the_yaml_path() -> None:
-    assert ObserverGains.from_mapping({"l1": 3, "l2": 80, "tau1": 10}) == PAPER_GAINS
+    assert ShaftObserverGains.from_mapping({"l1": 3, "l2": 80, "tau1": 10}) == PAPER_GAINS
     with pytest.raises(ParameterError, match=r"^observer\.l2 = -1"):
-        ObserverGains.from_mapping({"l1": 3, "l2": -1, "tau1": 10})
+        ShaftObserverGains.from_mapping({"l1": 3, "l2": -1, "tau1": 10})
     with pytest.raises(ParameterError, match=r"^observer\.tau1 = None: is required"):
-        ObserverGains.from_mapping({"l1": 3, "l2": 80})
+        ShaftObserverGains.from_mapping({"l1": 3, "l2": 80})
 
 
 def test_paper_gains_are_stable_with_the_poles_of_the_linear_error_dynamics() -> None:
@@ -152,11 +152,11 @@ def test_unstable_l1_is_refused_naming_the_trace_condition() -> None:
     jm, kf2 = PAPER_SHAFT.inertia, PAPER_SHAFT.friction.kf2
     bound = -kf2 - jm / 10.0
     with pytest.raises(ParameterError) as err:
-        check_gains(PAPER_SHAFT, ObserverGains(bound - 1e-6, 80.0, 10.0))
+        check_gains(PAPER_SHAFT, ShaftObserverGains(bound - 1e-6, 80.0, 10.0))
     assert err.value.name == "observer.l1"
     assert "S1" in err.value.rule
     # just inside the exact bound it is stable (MODEL.md's l1 > -kf2 is only sufficient) ...
-    rep = check_gains(PAPER_SHAFT, ObserverGains(bound + 1e-4, 80.0, 10.0))
+    rep = check_gains(PAPER_SHAFT, ShaftObserverGains(bound + 1e-4, 80.0, 10.0))
     assert all(p.real < 0 for p in rep.poles)
     # ... but Proposition 1 cannot be shown there (A5 needs l1 > -kf2)
     assert not rep.prop1_holds
@@ -168,10 +168,10 @@ def test_unstable_l2_is_refused_naming_the_determinant_condition() -> None:
     l1 = -kf2 - 0.5 * jm / tau1  # trace fine, kf2 + l1 < 0
     s2 = -(kf2 + l1) / tau1
     with pytest.raises(ParameterError) as err:
-        check_gains(PAPER_SHAFT, ObserverGains(l1, 0.9 * s2, tau1))
+        check_gains(PAPER_SHAFT, ShaftObserverGains(l1, 0.9 * s2, tau1))
     assert err.value.name == "observer.l2"
     assert "S2" in err.value.rule
-    rep = check_gains(PAPER_SHAFT, ObserverGains(l1, 1.1 * s2, tau1))
+    rep = check_gains(PAPER_SHAFT, ShaftObserverGains(l1, 1.1 * s2, tau1))
     assert all(p.real < 0 for p in rep.poles)
 
 
@@ -186,7 +186,7 @@ def test_stability_boundary_matches_the_eigenvalues() -> None:
         a = np.array([[-(kf2 + l1) / jm, -1.0 / jm], [l2, -1.0 / tau1]])
         stable = bool(np.all(np.linalg.eigvals(a).real < 0))
         try:
-            check_gains(OTHER_SHAFT, ObserverGains(l1, l2, tau1))
+            check_gains(OTHER_SHAFT, ShaftObserverGains(l1, l2, tau1))
             refused = False
         except ParameterError:
             refused = True
@@ -410,7 +410,7 @@ def test_reconfigure_keeps_the_state_and_refuses_unstable_gains() -> None:
     assert (obs.omega_hat, obs.torque_hat) == state
     assert obs.shaft is OTHER_SHAFT
     with pytest.raises(ParameterError):
-        obs.reconfigure(PAPER_SHAFT, ObserverGains(-5.0, 80.0, 10.0))
+        obs.reconfigure(PAPER_SHAFT, ShaftObserverGains(-5.0, 80.0, 10.0))
     assert obs.shaft is OTHER_SHAFT
     assert obs.gains is OTHER_GAINS
     assert (obs.omega_hat, obs.torque_hat) == state

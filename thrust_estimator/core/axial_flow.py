@@ -115,7 +115,7 @@ __all__ = [
     "AxialFlowModel",
     "AxialFlowObserver",
     "AxialFlowObserverParams",
-    "ObserverGains",
+    "AxialFlowObserverGains",
     "PropellerModel",
     "VehicleModel",
     "steady_axial_flow",
@@ -337,7 +337,7 @@ class PropellerModel:
 
 
 @dataclass(frozen=True, slots=True)
-class ObserverGains:
+class AxialFlowObserverGains:
     """Injection gains of the observer (000 eq. 40-41) and the A1 projection.
 
     ``k1`` [kg/s]: surge injection, gain condition k1 - X_u > 0; ``k2`` [kg/rev]:
@@ -366,7 +366,7 @@ class ObserverGains:
             raise ParameterError("surge_model", self.surge_model, "must be true or false")
 
     @classmethod
-    def from_mapping(cls, data: Mapping[str, Any], prefix: str = "observer") -> ObserverGains:
+    def from_mapping(cls, data: Mapping[str, Any], prefix: str = "observer") -> AxialFlowObserverGains:
         """Build from keys k1, k2, a1_projection, a1_min_speed, surge_model (all optional)."""
         return _build(cls, data, prefix)
 
@@ -378,14 +378,14 @@ class AxialFlowObserverParams:
     vehicle: VehicleModel
     axial_flow: AxialFlowModel
     propeller: PropellerModel
-    gains: ObserverGains = ObserverGains()
+    gains: AxialFlowObserverGains = AxialFlowObserverGains()
 
     def __post_init__(self) -> None:
         for name, cls in (
             ("vehicle", VehicleModel),
             ("axial_flow", AxialFlowModel),
             ("propeller", PropellerModel),
-            ("observer", ObserverGains),
+            ("observer", AxialFlowObserverGains),
         ):
             attr = "gains" if name == "observer" else name
             if not isinstance(getattr(self, attr), cls):
@@ -419,7 +419,7 @@ class AxialFlowObserverParams:
         vehicle = VehicleModel.from_mapping(_section(data, "vehicle", p), p + "vehicle")
         axial = AxialFlowModel.from_mapping(_section(data, "axial_flow", p), p + "axial_flow")
         prop = PropellerModel.from_mapping(_section(data, "propeller", p), p + "propeller")
-        gains = ObserverGains.from_mapping(_section(data, "observer", p), p + "observer")
+        gains = AxialFlowObserverGains.from_mapping(_section(data, "observer", p), p + "observer")
         try:
             return cls(vehicle, axial, prop, gains)
         except ParameterError as err:

@@ -81,7 +81,7 @@ from thrust_estimator.core.observer import (
     DEFAULT_MAX_SUBSTEP,
     GainReport,
     Observer,
-    ObserverGains,
+    ShaftObserverGains,
     check_gains,
 )
 from thrust_estimator.core.propeller import OpenWaterPropeller
@@ -193,7 +193,7 @@ class EstimatorParams:
 
     propeller: OpenWaterPropeller
     shaft: Shaft
-    observer: ObserverGains
+    observer: ShaftObserverGains
     max_substep: float = DEFAULT_MAX_SUBSTEP
     input: InputParams = field(default_factory=InputParams)
     thrust_map: ThrustMapParams = field(default_factory=ThrustMapParams)
@@ -204,7 +204,7 @@ class EstimatorParams:
         checks: tuple[tuple[str, object, type], ...] = (
             ("propeller", self.propeller, OpenWaterPropeller),
             ("shaft", self.shaft, Shaft),
-            ("observer", self.observer, ObserverGains),
+            ("observer", self.observer, ShaftObserverGains),
             ("input", self.input, InputParams),
             ("thrust_map", self.thrust_map, ThrustMapParams),
             ("baseline", self.baseline, BaselineParams),
@@ -242,7 +242,7 @@ class EstimatorParams:
             four_q = FourQuadrantPropeller.from_mapping(prop_data, "propeller")
         shaft = Shaft.from_mapping(data["shaft"], "shaft")
         obs = _section(data, "observer", {"l1", "l2", "tau1", "max_substep"})
-        gains = ObserverGains.from_mapping(obs, "observer")
+        gains = ShaftObserverGains.from_mapping(obs, "observer")
         max_substep = obs.get("max_substep", DEFAULT_MAX_SUBSTEP)
         inp = _section(data, "input", {"max_gap", "max_backstep"})
         try:

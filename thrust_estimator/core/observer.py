@@ -84,7 +84,7 @@ __all__ = [
     "DEFAULT_MAX_SUBSTEP",
     "GainReport",
     "Observer",
-    "ObserverGains",
+    "ShaftObserverGains",
     "check_gains",
     "linear_step_matrices",
 ]
@@ -96,7 +96,7 @@ _Mat = tuple[float, float, float, float]  # row-major 2x2 (m00, m01, m10, m11)
 
 
 @dataclass(frozen=True, slots=True)
-class ObserverGains:
+class ShaftObserverGains:
     """Gains of the observer M17–M18 (001 eq. 15–16; paper values l1 3, l2 80, tau1 10).
 
     ``l1`` [kg m^2/s] finite; ``l2`` [kg m^2/s^2] > 0; ``tau1`` [s] > 0, the time
@@ -114,7 +114,7 @@ class ObserverGains:
         object.__setattr__(self, "tau1", positive("tau1", self.tau1))
 
     @classmethod
-    def from_mapping(cls, data: Mapping[str, Any], prefix: str = "observer") -> ObserverGains:
+    def from_mapping(cls, data: Mapping[str, Any], prefix: str = "observer") -> ShaftObserverGains:
         """Build from keys ``l1``, ``l2``, ``tau1``; errors name ``<prefix>.<key>``."""
         if not isinstance(data, Mapping):
             raise ParameterError(prefix, data, "must be a mapping")
@@ -189,7 +189,7 @@ def _eig2(m00: float, m01: float, m10: float, m11: float) -> tuple[complex, comp
 
 def check_gains(
     shaft: Shaft,
-    gains: ObserverGains,
+    gains: ShaftObserverGains,
     *,
     kappa: float | None = None,
     mu: float | None = None,
@@ -384,7 +384,9 @@ class Observer:
         "torque_hat",
     )
 
-    def __init__(self, shaft: Shaft, gains: ObserverGains, max_substep: float = DEFAULT_MAX_SUBSTEP) -> None:
+    def __init__(
+        self, shaft: Shaft, gains: ShaftObserverGains, max_substep: float = DEFAULT_MAX_SUBSTEP
+    ) -> None:
         self.omega_hat = 0.0
         self.torque_hat = 0.0
         self.residual = 0.0
@@ -393,11 +395,11 @@ class Observer:
         self._init = False
         self._configure(shaft, gains, max_substep)
 
-    def _configure(self, shaft: Shaft, gains: ObserverGains, max_substep: float) -> None:
+    def _configure(self, shaft: Shaft, gains: ShaftObserverGains, max_substep: float) -> None:
         if not isinstance(shaft, Shaft):
             raise ParameterError("shaft", shaft, "must be a Shaft")
-        if not isinstance(gains, ObserverGains):
-            raise ParameterError("observer", gains, "must be ObserverGains")
+        if not isinstance(gains, ShaftObserverGains):
+            raise ParameterError("observer", gains, "must be ShaftObserverGains")
         self.report = check_gains(shaft, gains)
         self._max_substep = positive("observer.max_substep", max_substep)
         self._shaft = shaft
@@ -422,7 +424,7 @@ class Observer:
         return self._shaft
 
     @property
-    def gains(self) -> ObserverGains:
+    def gains(self) -> ShaftObserverGains:
         """The configured gains."""
         return self._gains
 
@@ -436,7 +438,7 @@ class Observer:
         """True once :meth:`initialise` has been called (and until :meth:`reset`)."""
         return self._init
 
-    def reconfigure(self, shaft: Shaft, gains: ObserverGains, max_substep: float | None = None) -> None:
+    def reconfigure(self, shaft: Shaft, gains: ShaftObserverGains, max_substep: float | None = None) -> None:
         """Swap shaft and gains, keeping the state (omega_hat, Qp_hat, last input).
 
         Validated first: on a ParameterError nothing changes.
