@@ -416,3 +416,14 @@ def test_reconfigure_keeps_the_state_and_refuses_unstable_gains() -> None:
     assert (obs.omega_hat, obs.torque_hat) == state
     with pytest.raises(ParameterError, match=r"observer\.max_substep"):
         Observer(PAPER_SHAFT, PAPER_GAINS, max_substep=0.0)
+
+
+@pytest.mark.parametrize("shaft", [PAPER_SHAFT, OTHER_SHAFT])
+def test_inline_friction_matches_m12(shaft: Shaft) -> None:
+    """The hot loop's inline N(omega) + kf2 omega is the one M12 of shaft.Friction.torque."""
+    obs = Observer(shaft, PAPER_GAINS if shaft is PAPER_SHAFT else OTHER_GAINS)
+    for w in np.concatenate((np.linspace(-80.0, 80.0, 801), [-1e-4, -1e-6, 0.0, 1e-6, 1e-4])):
+        ref = float(shaft.friction.torque(float(w)))
+        inline = obs.nonlinear_friction(float(w)) + shaft.friction.kf2 * float(w)
+        assert inline == pytest.approx(ref, rel=1e-12, abs=1e-15)
+        assert obs.friction(float(w)) == ref

@@ -9,14 +9,13 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
+from thrust_estimator.core.beta_arcs import beta_gains, extend_tables
 from thrust_estimator.core.errors import ParameterError
 from thrust_estimator.core.propeller import OpenWaterCurve, OpenWaterPropeller
 from thrust_estimator.core.thrust_map import (
     CurveMap,
     ThrustMap,
     ThrustMapParams,
-    beta_gains,
-    extend_tables,
     g_qt_error,
 )
 

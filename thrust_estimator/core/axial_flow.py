@@ -102,6 +102,7 @@ from dataclasses import dataclass, fields
 from typing import TYPE_CHECKING, Any, TypeVar
 
 from thrust_estimator.core.errors import InputError, ParameterError
+from thrust_estimator.core.propeller import LinearFit, LinearThrustModel, quadratic_model
 from thrust_estimator.core.validation import finite, in_range, nonnegative, one_of, positive
 from thrust_estimator.core.vessel import steady_axial_flow  # steady M15, one home (shared with the plant)
 
@@ -114,8 +115,8 @@ __all__ = [
     "AxialFlowEstimate",
     "AxialFlowModel",
     "AxialFlowObserver",
-    "AxialFlowObserverParams",
     "AxialFlowObserverGains",
+    "AxialFlowObserverParams",
     "PropellerModel",
     "VehicleModel",
     "steady_axial_flow",
@@ -295,11 +296,11 @@ class PropellerModel:
 
     def thrust(self, n: float, v: float) -> float:
         """T [N] at ``n`` [rev/s] and inflow ``v`` [m/s] (M16)."""
-        return self.t_nn * abs(n) * n - self.t_nu * abs(n) * v
+        return quadratic_model(self.t_nn, self.t_nu, n, v)
 
     def torque(self, n: float, v: float) -> float:
         """Q [N m] at ``n`` [rev/s] and inflow ``v`` [m/s] (M16)."""
-        return self.q_nn * abs(n) * n - self.q_nu * abs(n) * v
+        return quadratic_model(self.q_nn, self.q_nu, n, v)
 
     @classmethod
     def from_mapping(cls, data: Mapping[str, Any], prefix: str = "propeller") -> PropellerModel:
@@ -325,13 +326,9 @@ class PropellerModel:
             for k in fitted:
                 if k not in data:
                     raise ParameterError(k, None, "is required (or give t_nn, t_nu, q_nn, q_nu)")
-            d = positive("diameter", data["diameter"])
-            rho = positive("water_density", data["water_density"])
-            a1 = finite("alpha1", data["alpha1"])
-            a2 = finite("alpha2", data["alpha2"])
-            b1 = finite("beta1", data["beta1"])
-            b2 = finite("beta2", data["beta2"])
-            return cls(rho * d**4 * a1, -rho * d**3 * a2, rho * d**5 * b1, -rho * d**4 * b2, inflow)
+            fit = LinearFit(data["alpha1"], data["alpha2"], data["beta1"], data["beta2"])
+            m = LinearThrustModel.from_fit(fit, data["diameter"], data["water_density"])
+            return cls(m.t_nn, m.t_nu, m.q_nn, m.q_nu, inflow)
         except ParameterError as err:
             raise _rebase(prefix + ".", err) from None
 

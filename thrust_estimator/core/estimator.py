@@ -73,8 +73,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-import numpy as np
-
+from thrust_estimator.core.beta_arcs import arc_ct, uncovered_arcs
 from thrust_estimator.core.errors import ParameterError
 from thrust_estimator.core.four_quadrant import FourQuadrantPropeller
 from thrust_estimator.core.observer import (
@@ -314,9 +313,9 @@ class Estimate:
 
 
 class _Baselines:
-    """Static map and CT baseline (see the module docstring)."""
+    """Static map and CT baseline (001 §VI; M2, M5–M10 and the uncovered-arc interpolation)."""
 
-    __slots__ = ("_a0", "_ct_fq", "_d", "_fwd", "_gaps", "_kt0_f", "_kt0_r", "_rev", "_rho", "_static_c")
+    __slots__ = ("_a0", "_arcs", "_d", "_fq", "_fwd", "_kt0_f", "_kt0_r", "_rev", "_rho", "_static_c")
 
     def __init__(self, params: EstimatorParams, tmap: ThrustMap) -> None:
         prop = params.propeller
@@ -328,27 +327,8 @@ class _Baselines:
         self._kt0_f = tmap.forward.kt_at(0.0)
         self._kt0_r = tmap.reverse.kt_at(0.0)
         self._static_c = self._rho * self._d**4 / (4.0 * math.pi**2)
-        fq = params.four_quadrant
-        self._ct_fq = None if fq is None else (np.arange(fq.a_t.size, dtype=np.float64), fq.a_t, fq.b_t)
-        # The tables cover beta in [b(J_min), b(J_max)] per direction (M6 with u_a = J omega D / 2 pi);
-        # between them (omega ~ 0 against the inflow) C_T is interpolated linearly in beta.
-        f, r = tmap.forward.table, tmap.reverse.table
-        tip = 0.7 * math.pi
-        bf_lo, bf_hi = math.atan2(f.j_min, tip), math.atan2(f.j_max, tip)
-        br_lo = math.atan2(-r.j_min, -tip) % (2.0 * math.pi)
-        br_hi = math.atan2(-r.j_max, -tip) % (2.0 * math.pi)
-        ct_f_lo, ct_f_hi = self._ct_table(f.j_min, 1.0), self._ct_table(f.j_max, 1.0)
-        ct_r_lo, ct_r_hi = self._ct_table(r.j_min, -1.0), self._ct_table(r.j_max, -1.0)
-        # gap 1 (around +90 deg) and gap 2 (around -90 deg = 270 deg), cyclic in [0, 2 pi)
-        self._gaps = (
-            (bf_hi, ct_f_hi, br_lo, ct_r_lo),
-            (br_hi, ct_r_hi, bf_lo + 2.0 * math.pi, ct_f_lo),
-        )
-
-    def _ct_table(self, j: float, sgn: float) -> float:
-        """C_T from the K_T table through M10: sign(omega) 8 K_T(J) / (pi (J^2 + 0.49 pi^2))."""
-        cm = self._fwd if sgn > 0.0 else self._rev
-        return sgn * 8.0 * cm.kt_at(j) / (math.pi * (j * j + 0.49 * math.pi**2))
+        self._fq = params.four_quadrant
+        self._arcs = uncovered_arcs(prop)
 
     def static(self, omega: float) -> float:
         kt0 = self._kt0_f if omega >= 0.0 else self._kt0_r
@@ -360,10 +340,8 @@ class _Baselines:
         vr2 = u_a * u_a + tip * tip
         if vr2 == 0.0:
             return 0.0
-        if self._ct_fq is not None:
-            k, a, b = self._ct_fq
-            beta = math.atan2(u_a, tip)
-            ct = float(a @ np.cos(k * beta) + b @ np.sin(k * beta))
+        if self._fq is not None:
+            ct = self._fq.ct(math.atan2(u_a, tip))
             return ct * 0.5 * self._rho * vr2 * self._a0
         if omega != 0.0:
             cm = self._fwd if omega > 0.0 else self._rev
@@ -371,15 +349,7 @@ class _Baselines:
             if cm.table.j_min <= j <= cm.table.j_max:
                 # inside the table: exactly K_T(J) rho D^4 |omega| omega / (4 pi^2)
                 return cm.kt_at(j) * self._static_c * abs(omega) * omega
-        beta = math.atan2(u_a, tip) % (2.0 * math.pi)
-        ct = 0.0
-        for b0, c0, b1, c1 in self._gaps:
-            bb = beta
-            if bb < b0:
-                bb += 2.0 * math.pi
-            if b0 <= bb <= b1:
-                ct = c0 + (c1 - c0) * (bb - b0) / (b1 - b0)
-                break
+        ct = arc_ct(self._arcs, math.atan2(u_a, tip))
         return ct * 0.5 * self._rho * vr2 * self._a0
 
 

@@ -35,7 +35,7 @@ from thrust_estimator.core.propeller import (
 )
 from thrust_estimator.core.validation import float_array, positive, prefixed, require, same_length
 
-__all__ = ["FourQuadrantPropeller", "advance_angle", "fit_fourier"]
+__all__ = ["FourQuadrantPropeller", "advance_angle", "fit_fourier", "m10_beta", "m10_c_per_k", "m10_k_per_c"]
 
 FloatArray = npt.NDArray[np.float64]
 ArrayLike = float | FloatArray
@@ -61,6 +61,40 @@ def advance_angle(u_a: ArrayLike, omega: ArrayLike, diameter: float) -> ArrayLik
     beta = np.arctan2(ua, 0.35 * d * w)
     beta = np.where(beta <= -math.pi, math.pi, beta)  # atan2(-0.0, x < 0) = -pi -> +pi
     return _out(np.asarray(beta, dtype=np.float64), scalar)
+
+
+@overload
+def m10_k_per_c(j: float, sign: float) -> float: ...
+@overload
+def m10_k_per_c(j: FloatArray, sign: float) -> FloatArray: ...
+def m10_k_per_c(j: ArrayLike, sign: float) -> ArrayLike:
+    """K per C at advance ratio ``j`` (M10): K = sign(omega) (pi/8) (J^2 + 0.49 pi^2) C. Vectorised.
+
+    ``sign`` is sign(omega), +1 (forward curve) or -1 (reverse curve); the same factor maps
+    C_T to K_T and C_Q to K_Q.
+    """
+    return sign * (math.pi / 8.0) * (j * j + 0.49 * math.pi**2)
+
+
+def m10_c_per_k(j: float, sign: float) -> float:
+    """C per K at advance ratio ``j`` (M10 inverted): C = sign(omega) 8 K / (pi (J^2 + 0.49 pi^2))."""
+    return sign * 8.0 / (math.pi * (j * j + 0.49 * math.pi**2))
+
+
+@overload
+def m10_beta(j: float, sign: float) -> float: ...
+@overload
+def m10_beta(j: FloatArray, sign: float) -> FloatArray: ...
+def m10_beta(j: ArrayLike, sign: float) -> ArrayLike:
+    """Advance angle beta [rad] of advance ratio ``j`` on the curve of sign(omega) = ``sign`` (M6, M1).
+
+    M6 with u_a = J omega D / (2 pi): beta = atan2(sign J, sign 0.7 pi), in (-pi, pi].
+    """
+    if _is_scalar(j):
+        return math.atan2(sign * float(j), sign * 0.7 * math.pi)
+    return np.asarray(
+        np.arctan2(sign * np.asarray(j, dtype=np.float64), sign * 0.7 * math.pi), dtype=np.float64
+    )
 
 
 def _series(a: FloatArray, b: FloatArray, beta: FloatArray) -> FloatArray:
@@ -175,8 +209,8 @@ class FourQuadrantPropeller:
         scalar = _is_scalar(j)
         jj = np.asarray(j, dtype=np.float64)
         s = -1.0 if reverse else 1.0
-        beta = np.arctan2(s * jj, s * 0.7 * math.pi)
-        factor = s * (math.pi / 8.0) * (jj * jj + 0.49 * math.pi**2)
+        beta = np.asarray(m10_beta(jj, s), dtype=np.float64)
+        factor = m10_k_per_c(jj, s)
         flat = beta.reshape(-1)
         kt = factor * _series(self.a_t, self.b_t, flat).reshape(beta.shape)
         kq = factor * _series(self.a_q, self.b_q, flat).reshape(beta.shape)

@@ -458,12 +458,12 @@ class Observer:
         self.residual = 0.0
 
     def friction(self, omega: float) -> float:
-        """Q_f(omega) [N m] (M12, 001 eq. 2) of the configured shaft."""
-        return (
-            self._kf1c * math.atan(omega / self._eps)
-            + self._kf2 * omega
-            + self._kf3 * math.atan(self._kf4 * omega)
-        )
+        """Q_f(omega) [N m] (M12, 001 eq. 2) of the configured shaft (:meth:`Friction.torque`)."""
+        return float(self._shaft.friction.torque(float(omega)))
+
+    def nonlinear_friction(self, omega: float) -> float:
+        """N(omega) = Q_f(omega) - kf2 omega [N m], the form :meth:`step` inlines (M12)."""
+        return self._kf1c * math.atan(omega / self._eps) + self._kf3 * math.atan(self._kf4 * omega)
 
     def initialise(self, omega: float, motor_torque: float, torque_hat: float | None = None) -> None:
         """Start from a sample: omega_hat = omega, Qp_hat = R_gb Q_m - Q_f(omega) unless given.

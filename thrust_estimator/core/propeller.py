@@ -47,6 +47,7 @@ __all__ = [
     "OpenWaterPropeller",
     "advance_ratio",
     "fit_linear",
+    "quadratic_model",
     "wageningen",
 ]
 
@@ -496,6 +497,23 @@ def fit_linear(curve: OpenWaterCurve, j_min: float | None = None, j_max: float |
     return LinearFit(float(a1), float(a2), float(b1), float(b2))
 
 
+@overload
+def quadratic_model(k_nn: float, k_nu: float, n: float, v: float) -> float: ...
+@overload
+def quadratic_model(k_nn: float, k_nu: float, n: FloatArray, v: ArrayLike) -> FloatArray: ...
+@overload
+def quadratic_model(k_nn: float, k_nu: float, n: ArrayLike, v: FloatArray) -> FloatArray: ...
+def quadratic_model(k_nn: float, k_nu: float, n: ArrayLike, v: ArrayLike) -> ArrayLike:
+    """M16 (000 eq. 103–104): k_nn |n| n - k_nu |n| v, ``n`` [rev/s], ``v`` [m/s].
+
+    Thrust with (T_|n|n, T_|n|u), torque with (Q_|n|n, Q_|n|u).  Plain arithmetic: floats in,
+    float out; arrays broadcast.
+    """
+    abs_n: Any = abs(n)
+    out: ArrayLike = k_nn * abs_n * n - k_nu * abs_n * v
+    return out
+
+
 @dataclass(frozen=True, slots=True)
 class LinearThrustModel:
     """Quadratic thrust and torque model of 000 (M16, 000 eq. 103–104), ``n`` in rev/s.
@@ -533,7 +551,7 @@ class LinearThrustModel:
         scalar = _is_scalar(n, u_p)
         nn = np.asarray(n, dtype=np.float64)
         up = np.asarray(u_p, dtype=np.float64)
-        return _out(np.asarray(kn * np.abs(nn) * nn - ku * np.abs(nn) * up, dtype=np.float64), scalar)
+        return _out(np.asarray(quadratic_model(kn, ku, nn, up), dtype=np.float64), scalar)
 
     @overload
     def thrust(self, n: float, u_p: float) -> float: ...

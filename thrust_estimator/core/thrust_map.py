@@ -1,77 +1,12 @@
 """Thrust from the observer estimates: M19–M23 (001 eq. 27–28, §V-B).
 
-Units are SI: ``omega_hat`` [rad/s], ``torque_hat`` Qp_hat [N m], thrust [N],
-advance speed [m/s], D [m], rho [kg/m^3]; K_T, K_Q, J [-]; G_QT [1/m].
-
-- M19 K_Q_hat = Qp_hat 4 pi^2 / (rho |omega_hat| omega_hat D^5), clamped to the K_Q range of
-      the curve for the sign of omega_hat (001 eq. 27; = [K_Q(J_max), K_Q(J_min)] for the
-      usual curve that falls with J; omega_hat = 0 is the clamp's limit, no division)
-- M20 J_hat = K_Q^-1(K_Q_hat) on the invertible zones 1 and 3; J_hat = 0 in zone 2
-- M21 G_QT(J) = K_T(J) / (D K_Q(J))                                        (001 eq. 28)
-- M22 T_hat = Qp_hat G_QT(J_hat), the curve for the sign of omega_hat       (001 eq. 28)
-- M23 u_a_hat = J_hat omega_hat D / (2 pi)
-
-Zones (per curve, from the table).  Let k(J) be the K_Q table, oriented so that
-it falls overall (k(J_min) >= k(J_max); a rising table is handled by flipping
-its sign).  Zone 1 is the longest strictly falling run from J_min, zone 3 the
-longest strictly falling run ending at J_max; between them K_Q is not
-invertible.  With kq_hi = max k over J >= end of zone 1's run and kq_lo = min k
-over J <= start of zone 3's run, every K_Q above kq_hi is met only once, on the
-zone-1 run, and every K_Q below kq_lo only once, on the zone-3 run.  So in K_Q
-terms: zone 1 = K_Q_hat > kq_hi, zone 3 = K_Q_hat < kq_lo, zone 2 = [kq_lo,
-kq_hi], in J terms zone 2 = [j_lo, j_hi] with k(j_lo) = kq_hi on zone 1's run
-and k(j_hi) = kq_lo on zone 3's run.  (For 001's propeller and the shipped B4-70
-table the forward zone 2 is about [-0.52, 0.19].)  A strictly monotone table
-has no zone 2.  ``thrust_map.forward_zone2: [j_lo, j_hi]`` (and ``reverse_zone2``)
-override the automatic zone; it is refused when K_Q is not strictly monotone
-outside it or a K_Q value outside it is also met inside it.  A zone 2 narrower
-in K_Q than ``min_zone2_width`` times the K_Q range of the table is widened
-symmetrically (in K_Q) to that width so that the blend below stays continuous.
-
-Blend (001 §V-B: "in the border of zone 2, G_QT(J_hat) has been joined
-smoothly to G_QT(0)").  Inside zone 2, T_hat = Qp_hat G_b(j_rep) and J_hat = j_rep
-(j_rep = 0, or the nearest point of [j_lo, j_hi] when 0 lies outside the zone).
-The join lies just OUTSIDE zone 2, on ramps of width b (kq_hi - kq_lo) in K_Q
-(b = ``thrust_map.blend``, default 0.2; capped by the room the zone has): with
-s = S((K_Q_hat - kq_hi) / width) on the zone-1 side (likewise on the zone-3
-side) and the smoothstep S(x) = x^2 (3 - 2x),
-T_hat = (1 - s) Qp_hat G_b(j_rep) + s T_table(J_1(K_Q_hat)) and
-J_hat = j_rep + s (J_1 - j_rep).  Both are continuous in K_Q_hat; beyond the ramps
-(zones 1 and 3) the inverse is exact.  The ramps are outside rather than inside
-zone 2 because the top of zone 2 in K_Q is where the bollard pull sits (K_Q
-peaks near J = 0 on both B4-70 curves): a ramp there would trade the common
-case J ~ 0 for the border J of zone 1 (reverse curve: G_QT 26.4 instead of 22,
-a 20 % error at full thrust).  :func:`g_qt_error` measures what is left.
-
-Bounded G_QT.  G_QT is singular where K_Q -> 0 (the high-J end of a forward
-table, the windmilling point).  The map uses
-G_b(J) = K_T(J) / (D K_Qb(J)), K_Qb = sign(K_Q) max(|K_Q|, f max|K_Q|) with
-f = ``thrust_map.kq_floor`` (default 0.02, max over the configured table), and
-computes M22 in zones 1 and 3 as
-
-    T_table(J_hat) = c [K_T(J_hat) + D (K_Q_hat - K_Q(J_hat)) G_b(J_hat)] = c K_T(J_hat),
-    c = rho D^4 |omega_hat| omega_hat / (4 pi^2)
-
-(K_Q(J_hat) = K_Q_hat there), which is exactly Qp_hat G_QT(J_hat) of M22 with no
-singularity at all: the torque and G_QT's pole cancel.  G_b only multiplies
-torque the tables cannot explain (zone 2), |G_b| <= max|K_T| / (D f max|K_Q|).
-
-Four-quadrant extension (``thrust_map.extend``, default true).  During a shaft
-reversal |J| -> infinity: the tables' J range ends (001: "the propeller works
-for a short time outside the range of J that has been considered").  Each
-table covers an arc of the advance angle beta (M6; tan beta = J / (0.7 pi)),
-the two tables leave two arcs uncovered around beta = +-90 deg (omega = 0).
-:func:`extend_tables` interpolates C_T and C_Q (M10 at the table ends) linearly
-in beta across them and appends table points through M10 out to beta within
-0.5 deg of +-90 deg (|J| ~ 250), as long as K_Q stays monotone (so zones 1 and
-3 stay invertible).  Torque beyond even that (omega_hat -> 0 against a
-non-zero inflow, where K_Q_hat -> +-inf) carries the thrust
-(Qp_hat - c D K_Q_hat,clamped) G_90 with G_90 = C_T / (D C_Q) of the
-interpolation at +-90 deg (:func:`beta_gains`): T_hat is then continuous
-through omega_hat = 0 (both curves meet at the same beta), finite, and not 0
-(at omega = 0 a propeller in a current still has thrust and torque).  With
-``extend: false`` that torque carries no thrust: T_hat saturates at the table
-ends and tends to 0 from both sides as omega_hat -> 0.
+K_Q_hat from the observer's omega_hat and Qp_hat (M19), J_hat by inverting K_Q on the invertible
+zones 1 and 3 of each curve (M20), and T_hat = Qp_hat G_QT(J_hat) (M21–M22, computed as
+c K_T(J_hat) so that G_QT's pole cancels), with the zone-2 blend of 001 §V-B, a bounded G_QT
+(``thrust_map.kq_floor``) and, with ``thrust_map.extend``, the tables extended across the
+uncovered advance-angle arcs (:mod:`~thrust_estimator.core.beta_arcs`, M6, M10); u_a_hat by M23.
+Units SI (omega_hat [rad/s], Qp_hat [N m], thrust [N]).  The zones, the blend and the extension
+are derived in docs/MODEL.md (M19–M23).
 """
 
 from __future__ import annotations
@@ -86,6 +21,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from thrust_estimator.core.beta_arcs import beta_gains, extend_tables
 from thrust_estimator.core.errors import ParameterError
 from thrust_estimator.core.propeller import OpenWaterCurve, OpenWaterPropeller
 from thrust_estimator.core.validation import float_array, in_range
@@ -96,8 +32,6 @@ __all__ = [
     "MapResult",
     "ThrustMap",
     "ThrustMapParams",
-    "beta_gains",
-    "extend_tables",
     "g_qt_error",
 ]
 
@@ -450,132 +384,6 @@ class CurveMap:
                 thrust += rest * (ex[0] if j_b <= self._j[0] else ex[1])
         u_a = j_hat * omega_hat * d / (2.0 * math.pi)
         return MapResult(thrust=thrust, j_hat=j_hat, u_a_hat=u_a, zone=zone, kq_hat=kq)
-
-
-def _m10_c(curve: OpenWaterCurve, j: float, sgn: float) -> tuple[float, float]:
-    """(C_T, C_Q) at a J of a table by M10 inverted: C = sign(omega) 8 K / (pi (J^2 + 0.49 pi^2))."""
-    f = sgn * 8.0 / (math.pi * (j * j + 0.49 * math.pi**2))
-    return f * float(curve.kt_at(j)), f * float(curve.kq_at(j))
-
-
-_Arc = tuple[tuple[float, float, float], tuple[float, float, float]]
-
-
-def _gaps(propeller: OpenWaterPropeller) -> tuple[_Arc, _Arc]:
-    """The two beta arcs the tables leave uncovered, as ((beta0, C_T0, C_Q0), (beta1, C_T1, C_Q1)).
-
-    Gap 1 runs from the forward table's J_max end across +90 deg to the reverse
-    table's J_min end, gap 2 from the reverse J_max end across 270 deg to the
-    forward J_min end (+ 2 pi); beta in (-pi/2, 5 pi/2).
-    """
-    f, r = propeller.forward, propeller.reverse
-    tip = 0.7 * math.pi
-    two_pi = 2.0 * math.pi
-    f_lo = (math.atan2(f.j_min, tip) + two_pi, *_m10_c(f, f.j_min, 1.0))
-    f_hi = (math.atan2(f.j_max, tip), *_m10_c(f, f.j_max, 1.0))
-    r_lo = (math.atan2(-r.j_min, -tip) % two_pi, *_m10_c(r, r.j_min, -1.0))
-    r_hi = (math.atan2(-r.j_max, -tip) % two_pi, *_m10_c(r, r.j_max, -1.0))
-    return ((f_hi, r_lo), (r_hi, f_lo))
-
-
-def _gap_c(
-    gap: tuple[tuple[float, float, float], tuple[float, float, float]], beta: float
-) -> tuple[float, float]:
-    """(C_T, C_Q) linear in beta across a gap."""
-    (b0, t0, q0), (b1, t1, q1) = gap
-    x = (beta - b0) / (b1 - b0) if b1 != b0 else 0.0
-    return t0 + x * (t1 - t0), q0 + x * (q1 - q0)
-
-
-def beta_gains(propeller: OpenWaterPropeller, kq_floor: float = 0.02) -> tuple[float, float]:
-    """G_QT [1/m] at beta = +90 and -90 deg (omega = 0), gap interpolation of :func:`extend_tables`.
-
-    C_T / (D C_Q) with |C_Q| floored at ``kq_floor`` times the largest |C_Q| of the four table ends.
-    """
-    g1, g2 = _gaps(propeller)
-    cmax = max(abs(e[2]) for g in (g1, g2) for e in g)
-    floor = kq_floor * cmax
-    out = []
-    for gap, beta in ((g1, 0.5 * math.pi), (g2, 1.5 * math.pi)):
-        ct, cq = _gap_c(gap, beta)
-        if abs(cq) < floor:
-            cq = math.copysign(floor, cq) if cq != 0.0 else floor
-        out.append(ct / (propeller.diameter * cq))
-    return out[0], out[1]
-
-
-def extend_tables(
-    propeller: OpenWaterPropeller, points: int = 64, margin_deg: float = 0.5
-) -> OpenWaterPropeller:
-    """Both curves extended beyond their J range by a four-quadrant interpolation (M6, M10).
-
-    A table over [J_min, J_max] covers an arc of the advance angle beta
-    (M6 with u_a = J omega D / 2 pi: tan beta = J / (0.7 pi)); the forward and the
-    reverse table leave two arcs uncovered, around beta = +90 deg (omega ~ 0,
-    u_a > 0) and -90 deg.  On each, C_T and C_Q (from the table ends by M10) are
-    interpolated linearly in beta, and ``points`` J values per table end (beta
-    up to ``margin_deg`` from +-90 deg, i.e. |J| up to 0.7 pi / tan(margin)) are
-    added through M10.  An end is extended only as long as K_Q stays strictly
-    monotone (the zone-1/3 branch must stay invertible).  With it the map
-    follows the propeller through a shaft reversal (|J| -> infinity) instead of
-    saturating at the table ends, and T_hat is continuous through omega = 0.
-    """
-    f, r = propeller.forward, propeller.reverse
-    tip = 0.7 * math.pi
-    gap1, gap2 = _gaps(propeller)
-    margin = math.radians(margin_deg)
-    interp = _gap_c
-
-    def samples(b_from: float, b_to: float) -> list[float]:
-        if abs(b_to - b_from) <= 0.0:
-            return []
-        return [b_from + (b_to - b_from) * (i / points) for i in range(1, points + 1)]
-
-    def grow(
-        curve: OpenWaterCurve,
-        sgn: float,
-        high: bool,
-        gap: _Arc,
-        target: float,
-    ) -> list[tuple[float, float, float]]:
-        end_b = gap[0][0] if high else gap[1][0]
-        if (high and end_b >= target) or (not high and end_b <= target):
-            return []
-        out: list[tuple[float, float, float]] = []
-        j_end = curve.j_max if high else curve.j_min
-        k_prev = float(curve.kq[-1] if high else curve.kq[0])
-        k_in = float(curve.kq[-2] if high else curve.kq[1])
-        rising = k_prev > k_in  # direction of K_Q moving outwards
-        j_prev = j_end
-        for beta in samples(end_b, target):
-            ct, cq = interp(gap, beta)
-            j = tip * math.tan(beta)
-            if (high and not j > j_prev) or (not high and not j < j_prev):
-                break
-            fac = sgn * (math.pi / 8.0) * (j * j + 0.49 * math.pi**2)
-            kt, kq = fac * ct, fac * cq
-            if not math.isfinite(kq) or (kq > k_prev) != rising or kq == k_prev:
-                break
-            out.append((j, kt, kq))
-            j_prev, k_prev = j, kq
-        return out
-
-    half = 0.5 * math.pi
-    f_up = grow(f, 1.0, True, gap1, half - margin)
-    r_dn = grow(r, -1.0, False, gap1, half + margin)
-    r_up = grow(r, -1.0, True, gap2, 3.0 * half - margin)
-    f_dn = grow(f, 1.0, False, gap2, 3.0 * half + margin)
-
-    def build(
-        curve: OpenWaterCurve, lo: list[tuple[float, float, float]], hi: list[tuple[float, float, float]]
-    ) -> OpenWaterCurve:
-        rows = [*reversed(lo), *zip(curve.j.tolist(), curve.kt.tolist(), curve.kq.tolist(), strict=True), *hi]
-        arr = np.array(rows, dtype=np.float64)
-        return OpenWaterCurve(arr[:, 0], arr[:, 1], arr[:, 2])
-
-    return OpenWaterPropeller(
-        propeller.diameter, propeller.water_density, build(f, f_dn, f_up), build(r, r_dn, r_up)
-    )
 
 
 class ThrustMap:
