@@ -76,6 +76,7 @@ from typing import Any
 from thrust_estimator.core.beta_arcs import arc_ct, uncovered_arcs
 from thrust_estimator.core.errors import ParameterError
 from thrust_estimator.core.four_quadrant import FourQuadrantPropeller
+from thrust_estimator.core.input_policy import DROPPED, StampPolicy
 from thrust_estimator.core.observer import (
     DEFAULT_MAX_SUBSTEP,
     GainReport,
@@ -363,7 +364,7 @@ class ThrustEstimator:
     __slots__ = (
         "_baselines",
         "_counters",
-        "_last_stamp",
+        "_stamps",
         "_map",
         "_observer",
         "_params",
@@ -380,7 +381,7 @@ class ThrustEstimator:
         self._map = ThrustMap(params.propeller, params.thrust_map)
         self._baselines = _Baselines(params, self._map)
         self._counters = dict.fromkeys(COUNTER_KEYS, 0)
-        self._last_stamp = math.nan
+        self._stamps = StampPolicy(params.input.max_gap, params.input.max_backstep)
         self._u = math.nan
         self._u_stamp = math.nan
         self.last_estimate: Estimate | None = None
@@ -417,6 +418,8 @@ class ThrustEstimator:
         new_map = ThrustMap(params.propeller, params.thrust_map)
         new_base = _Baselines(params, new_map)
         self._observer.reconfigure(params.shaft, params.observer, params.max_substep)
+        self._stamps.max_gap = params.input.max_gap
+        self._stamps.max_backstep = params.input.max_backstep
         self._map = new_map
         self._baselines = new_base
         self._params = params
@@ -424,7 +427,7 @@ class ThrustEstimator:
     def reset(self) -> None:
         """Forget the state (observer, last stamp, surge speed); counters are kept."""
         self._observer.reset()
-        self._last_stamp = math.nan
+        self._stamps.reset()
         self._u = math.nan
         self._u_stamp = math.nan
         self.last_estimate = None
@@ -443,7 +446,8 @@ class ThrustEstimator:
     @property
     def last_stamp(self) -> float:
         """Stamp of the last accepted sample [s] (NaN before the first)."""
-        return self._last_stamp
+        last = self._stamps.last_stamp
+        return math.nan if last is None else float(last)
 
     # -- inputs ------------------------------------------------------------
     def update_velocity(self, stamp_s: float, surge_speed: float) -> bool:
@@ -480,31 +484,21 @@ class ThrustEstimator:
             c["nonfinite"] += 1
             return None
         obs = self._observer
-        reinit = False
-        if not obs.initialised or math.isnan(self._last_stamp):
+        stamps = self._stamps
+        if not obs.initialised:
+            stamps.reset()
+        kind = stamps.admit(t)
+        if kind == "step":
+            obs.step(stamps.dt, w, qm)
+        elif kind in DROPPED:
+            c[kind] += 1
+            return None
+        else:  # first sample, time jumped back or a gap: (re)start from this sample
+            if kind != "first":
+                c[kind] += 1
             obs.initialise(w, qm)
-            reinit = True
-        else:
-            dt = t - self._last_stamp
-            if dt == 0.0:
-                c["duplicate"] += 1
-                return None
-            if dt < 0.0:
-                if -dt <= self._params.input.max_backstep:
-                    c["out_of_order"] += 1
-                    return None
-                c["time_backwards"] += 1
-                obs.initialise(w, qm)
-                reinit = True
-            elif dt > self._params.input.max_gap:
-                c["gap"] += 1
-                obs.initialise(w, qm)
-                reinit = True
-            else:
-                obs.step(dt, w, qm)
-        self._last_stamp = t
         c["accepted"] += 1
-        return self._estimate(t, w, reinit)
+        return self._estimate(t, w, kind != "step")
 
     def _estimate(self, t: float, w: float, reinit: bool) -> Estimate:
         obs = self._observer

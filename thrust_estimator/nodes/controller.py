@@ -35,6 +35,7 @@ from std_msgs.msg import Float64
 
 from thrust_estimator import config
 from thrust_estimator.core.controller import ControllerConfig, ControlOutput, build_controller
+from thrust_estimator.core.input_policy import ControllerInput
 from thrust_estimator.nodes.common import (
     QOS_PUBLISHER,
     QOS_SUBSCRIBER,
@@ -51,7 +52,6 @@ from thrust_estimator.nodes.parameters import gain_condition_text
 __all__ = ["DESCRIPTIONS", "NODE_NAME", "ControllerNode", "main"]
 
 NODE_NAME = "shaft_speed_controller"
-RESTART_DT = 1.0e-3  # [s] step used when the controller restarts from a sample
 WARN_PERIOD_S = 5.0
 DIAGNOSED_OUTPUTS = ("n_ref", "n", "u_p_hat", "U_hat", "thrust_demand", "thrust_correction", "torque_command",
                      "saturated", "anti_windup_active", "rate_limited")  # fmt: skip
@@ -75,11 +75,10 @@ class ControllerNode(Node):
         self._setpoint = 0.0
         self._surge: float | None = None
         self._surge_arrival: int | None = None
-        self._estimate: tuple[int, float] | None = None
-        self._last_stamp: int | None = None
-        self._last_arrival = self._now()  # the start counts as an arrival: stale after input_timeout
+        cfg = self._binder.value
+        # the start counts as an arrival: stale after input_timeout
+        self._input = ControllerInput(cfg.input_timeout, cfg.estimate_timeout, self._now())
         self._last_out: ControlOutput | None = None
-        self._stale = False
         self._samples = 0
         self._malformed = 0
         self._last_warn: int | None = None
@@ -101,7 +100,7 @@ class ControllerNode(Node):
     @property
     def stale(self) -> bool:
         """True while no shaft/state came within ``input_timeout`` (zero torque commanded)."""
-        return self._stale
+        return self._input.stale
 
     def _make_timers(self) -> None:
         for timer in self._timers:
@@ -115,6 +114,7 @@ class ControllerNode(Node):
     def _on_params(self, cfg: ControllerConfig) -> None:
         old = self._controller.config
         self._controller.reconfigure(cfg)
+        self._input.configure(cfg.input_timeout, cfg.estimate_timeout)
         if (old.input_timeout, old.diagnostics_period) != (cfg.input_timeout, cfg.diagnostics_period):
             self._make_timers()
         self.get_logger().info(f"configuration changed: mode {cfg.mode}")
@@ -133,30 +133,22 @@ class ControllerNode(Node):
             self._surge_arrival = self._now()
 
     def _on_estimate(self, msg: WrenchStamped) -> None:
-        if math.isfinite(msg.wrench.force.x):
-            self._estimate = (stamp_to_ns(msg.header.stamp), float(msg.wrench.force.x))
+        self._input.estimate(stamp_to_ns(msg.header.stamp), float(msg.wrench.force.x))
 
     def _on_state(self, msg: JointState) -> None:
         omega = joint_velocity(msg, self._joint)
         if omega is None:
             self._malformed += 1
             return
-        cfg = self.params
         stamp = stamp_to_ns(msg.header.stamp)
-        self._last_arrival = self._now()
-        self._stale = False
         self._samples += 1
-        if self._last_stamp is not None and stamp == self._last_stamp and self._last_out is not None:
+        action, dt = self._input.state(stamp, self._now(), self._last_out is not None)
+        if action == "repeat" and self._last_out is not None:
             self._publish(self._last_out)  # a duplicate: the same command again
             return
-        dt = None if self._last_stamp is None else (stamp - self._last_stamp) * 1e-9
-        if dt is None or dt <= 0.0 or dt > cfg.input_timeout:
+        if action == "restart":
             self._controller.reset()
-            dt = RESTART_DT
-        self._last_stamp = stamp
-        estimate = None
-        if self._estimate is not None and (stamp - self._estimate[0]) * 1e-9 <= cfg.estimate_timeout:
-            estimate = self._estimate[1]
+        estimate = self._input.fresh_estimate(stamp)
         out = self._controller.update(dt, self._setpoint, omega, self._surge or 0.0, estimate)
         self._last_out = out
         self._publish(out)
@@ -168,13 +160,11 @@ class ControllerNode(Node):
 
     # -- staleness and diagnostics -------------------------------------------------------------
     def _check_stale(self) -> None:
-        timeout_ns = self.params.input_timeout * 1e9
         now = self._now()
-        if now - self._last_arrival <= timeout_ns:
+        was_stale = self._input.stale
+        if not self._input.check_stale(now):  # going stale restarts from the next sample
             return
-        if not self._stale:  # going stale: one zero command (and the drive's zero), then silence
-            self._stale = True
-            self._last_stamp = None  # restart from the next sample
+        if not was_stale:  # going stale: one zero command (and the drive's zero), then silence
             self._last_out = None
             self._pub_cmd.publish(Float64(data=0.0))
             if self.params.motor.mode != "torque":
@@ -189,14 +179,11 @@ class ControllerNode(Node):
         """Names of the inputs that are stale now."""
         cfg = self.params
         now = self._now()
-        stale = ["shaft/state"] if self._stale else []
-        if self._surge_arrival is None or now - self._surge_arrival > cfg.input_timeout * 1e9:
+        inp = self._input
+        stale = ["shaft/state"] if inp.stale else []
+        if not inp.arrived_since(self._surge_arrival, now):
             stale.append("vessel/velocity")
-        if cfg.mode == "thrust_feedback" and (
-            self._estimate is None
-            or self._last_stamp is None
-            or (self._last_stamp - self._estimate[0]) * 1e-9 > cfg.estimate_timeout
-        ):
+        if cfg.mode == "thrust_feedback" and inp.fresh_estimate(inp.last_stamp) is None:
             stale.append("thrust/estimate")
         return stale
 
@@ -212,7 +199,7 @@ class ControllerNode(Node):
             "thrust_setpoint": self._setpoint,
             "gain_condition": gain_condition_text(self.params),
         }
-        if out is not None and not self._stale:
+        if out is not None and not self._input.stale:
             obs = self._controller.observer
             values.update({key: getattr(out, key) for key in DIAGNOSED_OUTPUTS})
             values["observer_damping_margin"] = obs.damping_margin(out.n, out.U_hat)
@@ -221,7 +208,7 @@ class ControllerNode(Node):
     def _publish_diagnostics(self) -> None:
         values = self.diagnostic_values()
         stale = values["stale_inputs"]
-        if self._stale:
+        if self._input.stale:
             level, message = DiagnosticStatus.ERROR, "no shaft/state: commanding zero torque"
         elif stale != "none" or values.get("saturated"):
             level, message = DiagnosticStatus.WARN, f"stale: {stale}; saturated: {values.get('saturated')}"

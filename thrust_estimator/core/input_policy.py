@@ -1,0 +1,179 @@
+"""What a node does with each input sample, by its stamp: step, drop, or restart (no rclpy).
+
+One rule set for the estimator (:class:`~thrust_estimator.core.estimator.ThrustEstimator`) and
+the controller node: :class:`StampPolicy` classifies each stamp against the last accepted one —
+
+=================  ==============================================  ==========
+kind               condition                                       action
+=================  ==============================================  ==========
+``first``          no sample accepted yet (or after :meth:`reset`)  start
+``duplicate``      stamp equal to the last accepted one             drop
+``out_of_order``   stamp earlier by at most ``max_backstep``        drop
+``time_backwards`` stamp earlier by more than ``max_backstep``      restart
+``gap``            more than ``max_gap`` after the last accepted    restart
+``step``           otherwise: ``dt`` = stamp - last accepted        step
+=================  ==============================================  ==========
+
+(the estimator: ``input.max_gap``, ``input.max_backstep``; the controller: ``input_timeout`` and
+``max_backstep = 0``, so any stamp going back restarts it).  :class:`ControllerInput` adds the
+controller node's rules: a duplicate repeats the last command, a restart steps by
+:data:`RESTART_DT`, a thrust estimate is used only while fresh, and with no sample for
+``input_timeout`` the input is stale (one zero command, restart from the next sample).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Final
+
+__all__ = [
+    "DROPPED",
+    "RESTARTS",
+    "RESTART_DT",
+    "STAMP_KINDS",
+    "ControllerInput",
+    "StampPolicy",
+]
+
+STAMP_KINDS: Final = ("first", "step", "duplicate", "out_of_order", "time_backwards", "gap")
+"""Every kind :meth:`StampPolicy.admit` returns."""
+
+DROPPED: Final = frozenset({"duplicate", "out_of_order"})
+"""Kinds whose sample is dropped (the last accepted stamp stays)."""
+
+RESTARTS: Final = frozenset({"first", "time_backwards", "gap"})
+"""Kinds whose sample (re)starts the consumer's state."""
+
+RESTART_DT: Final = 1.0e-3
+"""Step [s] the controller takes when it restarts from a sample."""
+
+
+class StampPolicy:
+    """Classify input stamps against the last accepted one (the table of the module docstring).
+
+    ``max_gap`` and ``max_backstep`` are in seconds; ``scale`` converts a stamp difference to
+    seconds (1.0 for float seconds, 1e-9 for integer nanoseconds).  After :meth:`admit`,
+    :attr:`dt` holds the stamp step in seconds (NaN for ``first``).
+    """
+
+    __slots__ = ("_last", "dt", "max_backstep", "max_gap", "scale")
+
+    def __init__(self, max_gap: float, max_backstep: float = 0.0, scale: float = 1.0) -> None:
+        self.max_gap = max_gap
+        self.max_backstep = max_backstep
+        self.scale = scale
+        self._last: float | int | None = None
+        self.dt = math.nan
+
+    @property
+    def last_stamp(self) -> float | int | None:
+        """The last accepted stamp (None before the first)."""
+        return self._last
+
+    def reset(self) -> None:
+        """Forget the last stamp: the next one is ``first``."""
+        self._last = None
+        self.dt = math.nan
+
+    def admit(self, stamp: float | int) -> str:
+        """The kind of ``stamp`` (one of :data:`STAMP_KINDS`); accepted unless in :data:`DROPPED`."""
+        last = self._last
+        if last is None:
+            self._last = stamp
+            self.dt = math.nan
+            return "first"
+        dt = (stamp - last) * self.scale
+        self.dt = dt
+        if dt == 0.0:
+            return "duplicate"
+        if dt < 0.0:
+            if -dt <= self.max_backstep:
+                return "out_of_order"
+            kind = "time_backwards"
+        elif dt > self.max_gap:
+            kind = "gap"
+        else:
+            kind = "step"
+        self._last = stamp
+        return kind
+
+
+class ControllerInput:
+    """The controller node's input policy over integer-nanosecond stamps and arrival times.
+
+    ``input_timeout`` [s]: a longer stamp step restarts, and no sample for this long (by
+    arrival, node clock) is stale; ``estimate_timeout`` [s]: the oldest thrust estimate (by stamp,
+    against the shaft sample) that is used.  ``now_ns`` is the arrival time of the start (the
+    input is stale ``input_timeout`` after it with no sample).
+    """
+
+    __slots__ = ("_arrival", "_estimate", "_stamps", "estimate_timeout", "input_timeout", "stale")
+
+    def __init__(self, input_timeout: float, estimate_timeout: float, now_ns: int) -> None:
+        self.input_timeout = input_timeout
+        self.estimate_timeout = estimate_timeout
+        self._stamps = StampPolicy(input_timeout, 0.0, 1e-9)
+        self._arrival = now_ns
+        self._estimate: tuple[int, float] | None = None
+        self.stale = False
+
+    def configure(self, input_timeout: float, estimate_timeout: float) -> None:
+        """New timeouts [s]; the state is kept."""
+        self.input_timeout = input_timeout
+        self.estimate_timeout = estimate_timeout
+        self._stamps.max_gap = input_timeout
+
+    @property
+    def last_stamp(self) -> int | None:
+        """Stamp [ns] of the last shaft sample the controller stepped on (None: restart next)."""
+        last = self._stamps.last_stamp
+        return None if last is None else int(last)
+
+    def state(self, stamp_ns: int, arrival_ns: int, have_output: bool) -> tuple[str, float]:
+        """A shaft sample arrived at ``arrival_ns``: ``(action, dt)`` for the controller.
+
+        ``("repeat", nan)``: a duplicate stamp while there is a last command (send it again);
+        ``("restart", RESTART_DT)``: the first sample, a stamp going back, a step longer than
+        ``input_timeout`` (or a duplicate with no command to repeat): reset the controller and
+        step it by :data:`RESTART_DT`; ``("step", dt)``: step by the stamp difference dt [s].
+        """
+        self._arrival = arrival_ns
+        self.stale = False
+        stamps = self._stamps
+        if have_output and stamps.last_stamp is not None and stamp_ns == stamps.last_stamp:
+            return "repeat", math.nan
+        kind = stamps.admit(stamp_ns)
+        if kind in DROPPED:  # a duplicate with no command to repeat: restart from it
+            stamps.reset()
+            stamps.admit(stamp_ns)
+        elif kind == "step":
+            return "step", stamps.dt
+        return "restart", RESTART_DT
+
+    def estimate(self, stamp_ns: int, thrust: float) -> None:
+        """A thrust estimate with header stamp ``stamp_ns`` arrived (non-finite ones are ignored)."""
+        if math.isfinite(thrust):
+            self._estimate = (stamp_ns, float(thrust))
+
+    def fresh_estimate(self, stamp_ns: int | None) -> float | None:
+        """The thrust estimate [N] if at most ``estimate_timeout`` older than ``stamp_ns``, else None."""
+        est = self._estimate
+        if est is None or stamp_ns is None or (stamp_ns - est[0]) * 1e-9 > self.estimate_timeout:
+            return None
+        return est[1]
+
+    def check_stale(self, now_ns: int) -> bool:
+        """True when the input is stale at ``now_ns``; the first call that finds it so also restarts.
+
+        :attr:`stale` turns True on that first call (the caller commands zero torque once).
+        """
+        if now_ns - self._arrival <= self.input_timeout * 1e9:
+            return False
+        if not self.stale:
+            self.stale = True
+            self._stamps.reset()
+        return True
+
+    def arrived_since(self, arrival_ns: int | None, now_ns: int) -> bool:
+        """True when ``arrival_ns`` is at most ``input_timeout`` before ``now_ns``."""
+        return arrival_ns is not None and now_ns - arrival_ns <= self.input_timeout * 1e9
