@@ -364,10 +364,10 @@ class ThrustEstimator:
     __slots__ = (
         "_baselines",
         "_counters",
-        "_stamps",
         "_map",
         "_observer",
         "_params",
+        "_stamps",
         "_u",
         "_u_stamp",
         "last_estimate",
