@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 import pickle
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -263,3 +263,40 @@ def test_paramspec_floats_are_finite_unless_a_bound_is_infinite() -> None:
         limit.check("r", math.nan)
     with pytest.raises(ParameterError, match="must be > 0"):
         limit.check("r", 0.0)
+
+
+@dataclass(frozen=True, slots=True)
+class _Leaf:
+    a: float = param(doc="a", low=0.0, low_open=True)
+    b: float = param(2.0, doc="b")
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+
+
+@dataclass(frozen=True, slots=True)
+class _Tree:
+    leaf: _Leaf = section(_Leaf, doc="required section")
+    extra: _Leaf | None = section(_Leaf, doc="optional section", optional=True)
+    spare: _Gains = field(default_factory=_Gains)
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+
+
+def test_build_section_required_keys_and_declared_sections() -> None:
+    tree = build_section(_Tree, {"leaf": {"a": 1}}, "root")
+    assert tree == _Tree(_Leaf(1.0), None)
+    assert build_section(_Tree, {"leaf": {"a": 1}, "extra": None}, "root").extra is None
+    assert build_section(_Tree, {"leaf": {"a": 1}, "extra": {"a": 3, "b": 4}}, "").extra == _Leaf(3.0, 4.0)
+    for data, prefix, name, rule in (
+        ({}, "root", "root.leaf", "is required"),
+        ({"leaf": {}}, "root", "root.leaf.a", "is required"),
+        ({"leaf": {"a": -1}}, "root", "root.leaf.a", "must be > 0"),
+        ({"leaf": {"a": 1, "c": 0}}, "", "leaf.c", "is not a known parameter"),
+        ({"leaf": None}, "", "leaf.a", "is required"),
+        (3, "", "<root>", "must be a mapping"),
+    ):
+        with pytest.raises(ParameterError) as info:
+            build_section(_Tree, data, prefix)
+        assert (info.value.name, info.value.rule) == (name, rule)

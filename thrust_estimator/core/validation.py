@@ -8,6 +8,7 @@ immutable.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
@@ -183,23 +184,46 @@ def build_section(
     """Build the frozen dataclass ``cls`` from the parameter section ``data`` named ``prefix``.
 
     ``None`` is an empty section (every field at its default); anything but a
-    mapping, or a key that is not a field of ``cls``, is a ParameterError; the
-    fields in ``nested`` are built first by ``builder(data.get(key), "prefix.key")``;
-    a ParameterError of ``cls`` gets ``prefix.`` in front of its name.
+    mapping, or a key that is not a field of ``cls``, is a ParameterError; a field
+    without a default that ``data`` lacks is ``ParameterError("prefix.key", None,
+    "is required")``; the fields in ``nested`` are built first by
+    ``builder(data.get(key), "prefix.key")``, and a field declared with
+    :func:`section` (not in ``nested``) by ``build_section`` of its dataclass when
+    ``data`` has it (a ``None`` value of an optional section stays ``None``); a
+    ParameterError of ``cls`` gets ``prefix.`` in front of its name (``prefix`` ``""``: the
+    root section, whose keys are named as they are).
     """
     if data is None:
         data = {}
     if not isinstance(data, Mapping):
-        raise ParameterError(prefix, data, "must be a mapping")
-    known = {f.name for f in fields(cls)}
+        raise ParameterError(prefix or "<root>", data, "must be a mapping")
+    init_fields = [f for f in fields(cls) if f.init]
+    known = {f.name for f in init_fields}
     for key in data:
         if key not in known:
-            raise unknown_key(f"{prefix}.{key}", data[key])
+            raise unknown_key(_dotted(prefix, key), data[key])
     kwargs = dict(data)
-    for key, builder in (nested or {}).items():
-        kwargs[key] = builder(data.get(key), f"{prefix}.{key}")
+    builders = dict(nested or {})
+    for f in init_fields:
+        spec = f.metadata.get(PARAM_SPEC)
+        if f.name in builders or spec is None or spec.kind != "section" or spec.section is None:
+            continue
+        if f.name not in data or (data[f.name] is None and f.default is None):
+            continue  # left out: its default (an optional section: None), or "is required" below
+        builders[f.name] = functools.partial(build_section, spec.section)
+    for key, builder in builders.items():
+        kwargs[key] = builder(data.get(key), _dotted(prefix, key))
+    for f in init_fields:
+        if f.name not in kwargs and f.default is MISSING and f.default_factory is MISSING:
+            raise ParameterError(_dotted(prefix, f.name), None, "is required")
+    if not prefix:  # the root section: names are the top-level keys
+        return cls(**kwargs)
     with prefixed(prefix):
         return cls(**kwargs)
+
+
+def _dotted(prefix: str, key: str) -> str:
+    return f"{prefix}.{key}" if prefix else key
 
 
 def deep_merge(base: Mapping[str, Any], override: Mapping[str, Any]) -> dict[str, Any]:
