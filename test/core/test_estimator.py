@@ -552,3 +552,22 @@ def test_curve_tables_are_not_the_default() -> None:
     zone2 = ThrustEstimator(PARAMS).thrust_map.forward.zone2
     assert zone2 is not None
     assert zone2[0] < -0.5
+
+
+def test_describe_yields_the_parameter_keys_of_the_shipped_yaml() -> None:
+    """describe(EstimatorParams) is the one source of the estimator's parameter keys and ranges.
+
+    The node declares every key of config/estimator.yaml plus the optional sections at their
+    defaults (``to_mapping``); ``propeller.four_quadrant`` (optional, not shipped) is outside.
+    """
+    from thrust_estimator import config
+    from thrust_estimator.core.validation import describe
+
+    shipped = config.load_default_params("thrust_estimator")
+    specs = describe(EstimatorParams)
+    declared = set(config.flatten(EstimatorParams.from_mapping(shipped).to_mapping()))
+    assert set(specs) == declared
+    assert set(config.flatten(shipped)) <= set(specs)
+    assert "observer.max_substep" in specs
+    assert all(spec.doc and spec.rule for spec in specs.values())
+    assert specs["shaft.friction.kf1"].describe() == "Coulomb friction kf1 (M12) [N m], > 0"

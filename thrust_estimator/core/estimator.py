@@ -70,7 +70,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, fields
 from typing import Any
 
 from thrust_estimator.core.beta_arcs import arc_ct, uncovered_arcs
@@ -78,7 +78,6 @@ from thrust_estimator.core.errors import ParameterError
 from thrust_estimator.core.four_quadrant import FourQuadrantPropeller
 from thrust_estimator.core.input_policy import DROPPED, StampPolicy
 from thrust_estimator.core.observer import (
-    DEFAULT_MAX_SUBSTEP,
     GainReport,
     Observer,
     ShaftObserverGains,
@@ -87,7 +86,7 @@ from thrust_estimator.core.observer import (
 from thrust_estimator.core.propeller import OpenWaterPropeller
 from thrust_estimator.core.shaft import Shaft
 from thrust_estimator.core.thrust_map import CurveMap, ThrustMap, ThrustMapParams
-from thrust_estimator.core.validation import in_range, positive
+from thrust_estimator.core.validation import build_section, check_fields, param, section
 
 __all__ = [
     "COUNTER_KEYS",
@@ -111,114 +110,86 @@ COUNTER_KEYS: tuple[str, ...] = (
 """Keys of :attr:`ThrustEstimator.counters`."""
 
 
-def _section(data: Mapping[str, Any], key: str, known: set[str]) -> Mapping[str, Any]:
-    """The optional sub-mapping ``data[key]``; unknown keys are refused."""
-    sub = data.get(key)
-    if sub is None:
-        return {}
-    if not isinstance(sub, Mapping):
-        raise ParameterError(key, sub, "must be a mapping")
-    for k in sub:
-        if k not in known:
-            raise ParameterError(
-                f"{key}.{k}", sub[k], f"unknown parameter of {key} (known: {', '.join(sorted(known))})"
-            )
-    return sub
-
-
-def _prefix(err: ParameterError, prefix: str) -> ParameterError:
-    return ParameterError(f"{prefix}.{err.name}", err.value, err.rule)
-
-
 @dataclass(frozen=True, slots=True)
 class InputParams:
-    """Input-stream rules (YAML ``input.*``).
+    """Input-stream rules (YAML ``input.*``; :class:`~thrust_estimator.core.input_policy.StampPolicy`)."""
 
-    - ``max_gap`` [s] > 0, default 0.1: a longer interval between accepted
-      samples re-initialises the observer.
-    - ``max_backstep`` [s] > 0, default 1.0: a stamp earlier than the last by
-      at most this is an out-of-order sample (dropped); by more, time jumped
-      backwards (a replay restarted: re-initialise).
-    """
-
-    max_gap: float = 0.1
-    max_backstep: float = 1.0
+    max_gap: float = param(
+        0.1, doc="longest stamp step before the observer re-initialises", unit="s", low=0.0, low_open=True
+    )
+    max_backstep: float = param(
+        1.0,
+        doc="stamp step back up to which a sample is out of order (dropped); further: re-initialise",
+        unit="s",
+        low=0.0,
+        low_open=True,
+    )
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "max_gap", positive("max_gap", self.max_gap))
-        object.__setattr__(self, "max_backstep", positive("max_backstep", self.max_backstep))
+        check_fields(self)
 
 
 @dataclass(frozen=True, slots=True)
 class BaselineParams:
-    """The CT baseline (YAML ``baseline.*``).
+    """The CT baseline (YAML ``baseline.*``, 001 §VI-C): u_a = (1 - w) U (M5) through C_T (M6–M10)."""
 
-    - ``enabled`` (bool, default True): compute ``thrust_ct``.
-    - ``wake_fraction`` w [-] in [0, 1), default 0.0: u_a = (1 - w) U for U >= 0 (M5).
-    - ``wake_fraction_reverse`` [-] in [0, 1), default 0.0: the same for U < 0
-      (001 §VI-C: a wake screen upstream does not slow a reversed inflow).
-    - ``max_age`` [s] > 0, default 0.5: a surge speed older than this (by
-      stamp) is stale and ``thrust_ct`` is NaN.
-    """
-
-    enabled: bool = True
-    wake_fraction: float = 0.0
-    wake_fraction_reverse: float = 0.0
-    max_age: float = 0.5
+    enabled: bool = param(True, doc="compute the C_T baseline thrust_ct from vessel/velocity", kind="bool")
+    wake_fraction: float = param(
+        0.0,
+        doc="C_T baseline wake fraction w for U >= 0, u_a = (1 - w) U (M5)",
+        unit="-",
+        low=0.0,
+        high=1.0,
+        high_open=True,
+    )
+    wake_fraction_reverse: float = param(
+        0.0, doc="wake fraction of the C_T baseline for U < 0", unit="-", low=0.0, high=1.0, high_open=True
+    )
+    max_age: float = param(
+        0.5, doc="oldest surge speed (by stamp) the C_T baseline uses", unit="s", low=0.0, low_open=True
+    )
 
     def __post_init__(self) -> None:
-        if not isinstance(self.enabled, bool):
-            raise ParameterError("enabled", self.enabled, "must be true or false")
-        for name in ("wake_fraction", "wake_fraction_reverse"):
-            object.__setattr__(self, name, in_range(name, getattr(self, name), 0.0, 1.0, high_open=True))
-        object.__setattr__(self, "max_age", positive("max_age", self.max_age))
+        check_fields(self)
+
+
+_REQUIRED = ("propeller", "shaft", "observer")
 
 
 @dataclass(frozen=True, slots=True)
 class EstimatorParams:
     """Everything the estimator needs, validated (a bad value raises ParameterError naming its YAML path).
 
-    - ``propeller``: open-water tables (M2–M3), ``propeller.{diameter, water_density,
-      forward{j,kt,kq}, reverse{...}}``.
-    - ``shaft``: J_m, R_gb, friction M12, ``shaft.{inertia, gear_ratio, friction{kf1..kf4, epsilon}}``.
-    - ``observer``: gains l1, l2, tau1 (M17–M18), checked against the shaft
-      (:func:`~thrust_estimator.core.observer.check_gains`).
-    - ``max_substep`` [s] > 0 (``observer.max_substep``, default 5e-3): the
-      longest integration sub-step of the observer.
-    - ``input``: :class:`InputParams`; ``thrust_map``: :class:`ThrustMapParams`
-      (zone 2, blend, G_QT floor); ``baseline``: :class:`BaselineParams`.
-    - ``four_quadrant``: optional C_T/C_Q Fourier series for the CT baseline
-      (``propeller.four_quadrant.{a_t, b_t, a_q, b_q}``), else None.
+    The sections follow the ``ros__parameters`` layout of config/estimator.yaml; the observer
+    gains are checked against the shaft (:func:`~thrust_estimator.core.observer.check_gains`) and
+    explicit zones against the tables.  ``four_quadrant`` (YAML ``propeller.four_quadrant.{a_t,
+    b_t, a_q, b_q}``, optional) gives the CT baseline C_T from the Fourier series (M9) instead of
+    the tables (M10).
     """
 
-    propeller: OpenWaterPropeller
-    shaft: Shaft
-    observer: ShaftObserverGains
-    max_substep: float = DEFAULT_MAX_SUBSTEP
-    input: InputParams = field(default_factory=InputParams)
-    thrust_map: ThrustMapParams = field(default_factory=ThrustMapParams)
-    baseline: BaselineParams = field(default_factory=BaselineParams)
+    propeller: OpenWaterPropeller = section(OpenWaterPropeller, doc="open-water tables (M2-M3)")
+    shaft: Shaft = section(Shaft, doc="shaft inertia, gear and friction (M11-M12)")
+    observer: ShaftObserverGains = section(ShaftObserverGains, doc="observer gains (M17-M18)")
+    input: InputParams = section(InputParams, doc="input-stream rules", default_factory=InputParams)
+    thrust_map: ThrustMapParams = section(
+        ThrustMapParams, doc="thrust map settings (M19-M23)", default_factory=ThrustMapParams
+    )
+    baseline: BaselineParams = section(BaselineParams, doc="C_T baseline", default_factory=BaselineParams)
     four_quadrant: FourQuadrantPropeller | None = None
 
     def __post_init__(self) -> None:
-        checks: tuple[tuple[str, object, type], ...] = (
-            ("propeller", self.propeller, OpenWaterPropeller),
-            ("shaft", self.shaft, Shaft),
-            ("observer", self.observer, ShaftObserverGains),
-            ("input", self.input, InputParams),
-            ("thrust_map", self.thrust_map, ThrustMapParams),
-            ("baseline", self.baseline, BaselineParams),
-        )
-        for name, value, kind in checks:
-            if not isinstance(value, kind):
-                raise ParameterError(name, value, f"must be a {kind.__name__}")
+        check_fields(self)
         if self.four_quadrant is not None and not isinstance(self.four_quadrant, FourQuadrantPropeller):
             raise ParameterError(
                 "propeller.four_quadrant", self.four_quadrant, "must be a FourQuadrantPropeller"
             )
-        object.__setattr__(self, "max_substep", positive("observer.max_substep", self.max_substep))
         check_gains(self.shaft, self.observer)
         ThrustMap(self.propeller, self.thrust_map)  # validates explicit zones
+
+    @property
+    def max_substep(self) -> float:
+        """The observer's longest integration sub-step [s] (``observer.max_substep``)."""
+        return self.observer.max_substep
 
     @classmethod
     def from_mapping(cls, data: Mapping[str, Any]) -> EstimatorParams:
@@ -227,56 +198,31 @@ class EstimatorParams:
         Required: ``propeller``, ``shaft``, ``observer``; optional:
         ``observer.max_substep``, ``input``, ``thrust_map``, ``baseline``,
         ``propeller.four_quadrant``.  Other top-level keys (e.g. ROS node
-        settings) are ignored; unknown keys inside the estimator's own optional
-        sections are refused.
+        settings) are ignored; unknown keys inside the estimator's sections are refused.
         """
         if not isinstance(data, Mapping):
             raise ParameterError("thrust_estimator.ros__parameters", data, "must be a mapping")
-        for key in ("propeller", "shaft", "observer"):
+        for key in _REQUIRED:
             if key not in data:
                 raise ParameterError(key, None, "is required")
-        prop_data = data["propeller"]
-        propeller = OpenWaterPropeller.from_mapping(prop_data, "propeller")
-        four_q = None
-        if isinstance(prop_data, Mapping) and prop_data.get("four_quadrant") is not None:
-            four_q = FourQuadrantPropeller.from_mapping(prop_data, "propeller")
-        shaft = Shaft.from_mapping(data["shaft"], "shaft")
-        obs = _section(data, "observer", {"l1", "l2", "tau1", "max_substep"})
-        gains = ShaftObserverGains.from_mapping(obs, "observer")
-        max_substep = obs.get("max_substep", DEFAULT_MAX_SUBSTEP)
-        inp = _section(data, "input", {"max_gap", "max_backstep"})
-        try:
-            input_params = InputParams(**inp)
-        except ParameterError as err:
-            raise _prefix(err, "input") from None
-        tmap = ThrustMapParams.from_mapping(data.get("thrust_map"), "thrust_map")
-        base = _section(data, "baseline", {"enabled", "wake_fraction", "wake_fraction_reverse", "max_age"})
-        try:
-            baseline = BaselineParams(**base)
-        except ParameterError as err:
-            raise _prefix(err, "baseline") from None
-        return cls(
-            propeller=propeller,
-            shaft=shaft,
-            observer=gains,
-            max_substep=max_substep,
-            input=input_params,
-            thrust_map=tmap,
-            baseline=baseline,
-            four_quadrant=four_q,
-        )
+        own = {f.name for f in fields(cls)} - {"four_quadrant"}
+        sections = {k: v for k, v in data.items() if k in own}
+        prop = data["propeller"]
+        if isinstance(prop, Mapping) and "four_quadrant" in prop:
+            sections["propeller"] = {k: v for k, v in prop.items() if k != "four_quadrant"}
+            if prop["four_quadrant"] is not None:
+                sections["four_quadrant"] = FourQuadrantPropeller.from_mapping(prop, "propeller")
+        return build_section(cls, sections, "", {"shaft": Shaft.from_mapping})
 
     def to_mapping(self) -> dict[str, Any]:
         """The inverse of :meth:`from_mapping` (plain lists and floats)."""
         prop = self.propeller.to_mapping()
         if self.four_quadrant is not None:
             prop["four_quadrant"] = self.four_quadrant.to_mapping()["four_quadrant"]
-        obs: dict[str, Any] = dict(self.observer.to_mapping())
-        obs["max_substep"] = self.max_substep
         return {
             "propeller": prop,
             "shaft": self.shaft.to_mapping(),
-            "observer": obs,
+            "observer": self.observer.to_mapping(),
             "input": {"max_gap": self.input.max_gap, "max_backstep": self.input.max_backstep},
             "thrust_map": self.thrust_map.to_mapping(),
             "baseline": {

@@ -78,7 +78,7 @@ from typing import Any
 
 from thrust_estimator.core.errors import ParameterError
 from thrust_estimator.core.shaft import Shaft
-from thrust_estimator.core.validation import finite, positive
+from thrust_estimator.core.validation import build_section, check_fields, param, positive
 
 __all__ = [
     "DEFAULT_MAX_SUBSTEP",
@@ -97,38 +97,38 @@ _Mat = tuple[float, float, float, float]  # row-major 2x2 (m00, m01, m10, m11)
 
 @dataclass(frozen=True, slots=True)
 class ShaftObserverGains:
-    """Gains of the observer M17–M18 (001 eq. 15–16; paper values l1 3, l2 80, tau1 10).
+    """Gains of the shaft observer M17–M18 (001 eq. 15–16; paper values l1 3, l2 80, tau1 10).
 
-    ``l1`` [kg m^2/s] finite; ``l2`` [kg m^2/s^2] > 0; ``tau1`` [s] > 0, the time
-    constant of the torque model dQ_p/dt = -Q_p/tau1 + w1 (001 eq. 14).  Whether
-    they make the error dynamics stable for a given shaft is :func:`check_gains`.
+    ``tau1`` is the time constant of the torque model dQ_p/dt = -Q_p/tau1 + w1 (001 eq. 14);
+    ``max_substep`` the longest integration sub-step of :class:`Observer`.  Whether the gains
+    make the error dynamics stable for a given shaft is :func:`check_gains`.
     """
 
-    l1: float
-    l2: float
-    tau1: float
+    l1: float = param(
+        doc="observer gain l1 (M17)", unit="kg m^2/s", low=-math.inf, rule="l1 > -(kf2 + J_m/tau1) (S1)"
+    )
+    l2: float = param(
+        doc="observer gain l2 (M18); stable for l2 > -(kf2 + l1)/tau1 (S2)",
+        unit="kg m^2/s^2",
+        low=0.0,
+        low_open=True,
+    )
+    tau1: float = param(doc="propeller-torque time constant tau1 (M18)", unit="s", low=0.0, low_open=True)
+    max_substep: float = param(
+        DEFAULT_MAX_SUBSTEP, doc="longest observer integration sub-step", unit="s", low=0.0, low_open=True
+    )
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "l1", finite("l1", self.l1))
-        object.__setattr__(self, "l2", positive("l2", self.l2))
-        object.__setattr__(self, "tau1", positive("tau1", self.tau1))
+        check_fields(self)
 
     @classmethod
     def from_mapping(cls, data: Mapping[str, Any], prefix: str = "observer") -> ShaftObserverGains:
-        """Build from keys ``l1``, ``l2``, ``tau1``; errors name ``<prefix>.<key>``."""
-        if not isinstance(data, Mapping):
-            raise ParameterError(prefix, data, "must be a mapping")
-        for key in ("l1", "l2", "tau1"):
-            if key not in data:
-                raise ParameterError(f"{prefix}.{key}", None, "is required")
-        try:
-            return cls(data["l1"], data["l2"], data["tau1"])
-        except ParameterError as err:
-            raise ParameterError(f"{prefix}.{err.name}", err.value, err.rule) from None
+        """Build from keys ``l1``, ``l2``, ``tau1`` and the optional ``max_substep``."""
+        return build_section(cls, data, prefix)
 
     def to_mapping(self) -> dict[str, float]:
         """The inverse of :meth:`from_mapping`."""
-        return {"l1": self.l1, "l2": self.l2, "tau1": self.tau1}
+        return {"l1": self.l1, "l2": self.l2, "tau1": self.tau1, "max_substep": self.max_substep}
 
 
 @dataclass(frozen=True, slots=True)
@@ -384,9 +384,7 @@ class Observer:
         "torque_hat",
     )
 
-    def __init__(
-        self, shaft: Shaft, gains: ShaftObserverGains, max_substep: float = DEFAULT_MAX_SUBSTEP
-    ) -> None:
+    def __init__(self, shaft: Shaft, gains: ShaftObserverGains, max_substep: float | None = None) -> None:
         self.omega_hat = 0.0
         self.torque_hat = 0.0
         self.residual = 0.0
@@ -395,13 +393,14 @@ class Observer:
         self._init = False
         self._configure(shaft, gains, max_substep)
 
-    def _configure(self, shaft: Shaft, gains: ShaftObserverGains, max_substep: float) -> None:
+    def _configure(self, shaft: Shaft, gains: ShaftObserverGains, max_substep: float | None) -> None:
         if not isinstance(shaft, Shaft):
             raise ParameterError("shaft", shaft, "must be a Shaft")
         if not isinstance(gains, ShaftObserverGains):
             raise ParameterError("observer", gains, "must be ShaftObserverGains")
         self.report = check_gains(shaft, gains)
-        self._max_substep = positive("observer.max_substep", max_substep)
+        step = gains.max_substep if max_substep is None else max_substep
+        self._max_substep = positive("observer.max_substep", step)
         self._shaft = shaft
         self._gains = gains
         fr = shaft.friction
@@ -445,7 +444,7 @@ class Observer:
         """
         old = (self._shaft, self._gains, self._max_substep)
         try:
-            self._configure(shaft, gains, self._max_substep if max_substep is None else max_substep)
+            self._configure(shaft, gains, max_substep)
         except ParameterError:
             self._configure(*old)
             raise

@@ -29,12 +29,13 @@ import numpy.typing as npt
 
 from thrust_estimator.core.errors import ParameterError
 from thrust_estimator.core.validation import (
+    build_section,
+    check_fields,
     finite,
-    float_array,
+    param,
     positive,
-    prefixed,
-    require,
     same_length,
+    section,
     strictly_increasing,
 )
 
@@ -265,18 +266,24 @@ class OpenWaterCurve:
     outside the range).
     """
 
-    j: FloatArray
-    kt: FloatArray
-    kq: FloatArray
+    j: FloatArray = param(
+        doc="advance ratios J of the table",
+        unit="-",
+        kind="float_array",
+        min_len=2,
+        rule="strictly increasing",
+    )
+    kt: FloatArray = param(
+        doc="K_T(J) (M2)", unit="-", kind="float_array", min_len=2, rule="as many values as j"
+    )
+    kq: FloatArray = param(
+        doc="K_Q(J) (M3)", unit="-", kind="float_array", min_len=2, rule="as many values as j"
+    )
 
     def __post_init__(self) -> None:
-        j = strictly_increasing("j", float_array("j", self.j, min_len=2))
-        kt = float_array("kt", self.kt, min_len=2)
-        kq = float_array("kq", self.kq, min_len=2)
-        same_length(j=j, kt=kt, kq=kq)
-        object.__setattr__(self, "j", j)
-        object.__setattr__(self, "kt", kt)
-        object.__setattr__(self, "kq", kq)
+        check_fields(self)
+        strictly_increasing("j", self.j)
+        same_length(j=self.j, kt=self.kt, kq=self.kq)
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, OpenWaterCurve):
@@ -368,11 +375,7 @@ class OpenWaterCurve:
 
         Errors name the dotted YAML path, e.g. ``propeller.forward.j[3]``.
         """
-        j = require(data, "j", prefix)
-        kt = require(data, "kt", prefix)
-        kq = require(data, "kq", prefix)
-        with prefixed(prefix):
-            return cls(j, kt, kq)
+        return build_section(cls, data, prefix)
 
     def to_mapping(self) -> dict[str, list[float]]:
         """The inverse of :meth:`from_mapping`: plain lists of floats."""
@@ -388,18 +391,13 @@ class OpenWaterPropeller:
     generally not symmetric).
     """
 
-    diameter: float
-    water_density: float
-    forward: OpenWaterCurve
-    reverse: OpenWaterCurve
+    diameter: float = param(doc="D", unit="m", low=0.0, low_open=True)
+    water_density: float = param(doc="rho", unit="kg/m^3", low=0.0, low_open=True)
+    forward: OpenWaterCurve = section(OpenWaterCurve, doc="K_T, K_Q tables for omega >= 0 (M2-M3)")
+    reverse: OpenWaterCurve = section(OpenWaterCurve, doc="K_T, K_Q tables for omega < 0 (M2-M3)")
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "diameter", positive("diameter", self.diameter))
-        object.__setattr__(self, "water_density", positive("water_density", self.water_density))
-        if not isinstance(self.forward, OpenWaterCurve):
-            raise ParameterError("forward", self.forward, "must be an OpenWaterCurve")
-        if not isinstance(self.reverse, OpenWaterCurve):
-            raise ParameterError("reverse", self.reverse, "must be an OpenWaterCurve")
+        check_fields(self)
 
     def curve(self, omega: float) -> OpenWaterCurve:
         """The curve for the sign of ``omega`` [rad/s]: forward for omega >= 0."""
@@ -442,12 +440,7 @@ class OpenWaterPropeller:
         ``data`` is the mapping *under* ``prefix`` (e.g. ``params["propeller"]``);
         errors name the dotted path, e.g. ``propeller.reverse.kq[2]``.
         """
-        diameter = require(data, "diameter", prefix)
-        density = require(data, "water_density", prefix)
-        forward = OpenWaterCurve.from_mapping(require(data, "forward", prefix), f"{prefix}.forward")
-        reverse = OpenWaterCurve.from_mapping(require(data, "reverse", prefix), f"{prefix}.reverse")
-        with prefixed(prefix):
-            return cls(diameter, density, forward, reverse)
+        return build_section(cls, data, prefix)
 
     def to_mapping(self) -> dict[str, Any]:
         """The inverse of :meth:`from_mapping`."""

@@ -19,9 +19,8 @@ from typing import Any, overload
 import numpy as np
 import numpy.typing as npt
 
-from thrust_estimator.core.errors import ParameterError
 from thrust_estimator.core.propeller import _is_scalar, _out
-from thrust_estimator.core.validation import positive, prefixed, require
+from thrust_estimator.core.validation import build_section, check_fields, param, section
 
 __all__ = ["Friction", "Shaft"]
 
@@ -34,21 +33,20 @@ class Friction:
     """Static shaft-friction model (M12, 001 eq. 2).
 
     Q_f(omega) = kf1 (2/pi) atan(omega/epsilon) + kf2 omega + kf3 atan(kf4 omega)  [N m]:
-    a smoothed Coulomb term ``kf1`` [N m], linear viscous ``kf2`` [N m s/rad],
-    nonlinear viscous ``kf3`` [N m] with ``kf4`` [s/rad], and the smoothing
-    speed ``epsilon`` [rad/s].  All > 0 (001: "all the coefficients are constant
-    and positive").
+    a smoothed Coulomb term, linear and nonlinear viscous terms.  All > 0 (001: "all the
+    coefficients are constant and positive").
     """
 
-    kf1: float
-    kf2: float
-    kf3: float
-    kf4: float
-    epsilon: float = 1.0e-3
+    kf1: float = param(doc="Coulomb friction kf1 (M12)", unit="N m", low=0.0, low_open=True)
+    kf2: float = param(doc="linear viscous friction kf2 (M12)", unit="N m s/rad", low=0.0, low_open=True)
+    kf3: float = param(doc="nonlinear viscous friction kf3 (M12)", unit="N m", low=0.0, low_open=True)
+    kf4: float = param(doc="nonlinear viscous friction kf4 (M12)", unit="s/rad", low=0.0, low_open=True)
+    epsilon: float = param(
+        1.0e-3, doc="Coulomb smoothing speed epsilon (M12)", unit="rad/s", low=0.0, low_open=True
+    )
 
     def __post_init__(self) -> None:
-        for name in ("kf1", "kf2", "kf3", "kf4", "epsilon"):
-            object.__setattr__(self, name, positive(name, getattr(self, name)))
+        check_fields(self)
 
     @overload
     def torque(self, omega: float) -> float: ...
@@ -78,10 +76,7 @@ class Friction:
     @classmethod
     def from_mapping(cls, data: Mapping[str, Any], prefix: str = "shaft.friction") -> Friction:
         """Build from keys ``kf1``..``kf4`` and ``epsilon`` (optional, default 1e-3)."""
-        kf1, kf2, kf3, kf4 = (require(data, k, prefix) for k in ("kf1", "kf2", "kf3", "kf4"))
-        eps = data.get("epsilon", 1.0e-3)
-        with prefixed(prefix):
-            return cls(kf1, kf2, kf3, kf4, epsilon=eps)
+        return build_section(cls, data, prefix)
 
     def to_mapping(self) -> dict[str, float]:
         """The inverse of :meth:`from_mapping`."""
@@ -90,22 +85,19 @@ class Friction:
 
 @dataclass(frozen=True, slots=True)
 class Shaft:
-    """Rigid propeller shaft (M11, 001 eq. 1).
+    """Rigid propeller shaft (M11, 001 eq. 1): J_m, R_gb and the friction Q_f (M12).
 
-    ``inertia`` J_m [kg m^2] > 0: motor, gear and propeller together;
-    ``gear_ratio`` R_gb [-] > 0 (motor torque times R_gb acts on the propeller
-    side; omega is the propeller-side speed); ``friction`` Q_f (M12).
+    The motor torque times R_gb acts on the propeller side; omega is the propeller-side speed.
     """
 
-    inertia: float
-    gear_ratio: float
-    friction: Friction
+    inertia: float = param(
+        doc="J_m: motor, gear and propeller together (M11)", unit="kg m^2", low=0.0, low_open=True
+    )
+    gear_ratio: float = param(doc="R_gb (M11)", unit="-", low=0.0, low_open=True)
+    friction: Friction = section(Friction, doc="shaft friction Q_f (M12)")
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "inertia", positive("inertia", self.inertia))
-        object.__setattr__(self, "gear_ratio", positive("gear_ratio", self.gear_ratio))
-        if not isinstance(self.friction, Friction):
-            raise ParameterError("friction", self.friction, "must be a Friction")
+        check_fields(self)
 
     @overload
     def acceleration(self, omega: float, motor_torque: float, propeller_torque: float) -> float: ...
@@ -130,11 +122,9 @@ class Shaft:
     @classmethod
     def from_mapping(cls, data: Mapping[str, Any], prefix: str = "shaft") -> Shaft:
         """Build from keys ``inertia``, ``gear_ratio`` (default 1.0), ``friction{kf1..kf4, epsilon}``."""
-        inertia = require(data, "inertia", prefix)
-        gear = data.get("gear_ratio", 1.0)
-        friction = Friction.from_mapping(require(data, "friction", prefix), f"{prefix}.friction")
-        with prefixed(prefix):
-            return cls(inertia, gear, friction)
+        if isinstance(data, Mapping) and "gear_ratio" not in data:
+            data = {**data, "gear_ratio": 1.0}
+        return build_section(cls, data, prefix)
 
     def to_mapping(self) -> dict[str, Any]:
         """The inverse of :meth:`from_mapping`."""

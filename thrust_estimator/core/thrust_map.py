@@ -24,7 +24,7 @@ import numpy.typing as npt
 from thrust_estimator.core.beta_arcs import beta_gains, extend_tables
 from thrust_estimator.core.errors import ParameterError
 from thrust_estimator.core.propeller import OpenWaterCurve, OpenWaterPropeller
-from thrust_estimator.core.validation import float_array, in_range
+from thrust_estimator.core.validation import build_section, check_fields, param
 
 __all__ = [
     "CurveMap",
@@ -38,69 +38,67 @@ __all__ = [
 FloatArray = npt.NDArray[np.float64]
 
 
+_ZONES = ("forward_zone2", "reverse_zone2")
+
+
 @dataclass(frozen=True, slots=True)
 class ThrustMapParams:
     """Settings of the map (YAML ``thrust_map.*``), all optional.
 
-    - ``forward_zone2``, ``reverse_zone2``: explicit zone 2 [j_lo, j_hi] of the
-      forward (omega >= 0) / reverse curve, or None (found from the table).
-    - ``blend`` (default 0.2, in (0, 0.5]): relative width of each ramp of the
-      zone-2 blend, as a fraction of the zone-2 K_Q interval.
-    - ``kq_floor`` (default 0.02, in (0, 1)): floor of |K_Q| in G_QT, as a
-      fraction of the largest |K_Q| of the curve.
-    - ``min_zone2_width`` (default 0.01, in [0, 0.5]): smallest zone-2 width in
-      K_Q, as a fraction of the K_Q range of the curve.
-    - ``extend`` (default true): extend both tables beyond their J range with
-      the four-quadrant interpolation of :func:`extend_tables`.
+    An explicit zone 2 ``[j_lo, j_hi]`` overrides the one found from the table (``[]`` or None:
+    automatic; ROS cannot declare None); ``extend`` extends both tables across the uncovered
+    beta arcs (:func:`~thrust_estimator.core.beta_arcs.extend_tables`).
     """
 
-    forward_zone2: tuple[float, float] | None = None
-    reverse_zone2: tuple[float, float] | None = None
-    blend: float = 0.2
-    kq_floor: float = 0.02
-    min_zone2_width: float = 0.01
-    extend: bool = True
+    forward_zone2: tuple[float, float] | None = param(
+        None,
+        doc="explicit zone 2 [j_lo, j_hi] of the omega >= 0 curve (M20), [] = automatic",
+        unit="-",
+        kind="float_list",
+        rule="[] or [j_lo, j_hi] with j_lo < j_hi",
+    )
+    reverse_zone2: tuple[float, float] | None = param(
+        None,
+        doc="explicit zone 2 [j_lo, j_hi] of the omega < 0 curve (M20), [] = automatic",
+        unit="-",
+        kind="float_list",
+        rule="[] or [j_lo, j_hi] with j_lo < j_hi",
+    )
+    blend: float = param(
+        0.2, doc="relative width of the zone-2 blend ramps", unit="-", low=0.0, high=0.5, low_open=True
+    )
+    kq_floor: float = param(
+        0.02,
+        doc="floor of |K_Q| in G_QT (M21) as a fraction of max |K_Q|",
+        unit="-",
+        low=0.0,
+        high=1.0,
+        low_open=True,
+        high_open=True,
+    )
+    min_zone2_width: float = param(
+        0.01, doc="smallest zone-2 width as a fraction of the K_Q range", unit="-", low=0.0, high=0.5
+    )
+    extend: bool = param(True, doc="extend the tables across the uncovered beta arcs (M6, M10)", kind="bool")
 
     def __post_init__(self) -> None:
-        if not isinstance(self.extend, bool):
-            raise ParameterError("extend", self.extend, "must be true or false")
-        for name in ("forward_zone2", "reverse_zone2"):
+        for name in _ZONES:
+            if getattr(self, name) is None:
+                object.__setattr__(self, name, ())
+        check_fields(self)
+        for name in _ZONES:
             value = getattr(self, name)
-            if value is not None:
-                arr = float_array(name, value, min_len=2)
-                if arr.size != 2:
-                    raise ParameterError(name, value, "must be [j_lo, j_hi]")
-                if not arr[0] < arr[1]:
-                    raise ParameterError(name, value, "must be [j_lo, j_hi] with j_lo < j_hi")
-                object.__setattr__(self, name, (float(arr[0]), float(arr[1])))
-        object.__setattr__(self, "blend", in_range("blend", self.blend, 0.0, 0.5, low_open=True))
-        object.__setattr__(
-            self, "kq_floor", in_range("kq_floor", self.kq_floor, 0.0, 1.0, low_open=True, high_open=True)
-        )
-        object.__setattr__(
-            self, "min_zone2_width", in_range("min_zone2_width", self.min_zone2_width, 0.0, 0.5)
-        )
+            if not value:
+                object.__setattr__(self, name, None)
+            elif len(value) != 2:
+                raise ParameterError(name, list(value), "must be [j_lo, j_hi]")
+            elif not value[0] < value[1]:
+                raise ParameterError(name, list(value), "must be [j_lo, j_hi] with j_lo < j_hi")
 
     @classmethod
     def from_mapping(cls, data: Mapping[str, Any] | None, prefix: str = "thrust_map") -> ThrustMapParams:
         """Build from the optional mapping ``thrust_map``; unknown keys are refused."""
-        if data is None:
-            return cls()
-        if not isinstance(data, Mapping):
-            raise ParameterError(prefix, data, "must be a mapping")
-        known = {"forward_zone2", "reverse_zone2", "blend", "kq_floor", "min_zone2_width", "extend"}
-        for key in data:
-            if key not in known:
-                raise ParameterError(f"{prefix}.{key}", data[key], "unknown parameter of " + prefix)
-        kwargs = {k: data[k] for k in known if k in data}
-        for k in ("forward_zone2", "reverse_zone2"):
-            # an empty list (ROS cannot declare None) means: automatic
-            if k in kwargs and isinstance(kwargs[k], Sequence) and len(kwargs[k]) == 0:
-                kwargs[k] = None
-        try:
-            return cls(**kwargs)
-        except ParameterError as err:
-            raise ParameterError(f"{prefix}.{err.name}", err.value, err.rule) from None
+        return build_section(cls, data, prefix)
 
     def to_mapping(self) -> dict[str, Any]:
         """The inverse of :meth:`from_mapping` (automatic zones as empty lists)."""
