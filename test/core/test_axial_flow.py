@@ -187,7 +187,7 @@ def test_direct_coefficients_and_ints_are_accepted() -> None:
     data["propeller"] = {"t_nn": 2, "t_nu": 5, "q_nn": 1, "q_nu": 0}
     data["vehicle"]["mass"] = 200
     p = AxialFlowObserverParams.from_mapping(data)
-    assert p.propeller == PropellerModel(2.0, 5.0, 1.0, 0.0)
+    assert p.propeller == PropellerModel.direct(2.0, 5.0, 1.0, 0.0)
     assert isinstance(p.vehicle.mass, float)
     data["propeller"]["alpha1"] = 0.4
     with pytest.raises(ParameterError, match=r"propeller\.alpha1"):

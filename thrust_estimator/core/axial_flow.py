@@ -98,16 +98,23 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, fields
-from typing import TYPE_CHECKING, Any, TypeVar
+from dataclasses import dataclass, field, fields
+from typing import Any
 
 from thrust_estimator.core.errors import InputError, ParameterError
 from thrust_estimator.core.propeller import LinearFit, LinearThrustModel, quadratic_model
-from thrust_estimator.core.validation import finite, in_range, nonnegative, one_of, positive
+from thrust_estimator.core.validation import (
+    build_section,
+    check_fields,
+    finite,
+    nonnegative,
+    param,
+    positive,
+    prefixed,
+    require,
+    unknown_key,
+)
 from thrust_estimator.core.vessel import steady_axial_flow  # steady M15, one home (shared with the plant)
-
-if TYPE_CHECKING:
-    from _typeshed import DataclassInstance
 
 __all__ = [
     "INFLOW_MODELS",
@@ -131,89 +138,37 @@ LINEAR_TERMS = ("induced", "absolute")
 TWO_PI = 2.0 * math.pi
 
 
-def _check_keys(data: Mapping[str, Any], prefix: str, known: tuple[str, ...]) -> None:
-    if not isinstance(data, Mapping):
-        raise ParameterError(prefix, data, "must be a mapping")
-    for key in data:
-        if key not in known:
-            raise ParameterError(f"{prefix}.{key}", data[key], "is not a known parameter")
-
-
-def _get(data: Mapping[str, Any], key: str, default: Any) -> Any:
-    return data.get(key, default)
-
-
-def _section(data: Mapping[str, Any], key: str, prefix: str) -> Mapping[str, Any]:
-    sub = data.get(key, {})
-    if sub is None:
-        return {}
-    if not isinstance(sub, Mapping):
-        raise ParameterError(f"{prefix}{key}", sub, "must be a mapping")
-    return sub
-
-
-def _nonpositive(name: str, value: Any) -> float:
-    v = finite(name, value)
-    if v > 0.0:
-        raise ParameterError(name, value, "must be <= 0 (SNAME sign convention)")
-    return v
-
-
-def _rebase(prefix: str, err: ParameterError) -> ParameterError:
-    return ParameterError(f"{prefix}{err.name}", err.value, err.rule)
-
-
-_D = TypeVar("_D", bound="DataclassInstance")
-
-
-def _build(cls: type[_D], data: Mapping[str, Any], prefix: str, required: tuple[str, ...] = ()) -> _D:
-    """``cls(**data)`` after checking for unknown and missing ``required`` keys (names under ``prefix``)."""
-    _check_keys(data, prefix, tuple(f.name for f in fields(cls)))
-    try:
-        for key in required:
-            if key not in data:
-                raise ParameterError(key, None, "is required")
-        return cls(**data)
-    except ParameterError as err:
-        raise _rebase(prefix + ".", err) from None
+_POS = "> 0"
+_SNAME = "<= 0 (SNAME sign convention)"
 
 
 @dataclass(frozen=True, slots=True)
 class VehicleModel:
     """Surge model M14 (000 eq. 25, guidelines eq. 31-32) and wake M5 (000 eq. 30).
 
-    ``mass`` m [kg] > 0; ``added_mass`` X_udot [kg] <= 0 (about -0.05 m, eq. 31);
-    ``linear_damping`` X_u [kg/s] <= 0; ``quadratic_damping`` X_|u|u [kg/m] <= 0
-    (-rho C_d A / 2, eq. 32); ``thrust_deduction`` t in [0, 1); ``wake_fraction``
-    w in [0, 1) for U >= 0; ``wake_fraction_reverse`` w in [0, 1) for U < 0 (None:
-    the same as ``wake_fraction``).
+    ``wake_fraction_reverse`` None (left out) is the same as ``wake_fraction``.
     """
 
-    mass: float
-    added_mass: float
-    linear_damping: float
-    quadratic_damping: float
-    thrust_deduction: float = 0.1
-    wake_fraction: float = 0.2
-    wake_fraction_reverse: float | None = None
+    mass: float = param(doc="m", unit="kg", low=0.0, low_open=True)
+    added_mass: float = param(doc="X_udot, about -0.05 m (000 eq. 31)", unit="kg", high=0.0, rule=_SNAME)
+    linear_damping: float = param(doc="X_u (M14)", unit="kg/s", high=0.0, rule=_SNAME)
+    quadratic_damping: float = param(
+        doc="X_|u|u = -rho C_d A / 2 (M14, 000 eq. 32)", unit="kg/m", high=0.0, rule=_SNAME
+    )
+    thrust_deduction: float = param(0.1, doc="t (M14)", unit="-", low=0.0, high=1.0, high_open=True)
+    wake_fraction: float = param(0.2, doc="w for U >= 0 (M5)", unit="-", low=0.0, high=1.0, high_open=True)
+    wake_fraction_reverse: float = param(
+        None, doc="w for U < 0 (M5); left out: wake_fraction", unit="-", low=0.0, high=1.0, high_open=True
+    )
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "mass", positive("mass", self.mass))
-        for name in ("added_mass", "linear_damping", "quadratic_damping"):
-            object.__setattr__(self, name, _nonpositive(name, getattr(self, name)))
-        t = in_range("thrust_deduction", self.thrust_deduction, 0.0, 1.0, high_open=True)
-        object.__setattr__(self, "thrust_deduction", t)
-        w = in_range("wake_fraction", self.wake_fraction, 0.0, 1.0, high_open=True)
-        object.__setattr__(self, "wake_fraction", w)
-        if self.wake_fraction_reverse is not None:
-            wr = in_range("wake_fraction_reverse", self.wake_fraction_reverse, 0.0, 1.0, high_open=True)
-            object.__setattr__(self, "wake_fraction_reverse", wr)
+        if self.wake_fraction_reverse is None:
+            object.__setattr__(self, "wake_fraction_reverse", self.wake_fraction)
+        check_fields(self)
 
     def advance_speed(self, surge_speed: float) -> float:
         """u_a = (1 - w) U [m/s] (M5), w by the sign of ``surge_speed`` U [m/s]."""
-        w = self.wake_fraction
-        if surge_speed < 0.0 and self.wake_fraction_reverse is not None:
-            w = self.wake_fraction_reverse
+        w = self.wake_fraction_reverse if surge_speed < 0.0 else self.wake_fraction
         return (1.0 - w) * surge_speed
 
     @property
@@ -222,34 +177,30 @@ class VehicleModel:
         return self.mass - self.added_mass
 
     @classmethod
-    def from_mapping(cls, data: Mapping[str, Any], prefix: str = "vehicle") -> VehicleModel:
+    def from_mapping(cls, data: Mapping[str, Any] | None, prefix: str = "vehicle") -> VehicleModel:
         """Build from keys mass, added_mass, linear_damping, quadratic_damping (required),
         thrust_deduction, wake_fraction, wake_fraction_reverse."""
-        return _build(cls, data, prefix, ("mass", "added_mass", "linear_damping", "quadratic_damping"))
+        return build_section(cls, data, prefix)
 
 
 @dataclass(frozen=True, slots=True)
 class AxialFlowModel:
-    """Axial-flow dynamics in the propeller disc, M15 (000 eq. 28, guidelines eq. 33-34).
+    """Axial-flow dynamics in the propeller disc, M15 (000 eq. 28, guidelines eq. 33-34)."""
 
-    ``mass`` m_f [kg] > 0 (rho A_p L gamma); ``linear_damping`` d_f0 [kg/s] >= 0
-    (m_f / T_f); ``quadratic_damping`` d_f [kg/m] >= 0 (2 rho A_p by momentum
-    theory); ``linear_term`` 'induced' (d_f0 (u_p - u_a), default) or 'absolute'
-    (d_f0 u_p, MODEL.md as written).
-    """
-
-    mass: float
-    linear_damping: float
-    quadratic_damping: float
-    linear_term: str = "induced"
+    mass: float = param(doc="m_f = rho A_p L gamma (M15)", unit="kg", low=0.0, low_open=True)
+    linear_damping: float = param(
+        doc="d_f0 = m_f / T_f (M15)", unit="kg/s", low=0.0, rule=">= 0, > 0 when quadratic_damping is 0"
+    )
+    quadratic_damping: float = param(doc="d_f = 2 rho A_p by momentum theory (M15)", unit="kg/m", low=0.0)
+    linear_term: str = param(
+        "induced",
+        doc="linear damping of M15: induced d_f0 (u_p - u_a) | absolute d_f0 u_p (MODEL.md as written)",
+        kind="str",
+        choices=LINEAR_TERMS,
+    )
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "mass", positive("mass", self.mass))
-        object.__setattr__(self, "linear_damping", nonnegative("linear_damping", self.linear_damping))
-        object.__setattr__(
-            self, "quadratic_damping", nonnegative("quadratic_damping", self.quadratic_damping)
-        )
-        one_of("linear_term", self.linear_term, LINEAR_TERMS)
+        check_fields(self)
         if self.linear_damping + self.quadratic_damping <= 0.0:
             raise ParameterError(
                 "linear_damping", self.linear_damping, "must be > 0 when quadratic_damping is 0"
@@ -265,34 +216,59 @@ class AxialFlowModel:
         return self.linear_damping * (u_p - self.lam * u_a) + self.quadratic_damping * abs(u_p) * (u_p - u_a)
 
     @classmethod
-    def from_mapping(cls, data: Mapping[str, Any], prefix: str = "axial_flow") -> AxialFlowModel:
+    def from_mapping(cls, data: Mapping[str, Any] | None, prefix: str = "axial_flow") -> AxialFlowModel:
         """Build from keys mass, linear_damping, quadratic_damping, linear_term."""
-        return _build(cls, data, prefix, ("mass", "linear_damping", "quadratic_damping"))
+        return build_section(cls, data, prefix)
+
+
+_DIRECT = ("t_nn", "t_nu", "q_nn", "q_nu")
 
 
 @dataclass(frozen=True, slots=True)
 class PropellerModel:
     """Linear thrust/torque model M16 (000 eq. 103-104), ``n`` in rev/s, plus the inflow choice.
 
-    T = t_nn |n| n - t_nu |n| v [N],  Q = q_nn |n| n - q_nu |n| v [N m];
-    ``t_nn`` [kg m] > 0, ``t_nu`` [kg] > 0, ``q_nn`` [kg m^2] > 0, ``q_nu`` [kg m] >= 0;
-    ``inflow`` 'quasi_steady' or 'axial_flow' (which v; module docstring).
-    From a fit K_T = alpha1 + alpha2 J, K_Q = beta1 + beta2 J: t_nn = rho D^4 alpha1,
-    t_nu = -rho D^3 alpha2, q_nn = rho D^5 beta1, q_nu = -rho D^4 beta2.
+    T = t_nn |n| n - t_nu |n| v [N],  Q = q_nn |n| n - q_nu |n| v [N m], with the coefficients
+    from the fit K_T = alpha1 + alpha2 J, K_Q = beta1 + beta2 J
+    (:meth:`LinearThrustModel.from_fit`: t_nn = rho D^4 alpha1, t_nu = -rho D^3 alpha2,
+    q_nn = rho D^5 beta1, q_nu = -rho D^4 beta2); t_nn, t_nu, q_nn > 0 and q_nu >= 0.
+    :meth:`direct` takes t_nn..q_nu themselves (D = rho = 1).
     """
 
-    t_nn: float
-    t_nu: float
-    q_nn: float
-    q_nu: float
-    inflow: str = "quasi_steady"
+    diameter: float = param(doc="D", unit="m", low=0.0, low_open=True)
+    water_density: float = param(doc="rho", unit="kg/m^3", low=0.0, low_open=True)
+    alpha1: float = param(doc="K_T = alpha1 + alpha2 J (M16 fit)", unit="-", low=-math.inf, rule="finite")
+    alpha2: float = param(doc="K_T = alpha1 + alpha2 J (M16 fit)", unit="-", low=-math.inf, rule="finite")
+    beta1: float = param(doc="K_Q = beta1 + beta2 J (M16 fit)", unit="-", low=-math.inf, rule="finite")
+    beta2: float = param(doc="K_Q = beta1 + beta2 J (M16 fit)", unit="-", low=-math.inf, rule="finite")
+    inflow: str = param(
+        "quasi_steady",
+        doc="velocity in M16: quasi_steady (u_a + u_p - u_p,ss) | axial_flow (u_p, 000)",
+        kind="str",
+        choices=INFLOW_MODELS,
+    )
+    t_nn: float = field(init=False)
+    t_nu: float = field(init=False)
+    q_nn: float = field(init=False)
+    q_nu: float = field(init=False)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "t_nn", positive("t_nn", self.t_nn))
-        object.__setattr__(self, "t_nu", positive("t_nu", self.t_nu))
-        object.__setattr__(self, "q_nn", positive("q_nn", self.q_nn))
-        object.__setattr__(self, "q_nu", nonnegative("q_nu", self.q_nu))
-        one_of("inflow", self.inflow, INFLOW_MODELS)
+        check_fields(self)
+        fit = LinearFit(self.alpha1, self.alpha2, self.beta1, self.beta2)
+        m = LinearThrustModel.from_fit(fit, self.diameter, self.water_density)
+        object.__setattr__(self, "t_nn", positive("t_nn", m.t_nn))
+        object.__setattr__(self, "t_nu", positive("t_nu", m.t_nu))
+        object.__setattr__(self, "q_nn", positive("q_nn", m.q_nn))
+        object.__setattr__(self, "q_nu", nonnegative("q_nu", m.q_nu))
+
+    @classmethod
+    def direct(
+        cls, t_nn: float, t_nu: float, q_nn: float, q_nu: float, inflow: str = "quasi_steady"
+    ) -> PropellerModel:
+        """The model with the coefficients themselves (D = rho = 1, alpha1 = t_nn, alpha2 = -t_nu, ...)."""
+        for name, value in zip(_DIRECT, (t_nn, t_nu, q_nn, q_nu), strict=True):
+            finite(name, value)
+        return cls(1.0, 1.0, t_nn, -t_nu, q_nn, -q_nu, inflow)
 
     def thrust(self, n: float, v: float) -> float:
         """T [N] at ``n`` [rev/s] and inflow ``v`` [m/s] (M16)."""
@@ -303,69 +279,62 @@ class PropellerModel:
         return quadratic_model(self.q_nn, self.q_nu, n, v)
 
     @classmethod
-    def from_mapping(cls, data: Mapping[str, Any], prefix: str = "propeller") -> PropellerModel:
-        """Build from t_nn, t_nu, q_nn, q_nu, or from diameter, water_density, alpha1, alpha2, beta1, beta2.
+    def from_mapping(cls, data: Mapping[str, Any] | None, prefix: str = "propeller") -> PropellerModel:
+        """Build from diameter, water_density, alpha1, alpha2, beta1, beta2, or from t_nn, t_nu, q_nn, q_nu.
 
         ``inflow`` is optional in both forms.
         """
-        direct = ("t_nn", "t_nu", "q_nn", "q_nu")
-        fitted = ("diameter", "water_density", "alpha1", "alpha2", "beta1", "beta2")
-        _check_keys(data, prefix, (*direct, *fitted, "inflow"))
-        inflow = data.get("inflow", "quasi_steady")
-        try:
-            if any(k in data for k in direct):
-                if any(k in data for k in fitted):
-                    bad = next(k for k in fitted if k in data)
-                    raise ParameterError(
-                        bad, data[bad], "give either t_nn..q_nu or the alpha/beta fit, not both"
-                    )
-                for k in direct:
-                    if k not in data:
-                        raise ParameterError(k, None, "is required")
-                return cls(data["t_nn"], data["t_nu"], data["q_nn"], data["q_nu"], inflow)
-            for k in fitted:
-                if k not in data:
-                    raise ParameterError(k, None, "is required (or give t_nn, t_nu, q_nn, q_nu)")
-            fit = LinearFit(data["alpha1"], data["alpha2"], data["beta1"], data["beta2"])
-            m = LinearThrustModel.from_fit(fit, data["diameter"], data["water_density"])
-            return cls(m.t_nn, m.t_nu, m.q_nn, m.q_nu, inflow)
-        except ParameterError as err:
-            raise _rebase(prefix + ".", err) from None
+        if not isinstance(data, Mapping) or not any(k in data for k in _DIRECT):
+            return build_section(cls, data, prefix)
+        fitted = [f.name for f in fields(cls) if f.init and f.name != "inflow"]
+        for key in data:
+            if key in fitted:
+                raise ParameterError(
+                    f"{prefix}.{key}", data[key], "give either t_nn..q_nu or the alpha/beta fit, not both"
+                )
+            if key not in (*_DIRECT, "inflow"):
+                raise unknown_key(f"{prefix}.{key}", data[key])
+        t_nn, t_nu, q_nn, q_nu = (require(data, k, prefix) for k in _DIRECT)
+        with prefixed(prefix):
+            return cls.direct(t_nn, t_nu, q_nn, q_nu, inflow=data.get("inflow", "quasi_steady"))
 
 
 @dataclass(frozen=True, slots=True)
 class AxialFlowObserverGains:
-    """Injection gains of the observer (000 eq. 40-41) and the A1 projection.
+    """Injection gains of the axial-flow observer (000 eq. 40-41) and the A1 projection.
 
-    ``k1`` [kg/s]: surge injection, gain condition k1 - X_u > 0; ``k2`` [kg/rev]:
-    u_p injection -k2 |n| (U - U_hat), gain condition k2 > 0; ``a1_projection``
-    (true): keep u_hat_p on the side of sign(n) when |n| >= ``a1_min_speed`` [rev/s] >= 0;
-    ``surge_model`` (true): use M14.  False for a towed rig or a vehicle whose surge
-    is not M14: U_hat is then U low-passed by M dU_hat/dt = k1 (U - U_hat) (k1 > 0, time
-    constant M / k1), and
-    u_hat_p is the M15 copy driven by u_a with no injection (stable on its own by
-    c(t) > 0; k2 unused).
+    ``surge_model`` false (a towed rig, or a vehicle whose surge is not M14): U_hat is U low-passed
+    by M dU_hat/dt = k1 (U - U_hat) (k1 > 0) and u_hat_p the M15 copy driven by u_a with no
+    injection (stable on its own; k2 unused).
     """
 
-    k1: float = 50.0
-    k2: float = 20.0
-    a1_projection: bool = True
-    a1_min_speed: float = 1.0
-    surge_model: bool = True
+    k1: float = param(
+        50.0,
+        doc="surge-speed injection (000 eq. 40)",
+        unit="kg/s",
+        low=-math.inf,
+        rule="k1 - X_u > 0 (000 Thm 1)",
+    )
+    k2: float = param(
+        20.0,
+        doc="u_p injection, times |n| (000 eq. 41)",
+        unit="kg/rev",
+        low=-math.inf,
+        rule="> 0 (000 Thm 1; unused without surge_model)",
+    )
+    a1_projection: bool = param(True, doc="keep u_p_hat on the side of sign(n) (A1)", kind="bool")
+    a1_min_speed: float = param(1.0, doc="... when |n| is at least this", unit="rev/s", low=0.0)
+    surge_model: bool = param(
+        True, doc="use M14; false: towed rig / unknown surge (U low-passed, no injection)", kind="bool"
+    )
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "k1", finite("k1", self.k1))
-        object.__setattr__(self, "k2", finite("k2", self.k2))
-        if not isinstance(self.a1_projection, bool):
-            raise ParameterError("a1_projection", self.a1_projection, "must be true or false")
-        object.__setattr__(self, "a1_min_speed", nonnegative("a1_min_speed", self.a1_min_speed))
-        if not isinstance(self.surge_model, bool):
-            raise ParameterError("surge_model", self.surge_model, "must be true or false")
+        check_fields(self)
 
     @classmethod
-    def from_mapping(cls, data: Mapping[str, Any], prefix: str = "observer") -> AxialFlowObserverGains:
+    def from_mapping(cls, data: Mapping[str, Any] | None, prefix: str = "observer") -> AxialFlowObserverGains:
         """Build from keys k1, k2, a1_projection, a1_min_speed, surge_model (all optional)."""
-        return _build(cls, data, prefix)
+        return build_section(cls, data, prefix)
 
 
 @dataclass(frozen=True, slots=True)
@@ -413,14 +382,14 @@ class AxialFlowObserverParams:
         if not isinstance(data, Mapping):
             raise ParameterError(prefix.rstrip(".") or "<root>", data, "must be a mapping")
         p = f"{prefix}." if prefix and not prefix.endswith(".") else prefix
-        vehicle = VehicleModel.from_mapping(_section(data, "vehicle", p), p + "vehicle")
-        axial = AxialFlowModel.from_mapping(_section(data, "axial_flow", p), p + "axial_flow")
-        prop = PropellerModel.from_mapping(_section(data, "propeller", p), p + "propeller")
-        gains = AxialFlowObserverGains.from_mapping(_section(data, "observer", p), p + "observer")
-        try:
+        vehicle = VehicleModel.from_mapping(data.get("vehicle"), p + "vehicle")
+        axial = AxialFlowModel.from_mapping(data.get("axial_flow"), p + "axial_flow")
+        prop = PropellerModel.from_mapping(data.get("propeller"), p + "propeller")
+        gains = AxialFlowObserverGains.from_mapping(data.get("observer"), p + "observer")
+        if not p:
             return cls(vehicle, axial, prop, gains)
-        except ParameterError as err:
-            raise _rebase(p, err) from None
+        with prefixed(p.rstrip(".")):
+            return cls(vehicle, axial, prop, gains)
 
 
 @dataclass(frozen=True, slots=True)
