@@ -25,9 +25,9 @@ from typing import Any, overload
 import numpy as np
 import numpy.typing as npt
 
-from thrust_estimator.core.errors import InputError, ParameterError
+from thrust_estimator.core.errors import InputError
 from thrust_estimator.core.propeller import _is_scalar, _out
-from thrust_estimator.core.validation import as_float, nonnegative, one_of, positive, prefixed, require
+from thrust_estimator.core.validation import build_section, check_fields, param, positive
 
 __all__ = [
     "MOTOR_MODES",
@@ -37,6 +37,7 @@ __all__ = [
     "TorqueDrive",
     "motor_damping",
     "motor_input_gain",
+    "positive_or_inf",
     "speed_loop_step",
 ]
 
@@ -45,6 +46,15 @@ ArrayLike = float | FloatArray
 
 MOTOR_MODES = ("torque", "current", "voltage")
 """Control modes of :class:`DCMotor` (000 Appendix A)."""
+
+_POS_OR_INF = "> 0 (.inf: no limit)"
+
+
+def positive_or_inf(obj: Any, name: str) -> None:
+    """Refuse the float field ``name`` of ``obj`` unless it is > 0 or +inf (:data:`_POS_OR_INF`)."""
+    value = getattr(obj, name)
+    if value != math.inf:
+        positive(name, value)
 
 
 def motor_input_gain(mode: str, torque_constant: float, armature_resistance: float) -> float:
@@ -72,13 +82,11 @@ class TorqueDrive:
     ``max_torque`` [N m] > 0 (``math.inf`` for no limit).
     """
 
-    max_torque: float = math.inf
+    max_torque: float = param(math.inf, doc="motor-torque limit", unit="N m", rule=_POS_OR_INF)
 
     def __post_init__(self) -> None:
-        v = as_float("max_torque", self.max_torque)
-        if v != math.inf:
-            v = positive("max_torque", v)
-        object.__setattr__(self, "max_torque", v)
+        check_fields(self)
+        positive_or_inf(self, "max_torque")
 
     def torque(self, command: float) -> float:
         """Motor torque Q_m [N m] for a torque ``command`` [N m]: the command, limited."""
@@ -90,10 +98,7 @@ class TorqueDrive:
     @classmethod
     def from_mapping(cls, data: Mapping[str, Any], prefix: str = "motor") -> TorqueDrive:
         """Build from key ``max_torque`` [N m] (optional: no limit)."""
-        if not isinstance(data, Mapping):
-            raise ParameterError(prefix, data, "must be a mapping")
-        with prefixed(prefix):
-            return cls(data.get("max_torque", math.inf))
+        return build_section(cls, data, prefix)
 
 
 @dataclass(frozen=True, slots=True)
@@ -106,21 +111,19 @@ class SpeedLoopDrive:
     ``kp`` [N m s/rad] > 0, ``ki`` [N m/rad] >= 0, ``max_torque`` [N m] > 0.
     """
 
-    kp: float
-    ki: float
-    max_torque: float
+    kp: float = param(
+        doc="proportional gain of the drive's speed loop", unit="N m s/rad", low=0.0, low_open=True
+    )
+    ki: float = param(doc="integral gain of the drive's speed loop", unit="N m/rad", low=0.0)
+    max_torque: float = param(doc="motor-torque limit", unit="N m", low=0.0, low_open=True)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "kp", positive("kp", self.kp))
-        object.__setattr__(self, "ki", nonnegative("ki", self.ki))
-        object.__setattr__(self, "max_torque", positive("max_torque", self.max_torque))
+        check_fields(self)
 
     @classmethod
     def from_mapping(cls, data: Mapping[str, Any], prefix: str = "motor") -> SpeedLoopDrive:
         """Build from keys ``kp``, ``ki``, ``max_torque``."""
-        kp, ki, qmax = (require(data, k, prefix) for k in ("kp", "ki", "max_torque"))
-        with prefixed(prefix):
-            return cls(kp, ki, qmax)
+        return build_section(cls, data, prefix)
 
 
 @dataclass(slots=True)
@@ -168,15 +171,13 @@ class DCMotor:
     or Q_md [N m] (torque).
     """
 
-    mode: str
-    torque_constant: float = 1.0
-    back_emf_constant: float = 1.0
-    armature_resistance: float = 1.0
+    mode: str = param(doc="drive control mode: torque | current | voltage", kind="str", choices=MOTOR_MODES)
+    torque_constant: float = param(1.0, doc="K_m (current, voltage)", unit="N m/A", low=0.0, low_open=True)
+    back_emf_constant: float = param(1.0, doc="K_b (voltage)", unit="V s/rad", low=0.0, low_open=True)
+    armature_resistance: float = param(1.0, doc="R_a (voltage)", unit="ohm", low=0.0, low_open=True)
 
     def __post_init__(self) -> None:
-        one_of("mode", self.mode, MOTOR_MODES)
-        for name in ("torque_constant", "back_emf_constant", "armature_resistance"):
-            object.__setattr__(self, name, positive(name, getattr(self, name)))
+        check_fields(self)
 
     @property
     def input_gain(self) -> float:
@@ -211,9 +212,4 @@ class DCMotor:
     def from_mapping(cls, data: Mapping[str, Any], prefix: str = "motor") -> DCMotor:
         """Build from keys ``mode`` and (optional, default 1.0) ``torque_constant``,
         ``back_emf_constant``, ``armature_resistance``."""
-        mode = require(data, "mode", prefix)
-        kwargs = {
-            k: data[k] for k in ("torque_constant", "back_emf_constant", "armature_resistance") if k in data
-        }
-        with prefixed(prefix):
-            return cls(mode, **kwargs)
+        return build_section(cls, data, prefix)
