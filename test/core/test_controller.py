@@ -19,11 +19,11 @@ from rov_model import ROV_MODEL
 
 from thrust_estimator.core.axial_flow import steady_axial_flow
 from thrust_estimator.core.controller import (
-    ControllerConfig,
     build_controller,
     conventional_speed,
     thrust_to_speed,
 )
+from thrust_estimator.core.controller_params import ControllerConfig
 from thrust_estimator.core.errors import InputError, ParameterError
 
 CFG: dict[str, Any] = {
@@ -69,7 +69,7 @@ class ExactPlant:
     def __init__(self, cfg: dict[str, Any], wake: float | None = None) -> None:
         c = ControllerConfig.from_mapping(cfg)
         self.c = c
-        self.veh, self.af, self.prop = c.observer.vehicle, c.observer.axial_flow, c.observer.propeller
+        self.veh, self.af, self.prop = c.vehicle, c.axial_flow, c.propeller
         self.wake = self.veh.wake_fraction if wake is None else wake
         self.omega = 0.0
         self.u = 0.0
@@ -423,3 +423,20 @@ def test_reset_and_bad_inputs() -> None:
         ctl.update(0.01, math.nan, 0.0, 0.0)
     out = ctl.update(0.01, 1.0, 0.0, 0.0, math.nan)  # a NaN estimate is ignored
     assert math.isfinite(out.torque_command)
+
+
+def test_describe_yields_the_keys_of_the_shipped_yaml() -> None:
+    """describe(ControllerConfig) is exactly config/controller.yaml's keys (NODE_ONLY_KEYS stay out)."""
+    from thrust_estimator import config as config_files
+    from thrust_estimator.core.controller_params import NODE_ONLY_KEYS
+    from thrust_estimator.core.validation import describe
+
+    shipped = config_files.flatten(config_files.load_default_params("shaft_speed_controller"))
+    specs = describe(ControllerConfig)
+    assert set(specs) == set(shipped) - set(NODE_ONLY_KEYS)
+    assert all(spec.doc and spec.rule for spec in specs.values())
+    assert specs["nonlinear.kappa"].rule == "> 0 (Theorem 2)"
+    assert specs["observer.k1"].rule == "k1 - X_u > 0 (000 Thm 1)"
+    assert specs["motor.max_torque"].describe() == "motor-torque limit [N m], > 0 (.inf: no limit)"
+    # and the shipped file is valid as a whole
+    ControllerConfig.from_mapping(config_files.unflatten(shipped))

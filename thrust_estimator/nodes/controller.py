@@ -34,7 +34,8 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
 from thrust_estimator import config
-from thrust_estimator.core.controller import ControllerConfig, ControlOutput, build_controller
+from thrust_estimator.core.controller import ControlOutput, build_controller
+from thrust_estimator.core.controller_params import ControllerConfig
 from thrust_estimator.core.input_policy import ControllerInput
 from thrust_estimator.nodes.common import (
     QOS_PUBLISHER,
@@ -168,7 +169,7 @@ class ControllerNode(Node):
             self._last_out = None
             self._pub_cmd.publish(Float64(data=0.0))
             if self.params.motor.mode != "torque":
-                self._pub_drive.publish(Float64(data=self.params.motor.command(0.0, 0.0)))
+                self._pub_drive.publish(Float64(data=self.params.motor.command_for(0.0, 0.0)))
         if self._last_warn is None or now - self._last_warn >= WARN_PERIOD_S * 1e9:
             self._last_warn = now
             self.get_logger().warning(

@@ -18,7 +18,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from thrust_estimator.core.controller import ControllerConfig
+from thrust_estimator.core.controller_params import ControllerConfig
 from thrust_estimator.core.errors import ParameterError, ThrustEstimatorError
 from thrust_estimator.core.plant import Plant, PlantParams, ScenarioSpec
 from thrust_estimator.core.validation import check_fields, describe, in_range, param, positive
@@ -125,7 +125,7 @@ CONTROLLER_DESCRIPTIONS: dict[str, str] = {
 
 def gain_condition_text(cfg: ControllerConfig) -> str:
     """The controller's stability conditions (000 Thm 1 and 2) with the values of ``cfg``, one line."""
-    obs = cfg.observer
+    obs = cfg.observer_params
     return (
         f"ok (Thm 1: k1 - X_u = {obs.gains.k1 - obs.vehicle.linear_damping:g} > 0,"
         f" k2 = {obs.gains.k2:g} > 0;"
