@@ -150,14 +150,7 @@ class Controller:
         if not isinstance(config, ControllerConfig):
             raise ParameterError("config", config, "must be a ControllerConfig")
         self._cfg = config
-        self._observer = AxialFlowObserver(config.observer_params)
-        self._integral = 0.0
-        self._thrust_corr = 0.0
-        self._n_ref = 0.0
-        self._n_ref_dot = 0.0
-        self._last_u = 0.0
-        self._started = False
-        self._bumpless = False
+        self.reset()
 
     @property
     def config(self) -> ControllerConfig:

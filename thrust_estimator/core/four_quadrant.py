@@ -103,6 +103,12 @@ def _series(a: FloatArray, b: FloatArray, beta: FloatArray) -> FloatArray:
     return np.asarray(np.cos(kb) @ a + np.sin(kb) @ b, dtype=np.float64)
 
 
+def _series_at(a: FloatArray, b: FloatArray, beta: ArrayLike) -> ArrayLike:
+    """The series of M9 at ``beta`` [rad], a float for a float, an array of its shape otherwise."""
+    bb = np.asarray(beta, dtype=np.float64)
+    return _out(_series(a, b, bb.reshape(-1)).reshape(bb.shape), _is_scalar(beta))
+
+
 @dataclass(frozen=True, slots=True, eq=False)
 class FourQuadrantPropeller:
     """A propeller described by the Fourier series of C_T(beta) and C_Q(beta) (M9, 001 eq. 13).
@@ -154,9 +160,7 @@ class FourQuadrantPropeller:
     def ct(self, beta: FloatArray) -> FloatArray: ...
     def ct(self, beta: ArrayLike) -> ArrayLike:
         """Thrust coefficient C_T(beta) [-] (M9), ``beta`` [rad]. Vectorised."""
-        scalar = _is_scalar(beta)
-        bb = np.asarray(beta, dtype=np.float64)
-        return _out(_series(self.a_t, self.b_t, bb.reshape(-1)).reshape(bb.shape), scalar)
+        return _series_at(self.a_t, self.b_t, beta)
 
     @overload
     def cq(self, beta: float) -> float: ...
@@ -164,9 +168,7 @@ class FourQuadrantPropeller:
     def cq(self, beta: FloatArray) -> FloatArray: ...
     def cq(self, beta: ArrayLike) -> ArrayLike:
         """Torque coefficient C_Q(beta) [-] (M9), ``beta`` [rad]. Vectorised."""
-        scalar = _is_scalar(beta)
-        bb = np.asarray(beta, dtype=np.float64)
-        return _out(_series(self.a_q, self.b_q, bb.reshape(-1)).reshape(bb.shape), scalar)
+        return _series_at(self.a_q, self.b_q, beta)
 
     @overload
     def thrust_torque(self, u_a: float, omega: float) -> tuple[float, float]: ...

@@ -403,30 +403,33 @@ class ThrustMap:
         ext = extend_tables(propeller) if p.extend else propeller
         g_up, g_dn = beta_gains(propeller, p.kq_floor) if p.extend else (0.0, 0.0)
         self.beta_gains = (g_up, g_dn)
-        self.forward = CurveMap(
-            ext.forward,
-            propeller.diameter,
-            p.forward_zone2,
-            blend=p.blend,
-            kq_floor=p.kq_floor,
-            min_zone2_width=p.min_zone2_width,
-            name="thrust_map.forward_zone2",
-            table=propeller.forward,
-            excess=(g_dn, g_up) if p.extend else None,  # J -> -inf: beta -> -90 deg; +inf: +90 deg
-        )
-        self.reverse = CurveMap(
-            ext.reverse,
-            propeller.diameter,
-            p.reverse_zone2,
-            blend=p.blend,
-            kq_floor=p.kq_floor,
-            min_zone2_width=p.min_zone2_width,
-            name="thrust_map.reverse_zone2",
-            table=propeller.reverse,
-            excess=(g_up, g_dn) if p.extend else None,  # J -> -inf: beta -> +90 deg; +inf: 270 deg
-        )
+        excess_f = (g_dn, g_up) if p.extend else None  # J -> -inf: beta -> -90 deg; +inf: +90 deg
+        excess_r = (g_up, g_dn) if p.extend else None  # J -> -inf: beta -> +90 deg; +inf: 270 deg
+        self.forward = self._curve_map(ext.forward, propeller.forward, p.forward_zone2, "forward", excess_f)
+        self.reverse = self._curve_map(ext.reverse, propeller.reverse, p.reverse_zone2, "reverse", excess_r)
         self._density = propeller.water_density
         self._diameter = propeller.diameter
+
+    def _curve_map(
+        self,
+        curve: OpenWaterCurve,
+        table: OpenWaterCurve,
+        zone2: tuple[float, float] | None,
+        direction: str,
+        excess: tuple[float, float] | None,
+    ) -> CurveMap:
+        p = self.params
+        return CurveMap(
+            curve,
+            self.propeller.diameter,
+            zone2,
+            blend=p.blend,
+            kq_floor=p.kq_floor,
+            min_zone2_width=p.min_zone2_width,
+            name=f"thrust_map.{direction}_zone2",
+            table=table,
+            excess=excess,
+        )
 
     def curve_map(self, omega_hat: float) -> CurveMap:
         """The map of the curve for the sign of ``omega_hat`` (forward for >= 0)."""
