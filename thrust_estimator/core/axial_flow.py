@@ -1,97 +1,13 @@
 """Axial-flow observer of Fossen & Blanke (000 Theorem 1, eq. 35-41), built on M14-M16.
 
-Units are SI except the shaft speed of the Fossen-Blanke formulas, ``n`` [rev/s]
-(n = omega / 2 pi; callers holding omega [rad/s] convert at this boundary).
-Velocities [m/s], forces [N], masses [kg].
-
-Model (the "truth" the observer copies; MODEL.md M5, M14-M16, 000 eq. 25-30)
------------------------------------------------------------------------------
-::
-
-    M14  M  dU/dt   = X_u U + X_|u|u |U| U + (1 - t) T,          M = m - X_udot
-    M15  m_f du_p/dt = T - d_f0 (u_p - lam u_a) - d_f |u_p| (u_p - u_a),  u_a = (1 - w) U   (M5)
-    M16  T = T_|n|n |n| n - T_|n|u |n| v
-
-``lam`` selects the linear axial-flow damping: ``linear_term: induced`` (lam = 1,
-the default) damps the induced velocity u_p - u_a; ``linear_term: absolute``
-(lam = 0) is M15 exactly as MODEL.md writes it, d_f0 u_p.  The velocity ``v`` that
-feeds the thrust is selected by ``propeller.inflow``: ``axial_flow`` (v = u_p, 000
-as written) or ``quasi_steady`` (the default: v = u_a + u_p - u_p,ss with u_p,ss
-the steady solution of M15 for the open-water thrust T(n, u_a), so that the
-open-water fit holds in steady state and only the lag of the disc flow shows in
-transients).  See "What was checked in MODEL.md" below.
-
-Observer (000 eq. 40-41, derived here)
---------------------------------------
-A copy of M14-M16 driven by the measured U and n, with output injection of the
-surge error e_U = U - U_hat into both equations::
-
-    M  dU_hat/dt   = X_u U_hat + X_|u|u |U_hat| U_hat + (1 - t) T_hat + k1 e_U
-    m_f du_hat_p/dt = T_hat - d_f0 (u_hat_p - lam u_a) - d_f |u_hat_p| (u_hat_p - u_a) - k2 |n| e_U
-    T_hat = T_|n|n |n| n - T_|n|u |n| v_hat,   u_a = (1 - w) U   (measured)
-
-followed, under A1, by the projection of u_hat_p onto the half line of sign(n)
-(when |n| >= ``a1_min_speed``).
-
-Error dynamics.  With e1 = U - U_hat, e2 = u_p - u_hat_p (v - v_hat = e2, the
-correction u_a - u_p,ss being a function of measured signals only)::
-
-    M   de1/dt = (X_u - k1) e1 + X_|u|u (|U|U - |U_hat|U_hat) - (1 - t) T_|n|u |n| e2
-    m_f de2/dt = -T_|n|u |n| e2 - [phi(u_p) - phi(u_hat_p)] + k2 |n| e1
-    phi(x) = d_f0 (x - lam u_a) + d_f |x| (x - u_a)
-
-Lyapunov function V = 1/2 p M e1^2 + 1/2 m_f e2^2, p > 0::
-
-    dV/dt = -p (k1 - X_u) e1^2 + p X_|u|u (|U|U - |U_hat|U_hat) e1
-            - T_|n|u |n| e2^2 - e2 [phi(u_p) - phi(u_hat_p)]
-            + [k2 - p (1 - t) T_|n|u] |n| e1 e2
-
-The second term is <= 0 (x |x| is increasing, X_|u|u <= 0).  The cross term,
-which grows with |n| and cannot be dominated by constant gains, vanishes for
-p = k2 / ((1 - t) T_|n|u): this needs **k2 > 0** (with T_|n|u > 0, t < 1).  Why
-A1 matters: if u_p and n have the same sign sigma (A1) and u_hat_p is kept on that
-side by the projection (non-expansive, since the true u_p lies in the set), then
-|u_p| = sigma u_p and |u_hat_p| = sigma u_hat_p, and the non-smooth quadratic term
-factors exactly::
-
-    e2 [phi(u_p) - phi(u_hat_p)] = [d_f0 + d_f (|u_p| + |u_hat_p| - sigma u_a)] e2^2
-
-so that::
-
-    dV/dt <= -p (k1 - X_u) e1^2 - c(t) e2^2,
-    c(t) = d_f0 + T_|n|u |n| + d_f (|u_p| + |u_hat_p| - sigma u_a).
-
-Without A1 only the Lipschitz bound |(|x| - |y|) u_a| <= |u_a| |x - y| is left and
-c(t) >= d_f0 + T_|n|u |n| - d_f |u_a|.  When the propeller pushes in the direction
-it turns (sigma T >= 0, so that by M15 |u_p| >= sigma u_a in steady state) c(t) >=
-d_f0 + T_|n|u |n| > 0: V decays exponentially with the rate min(2 (k1 - X_u) / M,
-2 (d_f0 + T_|n|u |n|) / m_f), uniformly in n as long as d_f0 > 0 (000 Theorem 1:
-GES under A1).
-
-Gain condition (refused with a ParameterError when broken):
-``observer.k1``: k1 - X_u > 0 [kg/s]; ``observer.k2``: k2 > 0 [kg/rev] (the
-sign that makes p = k2 / ((1 - t) T_|n|u) positive), with ``propeller.t_nu`` > 0
-(otherwise u_p does not show in U at all and cannot be observed).
-:meth:`AxialFlowObserver.damping_margin` evaluates c(t) at the estimate (for the
-diagnostics), :meth:`AxialFlowObserver.global_damping_bound` the bound without A1.
-
-Discretisation: semi-implicit Euler (the damping of each state implicit, the
-couplings explicit), stable for any dt on the diagonal part.
-
-What was checked in MODEL.md
-----------------------------
-- M15 signs are right: T > 0 accelerates the disc flow, u_p > u_a; with d_f =
-  2 rho A_p and d_f0 = 0 the steady state is actuator-disc momentum theory,
-  T = 2 rho A_p |u_p| (u_p - u_a).  But the linear term d_f0 u_p (MODEL.md, 000 as
-  reconstructed) brakes the water even with no propeller (T = 0 gives u_p < u_a):
-  it should act on u_p - u_a (``linear_term: induced``, the default, as the plant
-  of this package does); ``absolute`` keeps MODEL.md's form.
-- M16 with v = u_p and the open-water coefficients (000 uses T_|n|u_a for
-  T_|n|u_p "for simulation convenience") counts the induced velocity twice: the
-  open-water K_T(J) is measured against u_a and already holds the induced
-  flow.  With u_p - u_a ~ 0.3 m/s at 40 N on the thrust_step UUV this is a ~30 %
-  thrust error.  ``propeller.inflow: quasi_steady`` (default) removes it;
-  ``axial_flow`` keeps 000's form.
+The models: surge M14 with the wake M5 (:class:`VehicleModel`), the disc flow M15
+(:class:`AxialFlowModel`, ``linear_term`` induced or absolute), the linear thrust/torque M16
+(:class:`PropellerModel`, ``inflow`` quasi_steady or axial_flow); :class:`AxialFlowObserver` copies
+M14-M16 driven by the measured U and n with output injection of the surge error (gains
+:class:`AxialFlowObserverGains`, gain conditions k1 - X_u > 0 and k2 > 0 of Theorem 1), the A1
+projection, and a semi-implicit Euler step.  Units SI except the shaft speed n [rev/s]
+(n = omega / 2 pi).  The error dynamics, the Lyapunov function and what was checked in MODEL.md's
+M15/M16 are in docs/MODEL.md (M14-M16).
 """
 
 from __future__ import annotations

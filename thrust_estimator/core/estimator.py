@@ -1,69 +1,14 @@
 """The thrust estimator of 001: observer (M17–M18) + thrust map (M19–M23) + baselines.
 
-Units are SI: time stamps [s], shaft speed ``omega`` [rad/s] (propeller side),
-motor torque ``Q_m`` [N m] (motor side; R_gb Q_m acts on the propeller shaft),
-thrust [N], torque [N m], surge speed [m/s].
-
-API (used by the ROS node ``thrust_estimator`` and ``thrust-estimator replay``)::
-
-    params = EstimatorParams.from_mapping(nested)     # the ros__parameters mapping of config/estimator.yaml
-    est = ThrustEstimator(params)
-    e = est.update(stamp_s, omega, motor_torque)      # -> Estimate | None (None: sample dropped)
-    est.update_velocity(stamp_s, surge_speed)         # -> bool; feeds the CT baseline
-    est.counters                                      # {"accepted": .., "nonfinite": .., ...}
-    est.residual                                      # omega - omega_hat at the last accepted sample [rad/s]
-    est.gain_report                                   # observer.GainReport (poles, Proposition 1)
-    est.reconfigure(new_params)                       # keeps the observer state
-    est.reset()
-
-Every sample is computed from its stamp, never from the wall clock, so a
-replay at any speed gives the same estimates.
-
-Input faults (each counted in :attr:`ThrustEstimator.counters`):
-
-=================  ==========================================  =====================
-key                condition                                   action
-=================  ==========================================  =====================
-``nonfinite``      stamp, omega or Q_m NaN / +-inf / not a      drop (return None)
-                   number
-``duplicate``      stamp equal to the last accepted one         drop
-``out_of_order``   stamp earlier by at most                     drop
-                   ``input.max_backstep``
-``time_backwards`` stamp earlier by more than                   re-initialise (replay
-                   ``input.max_backstep``                       restarted), estimate
-``gap``            more than ``input.max_gap`` since the last   re-initialise, estimate
-                   accepted sample
-``accepted``       every sample that gave an Estimate           (includes the above
-                                                                re-initialisations)
-``velocity_accepted`` / ``velocity_rejected``  surge-speed samples (non-finite ones rejected)
-=================  ==========================================  =====================
-
-Re-initialisation sets omega_hat = omega and Qp_hat = R_gb Q_m - Q_f(omega)
-(M11 at zero acceleration), so no NaN and no integration across the hole.
-
-Baselines, computed by the same core for comparison (001 §VI):
-
-- ``thrust_static``: the static map T = K_T(0) rho D^4 |omega| omega / (4 pi^2) with the
-  MEASURED omega and the K_T(0) of the curve for its sign.
-- ``thrust_ct``: 001's T_pCT, thrust from the measured omega and u_a = (1 - w) U
-  (M5) with the last surge speed U (``baseline.wake_fraction`` w for U >= 0,
-  ``baseline.wake_fraction_reverse`` for U < 0), through the four-quadrant
-  C_T: T = C_T(beta) rho V_r^2 A_0 / 2 (M6–M8).  C_T comes from the optional
-  Fourier coefficients ``propeller.four_quadrant.{a_t, b_t, a_q, b_q}`` (M9)
-  when given, otherwise from the K_T tables through M10:
-  C_T = sign(omega) 8 K_T(J) / (pi (J^2 + 0.49 pi^2)).  Inside a table's J range
-  this is exactly K_T(J) rho D^4 |omega| omega / (4 pi^2).  The two tables cover
-  two arcs of beta (M6); on the two arcs between them (|J| beyond the tables,
-  omega ~ 0 against the inflow, around beta = +-90 deg) C_T is interpolated
-  linearly in beta between the table ends, so T_pCT is continuous through
-  omega = 0 and not 0 there (unlike clamping J and holding K_T).
-  NaN when ``baseline.enabled`` is false, before the first surge speed, or when
-  the last one is older than ``baseline.max_age``.
-
-Parameters (YAML under ``thrust_estimator.ros__parameters``; INTERFACE.md
-layout plus the optional extensions ``observer.max_substep``, ``input.*``,
-``thrust_map.*``, ``baseline.*``, ``propeller.four_quadrant``): see
-:class:`EstimatorParams`.
+:class:`ThrustEstimator` takes one ``shaft/state`` sample at a time (stamp [s], omega [rad/s],
+motor torque Q_m [N m]) and returns an :class:`Estimate` computed from its stamp only (a replay at
+any speed gives the same estimates); the input policy (non-finite, duplicate, out-of-order, time
+backwards, gap; each counted in :attr:`ThrustEstimator.counters`, keys :data:`COUNTER_KEYS`) is
+:class:`~thrust_estimator.core.input_policy.StampPolicy`; a re-initialisation sets omega_hat = omega
+and Qp_hat = R_gb Q_m - Q_f(omega) (M11 at rest).  The baselines of 001 §VI: ``thrust_static``
+(K_T(0), measured omega) and ``thrust_ct`` (001's T_pCT from u_a = (1 - w) U, M5, through C_T:
+M6–M10, interpolated across the uncovered beta arcs, :mod:`~thrust_estimator.core.beta_arcs`).
+Parameters: :class:`EstimatorParams` (config/estimator.yaml layout).
 """
 
 from __future__ import annotations

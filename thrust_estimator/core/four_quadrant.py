@@ -1,18 +1,10 @@
 """Four-quadrant propeller characteristics: M6–M10 (001 eq. 10–13).
 
-Units are SI: advance speed ``u_a`` [m/s], shaft speed ``omega`` [rad/s],
-diameter ``D`` [m] (R = D/2), water density ``rho`` [kg/m^3], thrust [N],
-torque [N m], advance angle ``beta`` [rad].
-
-- M6  beta = atan2(u_a, 0.7 R omega)                              (001 eq. 10)
-- M7  V_r^2 = u_a^2 + (0.7 R omega)^2                             (001 eq. 11)
-- M8  C_T = T / (1/2 rho V_r^2 A_0),  C_Q = Q / (1/2 rho V_r^2 A_0 D),  A_0 = pi D^2 / 4   (001 eq. 12)
-- M9  C_T(beta) = sum_{k=0..N} [A_k cos(k beta) + B_k sin(k beta)], likewise C_Q   (001 eq. 13)
-- M10 K_T = sign(omega) (pi/8) C_T (J^2 + 0.49 pi^2), likewise K_Q  (from M1–M3 and M6–M8)
-
-M10 follows from M1–M3 and M7–M8: with u_a = J omega D / (2 pi),
-V_r^2 = omega^2 D^2 (J^2 + 0.49 pi^2) / (4 pi^2), so
-K_T = 4 pi^2 T / (rho |omega| omega D^4) = sign(omega) (pi/8) C_T (J^2 + 0.49 pi^2).
+The advance angle beta (M6), the relative velocity (M7), C_T and C_Q (M8) as Fourier series in
+beta (M9, :class:`FourQuadrantPropeller`, :func:`fit_fourier`) and their relation to the open-water
+K_T, K_Q (M10: :func:`m10_k_per_c`, :func:`m10_c_per_k`, :func:`m10_beta`, the one home of M10).
+Units SI: u_a [m/s], omega [rad/s], D [m], rho [kg/m^3], thrust [N], torque [N m], beta [rad].
+M10's derivation from M1–M3 and M6–M8 is in docs/MODEL.md.
 """
 
 from __future__ import annotations

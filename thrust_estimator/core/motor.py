@@ -1,18 +1,9 @@
 """Motor drives: torque-controlled, the drive's own PI speed loop, and the unified DC motor.
 
-Units are SI: shaft speed ``omega`` [rad/s], torques [N m], time step ``dt`` [s].
-
-The unified DC-motor model of 000 Appendix A (000 eq. 107–120, Table II),
-with the electrical time constant neglected (MODEL.md "Unified DC-motor model"):
-
-    J_m omega_dot + K_n omega = u - Q
-
-- armature voltage control: u = K_m V_a / R_a,  K_n = K_m K_b / R_a
-- (high-gain) current control: u = K_m I_d,     K_n = 0
-- torque control:              u = Q_md,        K_n = 0
-
-:class:`DCMotor` gives the shaft torque u - K_n omega that enters M11 as
-R_gb Q_m (shaft friction is modelled separately, by M12).
+:class:`DCMotor` is the unified DC-motor model of 000 Appendix A (eq. 107–120, Table II) with the
+electrical time constant neglected, J_m omega_dot + K_n omega = u - Q: the shaft torque u - K_n
+omega enters M11 as R_gb Q_m (friction is M12, separately); :class:`TorqueDrive` and
+:class:`SpeedLoopDrive` are the plant's drives.  Units SI: omega [rad/s], torques [N m], dt [s].
 """
 
 from __future__ import annotations

@@ -1,71 +1,13 @@
-"""Propeller-torque / shaft-speed observer of 001: M17–M18 (001 eq. 15–18), Proposition 1.
+"""Propeller-torque / shaft-speed observer of 001: M17–M18 (001 eq. 15–18) and Proposition 1.
 
-Units are SI: shaft speed ``omega`` [rad/s] (propeller side), torques [N m],
-inertia J_m [kg m^2], time [s].  Gains: ``l1`` [N m s/rad = kg m^2/s],
-``l2`` [N m/rad = kg m^2/s^2], ``tau1`` [s].
-
-The observer (omega_tilde = omega - omega_hat)::
-
-    M17  J_m d(omega_hat)/dt = R_gb Q_m - Qp_hat - Q_f(omega_hat) + l1 omega_tilde     (001 eq. 15)
-    M18  d(Qp_hat)/dt        = -Qp_hat / tau1 - l2 omega_tilde                          (001 eq. 16)
-
-with the friction Q_f of M12 (001 eq. 2) split as Q_f(w) = kf2 w + N(w),
-N(w) = kf1 (2/pi) atan(w/eps) + kf3 atan(kf4 w) (monotone, slope in [0, alpha],
-alpha = ``Friction.sector_bound()``).
-
-Discretisation (:meth:`Observer.step`)
----------------------------------------
-The linear part x' = A x + v(t), x = (omega_hat, Qp_hat),
-A = [[-(kf2 + l1)/J_m, -1/J_m], [l2, -1/tau1]], v = ((R_gb Q_m + l1 omega)/J_m, -l2 omega),
-is integrated EXACTLY over each sub-step h for inputs that vary linearly between
-the two samples (first-order hold): x1 = E x0 + P v0 + K (v1 - v0) with
-E = exp(hA), P = A^-1 (E - I) = h phi1(hA), K = A^-1 (P/h - I) = h phi2(hA)
-(scaling and squaring of their Taylor series, cached per h).  The stiff
-nonlinear friction N (slope up to alpha/J_m ~ 4e4 1/s near omega = 0 for 001
-Table II) is treated implicitly, frozen at its end-of-step value:
-omega1 = a0 - (P00/J_m) N(omega1), a scalar equation with a strictly increasing
-left side (P00 > 0), solved by safeguarded Newton.  The scheme is therefore
-exact for the linear part (the fast pole near -470 1/s with the paper's gains is
-no limit at any dt) and L-stable on the Coulomb term: no chatter when omega_hat
-crosses zero.  A sample interval dt is cut into ceil(dt / max_substep)
-sub-steps only to resolve the friction switch; the default max_substep 5 ms
-keeps dt = 1, 5 and 20 ms within the tolerances of ``test/core/test_observer.py``.
-
-Stability (:func:`check_gains`)
--------------------------------
-Error dynamics (e1 = omega - omega_hat, e2 = Q_p - Qp_hat, psi = N(omega) - N(omega_hat))::
-
-    J_m e1' = -(kf2 + l1) e1 - e2 - psi,     e2' = l2 e1 - e2/tau1 + w1
-
-Linearised with the friction slope s = N'(omega_hat) in [0, alpha], the matrix
-[[-(kf2 + s + l1)/J_m, -1/J_m], [l2, -1/tau1]] is Hurwitz iff
-trace < 0 and det > 0, i.e. (worst case s = 0, both are monotone in s)::
-
-    (S1)  l1 > -kf2 - J_m/tau1          (trace)
-    (S2)  l2 > -(kf2 + l1)/tau1         (determinant)
-
-MODEL.md's "l1 > -kf2" is sufficient for (S1) but not necessary.  A torque
-observer also needs l2 > 0 (with l2 = 0 the torque estimate is not corrected at
-all); both are refused otherwise.
-
-Proposition 1 of 001 (ISS of the error w.r.t. noise, w1 and friction-model
-error), reconstructed from the 001 Appendix (eq. 29–44): Lyapunov function
-V = e^T P1 e / 2, P1 = [[p11, p12], [p12, p22]], p12 > 0, p11 = p12 a^2 kappa J_m,
-p22 from eq. (36) (cancels the cross term), Young's inequality with mu.  Here a
-is the sector bound of psi / J_m, a = alpha / J_m: the Appendix writes psi into
-e1' without the 1/J_m factor, so its alpha is the sector of the nonlinearity as
-it enters e1' (with a = alpha the proof is dimensionally wrong).  For some
-kappa > 0 and 0 < mu < 2/J_m (eq. 40)::
-
-    (A4)  0 < l2 < a^4 kappa^2 J_m                            (P1 > 0, eq. 41)
-    (A5)  l1 > -kf2 + l2 / (a^2 kappa) + 1 / (2 mu kappa)       (eq. 37, 39)
-
-(001's example "l1 > 4.1e-2 + 3.5e-12 l2, 0 < l2 < 5e20" is this pair with
-1/(a^2 kappa) = 3.5e-12: a^4 kappa^2 J_m = J_m / 3.5e-12^2 = 5e20.)  Since
-kappa can grow freely, (A4)–(A5) can be met for SOME kappa, mu exactly when
-l1 > -kf2 and l2 > 0 (001 Remark 2); :func:`check_gains` picks such a
-certificate (or uses the kappa, mu given), and checks P1 > 0, q1 > 0, q2 > 0
-(eq. 43–44) numerically.
+:class:`Observer` integrates M17–M18 with the friction Q_f of M12 split as kf2 omega + N(omega):
+the linear part exactly over each sub-step for inputs linear between samples (first-order hold,
+:func:`linear_step_matrices`), the stiff nonlinear friction N implicitly at the end of the step
+(safeguarded Newton), so no chatter when omega_hat crosses zero.  :func:`check_gains` refuses
+gains whose linearised error dynamics are not stable ((S1) l1 > -kf2 - J_m/tau1, (S2) l2 >
+-(kf2 + l1)/tau1, l2 > 0) and reports the poles and the Proposition 1 (A4–A5) certificate.  Units
+SI: omega [rad/s], torques [N m], J_m [kg m^2], time [s].  The discretisation, the stability
+conditions and the reconstruction of Proposition 1 are derived in docs/MODEL.md (M17–M18).
 """
 
 from __future__ import annotations

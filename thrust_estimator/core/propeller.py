@@ -1,20 +1,10 @@
 """Open-water propeller characteristics: M1–M5, Wageningen B-series, M16 linear fits.
 
-Equation numbers are those of ``shared/design/MODEL.md`` (M1…M23) and, in
-brackets, of the papers: 001 = Pivano, Johansen & Smogeli (four-quadrant thrust
-estimation), 000 = Fossen & Blanke (axial-flow propeller control).
-
-Units are SI: advance speed ``u_a`` [m/s], shaft speed ``omega`` [rad/s],
-diameter ``D`` [m], water density ``rho`` [kg/m^3], thrust ``T`` [N], torque
-``Q`` [N m].  The linear model of 000 (M16) is written in ``n`` [rev/s], as in
-the paper.
-
-- M1  J = 2 pi u_a / (omega D)                              (001 eq. 5)
-- M2  K_T = 4 pi^2 T / (rho |omega| omega D^4)              (001 eq. 6)
-- M3  K_Q = 4 pi^2 Q / (rho |omega| omega D^5)              (001 eq. 6)
-- M4  eta_0 = J K_T / (2 pi K_Q)                            (open-water efficiency)
-- M16 T = T_|n|n |n| n - T_|n|u |n| u_p, likewise Q        (000 eq. 103–104)
-- M21 G_QT(J) = K_T(J) / (D K_Q(J))                         (001 eq. 28)
+Advance ratio M1, open-water tables K_T(J), K_Q(J) per shaft direction (M2–M3,
+:class:`OpenWaterCurve`, :class:`OpenWaterPropeller`), efficiency M4, G_QT M21, the Wageningen
+B-series polynomials, and the linear fit with the quadratic model of 000 (M16:
+:func:`quadratic_model` is its one home, :class:`LinearThrustModel`).  Equation numbers are those of
+docs/MODEL.md (001 = Pivano, Johansen & Smogeli; 000 = Fossen & Blanke).  Units SI; M16 in n [rev/s].
 """
 
 from __future__ import annotations

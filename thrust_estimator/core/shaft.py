@@ -1,12 +1,9 @@
-"""Shaft dynamics and friction: M11–M13 (001 eq. 1–4).
+"""Shaft dynamics and friction: M11–M12 (001 eq. 1–2).
 
-Units are SI: shaft speed ``omega`` [rad/s], acceleration ``omega_dot``
-[rad/s^2], torques [N m], inertia ``J_m`` [kg m^2].
-
-- M11 J_m omega_dot = R_gb Q_m - Q_p - Q_f(omega)                             (001 eq. 1)
-- M12 Q_f(omega) = kf1 (2/pi) atan(omega/eps) + kf2 omega + kf3 atan(kf4 omega)  (001 eq. 2)
-- M13 theta = [kf1 kf2 kf3 kf4 J_m] = argmin sum |z_i - Q_f(omega_i) - J_m omega_dot_i|^2,
-      z = R_gb Q_m - Q_p                                                      (001 eq. 3–4)
+:class:`Shaft` is M11, J_m omega_dot = R_gb Q_m - Q_p - Q_f(omega); :class:`Friction` is M12, the one
+home of Q_f(omega) = kf1 (2/pi) atan(omega/eps) + kf2 omega + kf3 atan(kf4 omega).  The
+identification M13 fits its coefficients and J_m.  Units SI: omega [rad/s], torques [N m],
+J_m [kg m^2].
 """
 
 from __future__ import annotations
