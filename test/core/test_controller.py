@@ -437,6 +437,6 @@ def test_describe_yields_the_keys_of_the_shipped_yaml() -> None:
     assert all(spec.doc and spec.rule for spec in specs.values())
     assert specs["nonlinear.kappa"].rule == "> 0 (Theorem 2)"
     assert specs["observer.k1"].rule == "k1 - X_u > 0 (000 Thm 1)"
-    assert specs["motor.max_torque"].describe() == "motor-torque limit [N m], > 0 (.inf: no limit)"
+    assert specs["motor.max_torque"].describe() == "motor-torque limit (.inf: no limit) [N m], > 0"
     # and the shipped file is valid as a whole
     ControllerConfig.from_mapping(config_files.unflatten(shipped))

@@ -16,7 +16,7 @@ from typing import Any
 import pytest
 
 from thrust_estimator import config
-from thrust_estimator.core.controller import ControllerConfig
+from thrust_estimator.core.controller_params import ControllerConfig
 from thrust_estimator.core.errors import ParameterError
 from thrust_estimator.core.estimator import EstimatorParams
 from thrust_estimator.nodes.parameters import (
@@ -45,7 +45,7 @@ class _Block(importlib.abc.MetaPathFinder):
         return None
 sys.meta_path.insert(0, _Block())
 from thrust_estimator import config
-from thrust_estimator.core.controller import ControllerConfig
+from thrust_estimator.core.controller_params import ControllerConfig
 from thrust_estimator.nodes import parameters as p
 nested = config.deep_merge(p.PLANT_SIMULATOR_DEFAULTS, config.load_default_params("plant_simulator"))
 print(p.build_simulator_config(nested).scenario.name)
@@ -130,7 +130,7 @@ def test_gain_condition_text_carries_the_configured_values() -> None:
             shipped, {"observer": {"k1": 40.0, "k2": 7.5}, "nonlinear": {"kp": 0.7, "kappa": 0.003}}
         )
     )
-    x_u = cfg.observer.vehicle.linear_damping
+    x_u = cfg.vehicle.linear_damping
     assert x_u < 0.0  # so that k1 - X_u differs from k1
     assert gain_condition_text(cfg) == (
         f"ok (Thm 1: k1 - X_u = {40.0 - x_u:g} > 0, k2 = 7.5 > 0; Thm 2: K_p = 0.7 > 0, kappa = 0.003 > 0)"

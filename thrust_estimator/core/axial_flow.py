@@ -153,10 +153,10 @@ class PropellerModel:
 
     diameter: float = param(doc="D", unit="m", low=0.0, low_open=True)
     water_density: float = param(doc="rho", unit="kg/m^3", low=0.0, low_open=True)
-    alpha1: float = param(doc="K_T = alpha1 + alpha2 J (M16 fit)", unit="-", low=-math.inf, rule="finite")
-    alpha2: float = param(doc="K_T = alpha1 + alpha2 J (M16 fit)", unit="-", low=-math.inf, rule="finite")
-    beta1: float = param(doc="K_Q = beta1 + beta2 J (M16 fit)", unit="-", low=-math.inf, rule="finite")
-    beta2: float = param(doc="K_Q = beta1 + beta2 J (M16 fit)", unit="-", low=-math.inf, rule="finite")
+    alpha1: float = param(doc="K_T = alpha1 + alpha2 J (M16 fit)", unit="-", rule="finite")
+    alpha2: float = param(doc="K_T = alpha1 + alpha2 J (M16 fit)", unit="-", rule="finite")
+    beta1: float = param(doc="K_Q = beta1 + beta2 J (M16 fit)", unit="-", rule="finite")
+    beta2: float = param(doc="K_Q = beta1 + beta2 J (M16 fit)", unit="-", rule="finite")
     inflow: str = param(
         "quasi_steady",
         doc="velocity in M16: quasi_steady (u_a + u_p - u_p,ss) | axial_flow (u_p, 000)",
@@ -228,14 +228,12 @@ class AxialFlowObserverGains:
         50.0,
         doc="surge-speed injection (000 eq. 40)",
         unit="kg/s",
-        low=-math.inf,
         rule="k1 - X_u > 0 (000 Thm 1)",
     )
     k2: float = param(
         20.0,
         doc="u_p injection, times |n| (000 eq. 41)",
         unit="kg/rev",
-        low=-math.inf,
         rule="> 0 (000 Thm 1; unused without surge_model)",
     )
     a1_projection: bool = param(True, doc="keep u_p_hat on the side of sign(n) (A1)", kind="bool")

@@ -24,7 +24,7 @@ from thrust_estimator.core.axial_flow import (
     VehicleModel,
 )
 from thrust_estimator.core.errors import ParameterError
-from thrust_estimator.core.motor import MOTOR_MODES, DCMotor, positive_or_inf
+from thrust_estimator.core.motor import MOTOR_MODES, DCMotor
 from thrust_estimator.core.shaft import Friction
 from thrust_estimator.core.validation import build_section, check_fields, param, section, unknown_key
 
@@ -49,8 +49,6 @@ ANTI_WINDUP_METHODS = ("conditional", "back_calculation")
 FEEDFORWARD_SPEEDS = ("measured", "reference")
 NODE_ONLY_KEYS = ("use_sim_time",)
 """Top-level keys a controller parameter file may hold that are ROS settings, not the controller's."""
-
-_POS_OR_INF = "> 0 (.inf: no limit)"
 
 
 @dataclass(frozen=True, slots=True)
@@ -102,11 +100,12 @@ class MotorMap(DCMotor):
     mode: str = param(
         "torque", doc="drive control mode: torque | current | voltage", kind="str", choices=MOTOR_MODES
     )
-    max_torque: float = param(math.inf, doc="motor-torque limit", unit="N m", rule=_POS_OR_INF)
+    max_torque: float = param(
+        math.inf, doc="motor-torque limit (.inf: no limit)", unit="N m", low=0.0, low_open=True, high=math.inf
+    )
 
     def __post_init__(self) -> None:
         check_fields(self)
-        positive_or_inf(self, "max_torque")
 
 
 @dataclass(frozen=True, slots=True)
@@ -114,7 +113,9 @@ class ReferenceParams:
     """Shaft-speed reference shaping (000 eq. 74-75)."""
 
     max_speed: float = param(25.0, doc="|n_d| limit", unit="rev/s", low=0.0, low_open=True)
-    rate_limit: float = param(10.0, doc="|dn_d/dt| limit", unit="rev/s^2", rule=_POS_OR_INF)
+    rate_limit: float = param(
+        10.0, doc="|dn_d/dt| limit (.inf: none)", unit="rev/s^2", low=0.0, low_open=True, high=math.inf
+    )
     derivative_time_constant: float = param(0.05, doc="filter of dn_d/dt", unit="s", low=0.0)
     smoothing_band: float = param(
         1.0, doc="half-width of the C1 bridge of the T_d -> n_d map through T_d = 0", unit="N", low=0.0
@@ -122,7 +123,6 @@ class ReferenceParams:
 
     def __post_init__(self) -> None:
         check_fields(self)
-        positive_or_inf(self, "rate_limit")
 
 
 @dataclass(frozen=True, slots=True)

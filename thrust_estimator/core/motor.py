@@ -18,7 +18,7 @@ import numpy.typing as npt
 
 from thrust_estimator.core.errors import InputError
 from thrust_estimator.core.propeller import _is_scalar, _out
-from thrust_estimator.core.validation import build_section, check_fields, param, positive
+from thrust_estimator.core.validation import build_section, check_fields, param
 
 __all__ = [
     "MOTOR_MODES",
@@ -28,7 +28,6 @@ __all__ = [
     "TorqueDrive",
     "motor_damping",
     "motor_input_gain",
-    "positive_or_inf",
     "speed_loop_step",
 ]
 
@@ -37,15 +36,6 @@ ArrayLike = float | FloatArray
 
 MOTOR_MODES = ("torque", "current", "voltage")
 """Control modes of :class:`DCMotor` (000 Appendix A)."""
-
-_POS_OR_INF = "> 0 (.inf: no limit)"
-
-
-def positive_or_inf(obj: Any, name: str) -> None:
-    """Refuse the float field ``name`` of ``obj`` unless it is > 0 or +inf (:data:`_POS_OR_INF`)."""
-    value = getattr(obj, name)
-    if value != math.inf:
-        positive(name, value)
 
 
 def motor_input_gain(mode: str, torque_constant: float, armature_resistance: float) -> float:
@@ -73,11 +63,12 @@ class TorqueDrive:
     ``max_torque`` [N m] > 0 (``math.inf`` for no limit).
     """
 
-    max_torque: float = param(math.inf, doc="motor-torque limit", unit="N m", rule=_POS_OR_INF)
+    max_torque: float = param(
+        math.inf, doc="motor-torque limit (.inf: no limit)", unit="N m", low=0.0, low_open=True, high=math.inf
+    )
 
     def __post_init__(self) -> None:
         check_fields(self)
-        positive_or_inf(self, "max_torque")
 
     def torque(self, command: float) -> float:
         """Motor torque Q_m [N m] for a torque ``command`` [N m]: the command, limited."""

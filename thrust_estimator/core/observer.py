@@ -46,9 +46,7 @@ class ShaftObserverGains:
     make the error dynamics stable for a given shaft is :func:`check_gains`.
     """
 
-    l1: float = param(
-        doc="observer gain l1 (M17)", unit="kg m^2/s", low=-math.inf, rule="l1 > -(kf2 + J_m/tau1) (S1)"
-    )
+    l1: float = param(doc="observer gain l1 (M17)", unit="kg m^2/s", rule="l1 > -(kf2 + J_m/tau1) (S1)")
     l2: float = param(
         doc="observer gain l2 (M18); stable for l2 > -(kf2 + l1)/tau1 (S2)",
         unit="kg m^2/s^2",
