@@ -34,5 +34,6 @@ setup(
             "controller = thrust_estimator.nodes.controller:main",
             "thrust-estimator = thrust_estimator.cli:main",
         ],
+        "pytest11": ["thrust_estimator = thrust_estimator.testing.plugin"],
     },
 )
