@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import math
 import struct
-import time
 from collections import Counter
 from collections.abc import Sequence
 from typing import Any
@@ -91,7 +90,7 @@ class EstimatorNode(Node):
         self._accepted = 0
         self._malformed: Counter[str] = Counter()
         self._last_zone: object = "-"
-        self._diag_time = time.monotonic()
+        self._diag_time = self._clock_s()
         self._pub_est = self.create_publisher(WrenchStamped, "thrust/estimate", QOS_PUBLISHER)
         self._pub_ct = self.create_publisher(WrenchStamped, "thrust/estimate_ct", QOS_PUBLISHER)
         self._pub_inflow = self.create_publisher(TwistStamped, "inflow/estimate", QOS_PUBLISHER)
@@ -123,6 +122,9 @@ class EstimatorNode(Node):
             self.destroy_subscription(self._sub_velocity)
             self._sub_velocity = None
 
+    def _clock_s(self) -> float:
+        return float(self.get_clock().now().nanoseconds) * 1e-9
+
     # -- input ---------------------------------------------------------------------------------
     def _seconds(self, stamp: int) -> float:
         """Stamp [ns] as seconds since the first stamp seen (keeps float64 resolution)."""
@@ -133,7 +135,7 @@ class EstimatorNode(Node):
     def _on_state(self, raw: bytes) -> None:
         """One serialized JointState: decode (CDR), estimate, publish serialized estimates."""
         self._arrivals += 1
-        self._last_arrival = time.monotonic()
+        self._last_arrival = self._clock_s()
         try:
             stamp, omega, torque = parse_joint_state(raw, self._joint)
         except ValueError as err:
@@ -164,11 +166,11 @@ class EstimatorNode(Node):
     # -- diagnostics ---------------------------------------------------------------------------
     def diagnostic_values(self) -> dict[str, object]:
         """The key/value pairs of the diagnostic status (also used by tests)."""
-        now = time.monotonic()
-        period = max(now - self._diag_time, 1e-9)
-        rate = (self._arrivals - self._arrivals_at_diag) / period
+        now = self._clock_s()  # the node's clock: /clock under use_sim_time
+        period = now - self._diag_time  # <= 0 once the clock jumped back: no rate this time
+        rate = (self._arrivals - self._arrivals_at_diag) / period if period > 0 else 0.0
         self._diag_time, self._arrivals_at_diag = now, self._arrivals
-        stale = math.inf if self._last_arrival is None else now - self._last_arrival
+        stale = math.inf if self._last_arrival is None else max(now - self._last_arrival, 0.0)
         report = self._estimator.gain_report
         values: dict[str, object] = {
             "input_rate_hz": rate,

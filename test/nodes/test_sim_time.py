@@ -1,0 +1,109 @@
+"""Closed loop under sim time: the plant publishes /clock at 5x real time, the others follow it.
+
+``thrust_step`` (T_d 20 -> 60 -> 30 N at 0, 40, 80 s, from the plant's own
+``thrust/setpoint``) runs to its end (120 simulated s) in one process and as
+three processes; in the last 10 s of each step the true thrust holds the demand
+and the estimate holds the true thrust. The windows are taken on the message
+stamps (simulated time); every wait is on the sim clock with a wall-clock bound.
+A clock that jumps back restarts the estimator's observer and the controller.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any
+
+import pytest
+from geometry_msgs.msg import WrenchStamped
+from rosgraph_msgs.msg import Clock as ClockMsg
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64
+
+from thrust_estimator.nodes.common import ns_to_stamp
+from thrust_estimator.testing import RosHarness, make_graph, next_domain_id, stamp_seconds, start_processes
+
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
+
+RTF = 5.0
+DURATION_S = 120.0  # config/scenarios/thrust_step.yaml
+PHASES = ((30.0, 40.0, 20.0), (70.0, 80.0, 60.0), (110.0, 120.0, 30.0))  # window [s], T_d [N]
+TRACKING = 0.03  # |mean T - T_d| / T_d
+ESTIMATION = 0.02  # |mean T^ - mean T| / mean T
+PLANT = {"real_time_factor": RTF, "publish_setpoint": True}
+
+
+@contextmanager
+def _graph(kind: str, tmp_path: Path) -> Iterator[tuple[RosHarness, Any]]:
+    domain = next_domain_id()
+    params = {"plant_simulator": PLANT}
+    if kind == "in_process":
+        with make_graph(use_sim_time=True, parameters=params, domain_id=domain) as graph:
+            yield graph.ros, lambda: None
+    else:
+        with start_processes(
+            domain_id=domain, log_dir=tmp_path, use_sim_time=True, parameters=params
+        ) as nodes:
+            assert nodes.ros is not None
+            yield nodes.ros, nodes.check_running
+
+
+def _mean(msgs: list[WrenchStamped], start: float, end: float) -> float:
+    values = [m.wrench.force.x for m in msgs if start <= stamp_seconds(m) < end]
+    assert len(values) > 100, f"only {len(values)} samples in [{start}, {end}) s"
+    return sum(values) / len(values)
+
+
+@pytest.mark.parametrize("kind", ["in_process", "processes"])
+def test_thrust_step_under_sim_time(kind: str, tmp_path: Path) -> None:
+    with _graph(kind, tmp_path) as (ros, check_running):
+        truth = ros.collect("/truth/thrust", WrenchStamped)
+        estimate = ros.collect("/thrust/estimate", WrenchStamped)
+
+        def done() -> bool:
+            check_running()
+            return bool(estimate) and stamp_seconds(estimate[-1]) >= DURATION_S
+
+        # on the sim clock: the scenario's 120 s and a margin; the wall bound only if it stalls
+        assert ros.spin_until(done, DURATION_S + 10.0, clock=ros.clock, wall_timeout=240.0), (
+            f"thrust_step did not finish: {len(truth)} truth/thrust, {len(estimate)} thrust/estimate, "
+            f"sim clock {ros.clock.now().nanoseconds * 1e-9:.1f} s"
+        )
+    for start, end, demand in PHASES:
+        mean_truth, mean_est = _mean(truth, start, end), _mean(estimate, start, end)
+        print(f"{kind} [{start:g}, {end:g}) s: T_d {demand:g} N, T {mean_truth:.2f} N, T^ {mean_est:.2f} N")
+        assert mean_truth == pytest.approx(demand, rel=TRACKING), "true thrust does not follow T_d"
+        assert mean_est == pytest.approx(mean_truth, rel=ESTIMATION), "thrust/estimate does not track T"
+
+
+def test_a_clock_jumping_back_restarts_the_filters() -> None:
+    """/clock and shaft/state go from 10 s back to 2 s: observer re-initialised, controller restarted."""
+    with make_graph(
+        executables=("estimator", "controller"), use_sim_time=True, domain_id=next_domain_id()
+    ) as graph:
+        ros = graph.ros
+        clock = ros.publisher("/clock", ClockMsg)
+        estimates = ros.collect("/thrust/estimate", WrenchStamped)
+        commands = ros.collect("/motor/torque_command", Float64)
+
+        def run(t0: float, seconds: float) -> None:
+            for k in range(round(seconds * 200)):
+                ns = round((t0 + k / 200) * 1e9)
+                clock.publish(ClockMsg(clock=ns_to_stamp(ns)))
+                ros.publish_joint_state(ns, {"propeller_shaft": (30.0, 1.0)})
+                ros.executor.spin_once(timeout_sec=0.001)
+
+        assert ros.wait_for_subscribers(ros.publisher("/shaft/state", JointState), count=2)
+        run(10.0, 2.0)
+        before = len(estimates)
+        assert before > 0
+        assert commands
+        run(2.0, 2.0)  # the clock and the stamps jump back 10 s
+        assert ros.spin_until(lambda: len(estimates) > before + 10)
+        assert stamp_seconds(estimates[-1]) < 5.0, "estimates after the jump carry the new stamps"
+        values = graph.estimator.diagnostic_values()
+        assert int(str(values["reinitialised.time_backwards"])) == 1
+        assert float(str(values["staleness_s"])) < 1.0, "staleness is measured on the node's clock"
+        assert not graph.controller.stale, "a jump back must not read as stale shaft/state"
+        assert all(abs(c.data) < 1e6 for c in commands)
