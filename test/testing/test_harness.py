@@ -1,0 +1,144 @@
+"""RosHarness, make_graph and start_processes: what the fixtures promise, checked on small graphs."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable
+from pathlib import Path
+
+import pytest
+from geometry_msgs.msg import WrenchStamped
+from rosgraph_msgs.msg import Clock as ClockMsg
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64
+
+from thrust_estimator.nodes.common import ns_to_stamp
+from thrust_estimator.testing import (
+    NodeGraph,
+    NodeProcesses,
+    ProcessExitedError,
+    RosHarness,
+    find_executable,
+    joint_state_msg,
+    ros_args,
+    stamp_seconds,
+)
+
+pytestmark = pytest.mark.ros
+
+
+def test_ros_args_are_those_of_a_command_line() -> None:
+    args = ros_args(
+        namespace="port",
+        remaps={"shaft/state": "/joint_states"},
+        params_file="/x/estimator.yaml",
+        parameters={"rate_hz": 100.0, "scenario": "waves", "publish_clock": True, "seed": 3},
+        use_sim_time=True,
+    )
+    assert args == [
+        "--ros-args", "-r", "__ns:=/port", "-r", "shaft/state:=/joint_states",
+        "--params-file", "/x/estimator.yaml", "-p", "rate_hz:=100.0", "-p", "scenario:=waves",
+        "-p", "publish_clock:=true", "-p", "seed:=3", "-p", "use_sim_time:=true",
+    ]  # fmt: skip
+
+
+def test_joint_state_msg_carries_every_joint() -> None:
+    msg = joint_state_msg(1_500_000_000, {"a": (1.0, 2.0), "b": (3.0, 4.0)})
+    assert list(msg.name) == ["a", "b"]
+    assert list(msg.velocity) == [1.0, 3.0]
+    assert list(msg.effort) == [2.0, 4.0]
+    assert stamp_seconds(msg) == 1.5
+
+
+def test_find_executable_finds_the_console_scripts() -> None:
+    for exe in ("plant_simulator", "estimator", "controller"):
+        assert os.access(find_executable(exe), os.X_OK)
+    with pytest.raises(FileNotFoundError, match="no_such_node"):
+        find_executable("no_such_node")
+
+
+def test_spin_until_counts_the_timeout_on_the_given_clock(te_harness: RosHarness) -> None:
+    """Under sim time the timeout is sim seconds: a paused clock does not time out; the wall bound does."""
+    with RosHarness(discovery="OFF", use_sim_time=True) as ros:
+        clock = ros.publisher("/clock", ClockMsg)
+        assert ros.wait_for_subscribers(clock)
+        clock.publish(ClockMsg(clock=ns_to_stamp(5_000_000_000)))
+        assert ros.spin_until(lambda: ros.clock.now().nanoseconds == 5_000_000_000, 2.0)
+        # paused at 5 s: a 1 s sim timeout never passes, the 0.3 s wall bound ends the wait
+        assert not ros.spin_until(lambda: False, 1.0, clock=ros.clock, wall_timeout=0.3)
+        ticks = iter(range(6, 100))
+
+        def advance() -> bool:  # the clock runs 1 s per call: 3 s of sim time pass at once
+            clock.publish(ClockMsg(clock=ns_to_stamp(next(ticks) * 1_000_000_000)))
+            return False
+
+        assert not ros.spin_until(advance, 3.0, clock=ros.clock, wall_timeout=30.0)
+        assert ros.clock.now().nanoseconds * 1e-9 <= 12.0
+    assert te_harness.spin_until(lambda: True, 0.0)
+
+
+def test_te_graph_brings_up_the_three_nodes_in_one_process(te_graph: NodeGraph) -> None:
+    ros = te_graph.ros
+    assert set(te_graph.nodes) == {"plant_simulator", "estimator", "controller"}
+    estimates = ros.collect_until("/thrust/estimate", WrenchStamped, count=20, timeout=10.0)
+    assert len(estimates) >= 20
+    assert ros.wait_for_topic("/motor/torque_command", Float64)
+    ros.publish_setpoint(10.0)
+    assert ros.spin_until(lambda: te_graph.controller.diagnostic_values()["thrust_setpoint"] == 10.0)
+    with pytest.raises(ValueError, match="finite"):
+        ros.publish_setpoint(float("nan"))
+
+
+def test_make_graph_applies_namespace_remaps_and_params(
+    te_make_graph: Callable[..., NodeGraph], tmp_path: Path
+) -> None:
+    params = tmp_path / "plant.yaml"
+    params.write_text("/**/plant_simulator:\n  ros__parameters:\n    rate_hz: 100.0\n")
+    graph = te_make_graph(
+        executables=("plant_simulator", "estimator"),
+        namespace="port",
+        remaps={"shaft/state": "/joint_states"},
+        params_files={"plant_simulator": params},
+    )
+    assert graph.plant.config.plant.rate_hz == 100.0
+    assert graph.topic("thrust/estimate") == "/port/thrust/estimate"
+    states = graph.ros.collect_until("/joint_states", JointState, count=5, timeout=10.0)
+    estimates = graph.ros.collect_until(graph.topic("thrust/estimate"), WrenchStamped, count=5)
+    assert len(states) >= 5
+    assert len(estimates) >= 5
+    assert "/port/shaft/state" not in graph.ros.topic_names()
+
+
+def test_in_process_graphs_of_two_tests_do_not_meet(te_harness: RosHarness) -> None:
+    """Discovery OFF: a graph in another Context (as in another test) stays invisible."""
+    with RosHarness(discovery="OFF", domain_id=te_harness_domain(te_harness)) as other:
+        other.publisher("/leak", Float64)
+        other.spin_for(0.3)
+        te_harness.spin_for(0.3)
+        assert te_harness.helper_node.count_publishers("/leak") == 0
+
+
+def te_harness_domain(ros: RosHarness) -> int:
+    return int(ros.context.get_domain_id())
+
+
+@pytest.mark.slow
+def test_processes_start_from_their_executables_and_stop(
+    te_start_processes: Callable[..., NodeProcesses],
+) -> None:
+    nodes = te_start_processes(
+        executables=("plant_simulator", "estimator"),
+        namespace="stbd",
+        parameters={"plant_simulator": {"real_time_factor": 2.0}},
+    )
+    ros = nodes.ros
+    assert ros is not None
+    assert nodes.commands["estimator"][1:4] == ["--ros-args", "-r", "__ns:=/stbd"]
+    estimates = ros.collect_until(nodes.topic("thrust/estimate"), WrenchStamped, count=10, timeout=30.0)
+    nodes.check_running()
+    assert len(estimates) >= 10
+    codes = nodes.stop()
+    assert set(codes) == {"plant_simulator", "estimator"}
+    assert all(code in (0, -2) for code in codes.values()), codes  # SIGINT: a clean exit
+    with pytest.raises(ProcessExitedError, match="exited"):
+        nodes.check_running()
