@@ -121,3 +121,10 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
             for path, names in unmarked.items()
         ]
         raise pytest.UsageError("\n".join(["the ros marker rule of test/conftest.py:", *lines]))
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    """Register the harness plugin where its pytest11 entry point is not installed (a no-op if it is)."""
+    from thrust_estimator.testing.plugin import register
+
+    register(config)
