@@ -15,9 +15,11 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
 from thrust_estimator.core.errors import ParameterError
-from thrust_estimator.core.validation import positive
+from thrust_estimator.nodes.parameters import NodeParameter
+from thrust_estimator.core.validation import ParamSpec, positive
 from thrust_estimator.nodes.common import (
     ParameterBinder,
+    descriptor,
     diagnostic_level,
     joint_state,
     joint_velocity,
@@ -80,20 +82,38 @@ def test_message_builders_and_joint_lookup() -> None:
     assert (wr.wrench.force.x, wr.wrench.torque.x, stamp_to_ns(wr.header.stamp)) == (10.0, 1.5, 7)
 
 
+_DIAMETER = ParamSpec(doc="D", unit="m", low=0.0, high=10.0, low_open=True)
+_PARAMETERS = [
+    NodeParameter.of("joint_name", "shaft", ParamSpec(doc="joint", kind="str"), read_only=True),
+    NodeParameter.of("propeller.diameter", 0.25, _DIAMETER),
+    NodeParameter("gains", [1.0, 2.0], "gains [-]"),
+]
+
+
+def test_descriptor_ranges_follow_the_spec() -> None:
+    d = descriptor(_PARAMETERS[1])
+    assert (d.name, d.description, d.read_only, d.dynamic_typing) == (
+        "propeller.diameter",
+        "D [m], in (0, 10]",
+        False,
+        True,
+    )
+    assert (d.floating_point_range[0].from_value, d.floating_point_range[0].to_value) == (0.0, 10.0)
+    assert not d.integer_range
+    seed = descriptor(NodeParameter.of("seed", 0, ParamSpec(doc="seed", kind="int", low=0.0)))
+    assert (seed.integer_range[0].from_value, seed.integer_range[0].to_value) == (0, 2**63 - 1)
+    assert not seed.floating_point_range
+    assert not descriptor(_PARAMETERS[2]).floating_point_range  # unbounded: no range
+    assert descriptor(_PARAMETERS[0]).read_only
+
+
 def test_binder_accepts_int_for_float_and_refuses_bad_change() -> None:
     seen: list[_Cfg] = []
     with RosHarness() as ros:
-        node = ros.add(Node("binder_test", context=ros.context))
-        binder = ParameterBinder(
-            node,
-            {"propeller": {"diameter": 0.25}, "gains": [1.0, 2.0]},
-            _Cfg.build,
-            descriptions={"propeller.diameter": "D [m]"},
-            ranges={"propeller.diameter": (0.0, 10.0)},
-            on_change=seen.append,
-        )
+        node = ros.add(Node("binder_test", context=ros.context, allow_undeclared_parameters=True))
+        binder = ParameterBinder(node, _PARAMETERS, _Cfg.build, on_change=seen.append)
         desc = node.describe_parameter("propeller.diameter")
-        assert desc.description == "D [m]"
+        assert desc.description == "D [m], in (0, 10]"
         assert (desc.floating_point_range[0].from_value, desc.floating_point_range[0].to_value) == (0.0, 10.0)
         out_of_range = node.set_parameters([Parameter("propeller.diameter", value=11.0)])
         assert not out_of_range[0].successful
@@ -101,11 +121,19 @@ def test_binder_accepts_int_for_float_and_refuses_bad_change() -> None:
         assert binder.value.diameter == 0.25
         assert binder.value == _Cfg(0.25, (1.0, 2.0))
         assert sorted(binder.names) == ["gains", "propeller.diameter"]
+        assert binder.fixed == {"joint_name": "shaft"}
         bad = node.set_parameters([Parameter("propeller.diameter", value=0.0)])  # in range, refused by build
         assert not bad[0].successful
         assert bad[0].reason == "propeller.diameter = 0.0: must be > 0"
         assert binder.value.diameter == 0.25
         assert node.get_parameter("propeller.diameter").value == 0.25
+        unknown = node.set_parameters([Parameter("propeller.pitch", value=1.0)])
+        assert not unknown[0].successful
+        assert unknown[0].reason == "propeller.pitch = 1.0: is not a known parameter"
+        assert not node.has_parameter("propeller.pitch")
+        assert not node.set_parameters([Parameter("joint_name", value="x")])[0].successful  # read-only
+        assert binder.fixed == {"joint_name": "shaft"}
+        assert node.set_parameters([Parameter("use_sim_time", value=False)])[0].successful  # rclpy's own
         ok = node.set_parameters([Parameter("propeller.diameter", value=1)])  # an int is accepted
         assert ok[0].successful
         assert binder.value.diameter == 1.0

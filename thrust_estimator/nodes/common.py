@@ -4,12 +4,13 @@ The QoS follows INTERFACE.md: publishers RELIABLE depth 10, subscribers
 BEST_EFFORT depth 5, so every subscriber matches every publisher and a slow
 consumer drops old samples instead of queueing them.
 
-:class:`ParameterBinder` turns a nested mapping of defaults (a node's
-``ros__parameters`` from the shipped YAML) into declared ROS parameters and
-keeps a validated, frozen configuration built from them. A change at run time
-is validated as a whole (the candidate parameter set goes through the same
-``build`` function); a refused change is answered with the one-line
-ParameterError text and the node keeps its last good configuration.
+:class:`ParameterBinder` declares a node's parameters
+(:func:`thrust_estimator.nodes.parameters.node_parameters`: default, description and range
+from the ``describe()`` of its config classes) and keeps a validated, frozen configuration
+built from them. A change at run time is validated as a whole (the candidate parameter set
+goes through the same ``build`` function); a refused change is answered with the one-line
+ParameterError text and the node keeps its last good configuration; a parameter the node
+does not declare is refused as "is not a known parameter".
 """
 
 from __future__ import annotations
@@ -22,20 +23,22 @@ from typing import Any, Generic, TypeVar
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import TwistStamped, WrenchStamped
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
-from thrust_estimator.config import flatten, unflatten
+from thrust_estimator.config import unflatten
 from thrust_estimator.core.errors import ThrustEstimatorError
+from thrust_estimator.core.validation import unknown_key
+from thrust_estimator.nodes.parameters import NodeParameter
 
 __all__ = [
     "QOS_PUBLISHER",
     "QOS_SUBSCRIBER",
     "ParameterBinder",
-    "declare_joint_name",
+    "descriptor",
     "diagnostic_level",
     "joint_state",
     "joint_velocity",
@@ -97,12 +100,6 @@ def make_diagnostic_array(
     return array
 
 
-def declare_joint_name(node: Node) -> str:
-    """Declare the read-only ``joint_name`` parameter (default ``propeller_shaft``); return its value."""
-    descriptor = ParameterDescriptor(description="joint looked up in JointState.name", read_only=True)
-    return str(node.declare_parameter("joint_name", "propeller_shaft", descriptor).value)
-
-
 def joint_velocity(msg: JointState, joint: str) -> float | None:
     """``velocity`` of ``joint`` in ``msg`` (index 0 when ``name`` is empty); None if absent or not finite."""
     names = list(msg.name)
@@ -154,26 +151,51 @@ def _ros_value(value: Any) -> Any:
     return value
 
 
-class ParameterBinder(Generic[T]):
-    """Declare a node's parameters from nested defaults and keep a built config.
+_INT64 = (-(2**63), 2**63 - 1)
 
-    ``build(nested) -> T`` validates a complete nested parameter mapping and
-    returns the frozen configuration (raising ParameterError on a bad value).
-    ``descriptions`` maps dotted names to one-line descriptions (units, rule);
-    ``ranges`` maps dotted names to an inclusive ``(low, high)`` declared as the
-    descriptor's floating-point range (shown by ``ros2 param describe`` and
-    enforced by rclpy for doubles; ``build`` still applies the exact rule, e.g.
-    a strict ``> 0``). ``on_change(new)`` runs after a change was accepted and applied.
+
+def descriptor(p: NodeParameter) -> ParameterDescriptor:
+    """The ROS descriptor of ``p``: its description, range (doubles or integers) and read-only flag.
+
+    Dynamically typed, so a YAML ``7`` is accepted for a double; rclpy enforces the range, the
+    node's ``build`` the exact rule (e.g. a strict ``> 0``).
+    """
+    d = ParameterDescriptor(
+        name=p.name, description=p.description, read_only=p.read_only, dynamic_typing=True
+    )
+    if p.bounds is not None:
+        low, high = p.bounds
+        if p.integer:
+            d.integer_range = [
+                IntegerRange(
+                    from_value=int(low) if math.isfinite(low) else _INT64[0],
+                    to_value=int(high) if math.isfinite(high) else _INT64[1],
+                    step=0,
+                )
+            ]
+        else:
+            d.floating_point_range = [FloatingPointRange(from_value=low, to_value=high, step=0.0)]
+    return d
+
+
+class ParameterBinder(Generic[T]):
+    """Declare a node's parameters and keep the configuration built from them.
+
+    ``parameters`` are the node's :class:`NodeParameter` (``node_parameters(NODE_NAME)``: the
+    node's own name, not a remapped one).  ``build(nested) -> T`` validates the complete nested
+    mapping of the parameters that are not read-only and returns the frozen configuration
+    (raising ParameterError on a bad value); the read-only ones are in :attr:`fixed`.
+    ``on_change(new)`` runs after a change was accepted and applied.  Create the node with
+    ``allow_undeclared_parameters=True`` so that setting an unknown name reaches the binder and
+    is refused with "is not a known parameter" (rclpy's own refusal names no rule).
     """
 
     def __init__(
         self,
         node: Node,
-        defaults: Mapping[str, Any],
+        parameters: Sequence[NodeParameter],
         build: Callable[[Mapping[str, Any]], T],
         *,
-        descriptions: Mapping[str, str] | None = None,
-        ranges: Mapping[str, tuple[float, float]] | None = None,
         on_change: Callable[[T], None] | None = None,
     ) -> None:
         self._node = node
@@ -181,19 +203,14 @@ class ParameterBinder(Generic[T]):
         self._on_change = on_change
         self._names: list[str] = []
         self._pending: T | None = None
-        descriptions = descriptions or {}
-        ranges = ranges or {}
-        for name, value in flatten(defaults).items():
-            descriptor = ParameterDescriptor(
-                name=name, description=descriptions.get(name, ""), dynamic_typing=True
-            )
-            if name in ranges:
-                low, high = ranges[name]
-                descriptor.floating_point_range = [
-                    FloatingPointRange(from_value=float(low), to_value=float(high), step=0.0)
-                ]
-            node.declare_parameter(name, _ros_value(value), descriptor)
-            self._names.append(name)
+        self.fixed: dict[str, Any] = {}
+        """Values of the read-only parameters (fixed at start-up)."""
+        for p in parameters:
+            value = node.declare_parameter(p.name, _ros_value(p.default), descriptor(p)).value
+            if p.read_only:
+                self.fixed[p.name] = value
+            else:
+                self._names.append(p.name)
         self._values: dict[str, Any] = {n: node.get_parameter(n).value for n in self._names}
         self.value: T = build(unflatten(self._values))
         node.add_on_set_parameters_callback(self._validate)
@@ -212,7 +229,9 @@ class ParameterBinder(Generic[T]):
         candidate = dict(self._values)
         for p in params:
             if p.name not in candidate:
-                continue  # e.g. use_sim_time: not ours to judge
+                if p.name in self.fixed or self._node.has_parameter(p.name):
+                    continue  # read-only (rclpy refuses it) or e.g. use_sim_time: not ours to judge
+                return SetParametersResult(successful=False, reason=str(unknown_key(p.name, p.value)))
             if p.type_ == Parameter.Type.NOT_SET:
                 return SetParametersResult(successful=False, reason=f"{p.name}: cannot be undeclared")
             candidate[p.name] = p.value

@@ -33,7 +33,6 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
-from thrust_estimator import config
 from thrust_estimator.core.controller import ControlOutput, build_controller
 from thrust_estimator.core.controller_params import ControllerConfig
 from thrust_estimator.core.input_policy import ControllerInput
@@ -41,16 +40,14 @@ from thrust_estimator.nodes.common import (
     QOS_PUBLISHER,
     QOS_SUBSCRIBER,
     ParameterBinder,
-    declare_joint_name,
     joint_velocity,
     make_diagnostic_array,
     run_node,
     stamp_to_ns,
 )
-from thrust_estimator.nodes.parameters import CONTROLLER_DESCRIPTIONS as DESCRIPTIONS
-from thrust_estimator.nodes.parameters import gain_condition_text
+from thrust_estimator.nodes.parameters import JointSettings, gain_condition_text, node_parameters
 
-__all__ = ["DESCRIPTIONS", "NODE_NAME", "ControllerNode", "main"]
+__all__ = ["NODE_NAME", "ControllerNode", "main"]
 
 NODE_NAME = "shaft_speed_controller"
 WARN_PERIOD_S = 5.0
@@ -63,15 +60,11 @@ class ControllerNode(Node):
     """The ``shaft_speed_controller`` node; ``node_kwargs`` go to ``rclpy.node.Node``."""
 
     def __init__(self, **node_kwargs: Any) -> None:
-        super().__init__(NODE_NAME, **node_kwargs)
-        self._joint = declare_joint_name(self)
+        super().__init__(NODE_NAME, **{"allow_undeclared_parameters": True, **node_kwargs})
         self._binder: ParameterBinder[ControllerConfig] = ParameterBinder(
-            self,
-            config.load_default_params(NODE_NAME),
-            ControllerConfig.from_mapping,
-            descriptions={**config.default_descriptions(NODE_NAME), **DESCRIPTIONS},
-            on_change=self._on_params,
+            self, node_parameters(NODE_NAME), ControllerConfig.from_mapping, on_change=self._on_params
         )
+        self._joint = JointSettings(**self._binder.fixed).joint_name
         self._controller = build_controller(self._binder.value)
         self._setpoint = 0.0
         self._surge: float | None = None

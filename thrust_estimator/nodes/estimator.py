@@ -16,9 +16,10 @@ Publishes (RELIABLE, depth 10), one message per accepted ``shaft/state`` sample,
   samples by reason, observer residual, thrust-map zone, gain-condition check.
 
 Every key of ``config/estimator.yaml`` is a parameter (dynamically typed, so a YAML ``7`` is
-accepted for a double); a change at run time is validated as a whole by
-``EstimatorParams.from_mapping`` and refused with the ParameterError text, keeping the running
-configuration.  The estimator computes from ``header.stamp`` only, never the arrival time.
+accepted for a double), described by ``describe(EstimatorParams)``; a change at run time is
+validated as a whole by ``EstimatorParams.from_mapping`` and refused with the ParameterError
+text, keeping the running configuration.  The estimator computes from ``header.stamp`` only,
+never the arrival time.
 
 For 1 kHz input the node takes and publishes serialized messages (the small CDR codec of
 ``thrust_estimator.bag.codec``), skipping rclpy's per-message conversion to Python objects.
@@ -37,7 +38,6 @@ from geometry_msgs.msg import TwistStamped, WrenchStamped
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
-from thrust_estimator import config
 from thrust_estimator.bag.codec import (
     pack_twist_stamped,
     pack_wrench_stamped,
@@ -49,14 +49,12 @@ from thrust_estimator.nodes.common import (
     QOS_PUBLISHER,
     QOS_SUBSCRIBER,
     ParameterBinder,
-    declare_joint_name,
     make_diagnostic_array,
     run_node,
 )
-from thrust_estimator.nodes.parameters import ESTIMATOR_DESCRIPTIONS as DESCRIPTIONS
-from thrust_estimator.nodes.parameters import ESTIMATOR_RANGES as RANGES
+from thrust_estimator.nodes.parameters import JointSettings, node_parameters
 
-__all__ = ["DESCRIPTIONS", "NODE_NAME", "RANGES", "EstimatorNode", "main"]
+__all__ = ["NODE_NAME", "EstimatorNode", "main"]
 
 NODE_NAME = "thrust_estimator"
 DROP_REASONS = ("nonfinite", "duplicate", "out_of_order")  # counted and dropped: no estimate
@@ -69,19 +67,11 @@ class EstimatorNode(Node):
     """The ``thrust_estimator`` node; ``node_kwargs`` go to ``rclpy.node.Node`` (context, overrides, ...)."""
 
     def __init__(self, **node_kwargs: Any) -> None:
-        super().__init__(NODE_NAME, **node_kwargs)
-        self._joint = declare_joint_name(self)
-        shipped = config.load_default_params(NODE_NAME)
-        # every key of config/estimator.yaml, plus the core's optional sections at their defaults
-        defaults = config.deep_merge(EstimatorParams.from_mapping(shipped).to_mapping(), shipped)
+        super().__init__(NODE_NAME, **{"allow_undeclared_parameters": True, **node_kwargs})
         self._binder: ParameterBinder[EstimatorParams] = ParameterBinder(
-            self,
-            defaults,
-            EstimatorParams.from_mapping,
-            descriptions={**config.default_descriptions(NODE_NAME), **DESCRIPTIONS},
-            ranges=RANGES,
-            on_change=self._on_params,
+            self, node_parameters(NODE_NAME), EstimatorParams.from_mapping, on_change=self._on_params
         )
+        self._joint = JointSettings(**self._binder.fixed).joint_name
         self._estimator = ThrustEstimator(self._binder.value)
         self._t0: int | None = None
         self._arrivals = 0

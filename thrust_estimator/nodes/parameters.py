@@ -1,9 +1,11 @@
-"""Parameter tables and validation of the three nodes: pure data, no rclpy (importable without ROS).
+"""The parameters of the three nodes: pure data, no rclpy (importable without ROS).
 
-- the estimator's :data:`ESTIMATOR_DESCRIPTIONS` and :data:`ESTIMATOR_RANGES` (the
-  descriptors ``ros2 param describe`` shows);
-- the controller's :data:`CONTROLLER_DESCRIPTIONS` and :func:`gain_condition_text`
-  (its stability conditions with the configured values, for the diagnostics);
+- :class:`NodeParameter` (one declared ROS parameter: default, description, range, read-only) and
+  :func:`node_parameters` (every parameter of a node, from ``describe()`` of its config classes:
+  the one source of the descriptors, the YAML comments and the docs' parameter tables);
+- :class:`JointSettings`, the node-only settings of the estimator and the controller;
+- the controller's :func:`gain_condition_text` (its stability conditions with the configured
+  values, for the diagnostics);
 - the plant simulator's own settings :class:`SimulatorSettings` (pace, publishing), its
   defaults beyond ``config/plant_simulator.yaml`` (:data:`PLANT_SIMULATOR_DEFAULTS`),
   :class:`SimulatorConfig`, the whole-set
@@ -14,29 +16,190 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
-from dataclasses import dataclass
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, fields
 from typing import Any
 
+from thrust_estimator import config
 from thrust_estimator.core.controller_params import ControllerConfig
 from thrust_estimator.core.errors import ParameterError, ThrustEstimatorError
+from thrust_estimator.core.estimator import EstimatorParams
 from thrust_estimator.core.plant import Plant, PlantParams, ScenarioSpec
-from thrust_estimator.core.validation import check_fields, describe, in_range, param, positive
+from thrust_estimator.core.validation import (
+    PARAM_SPEC,
+    ParamSpec,
+    check_fields,
+    describe,
+    in_range,
+    param,
+    positive,
+)
 
 __all__ = [
     "CONTROLLER_DESCRIPTIONS",
     "ESTIMATOR_DESCRIPTIONS",
     "ESTIMATOR_RANGES",
+    "NODES",
     "PLANT_SIMULATOR_DEFAULTS",
     "PLANT_SIMULATOR_ONLY",
     "SIMULATOR_KEYS",
     "SIMULATOR_RATE_HZ",
+    "JointSettings",
+    "NodeParameter",
     "SimulatorConfig",
     "SimulatorSettings",
     "build_simulator_config",
     "gain_condition_text",
+    "node_comments",
+    "node_defaults",
+    "node_parameters",
+    "node_specs",
     "plant_part",
+    "section_docs",
 ]
+
+
+# -- node parameters: one source (describe() of the config classes) ------------------------------
+@dataclass(frozen=True, slots=True)
+class JointSettings:
+    """Node-only settings of the estimator and the controller (read-only: fixed at start-up)."""
+
+    joint_name: str = param(
+        "propeller_shaft", doc="joint looked up in JointState.name (index 0 when name is empty)", kind="str"
+    )
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+
+
+@dataclass(frozen=True, slots=True)
+class NodeParameter:
+    """One declared ROS parameter of a node: what ``ros2 param describe`` shows and the docs list.
+
+    ``bounds`` is the descriptor's range (inclusive; +-inf for a missing end) for a bounded number,
+    else None; ``integer`` says it is an integer range.  ``spec`` is the :class:`ParamSpec` the
+    description and range come from.
+    """
+
+    name: str
+    default: Any
+    description: str
+    bounds: tuple[float, float] | None = None
+    integer: bool = False
+    read_only: bool = False
+    spec: ParamSpec | None = None
+
+    @classmethod
+    def of(cls, name: str, default: Any, spec: ParamSpec, *, read_only: bool = False) -> NodeParameter:
+        """The parameter ``name`` described by ``spec``."""
+        bounded = spec.kind in ("float", "int") and (spec.low is not None or spec.high is not None)
+        return cls(
+            name,
+            default,
+            spec.describe(),
+            spec.bounds if bounded else None,
+            spec.kind == "int",
+            read_only,
+            spec,
+        )
+
+
+@dataclass(frozen=True, slots=True)
+class _Node:
+    classes: tuple[type, ...]  # dataclasses whose describe() lists the node's parameters
+    read_only: tuple[type, ...]  # of these, the ones fixed at start-up
+    defaults: Callable[[], dict[str, Any]]  # nested defaults of every parameter
+
+
+def _estimator_defaults() -> dict[str, Any]:
+    shipped = config.load_default_params("thrust_estimator")
+    # every key of config/estimator.yaml, plus the core's optional sections at their defaults
+    core = config.deep_merge(EstimatorParams.from_mapping(shipped).to_mapping(), shipped)
+    return {**_dataclass_defaults(JointSettings), **core}
+
+
+def _controller_defaults() -> dict[str, Any]:
+    return {**_dataclass_defaults(JointSettings), **config.load_default_params("shaft_speed_controller")}
+
+
+def _plant_simulator_defaults() -> dict[str, Any]:
+    defaults = config.deep_merge(PLANT_SIMULATOR_DEFAULTS, config.load_default_params("plant_simulator"))
+    defaults.setdefault("publish_setpoint", SimulatorSettings().publish_setpoint)
+    return defaults
+
+
+def _dataclass_defaults(cls: type) -> dict[str, Any]:
+    """The defaults of a flat settings dataclass (its fields with a ParamSpec)."""
+    instance = cls()
+    return {f.name: getattr(instance, f.name) for f in fields(cls) if PARAM_SPEC in f.metadata}
+
+
+def _node(node_name: str) -> _Node:
+    try:
+        return NODES[node_name]
+    except KeyError:
+        raise ThrustEstimatorError(f"no parameters for node {node_name!r}") from None
+
+
+def node_specs(node_name: str) -> dict[str, ParamSpec]:
+    """``{dotted key: ParamSpec}`` of every parameter ``describe()`` knows for the node."""
+    specs: dict[str, ParamSpec] = {}
+    for cls in _node(node_name).classes:
+        specs.update(describe(cls))
+    return specs
+
+
+def node_defaults(node_name: str) -> dict[str, Any]:
+    """The nested defaults of every parameter of the node (the shipped file's values win)."""
+    return _node(node_name).defaults()
+
+
+def node_comments(node_name: str) -> dict[str, str]:
+    """``{dotted key: one-line description}``: the end-of-line comments of the node's YAML file."""
+    comments = _legacy_descriptions(node_name)
+    comments.update({k: s.describe() for k, s in node_specs(node_name).items()})
+    return comments
+
+
+def section_docs(node_name: str) -> dict[str, str]:
+    """``{dotted section: doc}`` of the nested parameter sections of the node (YAML section comments)."""
+    out: dict[str, str] = {}
+
+    def walk(cls: type, prefix: str) -> None:
+        for f in fields(cls):
+            spec = f.metadata.get(PARAM_SPEC)
+            if spec is not None and spec.kind == "section" and spec.section is not None:
+                key = f"{prefix}.{f.name}" if prefix else f.name
+                out[key] = spec.doc
+                walk(spec.section, key)
+
+    for cls in _node(node_name).classes:
+        walk(cls, "")
+    return out
+
+
+def node_parameters(node_name: str) -> list[NodeParameter]:
+    """Every parameter the node declares, in the order of its defaults, each with its descriptor."""
+    node = _node(node_name)
+    specs = node_specs(node_name)
+    fixed = {k for cls in node.read_only for k in describe(cls)}
+    legacy = _legacy_descriptions(node_name)
+    out: list[NodeParameter] = []
+    for name, default in config.flatten(node.defaults()).items():
+        spec = specs.get(name)
+        if spec is not None:
+            out.append(NodeParameter.of(name, default, spec, read_only=name in fixed))
+        else:  # not yet described by its dataclass: the old tables (until every class has param())
+            bounds = _LEGACY_RANGES.get(node_name, {}).get(name)
+            out.append(NodeParameter(name, default, legacy.get(name, ""), bounds, read_only=name in fixed))
+    return out
+
+
+def _legacy_descriptions(node_name: str) -> dict[str, str]:
+    out = config.default_descriptions(node_name)
+    out.update(_LEGACY_DESCRIPTIONS.get(node_name, {}))
+    return out
+
 
 # -- estimator -----------------------------------------------------------------------------------
 ESTIMATOR_DESCRIPTIONS: dict[str, str] = {
@@ -121,6 +284,15 @@ CONTROLLER_DESCRIPTIONS: dict[str, str] = {
     "thrust_feedback.max_correction": "[N] >= 0, limit of the thrust correction",
 }
 """Descriptions of the main parameters; the others take theirs from the comments of config/controller.yaml."""
+
+_LEGACY_DESCRIPTIONS: dict[str, dict[str, str]] = {
+    "thrust_estimator": ESTIMATOR_DESCRIPTIONS,
+    "shaft_speed_controller": CONTROLLER_DESCRIPTIONS,
+    "plant_simulator": {
+        "publish_setpoint": "publish the scenario's T_d on thrust/setpoint (bool, extension)"
+    },
+}
+_LEGACY_RANGES: dict[str, dict[str, tuple[float, float]]] = {"thrust_estimator": ESTIMATOR_RANGES}
 
 
 def gain_condition_text(cfg: ControllerConfig) -> str:
@@ -208,3 +380,14 @@ def build_simulator_config(nested: Mapping[str, Any]) -> SimulatorConfig:
 def plant_part(source: Mapping[str, Any]) -> dict[str, Any]:
     """The parameters whose change restarts the scenario (all but the pace and publishing flags)."""
     return {k: v for k, v in source.items() if k not in ("rate_hz", "real_time_factor", "publish_clock")}
+
+
+# -- the three nodes ---------------------------------------------------------------------------------
+NODES: dict[str, _Node] = {
+    "thrust_estimator": _Node((JointSettings, EstimatorParams), (JointSettings,), _estimator_defaults),
+    "shaft_speed_controller": _Node(
+        (JointSettings, ControllerConfig), (JointSettings,), _controller_defaults
+    ),
+    "plant_simulator": _Node((SimulatorSettings, PlantParams), (), _plant_simulator_defaults),
+}
+"""The three nodes by node name: their parameter classes and defaults."""

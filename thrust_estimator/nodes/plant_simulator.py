@@ -43,10 +43,8 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
-from thrust_estimator import config
 from thrust_estimator.core.errors import ThrustEstimatorError
 from thrust_estimator.core.plant import Plant
-from thrust_estimator.core.validation import describe
 from thrust_estimator.nodes.common import (
     QOS_PUBLISHER,
     QOS_SUBSCRIBER,
@@ -58,12 +56,7 @@ from thrust_estimator.nodes.common import (
     twist_stamped,
     wrench_stamped,
 )
-from thrust_estimator.nodes.parameters import (
-    PLANT_SIMULATOR_DEFAULTS,
-    SimulatorConfig,
-    SimulatorSettings,
-    plant_part,
-)
+from thrust_estimator.nodes.parameters import SimulatorConfig, node_parameters, plant_part
 from thrust_estimator.nodes.parameters import build_simulator_config as build_config
 
 __all__ = ["NODE_NAME", "PlantSimulatorNode", "SimulatorConfig", "build_config", "main"]
@@ -77,15 +70,9 @@ class PlantSimulatorNode(Node):
     """The ``plant_simulator`` node; ``node_kwargs`` go to rclpy's Node (context, parameter_overrides...)."""
 
     def __init__(self, **node_kwargs: Any) -> None:
-        super().__init__(NODE_NAME, **node_kwargs)
-        defaults = config.deep_merge(PLANT_SIMULATOR_DEFAULTS, config.load_default_params(NODE_NAME))
-        defaults.setdefault("publish_setpoint", SimulatorSettings().publish_setpoint)
-        descriptions = {
-            **config.default_descriptions(NODE_NAME),
-            "publish_setpoint": describe(SimulatorSettings)["publish_setpoint"].describe(),
-        }
+        super().__init__(NODE_NAME, **{"allow_undeclared_parameters": True, **node_kwargs})
         self._binder = ParameterBinder(
-            self, defaults, build_config, descriptions=descriptions, on_change=self._on_change
+            self, node_parameters(NODE_NAME), build_config, on_change=self._on_change
         )
         self._pub_shaft = self.create_publisher(JointState, "shaft/state", QOS_PUBLISHER)
         self._pub_velocity = self.create_publisher(TwistStamped, "vessel/velocity", QOS_PUBLISHER)
