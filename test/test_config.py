@@ -6,19 +6,19 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 
 from thrust_estimator.config import (
-    DEFAULT_FILES,
     config_dir,
     deep_merge,
-    default_descriptions,
     describe_params_file,
     flatten,
-    load_default_params,
     load_params_file,
     read_yaml,
+    render_params_file,
     unflatten,
     write_params_file,
+    yaml_float,
 )
 from thrust_estimator.core.errors import InputError
 
@@ -110,8 +110,54 @@ def test_describe_params_file_reads_end_of_line_comments(tmp_path: Path) -> None
     }
 
 
-def test_every_shipped_parameter_has_a_description() -> None:
-    for node in DEFAULT_FILES:
-        described = default_descriptions(node)
-        for name in flatten(load_default_params(node)):
-            assert described.get(name), f"{node}: {name} has no comment in its YAML"
+def test_yaml_float_always_has_a_decimal_point_and_reads_back() -> None:
+    for x, text in (
+        (1e-5, "1.0e-05"),
+        (0.0, "0.0"),
+        (6.07e-3, "0.00607"),
+        (200.0, "200.0"),
+        (1e20, "1.0e+20"),
+    ):
+        assert yaml_float(x) == text
+        assert yaml.safe_load(text) == x
+    assert yaml_float(1.5382284512345678, digits=10) == "1.538228451"
+    assert (yaml_float(float("inf")), yaml_float(float("-inf")), yaml_float(float("nan"))) == (
+        ".inf",
+        "-.inf",
+        ".nan",
+    )
+
+
+def test_render_params_file_comments_every_key_and_reads_back() -> None:
+    nested = {
+        "rate_hz": 200.0,
+        "scenario": "thrust_step",
+        "seed": 0,
+        "propeller": {"j": [i / 7 for i in range(8)], "zone": [], "mode": "a: b", "on": True, "word": "true"},
+    }
+    text = render_params_file(
+        "/ns/node",
+        nested,
+        {"rate_hz": "output rate [Hz], > 0", "propeller.j": "advance ratios J [-]", "seed": "seed"},
+        sections={"propeller": "the propeller"},
+        header="first\n\nsecond",
+        per_line=3,
+    )
+    assert load_params_file_text(text, "/ns/node") == nested
+    lines = text.splitlines()
+    assert lines[:3] == ["# first", "#", "# second"]
+    assert lines[3:5] == ["/ns/node:", "  ros__parameters:"]
+    assert lines[5] == "    rate_hz: 200.0                  # output rate [Hz], > 0"
+    assert lines[6] == "    scenario: thrust_step"
+    assert "" in lines  # a blank line before the top-level section
+    assert "    propeller:                      # the propeller" in lines
+    j = lines.index("      # advance ratios J [-]")  # a value over several lines: the comment above it
+    assert lines[j + 1].startswith("      j: [0.0, ")
+    assert lines[j + 2].startswith("          0.42857")
+    assert '      mode: "a: b"' in lines
+    assert '      word: "true"' in lines
+
+
+def load_params_file_text(text: str, node: str) -> object:
+    data = yaml.safe_load(text)
+    return data[node]["ros__parameters"]

@@ -10,10 +10,12 @@ parameter names with :func:`flatten`.
 
 from __future__ import annotations
 
+import json
+import math
 import os
 import re
 import tempfile
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -32,8 +34,10 @@ __all__ = [
     "load_default_params",
     "load_params_file",
     "read_yaml",
+    "render_params_file",
     "unflatten",
     "write_params_file",
+    "yaml_float",
 ]
 
 #: Node name -> shipped parameter file in :func:`config_dir`.
@@ -256,3 +260,109 @@ def write_params_file(
         Path(tmp).unlink(missing_ok=True)
         raise
     return p
+
+
+# -- commented parameter files (the shipped config/*.yaml) -----------------------------------------
+
+
+def yaml_float(x: float, digits: int | None = None) -> str:
+    """A float as YAML text that always holds a decimal point (ROS 2 reads ``1e-3`` or ``1`` as another type).
+
+    ``1e-05 -> 1.0e-05``, ``0 -> 0.0``, ``inf -> .inf``; ``digits`` significant digits, or (None)
+    the shortest text that reads back as the same float.
+    """
+    x = float(x)
+    if math.isnan(x):
+        return ".nan"
+    if math.isinf(x):
+        return ".inf" if x > 0 else "-.inf"
+    if x == 0.0:
+        return "0.0"
+    mant, _, exp = (repr(x) if digits is None else f"{x:.{digits}g}").partition("e")
+    if "." not in mant:
+        mant += ".0"
+    if exp and exp[0] not in "+-":
+        exp = "+" + exp
+    return f"{mant}e{exp}" if exp else mant
+
+
+def _scalar(value: Any, number: Callable[[float], str]) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if value is None:
+        return "null"
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        return number(value)
+    text = str(value)
+    plain = text and text.strip() == text and not re.search(r"[:#\[\]{},&*!|>'\"%@`]", text)
+    return text if plain and yaml.safe_load(text) == text else json.dumps(text)
+
+
+def _key(key: Any) -> str:
+    """A mapping key as YAML text (quoted where YAML would read another type, e.g. ``on``)."""
+    text = str(key)
+    return (
+        text if re.fullmatch(r"[A-Za-z_/][\w/]*", text) and yaml.safe_load(text) == text else json.dumps(text)
+    )
+
+
+def _value_lines(value: Any, indent: int, number: Callable[[float], str], per_line: int) -> list[str]:
+    """The YAML text of one value: a scalar, or a flow list wrapped ``per_line`` items a line."""
+    if not isinstance(value, (list, tuple)) and not hasattr(value, "tolist"):
+        return [_scalar(value, number)]
+    items = [_scalar(v, number) for v in _plain(value)]
+    rows = [", ".join(items[i : i + per_line]) for i in range(0, len(items), per_line)] or [""]
+    text = (",\n" + " " * (indent + 1)).join(rows)
+    return f"[{text}]".split("\n")
+
+
+def render_params_file(
+    node_name: str,
+    nested: Mapping[str, Any],
+    comments: Mapping[str, str],
+    *,
+    sections: Mapping[str, str] | None = None,
+    header: str = "",
+    number: Callable[[float], str] = yaml_float,
+    per_line: int = 6,
+    column: int = 36,
+) -> str:
+    """The text of a parameter file of ``node_name`` holding ``nested``, each key commented.
+
+    ``comments`` maps dotted keys to their one-line description (an end-of-line ``# comment``;
+    a comment line above a value that spans lines), ``sections`` dotted sections to theirs;
+    ``header`` becomes the leading ``#`` lines.  Top-level sections are set apart by a blank
+    line.  Floats are written by ``number`` (default :func:`yaml_float`), lists as flow lists.
+    """
+    sections = sections or {}
+    out = [f"# {line}".rstrip() for line in header.splitlines()]
+    out += [f"{node_name}:", "  ros__parameters:"]
+
+    def commented(text: str, comment: str) -> str:
+        return f"{text.ljust(column - 1)} # {comment}" if comment else text
+
+    def walk(mapping: Mapping[str, Any], prefix: str, indent: int) -> None:
+        pad = " " * indent
+        for key, value in mapping.items():
+            name = f"{prefix}.{key}" if prefix else str(key)
+            key = _key(key)
+            if isinstance(value, Mapping):
+                if not prefix and out[-1] != "  ros__parameters:":
+                    out.append("")
+                out.append(commented(f"{pad}{key}:", sections.get(name, "")))
+                walk(value, name, indent + 2)
+                continue
+            lines = _value_lines(value, indent + len(str(key)) + 2, number, per_line)
+            comment = comments.get(name, "")
+            if len(lines) > 1:
+                if comment:
+                    out.append(f"{pad}# {comment}")
+                out.append(f"{pad}{key}: {lines[0]}")
+                out.extend(lines[1:])
+            else:
+                out.append(commented(f"{pad}{key}: {lines[0]}", comment))
+
+    walk(nested, "", 4)
+    return "\n".join(out) + "\n"

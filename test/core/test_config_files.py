@@ -1,4 +1,4 @@
-"""The shipped YAML files: config/propellers/b4_70.yaml and config/estimator.yaml."""
+"""The shipped YAML files: config/propellers/b4_70.yaml and the generated config/<node>.yaml files."""
 
 from __future__ import annotations
 
@@ -22,6 +22,8 @@ B4_70 = ROOT / "config" / "propellers" / "b4_70.yaml"
 ESTIMATOR = ROOT / "config" / "estimator.yaml"
 SCRIPT = ROOT / "scripts" / "make_estimator_config.py"
 REFERENCE = ROOT / "test" / "data" / "reference"  # published figures, source in its README.md
+CONTROLLER = ROOT / "config" / "controller.yaml"
+PLANT = ROOT / "config" / "plant_simulator.yaml"
 
 
 def _load(path: Path) -> Any:
@@ -104,9 +106,31 @@ def test_estimator_tables_equal_core_computation() -> None:
         np.testing.assert_allclose(curve.kq, kq, rtol=0, atol=1e-6)
 
 
-def test_script_regenerates_the_shipped_file(tmp_path: Path) -> None:
-    out = tmp_path / "estimator.yaml"
+@pytest.mark.parametrize(("script", "shipped"), [("estimator", ESTIMATOR), ("controller", CONTROLLER)])
+def test_script_regenerates_the_shipped_file(script: str, shipped: Path, tmp_path: Path) -> None:
+    """Values and comments (the parameters' descriptions) are what the generator writes today."""
+    out = tmp_path / shipped.name
     subprocess.run(
-        [sys.executable, str(SCRIPT), "config/propellers/b4_70.yaml", str(out)], cwd=ROOT, check=True
+        [
+            sys.executable,
+            str(ROOT / "scripts" / f"make_{script}_config.py"),
+            "config/propellers/b4_70.yaml",
+            str(out),
+        ],
+        cwd=ROOT,
+        check=True,
+        capture_output=True,
     )
-    assert out.read_text(encoding="utf-8") == ESTIMATOR.read_text(encoding="utf-8")
+    assert out.read_text(encoding="utf-8") == shipped.read_text(encoding="utf-8")
+
+
+@pytest.mark.xfail(strict=True, reason="regenerated once PlantParams has param() fields (plant branch)")
+def test_plant_file_comments_are_the_descriptions() -> None:
+    script = ROOT / "scripts" / "make_plant_config.py"
+    proc = subprocess.run(
+        [sys.executable, str(script), "--check", str(PLANT), str(PLANT)],
+        cwd=ROOT,
+        check=False,
+        capture_output=True,
+    )
+    assert proc.returncode == 0, proc.stderr

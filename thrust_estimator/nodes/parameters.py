@@ -226,6 +226,7 @@ ESTIMATOR_DESCRIPTIONS: dict[str, str] = {
     "input.max_backstep": "stamp step back [s] up to which a sample is out of order (dropped), > 0",
     "thrust_map.forward_zone2": "explicit zone 2 [j_lo, j_hi] of the omega >= 0 curve (M20), [] = automatic",
     "thrust_map.reverse_zone2": "explicit zone 2 [j_lo, j_hi] of the omega < 0 curve (M20), [] = automatic",
+    "thrust_map.extend": "extend both tables beyond their J range by the four-quadrant interpolation (bool)",
     "thrust_map.blend": "relative width of the zone-2 blend ramps [-], in (0, 0.5]",
     "thrust_map.kq_floor": "floor of |K_Q| in G_QT (M21) as a fraction of max |K_Q| [-], in (0, 1)",
     "thrust_map.min_zone2_width": "smallest zone-2 width as a fraction of the K_Q range [-], in [0, 0.5]",
