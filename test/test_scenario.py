@@ -110,7 +110,7 @@ def test_unknown_scenario_lists_the_known_ones() -> None:
     ("text", "key", "value", "rule"),
     [
         ("duration: -1.0\n", "duration", "-1.0", "must be > 0"),
-        ("duration: 5.0\ncolour: red\n", "colour", "'red'", "is not a scenario key"),
+        ("duration: 5.0\ncolour: red\n", "colour", "'red'", "is not a known parameter"),
         (
             "duration: 5.0\nsurge_speed: {type: sinusoid, amplitude: 1.0, frequency: -1.0}\n",
             "surge_speed.frequency",

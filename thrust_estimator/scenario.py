@@ -27,11 +27,12 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from thrust_estimator.config import config_dir, deep_merge, load_params_file, read_yaml
+from thrust_estimator.config import config_dir, load_params_file, read_yaml
 from thrust_estimator.core.errors import InputError, ParameterError, ThrustEstimatorError
 from thrust_estimator.core.losses import LossParams, NoiseParams
 from thrust_estimator.core.plant import PlantParams, ScenarioSpec
 from thrust_estimator.core.profiles import profile_from_mapping
+from thrust_estimator.core.validation import deep_merge, unknown_key
 
 __all__ = [
     "PLANT_NODE",
@@ -144,7 +145,7 @@ def load_scenario(name_or_path: str | Path) -> ScenarioSpec:
         raise fail("<top level>", data, "must be a mapping of scenario keys")
     for key in data:
         if key not in _KEYS:
-            raise fail(str(key), data[key], "is not a scenario key (" + ", ".join(sorted(_KEYS)) + ")")
+            raise fail(str(key), data[key], unknown_key(str(key), data[key]).rule)
     for key in ("description", "duration"):
         if key not in data:
             raise fail(key, None, "is required")

@@ -29,6 +29,7 @@ from thrust_estimator.core.validation import (
     PARAM_SPEC,
     ParamSpec,
     check_fields,
+    deep_merge,
     describe,
     in_range,
     param,
@@ -114,7 +115,7 @@ class _Node:
 def _estimator_defaults() -> dict[str, Any]:
     shipped = config.load_default_params("thrust_estimator")
     # every key of config/estimator.yaml, plus the core's optional sections at their defaults
-    core = config.deep_merge(EstimatorParams.from_mapping(shipped).to_mapping(), shipped)
+    core = deep_merge(EstimatorParams.from_mapping(shipped).to_mapping(), shipped)
     return {**_dataclass_defaults(JointSettings), **core}
 
 
@@ -123,7 +124,7 @@ def _controller_defaults() -> dict[str, Any]:
 
 
 def _plant_simulator_defaults() -> dict[str, Any]:
-    defaults = config.deep_merge(PLANT_SIMULATOR_DEFAULTS, config.load_default_params("plant_simulator"))
+    defaults = deep_merge(PLANT_SIMULATOR_DEFAULTS, config.load_default_params("plant_simulator"))
     defaults.setdefault("publish_setpoint", SimulatorSettings().publish_setpoint)
     return defaults
 
