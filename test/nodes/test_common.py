@@ -15,7 +15,6 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
 from thrust_estimator.core.errors import ParameterError
-from thrust_estimator.nodes.parameters import NodeParameter
 from thrust_estimator.core.validation import ParamSpec, positive
 from thrust_estimator.nodes.common import (
     ParameterBinder,
@@ -30,6 +29,7 @@ from thrust_estimator.nodes.common import (
     twist_stamped,
     wrench_stamped,
 )
+from thrust_estimator.nodes.parameters import NodeParameter
 
 pytestmark = pytest.mark.ros
 
