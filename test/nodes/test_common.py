@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -29,7 +30,7 @@ from thrust_estimator.nodes.common import (
     twist_stamped,
     wrench_stamped,
 )
-from thrust_estimator.nodes.parameters import NodeParameter
+from thrust_estimator.nodes.parameters import NODES, NodeParameter, node_parameters
 
 pytestmark = pytest.mark.ros
 
@@ -153,3 +154,50 @@ def test_harness_delivers_messages() -> None:
 
         assert ros.spin_until(send_and_check, timeout=10.0)
         assert got[0].data == 1.5
+
+
+# -- the live nodes ----------------------------------------------------------------------------------
+
+
+_ROS_OWN = {"use_sim_time", "start_type_description_service"}  # declared by rclpy itself
+
+
+def _node(name: str, context: Any) -> Any:
+    if name == "thrust_estimator":
+        from thrust_estimator.nodes.estimator import EstimatorNode
+
+        return EstimatorNode(context=context)
+    if name == "shaft_speed_controller":
+        from thrust_estimator.nodes.controller import ControllerNode
+
+        return ControllerNode(context=context)
+    from thrust_estimator.nodes.plant_simulator import PlantSimulatorNode
+
+    return PlantSimulatorNode(context=context)
+
+
+@pytest.mark.parametrize("node_name", sorted(NODES))
+def test_live_descriptors_equal_the_specs(node_name: str) -> None:
+    with RosHarness() as ros:
+        node = ros.add(_node(node_name, ros.context))
+        expected = {p.name: p for p in node_parameters(node_name)}
+        declared = set(node.get_parameters_by_prefix("")) - _ROS_OWN
+        assert declared == set(expected)
+        for name, p in expected.items():
+            d = node.describe_parameter(name)
+            assert d.description == p.description, name
+            assert d.read_only == p.read_only, name
+            if p.bounds is None:
+                assert not d.floating_point_range, name
+                assert not d.integer_range, name
+            elif p.integer:
+                low, high = p.bounds
+                r = d.integer_range[0]
+                assert r.from_value == (int(low) if math.isfinite(low) else -(2**63)), name
+                assert r.to_value == (int(high) if math.isfinite(high) else 2**63 - 1), name
+            else:
+                r = d.floating_point_range[0]
+                assert (r.from_value, r.to_value) == p.bounds, name
+        result = node.set_parameters([Parameter("no_such.parameter", value=1.0)])[0]
+        assert not result.successful
+        assert result.reason == "no_such.parameter = 1.0: is not a known parameter"

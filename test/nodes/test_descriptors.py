@@ -1,7 +1,7 @@
 """Each node parameter's description and range come from describe(): descriptors, YAML comments, docs.
 
-Most of these run without rclpy (``node_parameters`` is pure data); the last one reads the
-descriptors back from the three live nodes.
+No rclpy here (``node_parameters`` is pure data); test_common.py reads the descriptors back
+from the three live nodes.
 """
 
 from __future__ import annotations
@@ -15,7 +15,8 @@ from typing import Any
 
 import pytest
 
-from thrust_estimator.config import flatten
+from thrust_estimator.config import flatten, unflatten
+from thrust_estimator.core.errors import ParameterError
 from thrust_estimator.core.validation import ParamSpec, describe
 from thrust_estimator.nodes import parameters as node_params
 from thrust_estimator.nodes.parameters import (
@@ -146,52 +147,34 @@ def test_docs_tables_are_up_to_date(node: str) -> None:
     )
 
 
-# -- the live nodes ----------------------------------------------------------------------------------
+def _build(node: str) -> Any:
+    from thrust_estimator.core.controller import ControllerConfig
+    from thrust_estimator.core.estimator import EstimatorParams
+    from thrust_estimator.nodes.parameters import build_simulator_config
+
+    return {
+        "thrust_estimator": EstimatorParams.from_mapping,
+        "shaft_speed_controller": ControllerConfig.from_mapping,
+        "plant_simulator": build_simulator_config,
+    }[node]
 
 
-_ROS_OWN = {"use_sim_time", "start_type_description_service"}  # declared by rclpy itself
-
-
-def _node(name: str, context: Any) -> Any:
-    if name == "thrust_estimator":
-        from thrust_estimator.nodes.estimator import EstimatorNode
-
-        return EstimatorNode(context=context)
-    if name == "shaft_speed_controller":
-        from thrust_estimator.nodes.controller import ControllerNode
-
-        return ControllerNode(context=context)
-    from thrust_estimator.nodes.plant_simulator import PlantSimulatorNode
-
-    return PlantSimulatorNode(context=context)
-
-
-@pytest.mark.ros
-@pytest.mark.parametrize("node_name", sorted(NODES))
-def test_live_descriptors_equal_the_specs(node_name: str) -> None:
-    from harness import RosHarness
-    from rclpy.parameter import Parameter
-
-    with RosHarness() as ros:
-        node = ros.add(_node(node_name, ros.context))
-        expected = {p.name: p for p in node_parameters(node_name)}
-        declared = set(node.get_parameters_by_prefix("")) - _ROS_OWN
-        assert declared == set(expected)
-        for name, p in expected.items():
-            d = node.describe_parameter(name)
-            assert d.description == p.description, name
-            assert d.read_only == p.read_only, name
-            if p.bounds is None:
-                assert not d.floating_point_range, name
-                assert not d.integer_range, name
-            elif p.integer:
-                low, high = p.bounds
-                r = d.integer_range[0]
-                assert r.from_value == (int(low) if math.isfinite(low) else -(2**63)), name
-                assert r.to_value == (int(high) if math.isfinite(high) else 2**63 - 1), name
-            else:
-                r = d.floating_point_range[0]
-                assert (r.from_value, r.to_value) == p.bounds, name
-        result = node.set_parameters([Parameter("no_such.parameter", value=1.0)])[0]
-        assert not result.successful
-        assert result.reason == "no_such.parameter = 1.0: is not a known parameter"
+@pytest.mark.parametrize("node", sorted(NODES))
+def test_a_value_beyond_a_declared_range_is_refused_by_the_build_too(node: str) -> None:
+    """rclpy enforces the declared range; the build must agree (and holds the defaults)."""
+    params = [p for p in node_parameters(node) if not p.read_only]
+    values = {p.name: p.default for p in params}
+    build = _build(node)
+    build(unflatten(values))
+    for p in params:
+        if p.bounds is None:
+            continue
+        low, high = p.bounds
+        assert low <= p.default <= high, p.name
+        beyond = [
+            v for v in (low - 1e-3 * (1.0 + abs(low)), high + 1e-3 * (1.0 + abs(high))) if math.isfinite(v)
+        ]
+        for value in beyond:
+            with pytest.raises(ParameterError) as info:
+                build(unflatten({**values, p.name: int(value) if p.integer else value}))
+            assert info.value.name == p.name
