@@ -171,10 +171,9 @@ def test_a_value_beyond_a_declared_range_is_refused_by_the_build_too(node: str) 
             continue
         low, high = p.bounds
         assert low <= p.default <= high, p.name
-        beyond = [
-            v for v in (low - 1e-3 * (1.0 + abs(low)), high + 1e-3 * (1.0 + abs(high))) if math.isfinite(v)
-        ]
-        for value in beyond:
+        step = 1.0 if p.integer else 1e-3
+        candidates = (low - step * (1.0 + abs(low)), high + step * (1.0 + abs(high)))
+        for value in [v for v in candidates if math.isfinite(v)]:
             with pytest.raises(ParameterError) as info:
-                build(unflatten({**values, p.name: int(value) if p.integer else value}))
+                build(unflatten({**values, p.name: round(value) if p.integer else value}))
             assert info.value.name == p.name
