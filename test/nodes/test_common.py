@@ -111,7 +111,7 @@ def test_descriptor_ranges_follow_the_spec() -> None:
 def test_binder_accepts_int_for_float_and_refuses_bad_change() -> None:
     seen: list[_Cfg] = []
     with RosHarness() as ros:
-        node = ros.add(Node("binder_test", context=ros.context, allow_undeclared_parameters=True))
+        node = ros.add(Node("binder_test", context=ros.context, **ParameterBinder.NODE_OPTIONS))
         binder = ParameterBinder(node, _PARAMETERS, _Cfg.build, on_change=seen.append)
         desc = node.describe_parameter("propeller.diameter")
         assert desc.description == "D [m], in (0, 10]"

@@ -18,7 +18,7 @@ from __future__ import annotations
 import math
 import sys
 from collections.abc import Callable, Mapping, Sequence
-from typing import Any, Generic, TypeVar
+from typing import Any, ClassVar, Generic, TypeVar
 
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -186,9 +186,12 @@ class ParameterBinder(Generic[T]):
     mapping of the parameters that are not read-only and returns the frozen configuration
     (raising ParameterError on a bad value); the read-only ones are in :attr:`fixed`.
     ``on_change(new)`` runs after a change was accepted and applied.  Create the node with
-    ``allow_undeclared_parameters=True`` so that setting an unknown name reaches the binder and
-    is refused with "is not a known parameter" (rclpy's own refusal names no rule).
+    :attr:`NODE_OPTIONS` so that setting an unknown name reaches the binder and is refused with
+    "is not a known parameter" (rclpy's own refusal names no rule).
     """
+
+    NODE_OPTIONS: ClassVar[dict[str, Any]] = {"allow_undeclared_parameters": True}
+    """``rclpy.node.Node`` keyword arguments of a node that binds its parameters."""
 
     def __init__(
         self,

@@ -60,7 +60,7 @@ class ControllerNode(Node):
     """The ``shaft_speed_controller`` node; ``node_kwargs`` go to ``rclpy.node.Node``."""
 
     def __init__(self, **node_kwargs: Any) -> None:
-        super().__init__(NODE_NAME, **{"allow_undeclared_parameters": True, **node_kwargs})
+        super().__init__(NODE_NAME, **{**ParameterBinder.NODE_OPTIONS, **node_kwargs})
         self._binder: ParameterBinder[ControllerConfig] = ParameterBinder(
             self, node_parameters(NODE_NAME), ControllerConfig.from_mapping, on_change=self._on_params
         )

@@ -67,7 +67,7 @@ class EstimatorNode(Node):
     """The ``thrust_estimator`` node; ``node_kwargs`` go to ``rclpy.node.Node`` (context, overrides, ...)."""
 
     def __init__(self, **node_kwargs: Any) -> None:
-        super().__init__(NODE_NAME, **{"allow_undeclared_parameters": True, **node_kwargs})
+        super().__init__(NODE_NAME, **{**ParameterBinder.NODE_OPTIONS, **node_kwargs})
         self._binder: ParameterBinder[EstimatorParams] = ParameterBinder(
             self, node_parameters(NODE_NAME), EstimatorParams.from_mapping, on_change=self._on_params
         )

@@ -70,7 +70,7 @@ class PlantSimulatorNode(Node):
     """The ``plant_simulator`` node; ``node_kwargs`` go to rclpy's Node (context, parameter_overrides...)."""
 
     def __init__(self, **node_kwargs: Any) -> None:
-        super().__init__(NODE_NAME, **{"allow_undeclared_parameters": True, **node_kwargs})
+        super().__init__(NODE_NAME, **{**ParameterBinder.NODE_OPTIONS, **node_kwargs})
         self._binder = ParameterBinder(
             self, node_parameters(NODE_NAME), build_config, on_change=self._on_change
         )
