@@ -9,6 +9,7 @@ import pytest
 import yaml
 
 from thrust_estimator.config import (
+    DEFAULT_FILES,
     config_dir,
     deep_merge,
     describe_params_file,
