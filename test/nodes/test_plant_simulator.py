@@ -85,8 +85,11 @@ def test_refuses_a_bad_parameter_and_keeps_publishing(scenario_file: str) -> Non
         shaft = ros.collect("shaft/state", JointState)
         node = _node(ros, scenario_file, rate_hz=100.0, real_time_factor=5.0)
         assert ros.spin_until(lambda: len(shaft) >= 5)
+        (below_range,) = node.set_parameters([_param("rate_hz", -5.0)])  # the declared range (rclpy's words)
+        assert not below_range.successful
+        assert "rate_hz" in below_range.reason
         bad = [
-            _param("rate_hz", -5.0),
+            _param("rate_hz", 0.5),  # in the declared range (> 0), refused by the node's rule [1, 1000]
             _param("shaft.inertia", 0.0),
             _param("drive.mode", "warp"),
             _param("scenario", "no_such_scenario"),
