@@ -34,6 +34,7 @@ from thrust_estimator.core.validation import (
     in_range,
     param,
     positive,
+    section,
 )
 
 __all__ = [
@@ -45,6 +46,7 @@ __all__ = [
     "PLANT_SIMULATOR_ONLY",
     "SIMULATOR_KEYS",
     "SIMULATOR_RATE_HZ",
+    "FourQuadrantFile",
     "JointSettings",
     "NodeParameter",
     "SimulatorConfig",
@@ -105,11 +107,38 @@ class NodeParameter:
         )
 
 
+_SAME = "as many values as a_t"
+
+
+@dataclass(frozen=True, slots=True)
+class _FourQuadrantCoefficients:
+    a_t: Any = param(doc="C_T(beta) cosine coefficients A_k, k = 0..N (M9)", unit="-", kind="float_array")
+    b_t: Any = param(doc="C_T(beta) sine coefficients B_k (M9)", unit="-", kind="float_array", rule=_SAME)
+    a_q: Any = param(doc="C_Q(beta) cosine coefficients (M9)", unit="-", kind="float_array", rule=_SAME)
+    b_q: Any = param(doc="C_Q(beta) sine coefficients (M9)", unit="-", kind="float_array", rule=_SAME)
+
+
+@dataclass(frozen=True, slots=True)
+class FourQuadrantFile:
+    """The YAML layout of a four-quadrant propeller (``FourQuadrantPropeller.from_mapping``), described.
+
+    Only its :func:`describe` is used (the core class validates); it stands in until
+    ``core.four_quadrant.FourQuadrantPropeller`` declares its nested layout with param() fields.
+    """
+
+    diameter: float = param(doc="propeller diameter D (001 Table I)", unit="m", low=0.0, low_open=True)
+    water_density: float = param(doc="water density rho", unit="kg/m^3", low=0.0, low_open=True)
+    four_quadrant: _FourQuadrantCoefficients = section(
+        _FourQuadrantCoefficients, doc="Fourier series of C_T(beta) and C_Q(beta), M9 (001 eq. 13)"
+    )
+
+
 @dataclass(frozen=True, slots=True)
 class _Node:
     classes: tuple[type, ...]  # dataclasses whose describe() lists the node's parameters
     read_only: tuple[type, ...]  # of these, the ones fixed at start-up
     defaults: Callable[[], dict[str, Any]]  # nested defaults of every parameter
+    sections: tuple[tuple[str, type], ...] = ()  # (key, dataclass) of sections the classes do not describe
 
 
 def _estimator_defaults() -> dict[str, Any]:
@@ -144,9 +173,12 @@ def _node(node_name: str) -> _Node:
 
 def node_specs(node_name: str) -> dict[str, ParamSpec]:
     """``{dotted key: ParamSpec}`` of every parameter ``describe()`` knows for the node."""
+    node = _node(node_name)
     specs: dict[str, ParamSpec] = {}
-    for cls in _node(node_name).classes:
+    for cls in node.classes:
         specs.update(describe(cls))
+    for key, cls in node.sections:
+        specs.update(describe(cls, key))
     return specs
 
 
@@ -174,8 +206,11 @@ def section_docs(node_name: str) -> dict[str, str]:
                 out[key] = spec.doc
                 walk(spec.section, key)
 
-    for cls in _node(node_name).classes:
+    node = _node(node_name)
+    for cls in node.classes:
         walk(cls, "")
+    for key, cls in node.sections:
+        walk(cls, key)
     return out
 
 
@@ -390,6 +425,8 @@ NODES: dict[str, _Node] = {
     "shaft_speed_controller": _Node(
         (JointSettings, ControllerConfig), (JointSettings,), _controller_defaults
     ),
-    "plant_simulator": _Node((SimulatorSettings, PlantParams), (), _plant_simulator_defaults),
+    "plant_simulator": _Node(
+        (SimulatorSettings, PlantParams), (), _plant_simulator_defaults, (("propeller", FourQuadrantFile),)
+    ),
 }
 """The three nodes by node name: their parameter classes and defaults."""
