@@ -7,82 +7,82 @@
 # Comments: each parameter's description [unit], rule (docs/controller.md lists them too).
 shaft_speed_controller:
   ros__parameters:
-    mode: nonlinear                 # nonlinear (000 Thm 2, eq. 95-96) | pi (000 eq. 102) | thrust_feedback
-    input_timeout: 0.2              # [s] > 0: no shaft/state for this long -> zero torque
-    estimate_timeout: 0.5           # [s] > 0: oldest thrust/estimate (by stamp) used in thrust_feedback
-    diagnostics_period: 1.0         # [s] > 0
+    mode: nonlinear                 # nonlinear (000 Thm 2, eq. 95-96) | pi (000 eq. 102) | thrust_feedback, one of 'nonlinear', 'pi', 'thrust_feedback'
+    input_timeout: 0.2              # no shaft/state for this long -> zero torque [s], > 0
+    estimate_timeout: 0.5           # oldest thrust/estimate (by stamp) used in thrust_feedback [s], > 0
+    diagnostics_period: 1.0         # period of /diagnostics [s], > 0
 
-    propeller:
-      diameter: 0.25                # D [m]
-      water_density: 1000.0         # rho [kg/m^3]
-      alpha1: 0.4673528866          # M16 from K_T = alpha1 + alpha2 J, K_Q = beta1 + beta2 J, J in [0.3, 0.7]
-      alpha2: -0.4165868512         # M16 from K_T = alpha1 + alpha2 J, K_Q = beta1 + beta2 J, J in [0.3, 0.7]
-      beta1: 0.07133856134          # M16 from K_T = alpha1 + alpha2 J, K_Q = beta1 + beta2 J, J in [0.3, 0.7]
-      beta2: -0.05745047079         # M16 from K_T = alpha1 + alpha2 J, K_Q = beta1 + beta2 J, J in [0.3, 0.7]
-      inflow: quasi_steady          # velocity in M16: quasi_steady (u_a + u_p - u_p,ss) | axial_flow (u_p, 000)
+    propeller:                      # M16 from the linear K_T, K_Q fit
+      diameter: 0.25                # D [m], > 0
+      water_density: 1000.0         # rho [kg/m^3], > 0
+      alpha1: 0.4673528866          # K_T = alpha1 + alpha2 J (M16 fit) [-], finite
+      alpha2: -0.4165868512         # K_T = alpha1 + alpha2 J (M16 fit) [-], finite
+      beta1: 0.07133856134          # K_Q = beta1 + beta2 J (M16 fit) [-], finite
+      beta2: -0.05745047079         # K_Q = beta1 + beta2 J (M16 fit) [-], finite
+      inflow: quasi_steady          # velocity in M16: quasi_steady (u_a + u_p - u_p,ss) | axial_flow (u_p, 000), one of 'quasi_steady', 'axial_flow'
 
-    vehicle:
-      mass: 200.0                   # m [kg]
-      added_mass: -10.0             # X_udot [kg] = -0.05 m
-      linear_damping: -21.0         # X_u [kg/s] = -(m - X_udot) / 10 s
-      quadratic_damping: -12.6      # X_|u|u [kg/m] = -rho C_d A / 2, C_d = 0.2, A = 0.126 m^2
-      thrust_deduction: 0.1         # t [-]
-      wake_fraction: 0.2            # w [-] for U >= 0 (M5)
-      wake_fraction_reverse: 0.2    # w [-] for U < 0
+    vehicle:                        # surge model M14 and wake M5
+      mass: 200.0                   # m [kg], > 0
+      added_mass: -10.0             # X_udot, about -0.05 m (000 eq. 31) [kg], <= 0 (SNAME sign convention)
+      linear_damping: -21.0         # X_u (M14) [kg/s], <= 0 (SNAME sign convention)
+      quadratic_damping: -12.6      # X_|u|u = -rho C_d A / 2 (M14, 000 eq. 32) [kg/m], <= 0 (SNAME sign convention)
+      thrust_deduction: 0.1         # t (M14) [-], in [0, 1)
+      wake_fraction: 0.2            # w for U >= 0 (M5) [-], in [0, 1)
+      wake_fraction_reverse: 0.2    # w for U < 0 (M5); left out: wake_fraction [-], in [0, 1)
 
-    axial_flow:
-      mass: 6.0                     # m_f [kg] = rho A_p L gamma, A_p = 0.049 m^2, L = 0.25 m, gamma = 0.5
-      linear_damping: 12.0          # d_f0 [kg/s] = m_f / 0.5 s
-      quadratic_damping: 98.2       # d_f [kg/m] = 2 rho A_p (momentum theory)
-      linear_term: induced          # induced: d_f0 (u_p - u_a) | absolute: d_f0 u_p (MODEL.md as written)
+    axial_flow:                     # axial-flow model M15
+      mass: 6.0                     # m_f = rho A_p L gamma (M15) [kg], > 0
+      linear_damping: 12.0          # d_f0 = m_f / T_f (M15) [kg/s], >= 0, > 0 when quadratic_damping is 0
+      quadratic_damping: 98.2       # d_f = 2 rho A_p by momentum theory (M15) [kg/m], >= 0
+      linear_term: induced          # linear damping of M15: induced d_f0 (u_p - u_a) | absolute d_f0 u_p (MODEL.md as written), one of 'induced', 'absolute'
 
-    observer:
-      k1: 50.0                      # [kg/s] surge injection; gain condition k1 - X_u > 0 (000 Thm 1)
-      k2: 20.0                      # [kg/rev] u_p injection times |n|; gain condition k2 > 0 (000 Thm 1)
-      a1_projection: true           # keep u_p_hat on the side of sign(n) (A1)
-      a1_min_speed: 1.0             # [rev/s] ... when |n| is at least this
-      surge_model: true             # false: towed rig / unknown surge (U low-passed, no injection)
+    observer:                       # axial-flow observer (000 Theorem 1)
+      k1: 50.0                      # surge-speed injection (000 eq. 40) [kg/s], k1 - X_u > 0 (000 Thm 1)
+      k2: 20.0                      # u_p injection, times |n| (000 eq. 41) [kg/rev], > 0 (000 Thm 1; unused without surge_model)
+      a1_projection: true           # keep u_p_hat on the side of sign(n) (A1), true or false
+      a1_min_speed: 1.0             # ... when |n| is at least this [rev/s], >= 0
+      surge_model: true             # use M14; false: towed rig / unknown surge (U low-passed, no injection), true or false
 
-    shaft:
-      inertia: 0.00607              # J_m [kg m^2]
-      gear_ratio: 1.0               # R_gb [-]
-      friction:
-        enabled: true               # feed-forward Q_f(omega)
-        kf1: 0.397                  # [N m]
-        kf2: 0.00928                # [N m s/rad]
-        kf3: 0.00661                # [N m]
-        kf4: 0.0894                 # [s/rad]
-        epsilon: 0.001              # [rad/s]
+    shaft:                          # shaft M11-M12
+      inertia: 0.00607              # J_m (M11) [kg m^2], > 0
+      gear_ratio: 1.0               # R_gb (M11) [-], > 0
+      friction:                     # friction feed-forward Q_f(omega) (M12); None when disabled
+        enabled: true               # add the friction feed-forward Q_f(omega) (M12), true or false
+        kf1: 0.397                  # Coulomb friction kf1 (M12) [N m], > 0
+        kf2: 0.00928                # linear viscous friction kf2 (M12) [N m s/rad], > 0
+        kf3: 0.00661                # nonlinear viscous friction kf3 (M12) [N m], > 0
+        kf4: 0.0894                 # nonlinear viscous friction kf4 (M12) [s/rad], > 0
+        epsilon: 0.001              # Coulomb smoothing speed epsilon (M12) [rad/s], > 0
 
-    motor:
-      mode: torque                  # torque | current | voltage
-      torque_constant: 1.0          # K_m [N m/A] (current, voltage)
-      back_emf_constant: 1.0        # K_b [V s/rad] (voltage)
-      armature_resistance: 1.0      # R_a [ohm] (voltage)
-      max_torque: 10.0              # motor-torque limit [N m] > 0
+    motor:                          # unified DC motor (000 App. A)
+      mode: torque                  # drive control mode: torque | current | voltage, one of 'torque', 'current', 'voltage'
+      torque_constant: 1.0          # K_m (current, voltage) [N m/A], > 0
+      back_emf_constant: 1.0        # K_b (voltage) [V s/rad], > 0
+      armature_resistance: 1.0      # R_a (voltage) [ohm], > 0
+      max_torque: 10.0              # motor-torque limit (.inf: no limit) [N m], > 0
 
-    reference:
-      max_speed: 25.0               # |n_d| limit [rev/s] > 0
-      rate_limit: 10.0              # |dn_d/dt| limit [rev/s^2] > 0
-      derivative_time_constant: 0.05 # [s] filter of dn_d/dt
-      smoothing_band: 1.0           # [N] C1 bridge of the T_d -> n_d map through T_d = 0
+    reference:                      # reference
+      max_speed: 25.0               # |n_d| limit [rev/s], > 0
+      rate_limit: 10.0              # |dn_d/dt| limit (.inf: none) [rev/s^2], > 0
+      derivative_time_constant: 0.05 # filter of dn_d/dt [s], >= 0
+      smoothing_band: 1.0           # half-width of the C1 bridge of the T_d -> n_d map through T_d = 0 [N], >= 0
 
-    nonlinear:
-      kp: 0.5                       # K_p [N m s/rev] > 0 (000 eq. 95; Theorem 2)
-      kappa: 0.002                  # kappa [N m s^3/rev^3] > 0 (000 eq. 95; Theorem 2)
-      ki: 1.0                       # K_i [N m/rev] >= 0 (000 eq. 95-96)
-      friction_feedforward: true    # 000 eq. 95-96
-      feedforward_speed: measured   # measured (000) | reference
+    nonlinear:                      # 000 eq. 95-96
+      kp: 0.5                       # K_p (000 eq. 95; Theorem 2) [N m s/rev], > 0 (Theorem 2)
+      kappa: 0.002                  # kappa (000 eq. 95; Theorem 2) [N m s^3/rev^3], > 0 (Theorem 2)
+      ki: 1.0                       # K_i (000 eq. 95-96) [N m/rev], >= 0
+      friction_feedforward: true    # add Q_f(omega) when shaft.friction is enabled, true or false
+      feedforward_speed: measured   # speed of the feed-forward: measured (000, Q(n, v_hat)) | reference (Q(n_d, v_hat), less noise), one of 'measured', 'reference'
 
-    pi:
-      kp: 2.0                       # K_p [N m s/rev] > 0 (000 eq. 102)
-      ki: 10.0                      # K_i [N m/rev] >= 0 (000 eq. 102)
+    pi:                             # 000 eq. 102
+      kp: 2.0                       # K_p (000 eq. 102) [N m s/rev], > 0
+      ki: 10.0                      # K_i (000 eq. 102) [N m/rev], >= 0
 
-    thrust_feedback:
-      ki: 2.0                       # [1/s] >= 0, integral gain on T_d - T_hat_p
-      max_correction: 20.0          # [N] >= 0, limit of the thrust correction
-      freeze_speed_error: 0.2       # [rev/s] hold the correction while n_d still ramps this far behind
+    thrust_feedback:                # outer thrust loop
+      ki: 2.0                       # integral gain on T_d - T_hat_p [1/s], >= 0
+      max_correction: 20.0          # limit of the thrust correction [N], >= 0
+      freeze_speed_error: 0.2       # hold the correction while n_d still ramps this far behind [rev/s], > 0
 
-    anti_windup:
-      method: conditional           # conditional | back_calculation
-      tracking_gain: 5.0            # [1/s] (back_calculation)
+    anti_windup:                    # anti-windup
+      method: conditional           # conditional | back_calculation, one of 'conditional', 'back_calculation'
+      tracking_gain: 5.0            # back-calculation gain [1/s], > 0

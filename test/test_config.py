@@ -12,7 +12,6 @@ from thrust_estimator.config import (
     DEFAULT_FILES,
     config_dir,
     deep_merge,
-    describe_params_file,
     flatten,
     load_params_file,
     read_yaml,
@@ -84,31 +83,6 @@ def test_config_dir_holds_the_shipped_files() -> None:
         assert (d / name).is_file(), name
     assert (d / "propellers" / "b4_70.yaml").is_file()
     assert list((d / "scenarios").glob("*.yaml"))
-
-
-def test_describe_params_file_reads_end_of_line_comments(tmp_path: Path) -> None:
-    f = tmp_path / "p.yaml"
-    f.write_text(
-        "# header\n"
-        "/ns/thrust_estimator:\n"
-        "  ros__parameters:\n"
-        "    rate_hz: 200.0      # output rate [Hz]\n"
-        "    propeller:          # the propeller\n"
-        "      diameter: 0.25    # D [m] # not a second comment\n"
-        "      j: [1.0,\n"
-        "         2.0]\n"
-        "    name: 'a # b'\n"
-        "other_node:\n"
-        "  ros__parameters:\n"
-        "    x: 1.0  # not ours\n"
-    )
-    got = describe_params_file(f, "/ns/thrust_estimator")
-    assert got == {
-        "rate_hz": "output rate [Hz]",
-        "propeller.diameter": "D [m] # not a second comment",
-        "propeller.j": "the propeller",  # no comment of its own: the section's
-        "name": "",  # the '#' is inside the string
-    }
 
 
 def test_yaml_float_always_has_a_decimal_point_and_reads_back() -> None:

@@ -28,8 +28,6 @@ __all__ = [
     "DEFAULT_FILES",
     "config_dir",
     "deep_merge",
-    "default_descriptions",
-    "describe_params_file",
     "flatten",
     "load_default_params",
     "load_params_file",
@@ -126,69 +124,6 @@ def load_default_params(node_name: str) -> dict[str, Any]:
     except KeyError:
         raise InputError(f"no default parameter file for node '{node_name}'") from None
     return load_params_file(config_dir() / name, node_name)
-
-
-_KEY_LINE = re.compile(
-    r"""^(?P<indent> *)(?P<key>"[^"]*"|'[^']*'|[^\s:#'"\-\[{][^:#]*?):(?P<rest>(\s.*)?)$"""
-)
-
-
-def describe_params_file(path: str | Path, node_name: str) -> dict[str, str]:
-    """Return ``{dotted name: description}`` from the end-of-line comments of a params file.
-
-    The shipped files document every parameter in a ``# comment`` on its line
-    (units, rule, equation); a parameter without one inherits the comment of
-    the section it is in. Only block-style mappings are read (flow mappings
-    and multi-line lists are values, not keys). Used to declare each ROS
-    parameter with a description.
-    """
-    try:
-        lines = Path(path).read_text(encoding="utf-8").splitlines()
-    except OSError as exc:
-        raise InputError(f"{path}: cannot read ({exc.strerror or exc})") from None
-    keys = set(_node_keys(node_name))
-    stack: list[tuple[int, str, str]] = []  # (indent, key, comment) of open sections
-    out: dict[str, str] = {}
-    for line in lines:
-        m = _KEY_LINE.match(line)
-        if m is None:
-            continue
-        indent, key, rest = len(m["indent"]), m["key"].strip("'\""), m["rest"] or ""
-        value, comment = _split_comment(rest)
-        while stack and stack[-1][0] >= indent:
-            stack.pop()
-        if not value.strip():
-            stack.append((indent, key, comment))
-            continue
-        path_keys = [k for _, k, _ in stack]
-        if len(path_keys) < 2 or path_keys[1] != "ros__parameters" or path_keys[0] not in keys:
-            continue
-        name = ".".join([*path_keys[2:], key])
-        inherited = next((c for _, _, c in reversed(stack[2:]) if c), "")
-        out[name] = comment or inherited
-    return out
-
-
-def _split_comment(text: str) -> tuple[str, str]:
-    """Split ``value  # comment`` at the first ``#`` outside quotes that starts the text or follows blank."""
-    quote = ""
-    for i, ch in enumerate(text):
-        if quote:
-            quote = "" if ch == quote else quote
-        elif ch in "'\"":
-            quote = ch
-        elif ch == "#" and (i == 0 or text[i - 1] in " \t"):
-            return text[:i], text[i + 1 :].strip()
-    return text, ""
-
-
-def default_descriptions(node_name: str) -> dict[str, str]:
-    """The descriptions of the shipped defaults of ``node_name`` (see :func:`describe_params_file`)."""
-    try:
-        name = DEFAULT_FILES[node_name]
-    except KeyError:
-        raise InputError(f"no default parameter file for node '{node_name}'") from None
-    return describe_params_file(config_dir() / name, node_name)
 
 
 def flatten(nested: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:

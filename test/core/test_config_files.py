@@ -124,7 +124,6 @@ def test_script_regenerates_the_shipped_file(script: str, shipped: Path, tmp_pat
     assert out.read_text(encoding="utf-8") == shipped.read_text(encoding="utf-8")
 
 
-@pytest.mark.xfail(strict=True, reason="regenerated once PlantParams has param() fields (plant branch)")
 def test_plant_file_comments_are_the_descriptions() -> None:
     script = ROOT / "scripts" / "make_plant_config.py"
     proc = subprocess.run(

@@ -66,7 +66,6 @@ def test_every_parameter_has_a_description_and_the_range_of_its_spec(node: str) 
             assert p.bounds is None, p.name
 
 
-@pytest.mark.xfail(strict=True, reason="until the estctl and plant branches give every class param() fields")
 @pytest.mark.parametrize("node", sorted(NODES))
 def test_describe_covers_every_parameter(node: str) -> None:
     missing = [name for name in flatten(node_defaults(node)) if name not in node_specs(node)]

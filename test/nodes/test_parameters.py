@@ -7,7 +7,6 @@ with every ROS 2 package blocked.
 
 from __future__ import annotations
 
-import math
 import subprocess
 import sys
 from pathlib import Path
@@ -18,11 +17,7 @@ import pytest
 from thrust_estimator import config
 from thrust_estimator.core.controller_params import ControllerConfig
 from thrust_estimator.core.errors import ParameterError
-from thrust_estimator.core.estimator import EstimatorParams
 from thrust_estimator.nodes.parameters import (
-    CONTROLLER_DESCRIPTIONS,
-    ESTIMATOR_DESCRIPTIONS,
-    ESTIMATOR_RANGES,
     PLANT_SIMULATOR_DEFAULTS,
     PLANT_SIMULATOR_ONLY,
     build_simulator_config,
@@ -54,12 +49,6 @@ print(sorted(m for m in sys.modules if m.split(".")[0] in ("rclpy", "rosbags")))
 """
 
 
-def _estimator_node_parameters() -> dict[str, Any]:
-    """What the estimator node declares: config/estimator.yaml plus the core's optional sections."""
-    shipped = config.load_default_params("thrust_estimator")
-    return config.flatten(config.deep_merge(EstimatorParams.from_mapping(shipped).to_mapping(), shipped))
-
-
 def _plant_defaults(**over: Any) -> dict[str, Any]:
     """What the plant_simulator node starts from: its fallbacks under config/plant_simulator.yaml."""
     nested = config.deep_merge(PLANT_SIMULATOR_DEFAULTS, config.load_default_params("plant_simulator"))
@@ -82,45 +71,7 @@ def test_imports_and_runs_with_ros_blocked() -> None:
     assert loaded == "[]"
 
 
-# -- estimator ---------------------------------------------------------------------------------
-
-
-def test_every_estimator_parameter_is_described_and_no_description_is_stale() -> None:
-    declared = _estimator_node_parameters()
-    missing = {name for name in declared if not ESTIMATOR_DESCRIPTIONS.get(name)}
-    # thrust_map.extend has no description yet (nor a comment: it is not in config/estimator.yaml)
-    assert missing <= {"thrust_map.extend"}
-    assert set(ESTIMATOR_DESCRIPTIONS) <= set(declared)
-    assert all("\n" not in text for text in ESTIMATOR_DESCRIPTIONS.values())
-
-
-def test_estimator_ranges_hold_the_defaults_and_agree_with_the_core() -> None:
-    """Each declared range holds the default, and a value beyond it is refused by the core too."""
-    declared = _estimator_node_parameters()
-    assert set(ESTIMATOR_RANGES) <= set(ESTIMATOR_DESCRIPTIONS)
-    shipped = EstimatorParams.from_mapping(config.load_default_params("thrust_estimator"))
-    assert EstimatorParams.from_mapping(config.unflatten(declared)) == shipped
-    for name, (low, high) in ESTIMATOR_RANGES.items():
-        assert low <= declared[name] <= high, name
-        beyond = [low - 1e-3 * (1.0 + abs(low))]
-        if math.isfinite(high):
-            beyond.append(high + 1e-3 * (1.0 + abs(high)))
-        for value in beyond:
-            with pytest.raises(ParameterError) as info:
-                EstimatorParams.from_mapping(config.unflatten({**declared, name: value}))
-            assert info.value.name == name
-
-
 # -- controller --------------------------------------------------------------------------------
-
-
-def test_controller_descriptions_name_shipped_parameters() -> None:
-    shipped = config.flatten(config.load_default_params("shaft_speed_controller"))
-    assert set(CONTROLLER_DESCRIPTIONS) <= set(shipped)
-    assert {"mode", "nonlinear.kp", "nonlinear.kappa", "observer.k1", "observer.k2"} <= set(
-        CONTROLLER_DESCRIPTIONS
-    )
-    assert all(text and "\n" not in text for text in CONTROLLER_DESCRIPTIONS.values())
 
 
 def test_gain_condition_text_carries_the_configured_values() -> None:

@@ -15,7 +15,6 @@
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, fields
 from typing import Any
@@ -35,12 +34,10 @@ from thrust_estimator.core.validation import (
     param,
     positive,
     section,
+    unknown_key,
 )
 
 __all__ = [
-    "CONTROLLER_DESCRIPTIONS",
-    "ESTIMATOR_DESCRIPTIONS",
-    "ESTIMATOR_RANGES",
     "NODES",
     "PLANT_SIMULATOR_DEFAULTS",
     "PLANT_SIMULATOR_ONLY",
@@ -189,9 +186,7 @@ def node_defaults(node_name: str) -> dict[str, Any]:
 
 def node_comments(node_name: str) -> dict[str, str]:
     """``{dotted key: one-line description}``: the end-of-line comments of the node's YAML file."""
-    comments = _legacy_descriptions(node_name)
-    comments.update({k: s.describe() for k, s in node_specs(node_name).items()})
-    return comments
+    return {k: s.describe() for k, s in node_specs(node_name).items()}
 
 
 def section_docs(node_name: str) -> dict[str, str]:
@@ -219,119 +214,16 @@ def node_parameters(node_name: str) -> list[NodeParameter]:
     node = _node(node_name)
     specs = node_specs(node_name)
     fixed = {k for cls in node.read_only for k in describe(cls)}
-    legacy = _legacy_descriptions(node_name)
     out: list[NodeParameter] = []
     for name, default in config.flatten(node.defaults()).items():
         spec = specs.get(name)
-        if spec is not None:
-            out.append(NodeParameter.of(name, default, spec, read_only=name in fixed))
-        else:  # not yet described by its dataclass: the old tables (until every class has param())
-            bounds = _LEGACY_RANGES.get(node_name, {}).get(name)
-            out.append(NodeParameter(name, default, legacy.get(name, ""), bounds, read_only=name in fixed))
+        if spec is None:  # a key of the defaults no config class declares
+            raise unknown_key(name, default)
+        out.append(NodeParameter.of(name, default, spec, read_only=name in fixed))
     return out
 
-
-def _legacy_descriptions(node_name: str) -> dict[str, str]:
-    out = config.default_descriptions(node_name)
-    out.update(_LEGACY_DESCRIPTIONS.get(node_name, {}))
-    return out
-
-
-# -- estimator -----------------------------------------------------------------------------------
-ESTIMATOR_DESCRIPTIONS: dict[str, str] = {
-    "propeller.diameter": "D [m], > 0",
-    "propeller.water_density": "rho [kg/m^3], > 0",
-    "propeller.forward.j": "advance ratios J [-] of the omega >= 0 table, strictly increasing, >= 2 values",
-    "propeller.forward.kt": "K_T(J) [-] for omega >= 0 (M2), as many values as j",
-    "propeller.forward.kq": "K_Q(J) [-] for omega >= 0 (M3), as many values as j",
-    "propeller.reverse.j": "advance ratios J [-] of the omega < 0 table, strictly increasing, >= 2 values",
-    "propeller.reverse.kt": "K_T(J) [-] for omega < 0 (M2), as many values as j",
-    "propeller.reverse.kq": "K_Q(J) [-] for omega < 0 (M3), as many values as j",
-    "shaft.inertia": "J_m [kg m^2], > 0 (M11)",
-    "shaft.gear_ratio": "R_gb [-], > 0 (M11)",
-    "shaft.friction.kf1": "Coulomb friction kf1 [N m], > 0 (M12)",
-    "shaft.friction.kf2": "linear viscous friction kf2 [N m s/rad], > 0 (M12)",
-    "shaft.friction.kf3": "nonlinear viscous friction kf3 [N m], > 0 (M12)",
-    "shaft.friction.kf4": "nonlinear viscous friction kf4 [s/rad], > 0 (M12)",
-    "shaft.friction.epsilon": "Coulomb smoothing speed epsilon [rad/s], > 0 (M12)",
-    "observer.l1": "observer gain l1 [kg m^2/s] (M17); l1 > -kf2",
-    "observer.l2": "observer gain l2 [kg m^2/s^2] (M18); l2 > -(kf2 + l1)/tau1",
-    "observer.tau1": "propeller-torque time constant tau1 [s], > 0 (M18)",
-    "observer.max_substep": "longest observer integration sub-step [s], > 0",
-    "input.max_gap": "longest stamp step [s] before the observer re-initialises, > 0",
-    "input.max_backstep": "stamp step back [s] up to which a sample is out of order (dropped), > 0",
-    "thrust_map.forward_zone2": "explicit zone 2 [j_lo, j_hi] of the omega >= 0 curve (M20), [] = automatic",
-    "thrust_map.reverse_zone2": "explicit zone 2 [j_lo, j_hi] of the omega < 0 curve (M20), [] = automatic",
-    "thrust_map.extend": "extend both tables beyond their J range by the four-quadrant interpolation (bool)",
-    "thrust_map.blend": "relative width of the zone-2 blend ramps [-], in (0, 0.5]",
-    "thrust_map.kq_floor": "floor of |K_Q| in G_QT (M21) as a fraction of max |K_Q| [-], in (0, 1)",
-    "thrust_map.min_zone2_width": "smallest zone-2 width as a fraction of the K_Q range [-], in [0, 0.5]",
-    "baseline.enabled": "publish the C_T baseline thrust/estimate_ct from vessel/velocity (bool)",
-    "baseline.wake_fraction": "C_T baseline wake fraction w [-] for U >= 0, u_a = (1 - w) U (M5), [0, 1)",
-    "baseline.wake_fraction_reverse": "wake fraction [-] of the C_T baseline for U < 0, in [0, 1)",
-    "baseline.max_age": "oldest surge speed [s] (by stamp) the C_T baseline uses, > 0",
-}
-"""One-line description (unit, rule, equation) of each parameter; unknown keys get none."""
-
-ESTIMATOR_RANGES: dict[str, tuple[float, float]] = {
-    **{
-        name: (0.0, math.inf)
-        for name in (
-            "propeller.diameter",
-            "propeller.water_density",
-            "shaft.inertia",
-            "shaft.gear_ratio",
-            "shaft.friction.kf1",
-            "shaft.friction.kf2",
-            "shaft.friction.kf3",
-            "shaft.friction.kf4",
-            "shaft.friction.epsilon",
-            "observer.tau1",
-            "observer.max_substep",
-            "input.max_gap",
-            "input.max_backstep",
-            "baseline.max_age",
-        )
-    },
-    "thrust_map.blend": (0.0, 0.5),
-    "thrust_map.kq_floor": (0.0, 1.0),
-    "thrust_map.min_zone2_width": (0.0, 0.5),
-    "baseline.wake_fraction": (0.0, 1.0),
-    "baseline.wake_fraction_reverse": (0.0, 1.0),
-}
-"""Inclusive ranges declared in the descriptors; the exact rules (e.g. > 0) are in the descriptions."""
 
 # -- controller ----------------------------------------------------------------------------------
-CONTROLLER_DESCRIPTIONS: dict[str, str] = {
-    "mode": "nonlinear (000 Thm 2, eq. 95-96) | pi (000 eq. 102) | thrust_feedback",
-    "input_timeout": "[s] > 0: no shaft/state for this long -> zero torque",
-    "estimate_timeout": "[s] > 0: oldest thrust/estimate (by stamp) used in thrust_feedback",
-    "diagnostics_period": "[s] > 0",
-    "observer.k1": "[kg/s] surge injection; gain condition k1 - X_u > 0 (000 Thm 1)",
-    "observer.k2": "[kg/rev] u_p injection times |n|; gain condition k2 > 0 (000 Thm 1)",
-    "nonlinear.kp": "K_p [N m s/rev] > 0 (000 eq. 95; Theorem 2)",
-    "nonlinear.kappa": "kappa [N m s^3/rev^3] > 0 (000 eq. 95; Theorem 2)",
-    "nonlinear.ki": "K_i [N m/rev] >= 0 (000 eq. 95-96)",
-    "pi.kp": "K_p [N m s/rev] > 0 (000 eq. 102)",
-    "pi.ki": "K_i [N m/rev] >= 0 (000 eq. 102)",
-    "motor.max_torque": "motor-torque limit [N m] > 0",
-    "reference.rate_limit": "|dn_d/dt| limit [rev/s^2] > 0",
-    "reference.max_speed": "|n_d| limit [rev/s] > 0",
-    "thrust_feedback.ki": "[1/s] >= 0, integral gain on T_d - T_hat_p",
-    "thrust_feedback.max_correction": "[N] >= 0, limit of the thrust correction",
-}
-"""Descriptions of the main parameters; the others take theirs from the comments of config/controller.yaml."""
-
-_LEGACY_DESCRIPTIONS: dict[str, dict[str, str]] = {
-    "thrust_estimator": ESTIMATOR_DESCRIPTIONS,
-    "shaft_speed_controller": CONTROLLER_DESCRIPTIONS,
-    "plant_simulator": {
-        "publish_setpoint": "publish the scenario's T_d on thrust/setpoint (bool, extension)"
-    },
-}
-_LEGACY_RANGES: dict[str, dict[str, tuple[float, float]]] = {"thrust_estimator": ESTIMATOR_RANGES}
-
-
 def gain_condition_text(cfg: ControllerConfig) -> str:
     """The controller's stability conditions (000 Thm 1 and 2) with the values of ``cfg``, one line."""
     obs = cfg.observer_params
