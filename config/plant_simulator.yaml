@@ -17,7 +17,7 @@ plant_simulator:
     propeller:                      # four-quadrant propeller, M6-M9 (001 eq. 10-13)
       diameter: 0.25                # propeller diameter D (001 Table I) [m], > 0
       water_density: 1000.0         # water density rho [kg/m^3], > 0
-      four_quadrant:                # Fourier series of C_T(beta) and C_Q(beta), M9 (001 eq. 13)
+      four_quadrant:
         # C_T(beta) cosine coefficients A_k, k = 0..N (M9) [-]
         a_t: [0.02535, 0.1782, 0.014674, 0.028054, -0.016328, -0.053041,
               0.00060605, 0.036823, -0.0025429, -0.01768, 0.0027331, 0.021436,

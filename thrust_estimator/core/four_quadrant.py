@@ -25,7 +25,14 @@ from thrust_estimator.core.propeller import (
     _is_scalar,
     _out,
 )
-from thrust_estimator.core.validation import float_array, positive, prefixed, require, same_length
+from thrust_estimator.core.validation import (
+    check_fields,
+    param,
+    positive,
+    prefixed,
+    require,
+    same_length,
+)
 
 __all__ = ["FourQuadrantPropeller", "advance_angle", "fit_fourier", "m10_beta", "m10_c_per_k", "m10_k_per_c"]
 
@@ -101,6 +108,9 @@ def _series_at(a: FloatArray, b: FloatArray, beta: ArrayLike) -> ArrayLike:
     return _out(_series(a, b, bb.reshape(-1)).reshape(bb.shape), _is_scalar(beta))
 
 
+_SAME = "as many values as a_t"
+
+
 @dataclass(frozen=True, slots=True, eq=False)
 class FourQuadrantPropeller:
     """A propeller described by the Fourier series of C_T(beta) and C_Q(beta) (M9, 001 eq. 13).
@@ -110,21 +120,39 @@ class FourQuadrantPropeller:
     length (B_0 multiplies sin 0 = 0 and has no effect).
     """
 
-    diameter: float
-    water_density: float
-    a_t: FloatArray
-    b_t: FloatArray
-    a_q: FloatArray
-    b_q: FloatArray
+    diameter: float = param(doc="propeller diameter D (001 Table I)", unit="m", low=0.0, low_open=True)
+    water_density: float = param(doc="water density rho", unit="kg/m^3", low=0.0, low_open=True)
+    a_t: FloatArray = param(
+        doc="C_T(beta) cosine coefficients A_k, k = 0..N (M9)",
+        unit="-",
+        kind="float_array",
+        key="four_quadrant.a_t",
+    )
+    b_t: FloatArray = param(
+        doc="C_T(beta) sine coefficients B_k (M9)",
+        unit="-",
+        kind="float_array",
+        rule=_SAME,
+        key="four_quadrant.b_t",
+    )
+    a_q: FloatArray = param(
+        doc="C_Q(beta) cosine coefficients (M9)",
+        unit="-",
+        kind="float_array",
+        rule=_SAME,
+        key="four_quadrant.a_q",
+    )
+    b_q: FloatArray = param(
+        doc="C_Q(beta) sine coefficients (M9)",
+        unit="-",
+        kind="float_array",
+        rule=_SAME,
+        key="four_quadrant.b_q",
+    )
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "diameter", positive("diameter", self.diameter))
-        object.__setattr__(self, "water_density", positive("water_density", self.water_density))
-        arrays = {}
-        for name in ("a_t", "b_t", "a_q", "b_q"):
-            arrays[name] = float_array(name, getattr(self, name), min_len=1)
-            object.__setattr__(self, name, arrays[name])
-        same_length(**arrays)
+        check_fields(self)
+        same_length(a_t=self.a_t, b_t=self.b_t, a_q=self.a_q, b_q=self.b_q)
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, FourQuadrantPropeller):

@@ -270,7 +270,8 @@ class ParamSpec:
     section whose dataclass is ``section``.  A float is finite unless its bound on that side is
     explicitly infinite (``high=math.inf`` admits +inf, e.g. "no rate limit").  ``rule_text``
     replaces the generated rule where the rule is a condition on other parameters (checked by the
-    dataclass's own ``__post_init__``).
+    dataclass's own ``__post_init__``).  ``key`` is the field's dotted YAML key where the file
+    nests what the dataclass holds flat (e.g. ``four_quadrant.a_t``); default: the field name.
     """
 
     doc: str
@@ -284,6 +285,7 @@ class ParamSpec:
     min_len: int = 1
     section: type | None = None
     rule_text: str = ""
+    key: str = ""
 
     def __post_init__(self) -> None:
         if self.kind not in _KINDS:
@@ -376,6 +378,7 @@ def param(
     choices: Sequence[str] = (),
     min_len: int = 1,
     rule: str = "",
+    key: str = "",
     default_factory: Any = MISSING,
 ) -> Any:
     """A dataclass field carrying its :class:`ParamSpec` (the one source of its description and range).
@@ -394,6 +397,7 @@ def param(
         choices=tuple(choices),
         min_len=min_len,
         rule_text=rule,
+        key=key,
     )
     if default_factory is not MISSING:
         return field(default_factory=default_factory, metadata={PARAM_SPEC: spec})
@@ -442,7 +446,8 @@ def describe(cls: type, prefix: str = "") -> dict[str, ParamSpec]:
         spec = f.metadata.get(PARAM_SPEC)
         if spec is None:
             continue
-        key = f"{prefix}.{f.name}" if prefix else f.name
+        name = spec.key or f.name
+        key = f"{prefix}.{name}" if prefix else name
         if spec.kind == "section" and spec.section is not None:
             out.update(describe(spec.section, key))
         else:

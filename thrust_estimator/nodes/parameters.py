@@ -23,6 +23,7 @@ from thrust_estimator import config
 from thrust_estimator.core.controller_params import ControllerConfig
 from thrust_estimator.core.errors import ParameterError, ThrustEstimatorError
 from thrust_estimator.core.estimator import EstimatorParams
+from thrust_estimator.core.four_quadrant import FourQuadrantPropeller
 from thrust_estimator.core.plant import Plant, PlantParams, ScenarioSpec
 from thrust_estimator.core.validation import (
     PARAM_SPEC,
@@ -33,7 +34,6 @@ from thrust_estimator.core.validation import (
     in_range,
     param,
     positive,
-    section,
     unknown_key,
 )
 
@@ -43,7 +43,6 @@ __all__ = [
     "PLANT_SIMULATOR_ONLY",
     "SIMULATOR_KEYS",
     "SIMULATOR_RATE_HZ",
-    "FourQuadrantFile",
     "JointSettings",
     "NodeParameter",
     "SimulatorConfig",
@@ -102,32 +101,6 @@ class NodeParameter:
             read_only,
             spec,
         )
-
-
-_SAME = "as many values as a_t"
-
-
-@dataclass(frozen=True, slots=True)
-class _FourQuadrantCoefficients:
-    a_t: Any = param(doc="C_T(beta) cosine coefficients A_k, k = 0..N (M9)", unit="-", kind="float_array")
-    b_t: Any = param(doc="C_T(beta) sine coefficients B_k (M9)", unit="-", kind="float_array", rule=_SAME)
-    a_q: Any = param(doc="C_Q(beta) cosine coefficients (M9)", unit="-", kind="float_array", rule=_SAME)
-    b_q: Any = param(doc="C_Q(beta) sine coefficients (M9)", unit="-", kind="float_array", rule=_SAME)
-
-
-@dataclass(frozen=True, slots=True)
-class FourQuadrantFile:
-    """The YAML layout of a four-quadrant propeller (``FourQuadrantPropeller.from_mapping``), described.
-
-    Only its :func:`describe` is used (the core class validates); it stands in until
-    ``core.four_quadrant.FourQuadrantPropeller`` declares its nested layout with param() fields.
-    """
-
-    diameter: float = param(doc="propeller diameter D (001 Table I)", unit="m", low=0.0, low_open=True)
-    water_density: float = param(doc="water density rho", unit="kg/m^3", low=0.0, low_open=True)
-    four_quadrant: _FourQuadrantCoefficients = section(
-        _FourQuadrantCoefficients, doc="Fourier series of C_T(beta) and C_Q(beta), M9 (001 eq. 13)"
-    )
 
 
 @dataclass(frozen=True, slots=True)
@@ -318,7 +291,10 @@ NODES: dict[str, _Node] = {
         (JointSettings, ControllerConfig), (JointSettings,), _controller_defaults
     ),
     "plant_simulator": _Node(
-        (SimulatorSettings, PlantParams), (), _plant_simulator_defaults, (("propeller", FourQuadrantFile),)
+        (SimulatorSettings, PlantParams),
+        (),
+        _plant_simulator_defaults,
+        (("propeller", FourQuadrantPropeller),),
     ),
 }
 """The three nodes by node name: their parameter classes and defaults."""
