@@ -21,7 +21,7 @@ from thrust_estimator.core.errors import ThrustEstimatorError
 __all__ = ["SUBCOMMANDS", "build_parser", "main"]
 
 #: Subcommand modules, in the order ``--help`` lists them.
-SUBCOMMANDS: tuple[str, ...] = ("simulate", "replay", "identify", "demo")
+SUBCOMMANDS: tuple[str, ...] = ("simulate", "replay", "identify", "demo", "record", "play", "report")
 
 PROG = "thrust-estimator"
 
