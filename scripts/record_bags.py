@@ -16,6 +16,7 @@ check deletes the bag and exits 1.
 from __future__ import annotations
 
 import argparse
+import itertools
 import os
 import shutil
 import signal
@@ -95,7 +96,7 @@ def _check(bag: Path) -> str:
     for topic, values in stamps.items():
         if topic not in PLANT_TOPICS:  # the plant's topics step by 1/200 s; the others are checked apart
             continue
-        steps = {b - a for a, b in zip(values, values[1:], strict=False)}
+        steps = {b - a for a, b in itertools.pairwise(values)}
         if steps != {5_000_000}:
             problems.append(f"{topic}: stamp steps {sorted(steps)[:5]} ns")
     return "; ".join(problems)

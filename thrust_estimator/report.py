@@ -22,7 +22,7 @@ import math
 import os
 import secrets
 import tempfile
-from collections.abc import Iterable
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Final
@@ -44,7 +44,7 @@ from thrust_estimator.bag.metadata import (
 from thrust_estimator.bag.reader import open_bag_reader
 from thrust_estimator.core.errors import InputError
 from thrust_estimator.live.paths import check_new_output
-from thrust_estimator.replay import AccuracyRow, accuracy_table, replay_bag
+from thrust_estimator.replay import AccuracyRow, replay_bag
 
 __all__ = ["EXPECTED_TYPES", "Report", "draw_report", "load_report", "make_report", "quadrant_of"]
 
@@ -180,12 +180,9 @@ def load_report(bag: Path, params: Any, *, estimates: Path | None = None) -> Rep
         result = replay_bag(bag, params, out, on_estimate=keep)
     t0 = raw["state"][0][0]
 
-    def arr(rows: Iterable[tuple[float, ...]]) -> npt.NDArray[np.float64]:
-        return np.asarray(list(rows), dtype=np.float64).reshape(-1, len(next(iter(rows), (0,))) or 1)
-
     rep = Report(bag=bag, closed_loop=closed)
 
-    def put(key: str, rows: list[tuple[float, ...]], col: int) -> None:
+    def put(key: str, rows: Sequence[tuple[float, ...]], col: int) -> None:
         if rows:
             a = np.asarray(rows, dtype=np.float64)
             rep.series[key] = ((a[:, 0] - t0) * 1e-9, a[:, col])
@@ -209,41 +206,8 @@ def load_report(bag: Path, params: Any, *, estimates: Path | None = None) -> Rep
         put("thrust_hat", hat, 2)
         put("torque_hat", hat, 3)
         put("thrust_ct", [h for h in hat if math.isfinite(h[4])], 4)
-    rep.accuracy = _accuracy(rep, t0) if "thrust_true" in rep.series else list(result.accuracy)
+    rep.accuracy = list(result.accuracy)  # the replay's numbers (bags/README.md's table is made of them)
     return rep
-
-
-def _accuracy(rep: Report, t0: int) -> list[AccuracyRow]:
-    """The replay module's accuracy table of the plotted estimates (the bag's own where it has them)."""
-    t_hat, thrust = rep.get("thrust_hat")
-    _, torque = rep.get("torque_hat")
-    if t_hat.size == 0:
-        return []
-    t_ct, ct = rep.get("thrust_ct")
-    ct_on = (
-        np.interp(t_hat, t_ct, ct, left=np.nan, right=np.nan) if t_ct.size else np.full(t_hat.size, np.nan)
-    )
-    t_w, w = rep.get("omega")
-    t_T, T = rep.get("thrust_true")
-    _, Q = rep.get("torque_true")
-    t_ua, ua = rep.get("u_a")
-
-    def ns(t: FloatArray) -> npt.NDArray[np.int64]:
-        return np.round(t * 1e9).astype(np.int64) + t0
-
-    return accuracy_table(
-        ns(t_hat),
-        np.interp(t_hat, t_w, w),
-        thrust,
-        torque,
-        ct_on,
-        np.full(t_hat.size, np.nan),
-        ns(t_T),
-        T,
-        Q,
-        ns(t_ua) if t_ua.size else None,
-        ua if t_ua.size else None,
-    )
 
 
 def _beta_deg(rep: Report, radius: float) -> tuple[FloatArray, FloatArray]:
@@ -269,10 +233,10 @@ def draw_report(rep: Report, png: Path, *, title: str = "", radius: float = 0.12
     row = rep.row()
     numbers = ""
     if row is not None:
-        numbers = f"T̂ NRMSE {row.nrmse:.1f} %"
+        numbers = f"replay: T̂ NRMSE {row.nrmse:.2f} %"
         if math.isfinite(row.nrmse_ct):
-            numbers += f", C_T baseline {row.nrmse_ct:.1f} %"
-        numbers += f", RMS Q̂_p error {row.rms_torque:.3f} N·m (after 2 s, % of peak |T_p|)"
+            numbers += f", C_T baseline {row.nrmse_ct:.2f} %"
+        numbers += f" of peak |T_p|, RMS Q̂_p error {row.rms_torque:.3f} N·m (after 2 s)"
     src = "live estimator node" if rep.estimates_from_bag else "replay"
     plt.rcParams.update({"font.size": 8})
     if rep.closed_loop:
@@ -282,23 +246,23 @@ def draw_report(rep: Report, png: Path, *, title: str = "", radius: float = 0.12
         ax.plot(*rep.get("thrust_true"), color="tab:red", lw=0.9, label="true thrust T_p")
         ax.plot(*rep.get("thrust_hat"), color="tab:blue", lw=0.7, alpha=0.8, label=f"estimate T̂_p ({src})")
         ax.set_ylabel("thrust [N]")
-        ax.set_title("thrust against demand (000 Figs. 5, 9)")
+        ax.set_title("thrust against demand (000 Fig. 6a)")
         ax = axes[1]
         ax.plot(*rep.get("omega"), color="tab:purple", lw=0.6, label="measured ω")
         ax.plot(*rep.get("omega_hat"), color="k", lw=0.9, label="observer ω̂")
         ax.set_ylabel("shaft speed [rad/s]")
-        ax.set_title("shaft speed (000 Fig. 6)")
+        ax.set_title("shaft speed (000 Fig. 8a)")
         ax = axes[2]
         ax.plot(*rep.get("U"), color="tab:gray", lw=0.5, label="measured U")
         ax.plot(*rep.get("u_a"), color="tab:green", lw=1.0, label="true u_a")
         t_up, up = rep.get("u_p_hat")
         ax.plot(t_up, up, "o-", color="tab:orange", ms=2.5, lw=0.8, label="controller û_p (1 Hz diagnostics)")
         ax.set_ylabel("speed [m/s]")
-        ax.set_title("vehicle speed and axial flow (000 Figs. 7-8)")
+        ax.set_title("vehicle speed and axial flow (000 Fig. 5b)")
         ax = axes[3]
         ax.plot(*rep.get("torque_command"), color="tab:brown", lw=0.7, label="command Q_m")
         ax.set_ylabel("motor torque [N·m]")
-        ax.set_title("torque command (000 Fig. 6)")
+        ax.set_title("torque command (000 Fig. 8c)")
     else:
         fig, axes = plt.subplots(5, 1, figsize=(8.0, 9.0), sharex=True)
         ax = axes[0]

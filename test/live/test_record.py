@@ -72,7 +72,8 @@ def test_record_loses_nothing_at_200_hz_on_four_topics_and_keeps_the_qos(tmp_pat
     assert "error" not in box, box
     result = box["result"]
     assert result.counts == dict.fromkeys(TOPICS, N)  # type: ignore[attr-defined]
-    assert result.cleaned == [stale] and not stale.exists()  # type: ignore[attr-defined]
+    assert result.cleaned == [stale]
+    assert not stale.exists()  # type: ignore[attr-defined]
     values = [m.data for _t, _s, m in read_messages(out, ["/a/value"])]
     assert values == [float(k) for k in range(N)]
     reader = open_bag_reader(out)

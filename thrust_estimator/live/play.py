@@ -112,7 +112,7 @@ def play(
                 clock_pub = node.create_publisher(
                     message_class(CLOCK),
                     CLOCK_TOPIC,
-                    QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE),
+                    QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE),  # type: ignore[no-untyped-call]
                 )
             deadline = time.monotonic() + wait_subscribers
             while wait_subscribers > 0 and time.monotonic() < deadline and not stop.is_set():

@@ -1,4 +1,4 @@
-"""QoS profiles between rclpy and the rosbag2 metadata (``offered_qos_profiles``, as ``ros2 bag`` stores them).
+"""QoS profiles between rclpy and the rosbag2 metadata (``offered_qos_profiles``, as ``ros2 bag`` has them).
 
 :func:`to_bag_qos` turns a publisher's offered :class:`rclpy.qos.QoSProfile` into the ``rosbags``
 ``Qos`` tuple the writer dumps as YAML; :func:`from_bag_qos` turns the recorded profiles back into
@@ -20,7 +20,7 @@ from rclpy.qos import (
     ReliabilityPolicy,
 )
 
-__all__ = ["PLAY_DEPTH", "message_class", "RECORD_DEPTH", "from_bag_qos", "subscription_qos", "to_bag_qos"]
+__all__ = ["PLAY_DEPTH", "RECORD_DEPTH", "from_bag_qos", "message_class", "subscription_qos", "to_bag_qos"]
 
 RECORD_DEPTH: Final = 1000
 """Queue depth of the recorder's subscriptions (5 s at 200 Hz)."""
@@ -88,7 +88,7 @@ def from_bag_qos(profiles: Sequence[Any]) -> QoSProfile:
         _value(p.durability) == int(DurabilityPolicy.TRANSIENT_LOCAL) for p in profiles
     )
     depth = max([PLAY_DEPTH, *(int(p.depth) for p in profiles)])
-    return QoSProfile(
+    return QoSProfile(  # type: ignore[no-untyped-call]
         history=HistoryPolicy.KEEP_LAST,
         depth=depth,
         reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
@@ -98,10 +98,10 @@ def from_bag_qos(profiles: Sequence[Any]) -> QoSProfile:
 
 
 def subscription_qos(offered: Sequence[QoSProfile]) -> QoSProfile:
-    """The recorder's profile: RELIABLE when every publisher offers it (else BEST_EFFORT, which matches all)."""
+    """The recorder's profile: RELIABLE when every publisher offers it, else BEST_EFFORT (matches all)."""
     reliable = bool(offered) and all(p.reliability == ReliabilityPolicy.RELIABLE for p in offered)
     latched = bool(offered) and all(p.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in offered)
-    return QoSProfile(
+    return QoSProfile(  # type: ignore[no-untyped-call]
         history=HistoryPolicy.KEEP_LAST,
         depth=RECORD_DEPTH,
         reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,

@@ -51,13 +51,12 @@ class RecordingBagWriter(BagWriter):
         """Open the bag (and switch on chunk compression before the first chunk is written)."""
         super().open()
         if self.compress:
-            from rosbags.rosbag2.storage_mcap import zstd
+            from rosbags.rosbag2 import storage_mcap
 
-            storage = (
-                self._writer.storage
-            )  # rosbags' McapWriter; its chunk compressor, as STORAGE mode sets it
+            # rosbags' McapWriter: its chunk compressor, set as rosbags' STORAGE compression mode sets it
+            storage = self._writer.storage
             storage.compression = "zstd"
-            storage.compressor = zstd.compress
+            storage.compressor = getattr(storage_mcap, "zstd").compress  # noqa: B009
         return self
 
     def declare(self, topic: str, msgtype: str, offered: Sequence[Any]) -> None:
@@ -131,7 +130,8 @@ def record(
 
     ``duration`` counts seconds of the node's clock from the moment every subscription exists
     (wall-clock time; simulated time under ``ros_args=["-p", "use_sim_time:=true"]``, where the
-    log times are the ``/clock`` time too); ``on_ready(types)`` is called then.  Raises :class:`InputError` when ``output`` exists,
+    log times are the ``/clock`` time too); ``on_ready(types)`` is called then.
+    Raises :class:`InputError` when ``output`` exists,
     a topic does not appear within ``wait_s`` or has several types; nothing is left at
     ``output`` then.
     """
@@ -147,7 +147,8 @@ def record(
     with Session("thrust_estimator_recorder", context, ros_args=ros_args) as session:
         types = _wait_for_topics(session, wanted, wait_s, stop)
         node = session.node
-        with RecordingBagWriter(output, storage=storage, compress=compress) as bag:
+        bag = RecordingBagWriter(output, storage=storage, compress=compress)
+        with bag:
             clock = node.get_clock()
             for topic in wanted:
                 offered = [info.qos_profile for info in node.get_publishers_info_by_topic(topic)]

@@ -50,7 +50,7 @@ class Session:
         with contextlib.suppress(Exception):
             self.executor.shutdown()
         with contextlib.suppress(Exception):
-            self.node.destroy_node()
+            self.node.destroy_node()  # type: ignore[no-untyped-call]
         if self._own:
             with contextlib.suppress(Exception):
                 self.context.try_shutdown()
