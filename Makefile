@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.setup-done
 
-.PHONY: setup demo test lint typecheck unit bench colcon clean
+.PHONY: setup demo test lint typecheck unit bench colcon clean figures
 
 setup: $(STAMP)
 
@@ -29,6 +29,10 @@ test: lint typecheck unit
 
 bench: setup
 	for b in benchmarks/*.py; do $(PY) $$b || exit 1; done
+
+# The figures of the docs (docs/img/): the reports of the recordings in bags/ and the estimator figure.
+figures: setup
+	PYTHONPATH=. $(PY) scripts/make_figures.py
 
 colcon: setup
 	$(VENV)/bin/colcon build --base-paths . --build-base build --install-base install

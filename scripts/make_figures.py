@@ -1,7 +1,13 @@
 #!/usr/bin/env python3
-"""Draw the estimator figure of the manual: docs/img/estimator_waves_trapezoid.png.
+"""Draw the figures of the manual: the report of every shipped recording, and the estimator figure.
 
-    PYTHONPATH=. .venv/bin/python scripts/make_figures.py [--output docs/img/estimator_waves_trapezoid.png]
+    PYTHONPATH=. .venv/bin/python scripts/make_figures.py [--reports-only] [--output FILE]
+
+(``make figures`` runs it; ``--output`` is the estimator figure, docs/img/estimator_waves_trapezoid.png.)
+The reports: ``thrust-estimator report bags/NAME --png docs/img/report_NAME.png`` for each
+recording of :data:`REPORTS` (each PNG under 250 kB; docs/recordings.md shows them).
+
+The estimator figure:
 
 Runs the public command line only (``thrust-estimator simulate`` then
 ``thrust-estimator replay`` with the shipped parameter files, seed 0, 200 Hz)
@@ -65,10 +71,35 @@ def _scenario(name: str, work: Path) -> dict[str, Series]:
     }
 
 
+REPORTS = {
+    "open_water_trapezoid": "open_water_trapezoid, recorded live: first open-water test (001 Figs. 13-14)",
+    "open_water_sinusoid": "open_water_sinusoid, recorded live: second open-water test (001 Figs. 15-16)",
+    "wake_screen": "wake_screen, recorded live: wake screen, w = 0.3 for U > 0 (001 Fig. 17)",
+    "waves": "waves, recorded live: ventilation in waves (001 Fig. 18)",
+    "thrust_step": "thrust_step, recorded live: closed loop, T_d 20 -> 60 -> 30 N (000 Figs. 5, 6, 8)",
+}
+"""The shipped recordings (bags/NAME) with the title of their report figure."""
+
+
+def reports(img: Path = ROOT / "docs" / "img") -> None:
+    """Draw docs/img/report_NAME.png for every recording of :data:`REPORTS`."""
+    for name, title in REPORTS.items():
+        png = img / f"report_{name}.png"
+        _run(["report", str(ROOT / "bags" / name), "--png", str(png), "--overwrite", "--title", title])
+        size = png.stat().st_size
+        if size >= 250_000:
+            raise SystemExit(f"{png}: {size / 1024:.0f} kB, over the 250 kB of a docs figure")
+        print(f"wrote {png} ({size / 1024:.0f} kB)")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--output", type=Path, default=DEFAULT_OUTPUT)
+    ap.add_argument("--reports-only", action="store_true", help="only the reports of the shipped recordings")
     args = ap.parse_args(argv)
+    reports()
+    if args.reports_only:
+        return 0
     with tempfile.TemporaryDirectory() as tmp:
         runs = {name: _scenario(name, Path(tmp)) for name in ("waves", "open_water_trapezoid")}
     fig, axes = plt.subplots(2, 1, figsize=(8.0, 5.6))

@@ -219,7 +219,7 @@ def _beta_deg(rep: Report, radius: float) -> tuple[FloatArray, FloatArray]:
     return t_w, np.degrees(np.arctan2(np.interp(t_w, t_ua, ua), 0.7 * radius * w))
 
 
-_QUADRANT_COLOURS: Final = {1: "#e8f1fb", 2: "#fdeeee", 3: "#eef7ea", 4: "#fbf4e6"}
+_QUADRANT_COLOURS: Final = {1: "#dce9f8", 2: "#fadede", 3: "#e0f0da", 4: "#f8ecd4"}
 
 
 def draw_report(rep: Report, png: Path, *, title: str = "", radius: float = 0.125, dpi: int = 80) -> None:
@@ -242,9 +242,10 @@ def draw_report(rep: Report, png: Path, *, title: str = "", radius: float = 0.12
     if rep.closed_loop:
         fig, axes = plt.subplots(4, 1, figsize=(8.0, 8.0), sharex=True)
         ax = axes[0]
+        t_e, e = rep.get("thrust_hat")
+        ax.plot(t_e, e, color="tab:blue", lw=0.5, alpha=0.45, label=f"estimate T̂_p ({src})")
+        ax.plot(*rep.get("thrust_true"), color="tab:red", lw=1.0, label="true thrust T_p")
         ax.plot(*rep.get("setpoint"), color="k", lw=1.2, ls="--", label="demand T_d")
-        ax.plot(*rep.get("thrust_true"), color="tab:red", lw=0.9, label="true thrust T_p")
-        ax.plot(*rep.get("thrust_hat"), color="tab:blue", lw=0.7, alpha=0.8, label=f"estimate T̂_p ({src})")
         ax.set_ylabel("thrust [N]")
         ax.set_title("thrust against demand (000 Fig. 6a)")
         ax = axes[1]
@@ -297,7 +298,23 @@ def draw_report(rep: Report, png: Path, *, title: str = "", radius: float = 0.12
             ends = np.concatenate((edges, [q.size - 1]))
             for a, b in zip(starts, ends, strict=True):
                 ax.axvspan(t_b[a], t_b[b], color=_QUADRANT_COLOURS[int(q[a])], lw=0)
-            ax.plot(t_b, beta, color="k", lw=0.8, label="advance angle β")
+            from matplotlib.patches import Patch
+
+            wrapped = np.flatnonzero(np.abs(np.diff(beta)) > 180.0) + 1  # no line across the +-180 deg wrap
+            ax.plot(
+                np.insert(t_b, wrapped, np.nan),
+                np.insert(beta, wrapped, np.nan),
+                color="k",
+                lw=0.8,
+                label="β",
+            )
+            ax.legend(
+                handles=[Patch(color=c, label=f"quadrant {k}") for k, c in _QUADRANT_COLOURS.items()],
+                loc="upper left",
+                fontsize=7,
+                ncol=4,
+                framealpha=0.8,
+            )
             for y in (-90, 0, 90):
                 ax.axhline(y, color="0.5", lw=0.5)
             for y, k in ((45, 1), (135, 2), (-135, 3), (-45, 4)):
@@ -312,7 +329,7 @@ def draw_report(rep: Report, png: Path, *, title: str = "", radius: float = 0.12
         axes[4].set_title("advance angle, quadrants shaded (001 Figs. 13c, 15c)")
     for ax in axes:
         ax.grid(alpha=0.3)
-        if ax.get_legend_handles_labels()[0]:
+        if ax.get_legend() is None and ax.get_legend_handles_labels()[0]:
             ax.legend(loc="upper right", fontsize=7, framealpha=0.8)
     axes[-1].set_xlabel("time [s]")
     fig.suptitle(f"{name}" + (f" — {numbers}" if numbers else ""), fontsize=9)
