@@ -8,6 +8,7 @@ import signal
 import subprocess
 import sys
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
@@ -32,24 +33,35 @@ def _record(*args: str) -> subprocess.Popen[str]:
     )
 
 
-def test_sigterm_ends_a_recording_with_a_valid_bag(tmp_path: Path) -> None:
-    plant = subprocess.Popen(
+@pytest.fixture(scope="module")
+def plant() -> Iterator[None]:
+    """A plant_simulator process (waves, 200 Hz) on this module's domain."""
+    proc = subprocess.Popen(
         [str(BIN / "plant_simulator"), "--ros-args", "--params-file",
          str(REPO / "config" / "plant_simulator.yaml"), "-p", "scenario:=waves"],
         env=_env(), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
     )  # fmt: skip
-    out = tmp_path / "rec"
     try:
-        rec = _record(str(out), "--topics", "shaft/state", "truth/thrust", "--wait", "60")
-        assert rec.stderr is not None
-        line = rec.stderr.readline()  # "record: recording 2 topics ..." once subscribed
-        assert "recording 2 topics" in line, line
-        time.sleep(2.0)
-        rec.send_signal(signal.SIGTERM)
-        stdout, stderr = rec.communicate(timeout=30)
+        yield
     finally:
-        plant.send_signal(signal.SIGINT)
-        plant.wait(timeout=20)
+        proc.send_signal(signal.SIGINT)
+        proc.wait(timeout=20)
+
+
+def _started(rec: subprocess.Popen[str]) -> None:
+    assert rec.stderr is not None
+    line = rec.stderr.readline()  # "record: recording 2 topics ..." once subscribed
+    assert "recording 2 topics" in line, line
+
+
+@pytest.mark.usefixtures("plant")
+def test_sigterm_ends_a_recording_with_a_valid_bag(tmp_path: Path) -> None:
+    out = tmp_path / "rec"
+    rec = _record(str(out), "--topics", "shaft/state", "truth/thrust", "--wait", "60")
+    _started(rec)
+    time.sleep(2.0)
+    rec.send_signal(signal.SIGTERM)
+    stdout, stderr = rec.communicate(timeout=30)
     assert rec.returncode == 0, stderr
     assert bag_topics(out) == {
         "/shaft/state": "sensor_msgs/msg/JointState",
@@ -60,6 +72,23 @@ def test_sigterm_ends_a_recording_with_a_valid_bag(tmp_path: Path) -> None:
     assert {b - a for a, b in itertools.pairwise(stamps)} == {5_000_000}
     assert not list(tmp_path.glob(".rec.partial-*"))
     assert "messages" in stdout
+
+
+@pytest.mark.usefixtures("plant")
+def test_a_killed_run_leaves_only_its_temporary_folder_which_the_next_run_removes(tmp_path: Path) -> None:
+    out = tmp_path / "rec"
+    rec = _record(str(out), "--topics", "shaft/state", "truth/thrust", "--wait", "60")
+    _started(rec)
+    time.sleep(1.0)
+    rec.kill()
+    rec.communicate(timeout=30)
+    (partial,) = tmp_path.iterdir()
+    assert partial.name.startswith(".rec.partial-")
+    again = _record(str(out), "--topics", "shaft/state", "truth/thrust", "--wait", "60", "--duration", "0.5")
+    _stdout, stderr = again.communicate(timeout=60)
+    assert again.returncode == 0, stderr
+    assert f"removed {str(partial)!r}, an unfinished bag of a killed run" in stderr
+    assert [p.name for p in tmp_path.iterdir()] == ["rec"]
 
 
 def test_a_missing_topic_is_one_line_exit_2_and_nothing_is_left(tmp_path: Path) -> None:
