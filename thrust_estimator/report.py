@@ -332,8 +332,8 @@ def draw_report(rep: Report, png: Path, *, title: str = "", radius: float = 0.12
         if ax.get_legend() is None and ax.get_legend_handles_labels()[0]:
             ax.legend(loc="upper right", fontsize=7, framealpha=0.8)
     axes[-1].set_xlabel("time [s]")
-    fig.suptitle(f"{name}" + (f" — {numbers}" if numbers else ""), fontsize=9)
-    fig.tight_layout()
+    fig.suptitle(f"{name}" + (f"\n{numbers}" if numbers else ""), fontsize=9)
+    fig.tight_layout(rect=(0.0, 0.0, 1.0, 0.985))
     tmp = png.absolute().parent / f".{png.name}.partial-{secrets.token_hex(4)}.png"
     try:
         fig.savefig(tmp, dpi=dpi)
