@@ -114,3 +114,13 @@ def test_play_refuses_a_topic_the_bag_lacks(tmp_path: Path) -> None:
 def test_play_refuses_a_missing_bag(tmp_path: Path) -> None:
     with pytest.raises(InputError, match="does not exist"):
         play(tmp_path / "nothing")
+
+
+def test_play_refuses_a_topic_the_graph_has_with_another_type(tmp_path: Path) -> None:
+    from std_msgs.msg import Float64
+
+    bag = simulated_bag(tmp_path / "sim", seconds=0.1)
+    with spun("other") as (ctx, (other,), _ex):
+        other.create_publisher(Float64, "/shaft/state", 10)
+        with pytest.raises(InputError, match="the graph has it as std_msgs/msg/Float64"):
+            play(bag, topics=["/shaft/state"], context=ctx)
