@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import itertools
-import os
 import signal
 import subprocess
 import sys
@@ -14,16 +13,17 @@ from pathlib import Path
 import pytest
 
 from thrust_estimator.bag.reader import bag_topics, read_messages
+from thrust_estimator.testing import next_domain_id, process_env
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
 REPO = Path(__file__).resolve().parents[2]
 BIN = Path(sys.executable).parent
-DOMAIN_ID = 150 + os.getpid() % 50
+_ENV = process_env(next_domain_id())  # one domain for the module: the plant fixture and the recorders
 
 
 def _env() -> dict[str, str]:
-    return dict(os.environ, ROS_DOMAIN_ID=str(DOMAIN_ID), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    return _ENV
 
 
 def _record(*args: str) -> subprocess.Popen[str]:
