@@ -98,6 +98,10 @@ class BagWriter:
         Replace an existing bag at ``path`` (only once the new one is complete).
     frame_id:
         ``header.frame_id`` of every stamped message (default ``""``).
+    compress:
+        MCAP only: zstd-compressed chunks (rosbags' public storage compression,
+        ``CompressionMode.STORAGE``: the metadata says no rosbag2 compression and
+        every MCAP reader decompresses the chunks itself).  Ignored for sqlite3.
 
     Raises
     ------
@@ -113,6 +117,7 @@ class BagWriter:
         storage: Storage = "mcap",
         overwrite: bool = False,
         frame_id: str = "",
+        compress: bool = False,
     ) -> None:
         if storage not in _STORAGES:
             raise InputError(f"storage = {storage!r}: must be one of 'mcap', 'sqlite3'")
@@ -120,6 +125,7 @@ class BagWriter:
         self.storage: Storage = storage
         self.overwrite = bool(overwrite)
         self.frame_id = str(frame_id)
+        self.compress = bool(compress) and storage == "mcap"
         self._check_target()
         self._tmpdir: Path | None = None
         self._writer: Any = None  # rosbags.rosbag2.Writer while open
@@ -140,7 +146,7 @@ class BagWriter:
 
     def open(self) -> BagWriter:
         """Open the bag for writing (``with`` does this); returns ``self``."""
-        from rosbags.rosbag2 import StoragePlugin, Writer
+        from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
 
         if self._writer is not None:
             raise BagError(f"bag {str(self.path)!r} is open already")
@@ -153,6 +159,8 @@ class BagWriter:
         try:
             typestore()  # created once per process (~0.1 s), before the first message
             writer = Writer(self._tmpdir / self.path.name, version=9, storage_plugin=plugin)
+            if self.compress:
+                writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
             writer.open()
         except BaseException:
             shutil.rmtree(self._tmpdir, ignore_errors=True)
@@ -236,6 +244,22 @@ class BagWriter:
             raise BagError(f"topic {name!r} holds {conn.msgtype}; cannot write a {msgtype} to it")
         self._alias[(topic, msgtype)] = conn
         return conn
+
+    def declare(self, topic: str, msgtype: str, offered_qos: Sequence[Any] = ()) -> None:
+        """Add ``topic`` of ``msgtype`` before its first message, with the publishers' offered QoS
+        profiles (rosbags ``Qos`` values; they go into metadata.yaml as ``ros2 bag record`` writes them).
+        """
+        if self._writer is None:
+            raise self._not_open()
+        name = absolute_topic(topic)
+        if name in self._connections:
+            raise BagError(f"topic {name!r} is declared already")
+        conn = self._writer.add_connection(
+            name, msgtype, typestore=typestore(), offered_qos_profiles=list(offered_qos)
+        )
+        self._connections[name] = conn
+        self._alias[(topic, msgtype)] = conn
+        self._alias[(name, msgtype)] = conn
 
     def _write(self, conn: Any, ts: int, data: bytes) -> None:
         writer = self._writer

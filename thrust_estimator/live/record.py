@@ -4,7 +4,7 @@
 to each with a raw subscription (``raw=True``: the bytes as received, never re-serialised) whose QoS
 matches every publisher (:func:`~thrust_estimator.live.qos.subscription_qos`), and writes each
 message with its receive time (the node's clock, nanoseconds) as log time through
-:class:`RecordingBagWriter` (a :class:`~thrust_estimator.bag.BagWriter`: a temporary sibling folder
+:class:`~thrust_estimator.bag.BagWriter` (``compress``: zstd MCAP chunks; a temporary sibling folder
 renamed into place at the end, so a stop by ``stop``, ``duration`` or an exception leaves a valid
 bag or nothing).  The publishers' offered QoS profiles go into the metadata (``offered_qos_profiles``).
 A run killed hard leaves only ``.<name>.partial-XXXX``, which the next :func:`record` to the same
@@ -18,60 +18,21 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Final
+from typing import Final
 
 from rclpy.context import Context
 
-from thrust_estimator.bag.errors import BagError
-from thrust_estimator.bag.metadata import Storage, absolute_topic, typestore
+from thrust_estimator.bag.metadata import Storage, absolute_topic
 from thrust_estimator.bag.writer import BagWriter
 from thrust_estimator.core.errors import InputError
 from thrust_estimator.live.paths import check_new_output, remove_stale_partials
 from thrust_estimator.live.qos import message_class, subscription_qos, to_bag_qos
 from thrust_estimator.live.session import Session
 
-__all__ = ["DEFAULT_WAIT_S", "RecordResult", "RecordingBagWriter", "record"]
+__all__ = ["DEFAULT_WAIT_S", "RecordResult", "record"]
 
 DEFAULT_WAIT_S: Final = 10.0
 """How long :func:`record` waits for the asked topics to appear on the graph [s]."""
-
-
-class RecordingBagWriter(BagWriter):
-    """A :class:`BagWriter` that declares each topic with its offered QoS and can compress MCAP chunks.
-
-    ``compress=True`` (MCAP only) writes zstd-compressed chunks (rosbags' storage compression: the
-    metadata says no rosbag2 compression, every MCAP reader decompresses the chunks itself).
-    """
-
-    def __init__(self, path: str | Path, *, storage: Storage = "mcap", compress: bool = False) -> None:
-        super().__init__(path, storage=storage)
-        self.compress = bool(compress) and storage == "mcap"
-
-    def open(self) -> RecordingBagWriter:
-        """Open the bag (and switch on chunk compression before the first chunk is written)."""
-        super().open()
-        if self.compress:
-            from rosbags.rosbag2 import storage_mcap
-
-            # rosbags' McapWriter: its chunk compressor, set as rosbags' STORAGE compression mode sets it
-            storage = self._writer.storage
-            storage.compression = "zstd"
-            storage.compressor = getattr(storage_mcap, "zstd").compress  # noqa: B009
-        return self
-
-    def declare(self, topic: str, msgtype: str, offered: Sequence[Any]) -> None:
-        """Add ``topic`` of ``msgtype`` with the offered QoS profiles (rosbags ``Qos`` tuples)."""
-        if self._writer is None:
-            raise self._not_open()
-        name = absolute_topic(topic)
-        if name in self._connections:
-            raise BagError(f"topic {name!r} is declared already")
-        conn = self._writer.add_connection(
-            name, msgtype, typestore=typestore(), offered_qos_profiles=list(offered)
-        )
-        self._connections[name] = conn
-        self._alias[(topic, msgtype)] = conn
-        self._alias[(name, msgtype)] = conn
 
 
 @dataclass
@@ -147,7 +108,7 @@ def record(
     with Session("thrust_estimator_recorder", context, ros_args=ros_args) as session:
         types = _wait_for_topics(session, wanted, wait_s, stop)
         node = session.node
-        bag = RecordingBagWriter(output, storage=storage, compress=compress)
+        bag = BagWriter(output, storage=storage, compress=compress)
         with bag:
             clock = node.get_clock()
             for topic in wanted:
