@@ -1,0 +1,291 @@
+"""Accuracy of the speed-aided thrust map against the 001 scheme and the C_T baseline; prints a table.
+
+    .venv/bin/python benchmarks/bench_speed_aid.py [--cases a,b,...] [--rate 200] [--seed 0]
+                                                  [--set speed_aid.KEY=VALUE ...]
+
+Each case runs a scenario of ``config/scenarios/`` on the plant (``simulation.run_simulation``;
+thrust_step in closed loop with the shipped nonlinear controller) and feeds the measured omega, Q_m
+and U to three estimators on the same run: the 001 scheme (``ThrustEstimator``), the C_T baseline
+(its ``thrust_ct``) and the speed-aided map (``SpeedAidedEstimator``, ``speed_aid.enabled: true``).
+Both the baseline and the aid are told the wake of the case (the plant's true wake, or a wrong one).
+Thrust NRMSE = RMS(T_est - T_p) / max|T_p| over t >= 2 s, as in bench_estimator.py.
+
+Cases: every open-water, wake-screen, waves and thrust-step scenario; ``@other``: on the other
+propeller and shaft of test/cli/test_generality.py; ``!w+0.2``: told a wake wrong by +0.2;
+``~inflow``: a plant prototype (below) with the disc inflow lagging (1 - w) U by 0.3 s and
+Ornstein-Uhlenbeck turbulence of 0.04 m/s (correlation 0.5 s); ``~wakevar``: the true wake varies
+in time, w(t) = 0.2 + 0.1 sin(2 pi t / 15 s) for U >= 0 (0.1 for U < 0), told a constant 0.
+
+Prototype of the missing plant features (towed runs only): the inflow u_a(t) is computed here on a
+1 ms grid and given to the plant as its carriage speed with no wake, while the estimator is fed the
+real carriage speed U(t).  What the plant needs for this natively is in docs/speed_aid.md.
+
+Targets (issue 12): NRMSE <= 3 %, never above 001, never > min(001, C_T) + 1 point; waves with
+ventilation <= 0.2 x C_T; with a wake told wrong by 0.2 <= 3 %.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import platform
+import sys
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+from _common import cpu_model
+
+from thrust_estimator import config
+from thrust_estimator.core.estimator import BaselineParams, EstimatorParams, ThrustEstimator
+from thrust_estimator.core.four_quadrant import FourQuadrantPropeller
+from thrust_estimator.core.losses import NormalStream, OrnsteinUhlenbeck
+from thrust_estimator.core.speed_aid import SpeedAidedEstimator, SpeedAidParams
+
+FloatArray = npt.NDArray[np.float64]
+SETTLE_S = 2.0
+SCENARIOS = (
+    "open_water_trapezoid",
+    "open_water_sinusoid",
+    "open_water_test",
+    "wake_screen",
+    "waves",
+    "thrust_step",
+)
+# test/cli/test_generality.py: another propeller, shaft and friction
+OTHER_SHAFT: dict[str, Any] = {
+    "inertia": 0.02,
+    "gear_ratio": 1.0,
+    "friction": {"kf1": 0.8, "kf2": 0.02, "kf3": 0.015, "kf4": 0.05, "epsilon": 1.0e-3},
+}
+INFLOW_LAG = 0.3
+TURB_STD = 0.04
+TURB_TAU = 0.5
+
+
+def _other_propeller() -> dict[str, Any]:
+    fq = config.load_default_params("plant_simulator")["propeller"]["four_quadrant"]
+    warp = 1.0 + 0.15 * np.cos(0.7 * np.arange(len(fq["a_t"])))
+    coeffs = {key: (np.array(fq[key]) * warp * (0.9 if key.endswith("_t") else 1.0)).tolist() for key in fq}
+    return {"diameter": 0.35, "water_density": 1025.0, "four_quadrant": coeffs}
+
+
+@dataclass(frozen=True)
+class Case:
+    """A scenario, the plant it runs on, the wake error told, and an optional inflow prototype."""
+
+    name: str
+    scenario: str
+    other: bool = False
+    wake_error: float = 0.0
+    inflow: str = ""  # "", "inflow" (lag + turbulence), "wakevar" (time-varying wake)
+
+
+def all_cases() -> list[Case]:
+    out = [Case(s, s) for s in SCENARIOS]
+    out += [Case(s + "@other", s, other=True) for s in SCENARIOS]
+    out += [Case(s + "!w+0.2", s, wake_error=0.2) for s in SCENARIOS]
+    for s in ("open_water_trapezoid", "open_water_sinusoid", "wake_screen"):
+        out.append(Case(s + "~inflow", s, inflow="inflow"))
+    for s in ("open_water_trapezoid", "open_water_sinusoid"):
+        out.append(Case(s + "~wakevar", s, inflow="wakevar"))
+    return out
+
+
+class GridProfile:
+    """A profile sampled on a uniform grid (linear interpolation, clamped)."""
+
+    def __init__(self, t0: float, dt: float, values: FloatArray) -> None:
+        self._t0, self._dt, self._v = t0, dt, values.tolist()
+
+    def __call__(self, t: float) -> float:
+        x = (t - self._t0) / self._dt
+        n = len(self._v) - 1
+        if x <= 0.0:
+            return float(self._v[0])
+        if x >= n:
+            return float(self._v[n])
+        i = int(x)
+        f = x - i
+        return float(self._v[i] + f * (self._v[i + 1] - self._v[i]))
+
+
+def _inflow_prototype(
+    kind: str, surge: Callable[[float], float], wf: float, wr: float, duration: float, seed: int
+) -> tuple[GridProfile, GridProfile, float, float]:
+    """(u_a profile for the plant, U profile for the log, told wake fwd, rev) of an inflow prototype."""
+    dt = 1e-3
+    n = int(math.ceil((duration + 1.0) / dt)) + 1
+    ts = np.arange(n) * dt
+    u = np.array([surge(float(t)) for t in ts])
+    if kind == "wakevar":
+        w_f = 0.2 + 0.1 * np.sin(2.0 * math.pi * ts / 15.0)
+        target = np.where(u >= 0.0, (1.0 - w_f) * u, (1.0 - 0.1) * u)
+        return GridProfile(0.0, dt, target), GridProfile(0.0, dt, u), 0.0, 0.0
+    target = np.where(u >= 0.0, (1.0 - wf) * u, (1.0 - wr) * u)
+    lagged = np.empty(n)
+    a = math.exp(-dt / INFLOW_LAG)
+    x = target[0]
+    ou = OrnsteinUhlenbeck(TURB_TAU, NormalStream(np.random.default_rng(1000 + seed)))
+    for i in range(n):
+        x = target[i] + (x - target[i]) * a
+        lagged[i] = x + TURB_STD * ou.step(dt)
+    return GridProfile(0.0, dt, lagged), GridProfile(0.0, dt, u), wf, wr
+
+
+def record(case: Case, rate: float, seed: int) -> tuple[dict[str, FloatArray], float, float]:
+    """Run the case's plant; arrays of the samples and the wake (forward, reverse) told to the estimators."""
+    from thrust_estimator.cli.simulate import build_controller_for
+    from thrust_estimator.scenario import load_plant_params, load_scenario
+    from thrust_estimator.simulation import SimulationStep, run_simulation
+
+    spec = load_scenario(case.scenario)
+    params = load_plant_params()
+    if case.other:
+        params = params.with_overrides(
+            {
+                "propeller": _other_propeller(),
+                "shaft": OTHER_SHAFT,
+                "drive": {"max_torque": 300.0, "speed_loop": {"kp": 2.0, "ki": 20.0}},
+            }
+        )
+    merged = params.with_overrides(spec.plant_overrides)
+    inflow, screen = merged.inflow, merged.losses.wake_screen
+    wf = 1.0 - (1.0 - inflow.wake_forward) * ((1.0 - screen.wake_forward) if screen.enabled else 1.0)
+    wr = 1.0 - (1.0 - inflow.wake_reverse) * ((1.0 - screen.wake_reverse) if screen.enabled else 1.0)
+    log_u: GridProfile | None = None
+    if case.inflow:
+        if spec.surge_speed is None:
+            raise SystemExit(f"{case.name}: the inflow prototype needs a towed scenario")
+        ua, log_u, wf, wr = _inflow_prototype(case.inflow, spec.surge_speed, wf, wr, spec.duration, seed)
+        no_wake = {
+            "inflow": {"wake_forward": 0.0, "wake_reverse": 0.0},
+            "losses": {"wake_screen": {"enabled": False}},
+        }
+        spec = replace(spec, surge_speed=ua, plant_overrides=config.deep_merge(spec.plant_overrides, no_wake))
+    needs_controller = spec.motor_torque is None and spec.shaft_speed is None
+    controller = build_controller_for("nonlinear") if needs_controller else None
+    rows: list[tuple[float, ...]] = []
+
+    def collect(step: SimulationStep) -> None:
+        s = step.sample
+        t = step.stamp_ns * 1e-9
+        u = s.surge_speed_meas if log_u is None else log_u(t)
+        rows.append((t, s.omega_meas, s.motor_torque_meas, u, s.thrust, float(s.quadrant)))
+
+    run_simulation(params, spec, rate_hz=rate, seed=seed, controller=controller, on_sample=collect)
+    arr = np.array(rows, dtype=np.float64)
+    keys = ("t", "omega_meas", "motor_torque_meas", "surge_speed_meas", "thrust", "quadrant")
+    data = {k: arr[:, i] for i, k in enumerate(keys)}
+    return data, min(0.95, wf + case.wake_error), min(0.95, wr + case.wake_error)
+
+
+def estimator_params(case: Case, base: Mapping[str, Any], wf: float, wr: float) -> EstimatorParams:
+    nested: Mapping[str, Any] = base
+    if case.other:
+        prop = _other_propeller()
+        tables = FourQuadrantPropeller.from_mapping(prop, prefix="propeller").to_open_water(
+            np.round(np.arange(-1.5, 1.1001, 0.05), 10), np.round(np.arange(-1.5, 0.9001, 0.05), 10)
+        )
+        nested = config.deep_merge(base, {"propeller": tables.to_mapping(), "shaft": OTHER_SHAFT})
+    p = EstimatorParams.from_mapping(nested)
+    return replace(p, baseline=BaselineParams(True, wf, wr, p.baseline.max_age))
+
+
+def run(est: ThrustEstimator | SpeedAidedEstimator, data: Mapping[str, FloatArray]) -> dict[str, FloatArray]:
+    n = data["t"].size
+    out = np.full((n, 3), np.nan)
+    t, w, q, u = data["t"], data["omega_meas"], data["motor_torque_meas"], data["surge_speed_meas"]
+    aided = isinstance(est, SpeedAidedEstimator)
+    for i in range(n):
+        ti = float(t[i])
+        est.update_velocity(ti, float(u[i]))
+        e = est.update(ti, float(w[i]), float(q[i]))
+        if e is not None:
+            out[i] = (e.thrust, e.thrust_ct, est.aid.weight if aided else math.nan)  # type: ignore[union-attr]
+    return {"thrust": out[:, 0], "thrust_ct": out[:, 1], "weight": out[:, 2]}
+
+
+def nrmse(est: FloatArray, true: FloatArray, mask: npt.NDArray[np.bool_], peak: float) -> float:
+    if not mask.any():
+        return math.nan
+    return float(np.sqrt(np.mean((est[mask] - true[mask]) ** 2)) / peak)
+
+
+def pct(x: float) -> str:
+    return "    -" if not math.isfinite(x) else f"{100.0 * x:5.2f}"
+
+
+def verdict(case: Case, e001: float, ect: float, eaid: float) -> str:
+    fails = []
+    if eaid > 0.03:
+        fails.append(">3%")
+    if eaid > e001 + 1e-4:
+        fails.append(">001")
+    if eaid > min(e001, ect) + 0.01:
+        fails.append(">min+1")
+    if case.scenario == "waves" and not case.wake_error and not case.inflow and eaid > 0.2 * ect:
+        fails.append(">0.2CT")
+    return "ok" if not fails else "MISSED " + ",".join(fails)
+
+
+def _parse_set(items: list[str]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for item in items:
+        key, _, value = item.partition("=")
+        key = key.removeprefix("speed_aid.")
+        out[key] = value.lower() == "true" if value.lower() in ("true", "false") else float(value)
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0] if __doc__ else None)
+    ap.add_argument("--cases", default="", help="comma-separated case names (default: all)")
+    ap.add_argument("--rate", type=float, default=200.0)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--set", action="append", default=[], help="speed_aid.KEY=VALUE (repeatable)")
+    args = ap.parse_args(argv)
+    aid = SpeedAidParams.from_mapping({"enabled": True, **_parse_set(args.set)})
+    cases = all_cases()
+    if args.cases:
+        wanted = args.cases.split(",")
+        cases = [c for c in cases if c.name in wanted]
+    base = config.load_default_params("thrust_estimator")
+    print("bench_speed_aid: " + " ".join(["benchmarks/bench_speed_aid.py", *(argv or sys.argv[1:])]))
+    print(f"machine: {cpu_model()}, Python {platform.python_version()}, numpy {np.__version__}")
+    print(f"speed_aid: {aid.to_mapping()}; {args.rate:g} Hz, seed {args.seed}")
+    print("\nThrust NRMSE [% of max|T_p|], t >= 2 s; weight = mean weight of the measured ratio\n")
+    head = (
+        f"{'case':<34}{'told w':>12}{'001':>7}{'C_T':>7}{'aided':>7}{'min+1':>7}{'weight':>8}  verdict"
+    )
+    print(head)
+    print("-" * len(head))
+    worst = 0.0
+    missed = 0
+    for case in cases:
+        data, wf, wr = record(case, args.rate, args.seed)
+        p = estimator_params(case, base, wf, wr)
+        plain = run(ThrustEstimator(p), data)
+        aided = run(SpeedAidedEstimator(p, aid), data)
+        mask = data["t"] >= SETTLE_S
+        true = data["thrust"]
+        peak = float(np.max(np.abs(true[mask])))
+        e001 = nrmse(plain["thrust"], true, mask, peak)
+        ect = nrmse(plain["thrust_ct"], true, mask, peak)
+        eaid = nrmse(aided["thrust"], true, mask, peak)
+        v = verdict(case, e001, ect, eaid)
+        missed += v != "ok"
+        worst = max(worst, eaid)
+        told = f"{wf:.2f}/{wr:.2f}"
+        print(
+            f"{case.name:<34}{told:>12}{pct(e001):>7}{pct(ect):>7}{pct(eaid):>7}"
+            f"{pct(min(e001, ect) + 0.01):>7}{float(np.nanmean(aided['weight'][mask])):8.2f}  {v}"
+        )
+    print(f"\nworst aided NRMSE {100 * worst:.2f} %; {missed} case(s) missed a target")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
