@@ -117,7 +117,7 @@ def _inflow_prototype(
 ) -> tuple[GridProfile, GridProfile, float, float]:
     """(u_a profile for the plant, U profile for the log, told wake fwd, rev) of an inflow prototype."""
     dt = 1e-3
-    n = int(math.ceil((duration + 1.0) / dt)) + 1
+    n = math.ceil((duration + 1.0) / dt) + 1
     ts = np.arange(n) * dt
     u = np.array([surge(float(t)) for t in ts])
     if kind == "wakevar":
@@ -257,9 +257,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"machine: {cpu_model()}, Python {platform.python_version()}, numpy {np.__version__}")
     print(f"speed_aid: {aid.to_mapping()}; {args.rate:g} Hz, seed {args.seed}")
     print("\nThrust NRMSE [% of max|T_p|], t >= 2 s; weight = mean weight of the measured ratio\n")
-    head = (
-        f"{'case':<34}{'told w':>12}{'001':>7}{'C_T':>7}{'aided':>7}{'min+1':>7}{'weight':>8}  verdict"
-    )
+    head = f"{'case':<34}{'told w':>12}{'001':>7}{'C_T':>7}{'aided':>7}{'min+1':>7}{'weight':>8}  verdict"
     print(head)
     print("-" * len(head))
     worst = 0.0
