@@ -137,7 +137,7 @@ def _inflow_prototype(
 
 def record(case: Case, rate: float, seed: int) -> tuple[dict[str, FloatArray], float, float]:
     """Run the case's plant; arrays of the samples and the wake (forward, reverse) told to the estimators."""
-    from thrust_estimator.cli.simulate import build_controller_for
+    from thrust_estimator.factory import build_controller_for
     from thrust_estimator.scenario import load_plant_params, load_scenario
     from thrust_estimator.simulation import SimulationStep, run_simulation
 
