@@ -30,6 +30,7 @@ import argparse
 import math
 import platform
 import sys
+import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, replace
 from typing import Any
@@ -262,11 +263,19 @@ def main(argv: list[str] | None = None) -> int:
     print("-" * len(head))
     worst = 0.0
     missed = 0
+    cost = [0.0, 0.0]
+    samples = 0
     for case in cases:
         data, wf, wr = record(case, args.rate, args.seed)
         p = estimator_params(case, base, wf, wr)
+        t0 = time.perf_counter()
         plain = run(ThrustEstimator(p), data)
+        t1 = time.perf_counter()
         aided = run(SpeedAidedEstimator(p, aid), data)
+        t2 = time.perf_counter()
+        cost[0] += t1 - t0
+        cost[1] += t2 - t1
+        samples += data["t"].size
         mask = data["t"] >= SETTLE_S
         true = data["thrust"]
         peak = float(np.max(np.abs(true[mask])))
@@ -282,6 +291,12 @@ def main(argv: list[str] | None = None) -> int:
             f"{pct(min(e001, ect) + 0.01):>7}{float(np.nanmean(aided['weight'][mask])):8.2f}  {v}"
         )
     print(f"\nworst aided NRMSE {100 * worst:.2f} %; {missed} case(s) missed a target")
+    if samples:
+        us = [1e6 * c / samples for c in cost]
+        print(
+            f"cost per sample (update_velocity + update, this loop): ThrustEstimator {us[0]:.1f} us, "
+            f"SpeedAidedEstimator {us[1]:.1f} us (+{us[1] - us[0]:.1f} us)"
+        )
     return 0
 
 

@@ -14,10 +14,11 @@ from thrust_estimator.core.estimator import BaselineParams, EstimatorParams, Thr
 from thrust_estimator.core.speed_aid import (
     SpeedAidedEstimator,
     SpeedAidParams,
-    aided_thrust,
-    consistency,
     fade,
+    fuse_ratio,
     measured_advance_ratio,
+    ratio_weight,
+    torque_share,
     weight_filter,
 )
 from thrust_estimator.core.thrust_map import ThrustMap
@@ -32,17 +33,28 @@ def params() -> EstimatorParams:
 
 
 def _torque(tmap: ThrustMap, u_a: float, omega: float) -> float:
-    """The table torque at (u_a, omega) (the torque the aid predicts from a consistent speed)."""
+    """The table torque K_Q(J) rho |omega| omega D^5 / (4 pi^2) at (u_a, omega) (M1, M3)."""
     cm = tmap.curve_map(omega)
     j = measured_advance_ratio(cm, u_a, omega)
-    return aided_thrust(cm, j, omega, u_a, 0.0, tmap.propeller.water_density, 0.0)[1]
+    d = cm.diameter
+    return cm.kq_at(j) * tmap.propeller.water_density * abs(omega) * omega * d**5 / (4.0 * math.pi**2)
 
 
-def _drive(est: ThrustEstimator | SpeedAidedEstimator, tmap: ThrustMap, n: int, u: float, w: float,
-           loss: float = 1.0, t0: float = 0.0, speed: bool = True) -> list[float]:  # fmt: skip
-    """Feed n samples of a steady run: omega = w, Q_m = friction + loss * table torque; return thrusts."""
+def _drive(
+    est: ThrustEstimator | SpeedAidedEstimator,
+    tmap: ThrustMap,
+    n: int,
+    u: float,
+    w: float,
+    loss: float = 1.0,
+    t0: float = 0.0,
+    speed: bool = True,
+    u_true: float | None = None,
+) -> list[float]:
+    """Feed n samples of a steady run: omega = w, Q_m = friction + loss * table torque at the true
+    inflow ``u_true`` (default: u, the logged one); return the thrusts."""
     params = est.base.params if isinstance(est, SpeedAidedEstimator) else est.params
-    q = loss * _torque(tmap, u, w) + float(params.shaft.friction.torque(w))
+    q = loss * _torque(tmap, u if u_true is None else u_true, w) + float(params.shaft.friction.torque(w))
     out = []
     for k in range(n):
         t = t0 + k * DT
@@ -54,51 +66,106 @@ def _drive(est: ThrustEstimator | SpeedAidedEstimator, tmap: ThrustMap, n: int, 
     return out
 
 
+def _table_thrust(tmap: ThrustMap, u_a: float, omega: float) -> float:
+    cm = tmap.curve_map(omega)
+    j = 2.0 * math.pi * u_a / (omega * cm.diameter)
+    return cm.kt_at(j) * tmap.propeller.water_density * cm.diameter**4 * omega**2 / (4.0 * math.pi**2)
+
+
 def test_params_defaults_and_validation() -> None:
     p = SpeedAidParams()
     assert p.enabled is False
     assert SpeedAidParams.from_mapping(p.to_mapping()) == p
     with pytest.raises(ParameterError) as err:
-        SpeedAidParams.from_mapping({"sigma": 0.0})
-    assert err.value.name == "speed_aid.sigma"
+        SpeedAidParams.from_mapping({"sigma_torque": 0.0})
+    assert err.value.name == "speed_aid.sigma_torque"
     with pytest.raises(ParameterError) as err:
         SpeedAidParams.from_mapping({"sigmaa": 1.0})
     assert err.value.name == "speed_aid.sigmaa"
     with pytest.raises(ParameterError):
-        SpeedAidParams(torque_gain=1.5)
+        SpeedAidParams(sigma_inflow=0.0)
 
 
-def test_consistency_weight_is_one_when_consistent_and_zero_when_not() -> None:
-    assert consistency(10.0, 10.0, 5.0, 0.05) == (0.0, 1.0)
-    r, c = consistency(10.0, 5.0, 5.0, 0.05)  # torque 100 % of the scale above the prediction
-    assert r == pytest.approx(1.0)
-    assert c < 1e-80
-    assert consistency(1.0, 0.0, 0.0, 0.05) == (0.0, 0.0)  # no flow and no shaft speed: no weight
+def _cost(
+    js: list[float], ks: list[float], j: float, j_m: float, a: float, g: float, q: float, s: float
+) -> float:
+    e = (g * float(np.interp(j, js, ks)) - q) / s
+    return a * (j - j_m) ** 2 + e * e
+
+
+@pytest.mark.parametrize("a", [0.0, 1.0, 30.0, 1e4])
+def test_fuse_ratio_is_the_minimum_of_the_fused_cost(a: float) -> None:
+    """The segment walk (S5) against a brute-force search of the same cost on a fine grid."""
+    rng = np.random.default_rng(7)
+    js = np.linspace(-1.0, 1.0, 21).tolist()
+    ks = (0.05 - 0.03 * np.array(js) + 0.004 * rng.standard_normal(21)).tolist()  # falls, with wiggles
+    grid = np.linspace(-1.0, 1.0, 40001)
+    for _ in range(40):
+        j_m, q = float(rng.uniform(-0.8, 0.8)), float(rng.uniform(0.5, 2.5))
+        g, s = 40.0, 0.05
+        j, chi2 = fuse_ratio(js, ks, j_m, a, g, q, s, j_m)
+        assert chi2 == pytest.approx(_cost(js, ks, j, j_m, a, g, q, s), rel=1e-9, abs=1e-12)
+        # a local minimum: no better point nearby on either side
+        for dj in (-1e-3, 1e-3):
+            jj = min(max(j + dj, -1.0), 1.0)
+            assert _cost(js, ks, jj, j_m, a, g, q, s) >= chi2 - 1e-9
+    lin = (0.05 - 0.03 * np.array(js)).tolist()  # a linear table: the cost is one quadratic
+    for _ in range(20):
+        j_m, q = float(rng.uniform(-0.8, 0.8)), float(rng.uniform(0.5, 2.5))
+        j, chi2 = fuse_ratio(js, lin, j_m, a, 40.0, q, 0.05, -0.9)
+        costs = [_cost(js, lin, float(x), j_m, a, 40.0, q, 0.05) for x in grid[::40]]
+        assert chi2 <= min(costs) + 1e-6  # the global minimum, walking from the far end
+
+
+def test_fuse_ratio_limits() -> None:
+    js, ks = [0.0, 0.5, 1.0], [0.06, 0.04, 0.02]
+    j, chi2 = fuse_ratio(js, ks, 0.3, 0.0, 100.0, 100.0 * 0.03, 0.1, 0.3)  # torque only: the inverse
+    assert j == pytest.approx(0.75)
+    assert chi2 == pytest.approx(0.0, abs=1e-20)
+    j, _ = fuse_ratio(js, ks, 0.3, 1.0, 0.0, 1.0, 0.1, 0.9)  # no torque information: J_m
+    assert j == pytest.approx(0.3)
+    assert ratio_weight(0.0, 0.25, 0.1) == 0.0  # omega_hat = 0: the measured ratio has no weight
+
+
+def test_torque_share_between_speed_and_torque() -> None:
+    # torque exact (sigma_q -> 0): the M21 form (kappa = 1); torque noisy: the table thrust (kappa -> 0)
+    assert torque_share(-10.0, -8.0, 26.0, 100.0, 3.0, 1e-9) == 1.0
+    assert torque_share(-10.0, -8.0, 26.0, 100.0, 3.0, 10.0) < 0.01
+    k = torque_share(-10.0, -8.0, 26.0, 100.0, 3.0, 0.02)
+    assert 0.0 < k < 1.0
+    assert torque_share(-10.0, 0.0, 26.0, 0.0, 0.0, 0.02) == 1.0  # nothing known of J: M21
 
 
 def test_weight_filter_and_fade() -> None:
     assert weight_filter(1.0, 0.0, 0.05, 0.05, 0.5) == pytest.approx(math.exp(-1.0))
     assert weight_filter(0.0, 1.0, 0.5, 0.05, 0.5) == pytest.approx(1.0 - math.exp(-1.0))
     assert weight_filter(0.3, 1.0, 0.01, 0.0, 0.0) == 1.0
+    assert weight_filter(0.9, 0.2, 0.01, 0.0, 1.0) == 0.2  # fall_time 0: trust is lost at once
     assert fade(0.0, True, 0.1, 0.5) == pytest.approx(0.2)
     assert fade(0.1, False, 0.5, 0.5) == 0.0
     assert fade(0.9, True, 1.0, 0.5) == 1.0
 
 
-def test_measured_ratio_and_thrust_are_finite_through_omega_zero(params: EstimatorParams) -> None:
-    tmap = ThrustMap(params.propeller, params.thrust_map)
-    rho = params.propeller.water_density
+def test_finite_and_continuous_through_omega_zero(params: EstimatorParams) -> None:
+    """A shaft reversal through omega = 0 against a current: every output finite, no jump."""
+    est = SpeedAidedEstimator(params, SpeedAidParams(enabled=True))
+    tmap = est.base.thrust_map
+    fr = params.shaft.friction
     last = None
-    for w in np.linspace(-1.0, 1.0, 401):
-        cm = tmap.curve_map(float(w))
-        j = measured_advance_ratio(cm, 0.5, float(w))
-        t, q = aided_thrust(cm, j, float(w), 0.5, 2.0, rho)
-        assert math.isfinite(j)
-        assert math.isfinite(t)
-        assert math.isfinite(q)
+    for k in range(1601):
+        t = k * DT
+        w = 40.0 - 0.05 * k  # 40 -> -40 rad/s over 8 s, through 0
+        est.update_velocity(t, 0.5)
+        e = est.update(t, w, (_torque(tmap, 0.5, w) + float(fr.torque(w))) / params.shaft.gear_ratio)
+        assert e is not None
+        a = est.aid
+        assert all(math.isfinite(x) for x in (e.thrust, e.j_hat, e.u_a_hat, a.weight))
+        if k > 0:  # from the second sample on the aid is computed (availability > 0)
+            assert a.availability > 0.0
+            assert all(math.isfinite(x) for x in (a.thrust_fused, a.j_fused, a.chi2, a.consistency))
         if last is not None:
-            assert abs(t - last) < 5.0  # continuous through omega = 0 (no jump)
-        last = t
+            assert abs(e.thrust - last) < 1.0  # continuous (N per 5 ms)
+        last = e.thrust
     assert measured_advance_ratio(tmap.forward, 0.0, 0.0) == 0.0
 
 
@@ -118,21 +185,34 @@ def test_reduces_to_the_001_scheme_when_disabled(params: EstimatorParams) -> Non
 def test_consistent_speed_gets_full_weight_and_the_table_thrust(params: EstimatorParams) -> None:
     est = SpeedAidedEstimator(params, SpeedAidParams(enabled=True))
     tmap = est.base.thrust_map
-    thrust = _drive(est, tmap, 600, 0.5, 40.0)
+    thrust = _drive(est, tmap, 1000, 0.5, 40.0)  # 5 s: 5 rise times
     assert est.aid.weight > 0.99
     assert est.aid.in_use
-    cm = tmap.forward
-    j = 2.0 * math.pi * 0.5 / (40.0 * cm.diameter)
-    rho, d = params.propeller.water_density, params.propeller.diameter
-    truth = cm.kt_at(j) * rho * d**4 * 40.0**2 / (4.0 * math.pi**2)
-    assert thrust[-1] == pytest.approx(truth, rel=5e-3)  # the observer's torque bias (0.37 %) passes G_QT
-    assert est.aid.j_used == pytest.approx(j, rel=1e-3)
+    j = 2.0 * math.pi * 0.5 / (40.0 * tmap.forward.diameter)
+    assert thrust[-1] == pytest.approx(_table_thrust(tmap, 0.5, 40.0), rel=5e-3)
+    assert est.aid.j_used == pytest.approx(j, abs=0.01)
 
 
-def test_inconsistent_torque_takes_the_weight_away(params: EstimatorParams) -> None:
-    """A torque 50 % below the prediction (ventilation, or a speed log that lies): the 001 map."""
+def test_zone2_speed_decides_where_torque_cannot(params: EstimatorParams) -> None:
+    """In zone 2 (K_Q flat, J = -0.3) the 001 map reads G_QT at j_rep; the aid reads the table at J_m."""
+    plain = ThrustEstimator(params)
     est = SpeedAidedEstimator(params, SpeedAidParams(enabled=True))
-    thrust = _drive(est, est.base.thrust_map, 600, 0.5, 40.0, loss=0.5)
+    tmap = est.base.thrust_map
+    u = -0.3 * 40.0 * tmap.forward.diameter / (2.0 * math.pi)
+    truth = _table_thrust(tmap, u, 40.0)
+    t_001 = _drive(plain, tmap, 600, u, 40.0)[-1]
+    t_aid = _drive(est, tmap, 600, u, 40.0)[-1]
+    assert abs(t_aid - truth) < 0.5 * abs(t_001 - truth)
+    assert est.aid.j_fused == pytest.approx(-0.3, abs=0.03)
+
+
+def test_a_torque_loss_takes_the_weight_away(params: EstimatorParams) -> None:
+    """A torque 30 % below the prediction (ventilation, or a speed log that lies): the 001 map."""
+    est = SpeedAidedEstimator(params, SpeedAidParams(enabled=True))
+    tmap = est.base.thrust_map
+    _drive(est, tmap, 600, 0.5, 40.0)
+    assert est.aid.weight > 0.9
+    thrust = _drive(est, tmap, 200, 0.5, 40.0, loss=0.7, t0=3.0)
     assert est.aid.weight < 0.02
     assert est.aid.consistency < 0.02
     assert thrust[-1] == pytest.approx(est.aid.thrust_001, rel=0.01)
@@ -142,9 +222,9 @@ def test_stale_speed_fades_to_001_without_a_jump(params: EstimatorParams) -> Non
     aid = SpeedAidParams(enabled=True, fade_time=0.5)
     est = SpeedAidedEstimator(params, aid)
     tmap = est.base.thrust_map
-    on = _drive(est, tmap, 800, 0.8, 40.0)
+    on = _drive(est, tmap, 1200, 0.8, 40.0)
     assert est.aid.weight > 0.99
-    off = _drive(est, tmap, 400, 0.8, 40.0, t0=800 * DT, speed=False)
+    off = _drive(est, tmap, 400, 0.8, 40.0, t0=1200 * DT, speed=False)
     steps = np.abs(np.diff([on[-1], *off]))
     assert float(np.max(steps)) < 0.02 * abs(on[-1])  # no jump when U goes stale
     assert est.aid.weight == 0.0
@@ -153,12 +233,27 @@ def test_stale_speed_fades_to_001_without_a_jump(params: EstimatorParams) -> Non
 
 
 def test_wrong_wake_keeps_thrust_on_the_torque_side(params: EstimatorParams) -> None:
-    """Told a wake wrong by 0.6: the predicted torque disagrees, the weight falls."""
+    """Told a wake wrong by 0.6 (learning off): the predicted torque disagrees, the weight falls."""
     wrong = replace(params, baseline=BaselineParams(True, 0.6, 0.6, params.baseline.max_age))
-    est = SpeedAidedEstimator(wrong, SpeedAidParams(enabled=True))
+    est = SpeedAidedEstimator(wrong, SpeedAidParams(enabled=True, inflow_learning_time=0.0))
     plain = ThrustEstimator(params)
     tmap = est.base.thrust_map
     t_aid = _drive(est, tmap, 600, 0.8, 30.0)
     t_001 = _drive(plain, tmap, 600, 0.8, 30.0)
     assert est.aid.weight < 0.05
     assert t_aid[-1] == pytest.approx(t_001[-1], rel=0.02)
+
+
+@pytest.mark.slow
+def test_a_wrong_wake_is_learnt_where_k_q_is_steep(params: EstimatorParams) -> None:
+    """True wake 0, told 0.2 (S3): the inflow factor eta -> 1 / 0.8, J_m -> the true J."""
+    wrong = replace(params, baseline=BaselineParams(True, 0.2, 0.2, params.baseline.max_age))
+    est = SpeedAidedEstimator(wrong, SpeedAidParams(enabled=True))
+    tmap = est.base.thrust_map
+    first = SpeedAidedEstimator(wrong, SpeedAidParams(enabled=True))
+    _drive(first, tmap, 2, 0.9, 30.0)
+    assert first.aid.j_m == pytest.approx(0.8 * 0.754, abs=0.01)  # J_m from the told wake
+    thrust = _drive(est, tmap, 12000, 0.9, 30.0)  # J = 0.754, zone 3: the torque knows J
+    assert est.aid.j_m == pytest.approx(0.754, abs=0.01)  # J_m with the learnt inflow factor
+    assert est.aid.weight > 0.9
+    assert thrust[-1] == pytest.approx(_table_thrust(tmap, 0.9, 30.0), rel=1e-2)  # observer bias 0.37 %

@@ -12,8 +12,9 @@ and leaves it unchanged; with ``speed_aid.enabled: false`` its estimates are the
 
 from __future__ import annotations
 
+import bisect
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -26,11 +27,11 @@ __all__ = [
     "AidState",
     "SpeedAidParams",
     "SpeedAidedEstimator",
-    "aided_thrust",
-    "consistency",
     "cq_reference",
     "fade",
+    "fuse_ratio",
     "measured_advance_ratio",
+    "ratio_weight",
     "weight_filter",
 ]
 
@@ -41,35 +42,47 @@ class SpeedAidParams:
     ``baseline.wake_fraction_reverse`` and ``baseline.max_age`` (docs/speed_aid.md)."""
 
     enabled: bool = param(False, kind="bool", doc="use the surge speed in the thrust map (S1-S8)")
-    sigma: float = param(
-        0.06,
-        doc="width of the consistency weight: torque residual in units of max|C_Q| (S4-S5)",
+    sigma_torque: float = param(
+        0.005,
+        doc="sigma_Q of the torque estimate in units of max|C_Q| q D (S4)",
         unit="-",
         low=0.0,
         low_open=True,
     )
+    sigma_wake: float = param(
+        0.1,
+        doc="uncertainty of the told wake fraction (S3)",
+        unit="-",
+        low=0.0,
+    )
+    sigma_inflow: float = param(
+        0.1,
+        doc="uncertainty of the inflow not proportional to U: log noise, waves, turbulence (S3)",
+        unit="m/s",
+        low=0.0,
+        low_open=True,
+    )
+    inflow_learning_time: float = param(
+        10.0,
+        doc="time constant of the least-squares inflow factor (S3; 0: off, the told wake is used)",
+        unit="s",
+        low=0.0,
+    )
     fall_time: float = param(
-        0.05, doc="time constant of the weight when consistency drops (S7)", unit="s", low=0.0
+        0.0, doc="time constant of the weight when consistency drops (S8)", unit="s", low=0.0
     )
     rise_time: float = param(
-        0.5, doc="time constant of the weight when consistency returns (S7)", unit="s", low=0.0
+        1.0, doc="time constant of the weight when consistency returns (S8)", unit="s", low=0.0
     )
     fade_time: float = param(
         0.5,
-        doc="time over which the weight fades in/out when the surge speed turns fresh/stale (S6)",
+        doc="time over which the weight fades in/out when the surge speed turns fresh/stale (S7)",
         unit="s",
         low=0.0,
         low_open=True,
     )
     speed_filter: float = param(
         0.05, doc="time constant of the low-pass on (1 - w) U (S2)", unit="s", low=0.0
-    )
-    torque_gain: float = param(
-        1.0,
-        doc="share of the torque residual carried into thrust through G_QT (S3; 1 = M21 form)",
-        unit="-",
-        low=0.0,
-        high=1.0,
     )
 
     def __post_init__(self) -> None:
@@ -82,18 +95,23 @@ class SpeedAidParams:
 
     def to_mapping(self) -> dict[str, Any]:
         """The inverse of :meth:`from_mapping`."""
-        return {
-            "enabled": self.enabled,
-            "sigma": self.sigma,
-            "fall_time": self.fall_time,
-            "rise_time": self.rise_time,
-            "fade_time": self.fade_time,
-            "speed_filter": self.speed_filter,
-            "torque_gain": self.torque_gain,
-        }
+        return {f: getattr(self, f) for f in _FIELDS}
 
 
-# -- the pure functions (S1-S7) ------------------------------------------------------------------
+_FIELDS = (
+    "enabled",
+    "sigma_torque",
+    "sigma_wake",
+    "sigma_inflow",
+    "inflow_learning_time",
+    "fall_time",
+    "rise_time",
+    "fade_time",
+    "speed_filter",
+)
+
+
+# -- the pure functions (S1-S9) ------------------------------------------------------------------
 
 
 def measured_advance_ratio(cm: CurveMap, u_a: float, omega_hat: float) -> float:
@@ -122,7 +140,7 @@ def _c_factor(j: float, sgn: float) -> float:
 
 
 def cq_reference(tmap: ThrustMap) -> float:
-    """max |C_Q| over the nodes of both (unextended) tables (M10): the scale of the residual (S4)."""
+    """max |C_Q| over the nodes of both (unextended) tables (M10): the scale of sigma_Q (S4)."""
     out = 0.0
     for cm, sgn in ((tmap.forward, 1.0), (tmap.reverse, -1.0)):
         tab = cm.table
@@ -131,42 +149,104 @@ def cq_reference(tmap: ThrustMap) -> float:
     return out
 
 
-def aided_thrust(
-    cm: CurveMap,
+def ratio_weight(omega_hat: float, diameter: float, sigma_u: float) -> float:
+    """a = 1 / sigma_J^2 (S3): sigma_J = 2 pi sigma_u / (|omega_hat| D), written without a division
+    by omega_hat, so a = 0 (the measured ratio carries no information) at omega_hat = 0."""
+    x = abs(omega_hat) * diameter / (2.0 * math.pi * sigma_u)
+    return x * x
+
+
+def fuse_ratio(
+    js: Sequence[float],
+    kqs: Sequence[float],
     j_m: float,
-    omega_hat: float,
-    u_a: float,
+    a: float,
+    g: float,
     torque_hat: float,
-    density: float,
-    torque_gain: float = 1.0,
+    sigma_q: float,
+    start: float,
 ) -> tuple[float, float]:
-    """(T_m [N], Q_m [N m]) at the measured advance ratio (S3): thrust and torque of the table at J_m,
-    T_m = C_T(J_m) q + kappa G_b(J_m) (Q_p_hat - Q_m), Q_m = C_Q(J_m) q D, q = rho V_r^2 A_0 / 2 (M6–M8, M10).
+    """(J*, chi2): the local minimum, walking from ``start``, of the fused cost (S5)
 
-    With ``torque_gain`` kappa = 1 and G_b = G_QT this is exactly Q_p_hat G_QT(J_m) (M21–M22).
-    V_r^2 = u_a^2 + (0.7 R omega_hat)^2 (M7), so T_m is finite and continuous through omega_hat = 0.
+        chi2(J) = a (J - J_m)^2 + ((g K_Q(J) - Q_p_hat) / sigma_q)^2,   g = c D [N m] (M19),
+
+    on the piecewise-linear table (js, kqs).  On each segment the cost is a quadratic in J, minimised
+    in closed form; the walk moves to the neighbour segment while the minimiser lies beyond the
+    segment's end, and stops at a node when the two sides point at each other.  Clamped to the table.
     """
-    d = cm.diameter
-    tip = 0.35 * d * omega_hat
-    q = 0.5 * density * (u_a * u_a + tip * tip) * (0.25 * math.pi * d * d)
-    f = _c_factor(j_m, 1.0 if omega_hat >= 0.0 else -1.0)
-    q_m = f * cm.kq_at(j_m) * q * d
-    t_m = f * cm.kt_at(j_m) * q
-    if torque_gain != 0.0:
-        t_m += torque_gain * cm.gqt_bounded(j_m) * (torque_hat - q_m)
-    return t_m, q_m
+    n = len(js)
+    i = bisect.bisect_right(js, start) - 1
+    i = min(max(i, 0), n - 2)
+    moved = 0
+    j = start
+    for _ in range(n):
+        j0, j1 = js[i], js[i + 1]
+        k0 = kqs[i]
+        s = g * (kqs[i + 1] - k0) / ((j1 - j0) * sigma_q)
+        e0 = (g * k0 - torque_hat) / sigma_q
+        den = a + s * s
+        j = (a * j_m - s * e0 + s * s * j0) / den if den > 0.0 else min(max(start, j0), j1)
+        if j < j0:
+            if i == 0 or moved > 0:
+                j = j0
+                break
+            i -= 1
+            moved = -1
+        elif j > j1:
+            if i == n - 2 or moved < 0:
+                j = j1
+                break
+            i += 1
+            moved = 1
+        else:
+            break
+    kq = _interp(j, js, kqs)
+    e = (g * kq - torque_hat) / sigma_q
+    return j, a * (j - j_m) ** 2 + e * e
 
 
-def consistency(torque_hat: float, torque_m: float, q_ref: float, sigma: float) -> tuple[float, float]:
-    """(r, c): the normalised residual r = (Q_p_hat - Q_m) / q_ref (S4) and c = exp(-r^2 / (2 sigma^2)) (S5).
+def torque_share(beta: float, gamma: float, gb: float, a: float, s: float, sigma_q: float) -> float:
+    """kappa in [0, 1] (S6): the share of the torque left unexplained at J* that goes into thrust.
 
-    ``q_ref`` = max|C_Q| q D [N m]; ``q_ref <= 0`` (no flow and no shaft speed) gives (0, 0).
+    T_kappa = c K_T(J*) + kappa G_b (Q_p_hat - c D K_Q(J*)).  To first order its error is
+    (beta - kappa gamma) dJ + kappa G_b n, with beta = c K_T'(J*) [N], gamma = c D G_b K_Q'(J*) [N],
+    dJ the error of J* (variance v = 1 / (a + s^2), s = c D K_Q' / sigma_q: the curvature of S5)
+    and n the torque noise (std ``sigma_q`` [N m]); the variance is least at
+    kappa = beta gamma v / (gamma^2 v + G_b^2 sigma_q^2) (clamped to [0, 1]).
     """
-    if not q_ref > 0.0:
-        return 0.0, 0.0
-    r = (torque_hat - torque_m) / q_ref
-    x = r / sigma
-    return r, math.exp(-0.5 * x * x)
+    den_v = a + s * s
+    if not den_v > 0.0:
+        return 1.0  # J* unknown from both sides: the M21 form, which is exact for any J on zones 1/3
+    v = 1.0 / den_v
+    den = gamma * gamma * v + (gb * sigma_q) ** 2
+    if not den > 0.0:
+        return 1.0
+    k = beta * gamma * v / den
+    return 0.0 if k <= 0.0 else (1.0 if k >= 1.0 else k)
+
+
+def _value_slope(xs: Sequence[float], ys: Sequence[float], x: float) -> tuple[float, float]:
+    """(y, dy/dx) of the linear interpolation at x (the segment's slope; clamped at the ends)."""
+    n = len(xs)
+    i = min(max(bisect.bisect_right(xs, x) - 1, 0), n - 2)
+    x0, x1 = xs[i], xs[i + 1]
+    s = (ys[i + 1] - ys[i]) / (x1 - x0)
+    if x <= x0:
+        return (ys[0], s) if i == 0 else (ys[i], s)
+    if x >= x1:
+        return ys[i + 1], s
+    return ys[i] + (x - x0) * s, s
+
+
+def _interp(x: float, xs: Sequence[float], ys: Sequence[float]) -> float:
+    """Linear interpolation in increasing ``xs``, clamped to the ends."""
+    if x <= xs[0]:
+        return ys[0]
+    if x >= xs[-1]:
+        return ys[-1]
+    i = bisect.bisect_right(xs, x) - 1
+    x0, x1 = xs[i], xs[i + 1]
+    return ys[i] + (x - x0) / (x1 - x0) * (ys[i + 1] - ys[i])
 
 
 def weight_filter(weight: float, target: float, dt: float, fall_time: float, rise_time: float) -> float:
@@ -192,17 +272,19 @@ def fade(level: float, fresh: bool, dt: float, fade_time: float) -> float:
 class AidState:
     """Diagnostics of the last sample: whether the aid is in use and how much the measured ratio weighs.
 
-    ``thrust_001`` [N] the 001 map's T_hat; ``thrust_m`` [N] the thrust at J_m (S3, NaN when not computed);
-    ``j_m``, ``j_torque``, ``j_used`` [-] (S1, M20, S8); ``residual`` r (S4); ``consistency`` c (S5);
-    ``availability`` a (S6); ``weight`` w = a c_filtered (S7); ``fresh`` whether U is fresh.
+    ``thrust_001`` [N] the 001 map's T_hat; ``thrust_fused`` [N] the thrust at J* (S6, NaN when not
+    computed); ``j_m``, ``j_torque``, ``j_fused``, ``j_used`` [-] (S1, M20, S5, S9); ``chi2`` the
+    fused cost at J* (S5); ``consistency`` c (S8); ``availability`` a (S7); ``weight`` w = a c_filtered
+    (S8); ``fresh`` whether U is fresh.
     """
 
     thrust_001: float
-    thrust_m: float
+    thrust_fused: float
     j_m: float
     j_torque: float
+    j_fused: float
     j_used: float
-    residual: float
+    chi2: float
     consistency: float
     availability: float
     weight: float
@@ -214,7 +296,8 @@ class AidState:
         return self.weight > 0.0
 
 
-_IDLE = AidState(math.nan, math.nan, math.nan, math.nan, math.nan, math.nan, 0.0, 0.0, 0.0, False)
+_NAN = math.nan
+_IDLE = AidState(_NAN, _NAN, _NAN, _NAN, _NAN, _NAN, _NAN, 0.0, 0.0, 0.0, False)
 
 
 class SpeedAidedEstimator:
@@ -227,12 +310,20 @@ class SpeedAidedEstimator:
     """
 
     __slots__ = (
+        "_a0",
         "_aid",
         "_avail",
         "_base",
         "_density",
+        "_eta",
+        "_l2",
         "_last_t",
         "_q_ref_c",
+        "_sxx",
+        "_sxy",
+        "_tables",
+        "_tau1",
+        "_tau_obs",
         "_u",
         "_u_stamp",
         "_ua_f",
@@ -247,7 +338,20 @@ class SpeedAidedEstimator:
         self._base = ThrustEstimator(params)
         self._aid = a
         self._density = params.propeller.water_density
-        self._q_ref_c = cq_reference(self._base.thrust_map)
+        tmap = self._base.thrust_map
+        self._q_ref_c = cq_reference(tmap)
+        ob = params.observer
+        k = params.shaft.friction.kf2 + ob.l1
+        self._tau1, self._l2 = ob.tau1, ob.l2
+        self._tau_obs = k / (ob.l2 + k / ob.tau1)  # (S4) ramp-following lag of Qp_hat (M17-M18)
+        self._eta = [1.0, 1.0]
+        self._sxx = [0.0, 0.0]
+        self._sxy = [0.0, 0.0]
+        self._a0 = 0.25 * math.pi * params.propeller.diameter**2
+        self._tables = tuple(
+            (cm.curve.j.tolist(), cm.curve.kq.tolist(), cm.curve.kt.tolist())
+            for cm in (tmap.forward, tmap.reverse)
+        )
         self._u = math.nan
         self._u_stamp = math.nan
         self._ua_f = math.nan
@@ -271,6 +375,7 @@ class SpeedAidedEstimator:
         self._base.reset()
         self._u = self._u_stamp = self._ua_f = self._last_t = math.nan
         self._avail = self._weight = 0.0
+        self._eta, self._sxx, self._sxy = [1.0, 1.0], [0.0, 0.0], [0.0, 0.0]
         self.aid = _IDLE
 
     def update_velocity(self, stamp_s: float, surge_speed: float) -> bool:
@@ -287,6 +392,41 @@ class SpeedAidedEstimator:
         if e is None or not self._aid.enabled:
             return e
         return self._aided(e)
+
+    def _learn(
+        self,
+        side: int,
+        js: list[float],
+        kqs: list[float],
+        j_f: float,
+        ua: float,
+        w_hat: float,
+        d: float,
+        g: float,
+        q_hat: float,
+        sq: float,
+        a_j: float,
+        dt: float,
+    ) -> None:
+        """(S3) the inflow factor eta: u_t = eta (1 - w) U, least squares over ``inflow_learning_time``,
+        u_t = J_t omega_hat D / 2 pi from the torque-only inverse on the branch of J* (S5 with a = 0),
+        weighted by the torque's share of the information where K_Q is steep."""
+        j_t, e2 = fuse_ratio(js, kqs, j_f, 0.0, g, q_hat, sq, j_f)
+        if e2 > 1.0:  # no J on this branch explains the torque (a loss, the clamp): nothing to learn
+            return
+        dkq = _value_slope(js, kqs, j_t)[1]
+        s = g * dkq / sq
+        phi = s * s / (a_j + s * s) if a_j + s * s > 0.0 else 0.0
+        u_t = j_t * w_hat * d / (2.0 * math.pi)
+        p = self._aid
+        k = math.exp(-dt / p.inflow_learning_time)
+        sxx, sxy = self._sxx[side], self._sxy[side]
+        sxx = k * sxx + phi * ua * ua * dt
+        sxy = k * sxy + phi * ua * u_t * dt
+        self._sxx[side], self._sxy[side] = sxx, sxy
+        prior = p.sigma_inflow**2 * p.inflow_learning_time
+        eta = (sxy + prior) / (sxx + prior)
+        self._eta[side] = min(max(eta, 0.5), 2.0)
 
     def _aided(self, e: Estimate) -> Estimate:
         p = self._aid
@@ -307,22 +447,42 @@ class SpeedAidedEstimator:
         self._avail = fade(self._avail, fresh, dt, p.fade_time)
         if self._avail == 0.0:
             self._weight = 0.0
-            self.aid = AidState(
-                e.thrust, math.nan, math.nan, e.j_hat, e.j_hat, math.nan, 0.0, 0.0, 0.0, fresh
-            )
+            self.aid = AidState(e.thrust, _NAN, _NAN, e.j_hat, _NAN, e.j_hat, _NAN, 0.0, 0.0, 0.0, fresh)
             return e
         # the speed is fresh or fading out: the last filtered inflow is used until the fade ends
         w_hat, q_hat, ua = e.omega_hat, e.torque, self._ua_f
         cm = self._base.thrust_map.curve_map(w_hat)
-        j_m = measured_advance_ratio(cm, ua, w_hat)
-        t_m, q_m = aided_thrust(cm, j_m, w_hat, ua, q_hat, self._density, p.torque_gain)
+        js, kqs, kts = self._tables[0 if w_hat >= 0.0 else 1]
         d = cm.diameter
+        side = 0 if ua >= 0.0 else 1
+        wake = bp.wake_fraction if side == 0 else bp.wake_fraction_reverse
+        su = math.hypot(p.sigma_wake * ua / (1.0 - wake), p.sigma_inflow)
+        a_j = ratio_weight(w_hat, d, su)
+        g = self._density * d**5 * abs(w_hat) * w_hat / (4.0 * math.pi**2)  # c D of M19 [N m]
         tip = 0.35 * d * w_hat
-        q_ref = self._q_ref_c * 0.5 * self._density * (ua * ua + tip * tip) * (0.25 * math.pi * d * d) * d
-        r, c = consistency(q_hat, q_m, q_ref, p.sigma)
+        ua_raw = ua
+        ua = ua * self._eta[side]
+        j_m = measured_advance_ratio(cm, ua, w_hat)
+        sq0 = p.sigma_torque * self._q_ref_c * 0.5 * self._density * (ua * ua + tip * tip) * self._a0 * d
+        lag = self._tau_obs * (-q_hat / self._tau1 - self._l2 * e.residual)  # (S4) tau_obs dQp_hat/dt
+        sq = math.sqrt(sq0 * sq0 + lag * lag)
+        if sq > 0.0:
+            j1, x1 = fuse_ratio(js, kqs, j_m, a_j, g, q_hat, sq, j_m)
+            j2, x2 = fuse_ratio(js, kqs, j_m, a_j, g, q_hat, sq, e.j_hat)
+            j_f, chi2 = (j1, x1) if x1 <= x2 else (j2, x2)
+            c = math.exp(-0.5 * chi2)
+            if fresh and p.inflow_learning_time > 0.0 and dt > 0.0:
+                self._learn(side, js, kqs, j_f, ua_raw, w_hat, d, g, q_hat, sq, a_j, dt)
+        else:  # no flow and no shaft speed: nothing to weigh
+            j_f, chi2, c = e.j_hat, _NAN, 0.0
+        kt_f, dkt = _value_slope(js, kts, j_f)
+        kq_f, dkq = _value_slope(js, kqs, j_f)
+        gb = cm.gqt_bounded(j_f)
+        kappa = torque_share(g / d * dkt, g * gb * dkq, gb, a_j, g * dkq / sq, sq) if sq > 0.0 else 1.0
+        t_f = g / d * kt_f + kappa * gb * (q_hat - g * kq_f)
         self._weight = weight_filter(self._weight, c, dt, p.fall_time, p.rise_time)
         w = self._avail * self._weight
-        thrust = e.thrust + w * (t_m - e.thrust)
-        j_used = e.j_hat + w * (j_m - e.j_hat)
-        self.aid = AidState(e.thrust, t_m, j_m, e.j_hat, j_used, r, c, self._avail, w, fresh)
+        thrust = e.thrust + w * (t_f - e.thrust)
+        j_used = e.j_hat + w * (j_f - e.j_hat)
+        self.aid = AidState(e.thrust, t_f, j_m, e.j_hat, j_f, j_used, chi2, c, self._avail, w, fresh)
         return replace(e, thrust=thrust, j_hat=j_used, u_a_hat=j_used * w_hat * d / (2.0 * math.pi))
