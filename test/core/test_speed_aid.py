@@ -136,6 +136,16 @@ def test_torque_share_between_speed_and_torque() -> None:
     assert torque_share(-10.0, 0.0, 26.0, 0.0, 0.0, 0.02) == 1.0  # nothing known of J: M21
 
 
+@pytest.mark.parametrize("noise", [0.005, 0.02, 0.05])
+def test_torque_share_minimises_the_error_variance(noise: float) -> None:
+    """S6 against a grid search of E(kappa) = (beta - kappa gamma)^2 v + kappa^2 G^2 sigma_q^2."""
+    beta, gamma, gb, a, s = -10.0, -8.0, 26.0, 100.0, 3.0
+    v = 1.0 / (a + s * s)
+    ks = np.linspace(0.0, 1.0, 100001)
+    var = (beta - ks * gamma) ** 2 * v + ks**2 * gb**2 * noise**2
+    assert torque_share(beta, gamma, gb, a, s, noise) == pytest.approx(float(ks[np.argmin(var)]), abs=1e-4)
+
+
 def test_weight_filter_and_fade() -> None:
     assert weight_filter(1.0, 0.0, 0.05, 0.05, 0.5) == pytest.approx(math.exp(-1.0))
     assert weight_filter(0.0, 1.0, 0.5, 0.05, 0.5) == pytest.approx(1.0 - math.exp(-1.0))

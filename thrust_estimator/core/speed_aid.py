@@ -1,13 +1,14 @@
-"""The speed-aided thrust map (docs/speed_aid.md S1–S8; an extension beyond the papers).
+"""The speed-aided thrust map (docs/speed_aid.md S1–S10; an extension beyond the papers).
 
-With a fresh surge speed U the advance ratio measured from it, J_m = 2 pi (1 - w) U / (omega_hat D)
-(S1, MODEL.md M1, M5), informs the 001 map (M19–M22): the thrust read at J_m from the observer's
-torque (S3, the M21 form T = Q_p_hat G_QT(J_m) without G_QT's pole) is blended with the 001 map's
-thrust by a weight (S5–S7) that is high where the torque predicted at J_m agrees with Q_p_hat (S4)
-and falls where they disagree (ventilation, a wrong wake, a lying speed log).  Without a fresh speed
-the weight fades to 0 over ``speed_aid.fade_time`` (S6), so the estimate returns to the 001 map with
-no jump.  :class:`SpeedAidedEstimator` composes a :class:`~thrust_estimator.core.estimator.ThrustEstimator`
-and leaves it unchanged; with ``speed_aid.enabled: false`` its estimates are the 001 scheme's.
+With a fresh surge speed U, the advance ratio measured from it, J_m (S1–S2, MODEL.md M1, M5, with an
+inflow factor learnt where K_Q is steep, S10), and the observer's torque Q_p_hat (M17–M18) are fused
+into one advance ratio J*: the weighted least squares of S5, with the speed's uncertainty (S3) and the
+torque's (S4, including the observer's lag).  The thrust is read at J* (S6) with the share of the
+unexplained torque that gives the least variance, and blended with the 001 map (M19–M22) by a weight
+(S7–S9) that falls at once when the two measurements cannot be reconciled (ventilation, a wrong wake,
+a lying speed log) and fades out without a jump when U goes stale.  :class:`SpeedAidedEstimator`
+composes a :class:`~thrust_estimator.core.estimator.ThrustEstimator` and leaves it unchanged; with
+``speed_aid.enabled: false`` its estimates are the 001 scheme's.
 """
 
 from __future__ import annotations
@@ -41,7 +42,7 @@ class SpeedAidParams:
     """Settings of the speed aid (YAML ``speed_aid.*``); it also uses ``baseline.wake_fraction``,
     ``baseline.wake_fraction_reverse`` and ``baseline.max_age`` (docs/speed_aid.md)."""
 
-    enabled: bool = param(False, kind="bool", doc="use the surge speed in the thrust map (S1-S8)")
+    enabled: bool = param(False, kind="bool", doc="use the surge speed in the thrust map (S1-S10)")
     sigma_torque: float = param(
         0.005,
         doc="sigma_Q of the torque estimate in units of max|C_Q| q D (S4)",
@@ -64,7 +65,7 @@ class SpeedAidParams:
     )
     inflow_learning_time: float = param(
         10.0,
-        doc="time constant of the least-squares inflow factor (S3; 0: off, the told wake is used)",
+        doc="time constant of the least-squares inflow factor (S10; 0: off, the told wake is used)",
         unit="s",
         low=0.0,
     )
@@ -250,7 +251,7 @@ def _interp(x: float, xs: Sequence[float], ys: Sequence[float]) -> float:
 
 
 def weight_filter(weight: float, target: float, dt: float, fall_time: float, rise_time: float) -> float:
-    """The weight's first-order lag towards ``target`` (S7): ``fall_time`` when it drops, ``rise_time``
+    """The weight's first-order lag towards ``target`` (S8): ``fall_time`` when it drops, ``rise_time``
     when it rises (0: follow at once); exact discretisation, so it stays in [0, 1]."""
     tau = fall_time if target < weight else rise_time
     if tau <= 0.0 or dt <= 0.0:
@@ -259,7 +260,7 @@ def weight_filter(weight: float, target: float, dt: float, fall_time: float, ris
 
 
 def fade(level: float, fresh: bool, dt: float, fade_time: float) -> float:
-    """The availability a in [0, 1] (S6): towards 1 while the speed is fresh, towards 0 when stale,
+    """The availability a in [0, 1] (S7): towards 1 while the speed is fresh, towards 0 when stale,
     linearly at the rate 1 / ``fade_time``."""
     step = dt / fade_time if dt > 0.0 else 0.0
     return min(1.0, level + step) if fresh else max(0.0, level - step)
@@ -301,7 +302,7 @@ _IDLE = AidState(_NAN, _NAN, _NAN, _NAN, _NAN, _NAN, _NAN, 0.0, 0.0, 0.0, False)
 
 
 class SpeedAidedEstimator:
-    """The 001 estimator with the speed-aided map (S1–S8) on top; the same calls as ThrustEstimator.
+    """The 001 estimator with the speed-aided map (S1–S10) on top; the same calls as ThrustEstimator.
 
     ``SpeedAidedEstimator(params, aid)``; :meth:`update` returns the base
     :class:`~thrust_estimator.core.estimator.Estimate` with ``thrust``, ``j_hat`` and
@@ -408,7 +409,7 @@ class SpeedAidedEstimator:
         a_j: float,
         dt: float,
     ) -> None:
-        """(S3) the inflow factor eta: u_t = eta (1 - w) U, least squares over ``inflow_learning_time``,
+        """(S10) the inflow factor eta: u_t = eta (1 - w) U, least squares over ``inflow_learning_time``,
         u_t = J_t omega_hat D / 2 pi from the torque-only inverse on the branch of J* (S5 with a = 0),
         weighted by the torque's share of the information where K_Q is steep."""
         j_t, e2 = fuse_ratio(js, kqs, j_f, 0.0, g, q_hat, sq, j_f)
@@ -468,8 +469,12 @@ class SpeedAidedEstimator:
         sq = math.sqrt(sq0 * sq0 + lag * lag)
         if sq > 0.0:
             j1, x1 = fuse_ratio(js, kqs, j_m, a_j, g, q_hat, sq, j_m)
-            j2, x2 = fuse_ratio(js, kqs, j_m, a_j, g, q_hat, sq, e.j_hat)
-            j_f, chi2 = (j1, x1) if x1 <= x2 else (j2, x2)
+            j_f, chi2 = j1, x1
+            if bisect.bisect_right(js, e.j_hat) != bisect.bisect_right(js, j_m):
+                # the 001 inverse lies on another segment: the other local minimum (S5)
+                j2, x2 = fuse_ratio(js, kqs, j_m, a_j, g, q_hat, sq, e.j_hat)
+                if x2 < x1:
+                    j_f, chi2 = j2, x2
             c = math.exp(-0.5 * chi2)
             if fresh and p.inflow_learning_time > 0.0 and dt > 0.0:
                 self._learn(side, js, kqs, j_f, ua_raw, w_hat, d, g, q_hat, sq, a_j, dt)
