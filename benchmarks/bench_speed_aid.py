@@ -223,7 +223,7 @@ def verdict(case: Case, e001: float, ect: float, eaid: float) -> str:
     fails = []
     if eaid > 0.03:
         fails.append(">3%")
-    if eaid > e001 + 1e-4:
+    if eaid > e001:
         fails.append(">001")
     if eaid > min(e001, ect) + 0.01:
         fails.append(">min+1")

@@ -317,13 +317,12 @@ class SpeedAidedEstimator:
         "_base",
         "_density",
         "_eta",
-        "_l2",
         "_last_t",
+        "_q_pred",
         "_q_ref_c",
         "_sxx",
         "_sxy",
         "_tables",
-        "_tau1",
         "_tau_obs",
         "_u",
         "_u_stamp",
@@ -343,7 +342,6 @@ class SpeedAidedEstimator:
         self._q_ref_c = cq_reference(tmap)
         ob = params.observer
         k = params.shaft.friction.kf2 + ob.l1
-        self._tau1, self._l2 = ob.tau1, ob.l2
         self._tau_obs = k / (ob.l2 + k / ob.tau1)  # (S4) ramp-following lag of Qp_hat (M17-M18)
         self._eta = [1.0, 1.0]
         self._sxx = [0.0, 0.0]
@@ -353,6 +351,7 @@ class SpeedAidedEstimator:
             (cm.curve.j.tolist(), cm.curve.kq.tolist(), cm.curve.kt.tolist())
             for cm in (tmap.forward, tmap.reverse)
         )
+        self._q_pred = math.nan
         self._u = math.nan
         self._u_stamp = math.nan
         self._ua_f = math.nan
@@ -374,7 +373,7 @@ class SpeedAidedEstimator:
     def reset(self) -> None:
         """Forget the state of the base estimator and of the aid."""
         self._base.reset()
-        self._u = self._u_stamp = self._ua_f = self._last_t = math.nan
+        self._u = self._u_stamp = self._ua_f = self._last_t = self._q_pred = math.nan
         self._avail = self._weight = 0.0
         self._eta, self._sxx, self._sxy = [1.0, 1.0], [0.0, 0.0], [0.0, 0.0]
         self.aid = _IDLE
@@ -448,6 +447,7 @@ class SpeedAidedEstimator:
         self._avail = fade(self._avail, fresh, dt, p.fade_time)
         if self._avail == 0.0:
             self._weight = 0.0
+            self._q_pred = _NAN
             self.aid = AidState(e.thrust, _NAN, _NAN, e.j_hat, _NAN, e.j_hat, _NAN, 0.0, 0.0, 0.0, fresh)
             return e
         # the speed is fresh or fading out: the last filtered inflow is used until the fade ends
@@ -465,7 +465,10 @@ class SpeedAidedEstimator:
         ua = ua * self._eta[side]
         j_m = measured_advance_ratio(cm, ua, w_hat)
         sq0 = p.sigma_torque * self._q_ref_c * 0.5 * self._density * (ua * ua + tip * tip) * self._a0 * d
-        lag = self._tau_obs * (-q_hat / self._tau1 - self._l2 * e.residual)  # (S4) tau_obs dQp_hat/dt
+        q_pred = g * _interp(j_m, js, kqs)  # the torque the speed side predicts (S4)
+        rate = (q_pred - self._q_pred) / dt if dt > 0.0 and math.isfinite(self._q_pred) else 0.0
+        self._q_pred = q_pred
+        lag = self._tau_obs * rate  # (S4) the observer's lag behind the predicted torque's change
         sq = math.sqrt(sq0 * sq0 + lag * lag)
         if sq > 0.0:
             j1, x1 = fuse_ratio(js, kqs, j_m, a_j, g, q_hat, sq, j_m)
