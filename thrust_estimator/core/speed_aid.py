@@ -16,7 +16,7 @@ from __future__ import annotations
 import bisect
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Any
 
 from thrust_estimator.core.errors import ParameterError
@@ -493,4 +493,16 @@ class SpeedAidedEstimator:
         thrust = e.thrust + w * (t_f - e.thrust)
         j_used = e.j_hat + w * (j_f - e.j_hat)
         self.aid = AidState(e.thrust, t_f, j_m, e.j_hat, j_f, j_used, chi2, c, self._avail, w, fresh)
-        return replace(e, thrust=thrust, j_hat=j_used, u_a_hat=j_used * w_hat * d / (2.0 * math.pi))
+        return Estimate(  # dataclasses.replace costs ~10 us a sample here
+            stamp=e.stamp,
+            thrust=thrust,
+            torque=e.torque,
+            omega_hat=w_hat,
+            j_hat=j_used,
+            u_a_hat=j_used * w_hat * d / (2.0 * math.pi),
+            zone=e.zone,
+            thrust_ct=e.thrust_ct,
+            thrust_static=e.thrust_static,
+            residual=e.residual,
+            reinitialised=e.reinitialised,
+        )
