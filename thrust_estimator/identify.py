@@ -12,7 +12,7 @@ estimator node accept.  ``thrust-estimator identify`` is the command line over i
 from __future__ import annotations
 
 import struct
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -24,8 +24,9 @@ import yaml
 from thrust_estimator import config
 from thrust_estimator.bag.codec import parse_joint_state, parse_vector_stamped
 from thrust_estimator.bag.metadata import SHAFT_JOINT as DEFAULT_JOINT
+from thrust_estimator.bag.metadata import JOINT_STATE, TWIST_STAMPED, WRENCH_STAMPED
 from thrust_estimator.bag.metadata import absolute_topic as _norm
-from thrust_estimator.bag.reader import open_bag_reader
+from thrust_estimator.bag.reader import check_topic_type, open_bag_reader, reading
 from thrust_estimator.core.errors import InputError
 from thrust_estimator.core.identification import (
     FrictionFit,
@@ -35,6 +36,7 @@ from thrust_estimator.core.identification import (
     resample_uniform,
 )
 from thrust_estimator.factory import ESTIMATOR_NODE, load_node_params
+from thrust_estimator.paths import check_output_paths, output_error
 
 __all__ = [
     "FrictionRun",
@@ -64,7 +66,8 @@ def read_series(bag: Path, topics: Mapping[str, str], joint: str = DEFAULT_JOINT
     other role as a WrenchStamped/TwistStamped (keys ``<role>.t``, ``<role>.x``
     = force.x / linear.x, ``<role>.tx`` = torque.x / angular.x).  Times are
     seconds from the first stamp of the bag.  Malformed messages are skipped.
-    A missing topic raises :class:`InputError`.
+    A missing topic, a topic of another message type, a truncated or corrupt bag raise
+    :class:`InputError`.
     """
     reader = open_bag_reader(bag)
     try:
@@ -76,11 +79,14 @@ def read_series(bag: Path, topics: Mapping[str, str], joint: str = DEFAULT_JOINT
                 raise InputError(
                     f"bag {str(bag)!r}: no topic {name!r} for {role} (topics: {', '.join(sorted(by_topic))})"
                 )
+            check_topic_type(
+                bag, by_topic[name], JOINT_STATE if role == "state" else (WRENCH_STAMPED, TWIST_STAMPED)
+            )
             wanted[name] = role
         stamps: dict[str, list[int]] = {r: [] for r in topics}
         a: dict[str, list[float]] = {r: [] for r in topics}
         b: dict[str, list[float]] = {r: [] for r in topics}
-        for conn, _t, raw in reader.messages(connections=[by_topic[n] for n in wanted]):
+        for conn, _t, raw in reading(bag, reader.messages(connections=[by_topic[n] for n in wanted])):
             role = wanted[_norm(conn.topic)]
             try:
                 if role == "state":
@@ -263,12 +269,11 @@ def validate(full: Mapping[str, Any]) -> None:
     EstimatorParams.from_mapping(full)
 
 
-def check_output(output: Path | None, overwrite: bool) -> None:
-    """Refuse an existing ``output`` (without ``overwrite``) before any work is done."""
-    if output is not None and output.exists() and not overwrite:
-        raise InputError(f"--output {str(output)!r}: exists (pass --overwrite to replace it)")
-    if output is not None and not output.parent.is_dir():
-        raise InputError(f"--output {str(output)!r}: folder {str(output.parent)!r} does not exist")
+def check_output(output: Path | None, overwrite: bool, inputs: Sequence[Path | None] = ()) -> None:
+    """Refuse, before any work, an ``output`` that exists (without ``overwrite``), has no folder,
+    or would replace, sit in or hold one of ``inputs`` (the bag, ``--base``; any path form)."""
+    if output is not None:
+        check_output_paths(inputs, output, overwrite)
 
 
 def params_document(base: Mapping[str, Any], identified: Mapping[str, Any], header: str) -> str:
@@ -284,7 +289,13 @@ def params_document(base: Mapping[str, Any], identified: Mapping[str, Any], head
 def write_result(
     output: Path, base: Mapping[str, Any], identified: Mapping[str, Any], header: str, *, overwrite: bool
 ) -> None:
-    """Write ``identified`` merged into ``base`` to the params file ``output``, atomically."""
-    config.write_params_file(
-        output, ESTIMATOR_NODE, config.deep_merge(base, identified), overwrite=overwrite, header=header
-    )
+    """Write ``identified`` merged into ``base`` to the params file ``output``, atomically.
+
+    A failed write is one :class:`InputError` line; nothing is left at ``output``.
+    """
+    try:
+        config.write_params_file(
+            output, ESTIMATOR_NODE, config.deep_merge(base, identified), overwrite=overwrite, header=header
+        )
+    except OSError as err:
+        raise output_error(output, err) from None

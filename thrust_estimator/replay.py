@@ -12,8 +12,11 @@ the record time).  The output is an MCAP bag (metadata version 9) holding
 - ``thrust/estimate_ct`` (WrenchStamped, ``force.x`` = the C_T baseline thrust, ``torque.x`` =
   NaN) when the CT baseline is enabled and the bag holds ``vessel/velocity``.
 
-A sample the core drops (``nonfinite``, ``duplicate``, ``out_of_order``) and a malformed message
-produce no output message; both are counted by reason.  A ``gap`` or ``time_backwards``
+A sample the core drops (``nonfinite``, ``duplicate``, ``out_of_order``, ``spike_omega``,
+``spike_torque``), a sample with a negative header stamp (``negative_stamp``) and a malformed message
+produce no output message; each is counted by reason.  Every input topic must carry its message
+type (JointState, TwistStamped, WrenchStamped; else one-line refusal), and no output path may
+replace, sit in or hold an input (:func:`thrust_estimator.paths.check_output_paths`).  A ``gap`` or ``time_backwards``
 re-initialises the observer and still gives an estimate.  Where the bag holds ``truth/thrust``
 the accuracy table (:func:`accuracy_table`) is computed.  The output is written atomically by
 :class:`thrust_estimator.bag.BagWriter`: a failed run leaves nothing at the output path.
@@ -23,7 +26,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Final, TextIO
@@ -33,15 +36,24 @@ import numpy.typing as npt
 
 from thrust_estimator.bag.codec import parse_joint_state, parse_vector_stamped
 from thrust_estimator.bag.errors import MalformedMessageError
-from thrust_estimator.bag.metadata import SHAFT_JOINT, absolute_topic, is_bag
-from thrust_estimator.bag.reader import open_bag_reader
+from thrust_estimator.bag.metadata import (
+    JOINT_STATE,
+    SHAFT_JOINT,
+    TWIST_STAMPED,
+    WRENCH_STAMPED,
+    absolute_topic,
+    is_bag,
+)
+from thrust_estimator.bag.reader import check_topic_type, open_bag_reader, reading
 from thrust_estimator.bag.writer import BagWriter
 from thrust_estimator.core.errors import InputError
+from thrust_estimator.paths import check_output_paths, output_error
 
 if TYPE_CHECKING:
     from thrust_estimator.core.estimator import Estimate, EstimatorParams, ThrustEstimator
 
 __all__ = [
+    "DIAGNOSED",
     "DROP_REASONS",
     "ESTIMATE_CT_TOPIC",
     "ESTIMATE_TOPIC",
@@ -63,7 +75,15 @@ FloatArray = npt.NDArray[np.float64]
 ESTIMATE_TOPIC: Final = "/thrust/estimate"
 ESTIMATE_CT_TOPIC: Final = "/thrust/estimate_ct"
 INFLOW_TOPIC: Final = "/inflow/estimate"
-DROP_REASONS: Final = ("nonfinite", "duplicate", "out_of_order")  # dropped by the core: no output
+DROP_REASONS: Final = (  # dropped by the core (or, negative_stamp, by the replay): no output
+    "nonfinite",
+    "duplicate",
+    "out_of_order",
+    "spike_omega",
+    "spike_torque",
+    "negative_stamp",
+)
+DIAGNOSED: Final = ("stuck", "clamped")  # estimate written, the condition counted
 REINIT_REASONS: Final = ("gap", "time_backwards")  # observer re-initialised, estimate still written
 _WARMUP_S: Final = 2.0  # accuracy is evaluated after the first 2 s (observer transient)
 
@@ -78,14 +98,10 @@ class TopicNames:
     inflow: str = "/truth/inflow"
 
 
-def check_output(bag: Path, output: Path, overwrite: bool) -> None:
-    """Refuse an output that is the input, has no parent folder, or exists without ``overwrite``."""
-    if output.resolve() == bag.resolve():
-        raise InputError(f"--output {str(output)!r}: must differ from the input bag")
-    if not output.parent.is_dir():
-        raise InputError(f"--output {str(output)!r}: folder {str(output.parent)!r} does not exist")
-    if output.exists() and not overwrite:
-        raise InputError(f"--output {str(output)!r}: exists already (use --overwrite)")
+def check_output(bag: Path, output: Path, overwrite: bool, inputs: Sequence[Path] = ()) -> None:
+    """Refuse an output that collides with ``bag`` or ``inputs`` (any path form), has no parent
+    folder, exists without ``overwrite``, or is an existing folder that is not a bag."""
+    check_output_paths([bag, *inputs], output, overwrite)
     if output.exists() and output.is_dir() and any(output.iterdir()) and not is_bag(output):
         raise InputError(f"--output {str(output)!r}: exists and is not a rosbag2 bag; refusing to replace it")
 
@@ -218,6 +234,7 @@ class ReplayResult:
     written_ct: int = 0
     malformed: dict[str, int] = field(default_factory=dict)
     rejected: dict[str, int] = field(default_factory=dict)
+    diagnosed: dict[str, int] = field(default_factory=dict)
     reinitialised: dict[str, int] = field(default_factory=dict)
     accuracy: list[AccuracyRow] = field(default_factory=list)
     seconds: float = 0.0
@@ -273,6 +290,11 @@ def _plan(bag: Path, reader: Any, topics: TopicNames, params: EstimatorParams) -
         raise InputError(f"bag {str(bag)!r}: no topic {state!r} (topics: {', '.join(sorted(by_topic))})")
     velocity = vel if bool(params.baseline.enabled) and vel in by_topic else None
     roles = (state, velocity, truth, inflow)
+    for topic, msgtype in zip(
+        roles, (JOINT_STATE, TWIST_STAMPED, WRENCH_STAMPED, TWIST_STAMPED), strict=True
+    ):
+        if topic is not None and topic in by_topic:
+            check_topic_type(bag, by_topic[topic], msgtype)
     return _Plan(
         state, velocity, truth, inflow, [by_topic[t] for t in roles if t is not None and t in by_topic]
     )
@@ -335,6 +357,10 @@ class _Replay:
         except MalformedMessageError as err:
             self._malformed(str(err))
             return
+        if stamp < 0:  # a bad stamp is a bad sample (a bag cannot hold it as a log time)
+            rejected = self.result.rejected
+            rejected["negative_stamp"] = rejected.get("negative_stamp", 0) + 1
+            return
         est = self.estimator.update(self._seconds(stamp), omega, qm)
         if est is not None:
             self._write(stamp, omega, est)
@@ -355,7 +381,8 @@ class _Replay:
         """Fill the result's counters and, with truth in the bag, its accuracy rows."""
         counters = self.estimator.counters
         result = self.result
-        result.rejected = {k: int(counters[k]) for k in DROP_REASONS if counters.get(k)}
+        result.rejected = {k: int(counters[k]) for k in DROP_REASONS if counters.get(k)} | result.rejected
+        result.diagnosed = {k: int(counters[k]) for k in DIAGNOSED if counters.get(k)}
         result.reinitialised = {k: int(counters[k]) for k in REINIT_REASONS if counters.get(k)}
         if not (self.truth and self.series):
             return
@@ -388,30 +415,37 @@ def replay_bag(
     joint: str = SHAFT_JOINT,
     progress: TextIO | None = None,
     on_estimate: Callable[[int, Any], None] | None = None,
+    inputs: Sequence[Path] = (),
 ) -> ReplayResult:
     """Run the estimator over ``bag`` and write ``output`` (see the module docstring).
 
-    Raises :class:`InputError` for an unreadable bag, a bag without the state
-    topic, or an unusable output path; nothing is left at ``output`` then.
+    ``inputs``: the other files the run reads (the params file), which ``output`` may not touch.
+    Raises :class:`InputError` for an unreadable, truncated or corrupt bag, a bag without the
+    state topic or with a topic of the wrong type, or an unusable output path; nothing is left
+    at ``output`` then.
     """
     from thrust_estimator.core.estimator import ThrustEstimator
 
-    check_output(bag, output, overwrite)
+    check_output(bag, output, overwrite, inputs)
     reader = open_bag_reader(bag)
     result = ReplayResult()
     started = time.perf_counter()
     try:
         plan = _plan(bag, reader, topics, params)
         bar = Progress(sum(int(c.msgcount) for c in plan.connections), progress)
-        with BagWriter(output, storage="mcap", overwrite=overwrite) as out:
-            step = _Replay(ThrustEstimator(params), out, plan, joint, result, on_estimate)
-            names = {c.id: absolute_topic(c.topic) for c in plan.connections}
-            for done, (conn, _t_log, raw) in enumerate(reader.messages(connections=plan.connections), 1):
+        try:
+            with BagWriter(output, storage="mcap", overwrite=overwrite) as out:
+                step = _Replay(ThrustEstimator(params), out, plan, joint, result, on_estimate)
+                names = {c.id: absolute_topic(c.topic) for c in plan.connections}
+                messages = reading(bag, reader.messages(connections=plan.connections))
+                for done, (conn, _t_log, raw) in enumerate(messages, 1):
+                    if progress is not None:
+                        bar.update(done)
+                    step.message(names[conn.id], raw)
                 if progress is not None:
-                    bar.update(done)
-                step.message(names[conn.id], raw)
-            if progress is not None:
-                bar.close()
+                    bar.close()
+        except OSError as err:  # reading errors are BagError (reading): this is the output
+            raise output_error(output, err) from None
         step.finish()
     finally:
         reader.close()

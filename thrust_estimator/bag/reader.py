@@ -11,7 +11,7 @@ message has a header, else the log time; :func:`bag_topics` lists ``topic -> typ
 from __future__ import annotations
 
 import os
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable, Iterator, Sequence
 from pathlib import Path
 from typing import Any, Final
 
@@ -19,7 +19,16 @@ from thrust_estimator.bag.codec import parse_vector_stamped
 from thrust_estimator.bag.errors import BagError
 from thrust_estimator.bag.metadata import absolute_topic, is_bag, register_bag_types, typestore
 
-__all__ = ["bag_topics", "iter_estimates", "one_line", "open_bag_reader", "read_messages", "read_topics"]
+__all__ = [
+    "bag_topics",
+    "check_topic_type",
+    "iter_estimates",
+    "one_line",
+    "open_bag_reader",
+    "read_messages",
+    "read_topics",
+    "reading",
+]
 
 _NS: Final = 1_000_000_000
 
@@ -50,6 +59,36 @@ def open_bag_reader(path: str | os.PathLike[str]) -> Any:
     except Exception as err:  # rosbags raises several unrelated types
         raise BagError(f"cannot read bag {str(p)!r}: {one_line(err)}") from None
     return reader
+
+
+def check_topic_type(path: str | os.PathLike[str], connection: Any, msgtypes: str | Sequence[str]) -> None:
+    """Refuse (:class:`BagError`, one line) a ``connection`` whose type is not one of ``msgtypes``.
+
+    ``connection`` is a ``rosbags`` connection (``.topic``, ``.msgtype``) of the bag at ``path``.
+    """
+    allowed = (msgtypes,) if isinstance(msgtypes, str) else tuple(msgtypes)
+    if connection.msgtype not in allowed:
+        raise BagError(
+            f"bag {str(path)!r}: topic {absolute_topic(connection.topic)!r} holds {connection.msgtype}, "
+            f"expected {' or '.join(allowed)}"
+        )
+
+
+def reading(path: str | os.PathLike[str], messages: Iterable[Any]) -> Iterator[Any]:
+    """Iterate a ``rosbags`` reader's ``messages(...)``; a truncated or corrupt bag is a BagError.
+
+    rosbags raises several unrelated types for a damaged file; each becomes one line naming
+    ``path`` (the messages read before it stay read).
+    """
+    it = iter(messages)
+    while True:
+        try:
+            item = next(it)
+        except StopIteration:
+            return
+        except Exception as err:  # rosbags raises several unrelated types
+            raise BagError(f"cannot read bag {str(path)!r}: {one_line(err)}") from None
+        yield item
 
 
 def bag_topics(path: str | os.PathLike[str]) -> dict[str, str]:
@@ -91,7 +130,7 @@ def _iter_messages(path: str | os.PathLike[str], wanted: set[str] | None) -> Ite
                 return
         register_bag_types(conns)
         ts = typestore()
-        for conn, log_ns, raw in reader.messages(connections=conns):
+        for conn, log_ns, raw in reading(path, reader.messages(connections=conns)):
             try:
                 msg = ts.deserialize_cdr(raw, conn.msgtype)
             except Exception as err:
@@ -118,7 +157,7 @@ def iter_estimates(
         conns = [c for c in reader.connections if absolute_topic(c.topic) == want]
         if not conns:
             return
-        for _conn, t_log, raw in reader.messages(connections=conns):
+        for _conn, t_log, raw in reading(path, reader.messages(connections=conns)):
             stamp, v = parse_vector_stamped(raw)
             yield t_log, stamp, v[0], v[3]
     finally:

@@ -60,7 +60,7 @@ def _report_stream(args: argparse.Namespace) -> TextIO:
 
 
 def _run_friction(args: argparse.Namespace) -> int:
-    ident.check_output(args.output, args.overwrite)
+    ident.check_output(args.output, args.overwrite, [args.bag, args.base])
     full, base = ident.base_params(args.base)
     gear = float(args.gear_ratio if args.gear_ratio is not None else ident.lookup(full, "shaft.gear_ratio"))
     eps = float(args.epsilon if args.epsilon is not None else ident.lookup(full, "shaft.friction.epsilon"))
@@ -111,7 +111,7 @@ def _positive_option(option: str, value: float) -> float:
 
 
 def _run_open_water(args: argparse.Namespace) -> int:
-    ident.check_output(args.output, args.overwrite)
+    ident.check_output(args.output, args.overwrite, [args.bag, args.base])
     full, base = ident.base_params(args.base)
     source = "--base" if args.base is not None else "the shipped config/estimator.yaml"
     diameter = float(args.diameter if args.diameter is not None else ident.lookup(full, "propeller.diameter"))

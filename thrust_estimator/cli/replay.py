@@ -68,6 +68,7 @@ def run(args: argparse.Namespace) -> int:
             topics=topics,
             joint=args.joint,
             progress=progress,
+            inputs=[args.params] if args.params is not None else [],
         )
     except ThrustEstimatorError:
         raise
@@ -83,6 +84,8 @@ def run(args: argparse.Namespace) -> int:
         print("rejected by the estimator (no output message): " + format_counts(result.rejected))
     if result.reinitialised:
         print("observer re-initialised (estimate still written): " + format_counts(result.reinitialised))
+    if result.diagnosed:
+        print("diagnosed (estimate still written): " + format_counts(result.diagnosed))
     if result.malformed:
         print("malformed messages dropped: " + format_counts(result.malformed))
     if result.accuracy:

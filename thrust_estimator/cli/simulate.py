@@ -16,8 +16,10 @@ names its bags; ``--no-bag`` writes none.  The bag appears only when the run
 succeeds (see :class:`thrust_estimator.bag.BagWriter`).
 
 Exit status: 0 success; 2 bad input (unknown scenario, invalid scenario or
-parameter file, existing output without ``--overwrite``, a controller or
-estimator that cannot be built).
+parameter file, existing output without ``--overwrite``, an output that would
+replace, sit in or hold an input file (:func:`thrust_estimator.paths.check_output_paths`),
+an output that cannot be written, a controller or estimator that cannot be
+built), always as one line.
 """
 
 from __future__ import annotations
@@ -30,6 +32,7 @@ from typing import Any
 
 from thrust_estimator.core.errors import InputError, ParameterError
 from thrust_estimator.factory import build_controller_for, build_estimator_for
+from thrust_estimator.paths import check_output_paths, output_error
 
 __all__ = ["register", "run"]
 
@@ -165,9 +168,16 @@ def run(args: argparse.Namespace) -> int:
         summary = run_simulation(params, scenario, **kwargs)
     else:
         output = Path(args.output) if args.output else _default_output(scenario)
+        inputs = [args.params, args.controller_params, args.estimator_params]
+        if Path(args.scenario).is_file():
+            inputs.append(args.scenario)
+        check_output_paths(inputs, output, args.overwrite, make_parents=True)
         writer = BagWriter(output, storage=args.storage, overwrite=args.overwrite)  # refuses an existing path
-        with writer as bag:
-            summary = run_simulation(params, scenario, writer=bag, clock=args.clock, **kwargs)
+        try:
+            with writer as bag:
+                summary = run_simulation(params, scenario, writer=bag, clock=args.clock, **kwargs)
+        except OSError as err:  # the inputs are read above: this is the output
+            raise output_error(output, err) from None
     print(summary.table())
     if output is not None:
         total = sum(summary.messages.values())
