@@ -23,8 +23,8 @@ import yaml
 
 from thrust_estimator import config
 from thrust_estimator.bag.codec import parse_joint_state, parse_vector_stamped
-from thrust_estimator.bag.metadata import SHAFT_JOINT as DEFAULT_JOINT
 from thrust_estimator.bag.metadata import JOINT_STATE, TWIST_STAMPED, WRENCH_STAMPED
+from thrust_estimator.bag.metadata import SHAFT_JOINT as DEFAULT_JOINT
 from thrust_estimator.bag.metadata import absolute_topic as _norm
 from thrust_estimator.bag.reader import check_topic_type, open_bag_reader, reading
 from thrust_estimator.core.errors import InputError

@@ -16,10 +16,11 @@ A sample the core drops (``nonfinite``, ``duplicate``, ``out_of_order``, ``spike
 ``spike_torque``), a sample with a negative header stamp (``negative_stamp``) and a malformed message
 produce no output message; each is counted by reason.  Every input topic must carry its message
 type (JointState, TwistStamped, WrenchStamped; else one-line refusal), and no output path may
-replace, sit in or hold an input (:func:`thrust_estimator.paths.check_output_paths`).  A ``gap`` or ``time_backwards``
-re-initialises the observer and still gives an estimate.  Where the bag holds ``truth/thrust``
-the accuracy table (:func:`accuracy_table`) is computed.  The output is written atomically by
-:class:`thrust_estimator.bag.BagWriter`: a failed run leaves nothing at the output path.
+replace, sit in or hold an input (:func:`thrust_estimator.paths.check_output_paths`).  A ``gap``
+or ``time_backwards`` re-initialises the observer and still gives an estimate.  Where the bag
+holds ``truth/thrust`` the accuracy table (:func:`accuracy_table`) is computed.  The output is
+written atomically by :class:`thrust_estimator.bag.BagWriter`: a failed run leaves nothing at the
+output path.
 """
 
 from __future__ import annotations
