@@ -7,7 +7,10 @@ The open-water tables K_T(J), K_Q(J) of both shaft directions are computed from
 the Fourier coefficients with MODEL.md M10 (``FourQuadrantPropeller.kt_kq``)
 on a regular J grid (forward J in [-1.5, 1.1], reverse J in [-1.5, 0.9], the
 ranges of the 001 rig); shaft and observer values are those of 001 Table II and
-§V.  The layout is the one of shared/design/INTERFACE.md.  Every number is
+§V.  The input-fault bounds (``input.*``, docs/estimator.md "Input faults") come from the shipped
+plant (config/plant_simulator.yaml: drive torque limit 20 N m; the controller's speed limit
+25 rev/s = 157 rad/s), each with a margin of 1.5, and the acceleration bound from them by M11.
+The layout is the one of shared/design/INTERFACE.md.  Every number is
 written with a decimal point, so YAML loaders read it as a float.  The comments
 are the parameters' descriptions (``describe()`` of the node's config classes,
 ``thrust_estimator.nodes.parameters.node_comments``).
@@ -28,7 +31,10 @@ import numpy.typing as npt
 import yaml
 
 from thrust_estimator.config import render_params_file, yaml_float
+from thrust_estimator.core.estimator import output_limits
 from thrust_estimator.core.four_quadrant import FourQuadrantPropeller
+from thrust_estimator.core.propeller import OpenWaterPropeller
+from thrust_estimator.core.shaft import Friction
 from thrust_estimator.nodes.parameters import node_comments, section_docs
 
 FORWARD_J = (-1.5, 1.1)
@@ -40,6 +46,31 @@ INERTIA = 6.07e-3
 GEAR_RATIO = 1.0
 FRICTION = {"kf1": 0.397, "kf2": 9.28e-3, "kf3": 6.61e-3, "kf4": 8.94e-2, "epsilon": 1.0e-3}
 OBSERVER = {"l1": 3.0, "l2": 80.0, "tau1": 10.0}
+
+# input-fault bounds: the shipped plant's ranges times a margin
+MARGIN = 1.5
+DRIVE_MAX_TORQUE = 20.0  # config/plant_simulator.yaml drive.max_torque [N m]
+SPEED_LIMIT = 160.0  # about the controller's reference.max_speed, 25 rev/s [rad/s]
+OMEGA_NOISE = 5.0  # bound of the omega noise [rad/s]: 8 sigma of the noisiest scenario (thrust_step)
+
+
+def input_bounds(ow: OpenWaterPropeller) -> dict[str, float]:
+    """``input.*``: max_speed, max_motor_torque, the M11 acceleration bound, the noise bound.
+
+    max_acceleration = (R_gb Q_m,max + Qp_max + Q_f(omega_max)) / J_m with Qp_max the largest
+    propeller torque the tables allow at omega_max (:func:`output_limits`).
+    """
+    max_speed = MARGIN * SPEED_LIMIT
+    max_torque = MARGIN * DRIVE_MAX_TORQUE
+    _t_max, qp_max = output_limits(ow, max_speed)
+    q_f = float(Friction(**FRICTION).torque(max_speed))
+    acc = (GEAR_RATIO * max_torque + qp_max + q_f) / INERTIA
+    return {
+        "max_speed": max_speed,
+        "max_motor_torque": max_torque,
+        "max_acceleration": float(f"{acc:.3g}"),
+        "omega_noise": OMEGA_NOISE,
+    }
 
 
 def grid(low: float, high: float, step: float) -> npt.NDArray[np.float64]:
@@ -56,7 +87,7 @@ fmt = functools.partial(yaml_float, digits=10)
 
 
 def values(propeller: FourQuadrantPropeller, step: float) -> dict[str, Any]:
-    """The nested parameters: open-water tables on the J grids, shaft and observer of 001."""
+    """The nested parameters: open-water tables on the J grids, shaft and observer of 001, input bounds."""
     jf = grid(*FORWARD_J, step)
     jr = grid(*REVERSE_J, step)
     ow = propeller.to_open_water(jf, jr)
@@ -69,6 +100,7 @@ def values(propeller: FourQuadrantPropeller, step: float) -> dict[str, Any]:
         },
         "shaft": {"inertia": INERTIA, "gear_ratio": GEAR_RATIO, "friction": dict(FRICTION)},
         "observer": dict(OBSERVER),
+        "input": input_bounds(ow),
     }
 
 

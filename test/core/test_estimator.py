@@ -571,3 +571,180 @@ def test_describe_yields_the_parameter_keys_of_the_shipped_yaml() -> None:
     assert "observer.max_substep" in specs
     assert all(spec.doc and spec.rule for spec in specs.values())
     assert specs["shaft.friction.kf1"].describe() == "Coulomb friction kf1 (M12) [N m], > 0"
+
+
+# ---------------------------------------------------------------------------
+# physically impossible samples (docs/estimator.md "Input faults")
+# ---------------------------------------------------------------------------
+
+Q_MAX = 5.0  # the drive's torque range of this test's rig [N m]
+W_MAX = 50.0  # its speed range [rad/s]
+NOISE = 0.5  # omega noise bound [rad/s]
+
+
+def _bounded(**over: Any) -> EstimatorParams:
+    """PARAMS with the input-fault bounds of the docs' derivation: A = (R_gb Q_max + Qp_max + Q_f) / J_m."""
+    from thrust_estimator.core.estimator import output_limits
+
+    shaft = PARAMS.shaft
+    qp_max = output_limits(PARAMS.propeller, W_MAX)[1]
+    acc = (shaft.gear_ratio * Q_MAX + qp_max + float(shaft.friction.torque(W_MAX))) / shaft.inertia
+    bounds = {"max_speed": W_MAX, "max_motor_torque": Q_MAX, "max_acceleration": acc, "omega_noise": NOISE}
+    return EstimatorParams.from_mapping(_nested(input={**bounds, **over}))
+
+
+def test_the_bounds_default_to_off_and_the_shipped_file_sets_them() -> None:
+    inp = InputParams()
+    assert math.isinf(inp.max_speed)
+    assert math.isinf(inp.max_motor_torque)
+    assert math.isinf(inp.max_acceleration)
+    assert inp.stuck_samples == 0
+    shipped = EstimatorParams.from_mapping(config.load_default_params("thrust_estimator")).input
+    assert shipped.max_speed == 240.0
+    assert shipped.max_motor_torque == 30.0
+    assert 1e4 < shipped.max_acceleration < 1e5
+    with pytest.raises(ParameterError, match=r"input\.max_speed"):
+        EstimatorParams.from_mapping(_nested(input={"max_speed": -1.0}))
+
+
+@pytest.mark.parametrize(
+    ("field", "value", "key"),
+    [
+        (0, 1.0e6, "spike_omega"),  # a bit flip in omega (issue 9: T_hat ~ -2e9 N)
+        (0, -1.0e6, "spike_omega"),
+        (0, 45.0, "spike_omega"),  # in range, but 20 rad/s in 5 ms is more than the shaft can do
+        (1, 1.0e6, "spike_torque"),
+        (1, -6.0, "spike_torque"),  # beyond the drive's range
+    ],
+)
+def test_a_spike_is_rejected_counted_and_leaves_no_trace(field: int, value: float, key: str) -> None:
+    sim, clean = _clean()
+    params = _bounded()
+    est = ThrustEstimator(params)
+    got: list[Estimate] = []
+    spikes = 0
+    for n, (i, _) in enumerate(clean):
+        t, w, q = float(sim["t"][i]), float(sim["omega"][i]), float(sim["qm"][i])
+        est.update_velocity(t, float(sim["ua"][i]))
+        if n % 41 == 20:
+            sample = [w, q]
+            sample[field] = value if abs(value) > 40.0 else (w + 20.0 if field == 0 else value)
+            assert est.update(t - 0.002, sample[0], sample[1]) is None
+            spikes += 1
+        e = est.update(t, w, q)
+        assert e is not None
+        got.append(e)
+    c = est.counters
+    assert c[key] == spikes
+    assert c["accepted"] == len(clean)
+    assert c["clamped"] == 0
+    # the spike is dropped before it reaches the observer: the run is the clean one
+    for (_, a), b in zip(clean, got, strict=True):
+        assert b.thrust == pytest.approx(a.thrust, rel=1e-12, abs=1e-12)
+
+
+def test_a_restart_from_an_impossible_sample_is_refused() -> None:
+    est = ThrustEstimator(_bounded())
+    assert est.update(0.0, 1.0e6, 1.0) is None  # first sample: the range test alone
+    assert est.update(0.005, 20.0, 1.0e6) is None
+    e = est.update(0.010, 20.0, 1.0)
+    assert e is not None
+    assert e.reinitialised
+    assert est.counters["spike_omega"] == 1
+    assert est.counters["spike_torque"] == 1
+
+
+def test_a_plausible_wrong_sample_moves_the_estimate_no_more_than_a_real_one() -> None:
+    """A sample just inside the rate bound is accepted; its effect is bounded and decays."""
+    sim, clean = _clean()
+    params = _bounded()
+    est = ThrustEstimator(params)
+    t_max, q_max = est.output_limits
+    ref = {e.stamp: e.thrust for _, e in clean}
+    peak = max(abs(v) for v in ref.values())
+    dt = float(sim["t"][50] - sim["t"][0])
+    offset = 0.9 * (params.input.max_acceleration * dt + 2.0 * NOISE)
+    got = []
+    for n, (i, _) in enumerate(clean):
+        t, w, q = float(sim["t"][i]), float(sim["omega"][i]), float(sim["qm"][i])
+        e = est.update(t, w + (offset if n == 600 else 0.0), q)
+        assert e is not None
+        got.append(e)
+    assert est.counters["spike_omega"] == 0
+    for e in got:
+        assert abs(e.thrust) <= t_max
+        assert abs(e.torque) <= q_max
+    late = [e for e in got if e.stamp > float(sim["t"][clean[600][0]]) + 1.0]
+    assert max(abs(e.thrust - ref[e.stamp]) for e in late) < 0.02 * peak
+
+
+def test_the_estimate_is_clamped_to_the_physically_possible_range() -> None:
+    from thrust_estimator.core.estimator import output_limits
+
+    params = _bounded(max_speed=28.0)
+    est = ThrustEstimator(params)
+    t_max, q_max = est.output_limits
+    assert (t_max, q_max) == output_limits(params.propeller, 28.0)
+    prop = params.propeller
+    kq = max(abs(float(x)) for c in (prop.forward, prop.reverse) for x in c.kq)
+    assert q_max == pytest.approx(kq * prop.water_density * prop.diameter**5 * 28.0**2 / (4 * math.pi**2))
+    # the drive at its torque limit while the speed reading stays at 25 rad/s: Qp_hat -> R_gb Q_m - Q_f
+    out = [est.update(k * 0.005, 25.0, 4.9) for k in range(400)]
+    assert all(e is not None for e in out)
+    assert est.counters["clamped"] > 0
+    for e in out:
+        assert e is not None
+        assert abs(e.torque) <= q_max
+        assert abs(e.thrust) <= t_max
+    assert out[-1] is not None
+    assert out[-1].torque == q_max
+
+
+def test_a_stuck_reading_is_diagnosed_not_rejected() -> None:
+    est = ThrustEstimator(_bounded(stuck_samples=10))
+    for k in range(15):
+        assert est.update(k * 0.005, 20.0, 1.0 + 0.01 * k) is not None
+    assert est.stuck
+    assert est.counters["stuck"] == 5  # readings 11..15 (the 11th is the 10th repeat)
+    assert est.update(15 * 0.005, 20.1, 1.0) is not None
+    assert not est.stuck
+    assert est.counters["stuck"] == 5
+    off = ThrustEstimator(_bounded())
+    for k in range(100):
+        off.update(k * 0.005, 20.0, 1.0)
+    assert not off.stuck
+    assert off.counters["stuck"] == 0
+
+
+def test_twenty_percent_dropped_delayed_or_duplicated() -> None:
+    """A seeded lossy link: 20 % of the samples dropped, delayed (arrive late) or sent twice."""
+    sim, clean = _clean()
+    rng = np.random.default_rng(20)
+    est = ThrustEstimator(_bounded())
+    arrivals: list[tuple[float, float, float]] = []
+    late: list[tuple[int, tuple[float, float, float]]] = []
+    fate = rng.choice(4, size=len(clean), p=[0.8, 0.2 / 3, 0.2 / 3, 0.2 / 3])
+    for n, (i, _) in enumerate(clean):
+        sample = (float(sim["t"][i]), float(sim["omega"][i]), float(sim["qm"][i]))
+        while late and late[0][0] <= n:
+            arrivals.append(late.pop(0)[1])
+        if fate[n] == 1:  # dropped
+            continue
+        if fate[n] == 2:  # delayed by 1-3 samples (arrives after later ones)
+            late.append((n + int(rng.integers(1, 4)), sample))
+            late.sort(key=lambda x: x[0])
+            continue
+        arrivals.append(sample)
+        if fate[n] == 3:  # duplicated
+            arrivals.append(sample)
+    got = [e for e in (est.update(*s) for s in arrivals) if e is not None]
+    c = est.counters
+    delayed = int(np.sum(fate == 2))
+    assert c["duplicate"] == int(np.sum(fate == 3))
+    assert delayed // 2 < c["out_of_order"] <= delayed  # a delayed sample behind a lost one is in order
+    assert c["accepted"] + c["out_of_order"] + c["duplicate"] == len(arrivals)
+    assert c["spike_omega"] == 0
+    ref = {e.stamp: e.thrust for _, e in clean}
+    peak = max(abs(v) for v in ref.values())
+    _check_no_spike(got, clean)
+    assert max(abs(e.thrust - ref[e.stamp]) for e in got if e.stamp > 2.0) < 0.03 * peak

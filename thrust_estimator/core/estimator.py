@@ -4,7 +4,11 @@
 motor torque Q_m [N m]) and returns an :class:`Estimate` computed from its stamp only (a replay at
 any speed gives the same estimates); the input policy (non-finite, duplicate, out-of-order, time
 backwards, gap; each counted in :attr:`ThrustEstimator.counters`, keys :data:`COUNTER_KEYS`) is
-:class:`~thrust_estimator.core.input_policy.StampPolicy`; a re-initialisation sets omega_hat = omega
+:class:`~thrust_estimator.core.input_policy.StampPolicy`; physically impossible samples
+(``spike_omega``, ``spike_torque``: :class:`~thrust_estimator.core.input_policy.SpikeFilter`,
+docs/estimator.md "Input faults") are dropped, T_hat and Qp_hat are clamped to the range the shaft
+and the thrust map allow at ``input.max_speed`` (``clamped``), and a frozen speed reading is
+diagnosed (``stuck``, :attr:`ThrustEstimator.stuck`); a re-initialisation sets omega_hat = omega
 and Qp_hat = R_gb Q_m - Q_f(omega) (M11 at rest).  The baselines of 001 §VI: ``thrust_static``
 (K_T(0), measured omega) and ``thrust_ct`` (001's T_pCT from u_a = (1 - w) U, M5, through C_T:
 M6–M10, interpolated across the uncovered beta arcs, :mod:`~thrust_estimator.core.beta_arcs`).
@@ -21,7 +25,7 @@ from typing import Any
 from thrust_estimator.core.beta_arcs import arc_ct, uncovered_arcs
 from thrust_estimator.core.errors import ParameterError
 from thrust_estimator.core.four_quadrant import FourQuadrantPropeller
-from thrust_estimator.core.input_policy import DROPPED, StampPolicy
+from thrust_estimator.core.input_policy import DROPPED, SpikeFilter, StampPolicy
 from thrust_estimator.core.observer import (
     GainReport,
     Observer,
@@ -40,6 +44,7 @@ __all__ = [
     "EstimatorParams",
     "InputParams",
     "ThrustEstimator",
+    "output_limits",
 ]
 
 COUNTER_KEYS: tuple[str, ...] = (
@@ -49,6 +54,10 @@ COUNTER_KEYS: tuple[str, ...] = (
     "out_of_order",
     "time_backwards",
     "gap",
+    "spike_omega",
+    "spike_torque",
+    "stuck",
+    "clamped",
     "velocity_accepted",
     "velocity_rejected",
 )
@@ -68,6 +77,40 @@ class InputParams:
         unit="s",
         low=0.0,
         low_open=True,
+    )
+    max_speed: float = param(
+        math.inf,
+        doc="largest possible |omega|; beyond: spike_omega; also bounds T_hat and Qp_hat (.inf: off)",
+        unit="rad/s",
+        low=0.0,
+        low_open=True,
+        high=math.inf,
+    )
+    max_motor_torque: float = param(
+        math.inf,
+        doc="largest possible |Q_m|; beyond: spike_torque (.inf: off)",
+        unit="N m",
+        low=0.0,
+        low_open=True,
+        high=math.inf,
+    )
+    max_acceleration: float = param(
+        math.inf,
+        doc="largest possible |domega/dt| = (R_gb Q_m,max + Q_p,max + Q_f(omega_max)) / J_m; "
+        "|omega - omega_last| > max_acceleration dt + 2 omega_noise: spike_omega (.inf: off)",
+        unit="rad/s^2",
+        low=0.0,
+        low_open=True,
+        high=math.inf,
+    )
+    omega_noise: float = param(
+        0.0, doc="bound of the omega measurement noise (allowance of the rate test)", unit="rad/s", low=0.0
+    )
+    stuck_samples: int = param(
+        0,
+        doc="bit-identical omega readings in a row diagnosed (not rejected) as a stuck sensor (0: off)",
+        kind="int",
+        low=0.0,
     )
 
     def __post_init__(self) -> None:
@@ -168,7 +211,7 @@ class EstimatorParams:
             "propeller": prop,
             "shaft": self.shaft.to_mapping(),
             "observer": self.observer.to_mapping(),
-            "input": {"max_gap": self.input.max_gap, "max_backstep": self.input.max_backstep},
+            "input": {f.name: getattr(self.input, f.name) for f in fields(InputParams)},
             "thrust_map": self.thrust_map.to_mapping(),
             "baseline": {
                 "enabled": self.baseline.enabled,
@@ -202,6 +245,17 @@ class Estimate:
     thrust_static: float
     residual: float
     reinitialised: bool
+
+
+def output_limits(propeller: OpenWaterPropeller, max_speed: float) -> tuple[float, float]:
+    """(T_max [N], Qp_max [N m]) at |omega| <= ``max_speed`` [rad/s]: the largest |K_T|, |K_Q| of the
+    tables (M2-M3), T_max = max|K_T| rho D^4 omega_max^2 / (4 pi^2), Qp_max likewise with K_Q, D^5."""
+    if not math.isfinite(max_speed):
+        return math.inf, math.inf
+    kt = max(float(abs(x)) for table in (propeller.forward, propeller.reverse) for x in table.kt)
+    kq = max(float(abs(x)) for table in (propeller.forward, propeller.reverse) for x in table.kq)
+    c = propeller.water_density * propeller.diameter**4 * max_speed**2 / (4.0 * math.pi**2)
+    return kt * c, kq * c * propeller.diameter
 
 
 class _Baselines:
@@ -255,9 +309,12 @@ class ThrustEstimator:
     __slots__ = (
         "_baselines",
         "_counters",
+        "_limits",
         "_map",
         "_observer",
         "_params",
+        "_same",
+        "_spikes",
         "_stamps",
         "_u",
         "_u_stamp",
@@ -273,6 +330,10 @@ class ThrustEstimator:
         self._baselines = _Baselines(params, self._map)
         self._counters = dict.fromkeys(COUNTER_KEYS, 0)
         self._stamps = StampPolicy(params.input.max_gap, params.input.max_backstep)
+        self._spikes = SpikeFilter()
+        self._limits = (math.inf, math.inf)
+        self._configure_input(params)
+        self._same = 0
         self._u = math.nan
         self._u_stamp = math.nan
         self.last_estimate: Estimate | None = None
@@ -314,11 +375,33 @@ class ThrustEstimator:
         self._map = new_map
         self._baselines = new_base
         self._params = params
+        self._configure_input(params)
+
+    def _configure_input(self, params: EstimatorParams) -> None:
+        inp = params.input
+        spikes = self._spikes
+        spikes.max_abs = inp.max_speed
+        spikes.max_rate = inp.max_acceleration
+        spikes.noise = inp.omega_noise
+        self._limits = output_limits(params.propeller, inp.max_speed)
+
+    @property
+    def output_limits(self) -> tuple[float, float]:
+        """(T_max [N], Qp_max [N m]): |T_hat| and |Qp_hat| are clamped to these (:func:`output_limits`)."""
+        return self._limits
+
+    @property
+    def stuck(self) -> bool:
+        """True while omega has read bit-identical for ``input.stuck_samples`` samples or more."""
+        n = self._params.input.stuck_samples
+        return n > 0 and self._same >= n
 
     def reset(self) -> None:
         """Forget the state (observer, last stamp, surge speed); counters are kept."""
         self._observer.reset()
         self._stamps.reset()
+        self._spikes.reset()
+        self._same = 0
         self._u = math.nan
         self._u_stamp = math.nan
         self.last_estimate = None
@@ -374,16 +457,29 @@ class ThrustEstimator:
         if not (math.isfinite(t) and math.isfinite(w) and math.isfinite(qm)):
             c["nonfinite"] += 1
             return None
+        if abs(qm) > self._params.input.max_motor_torque:
+            c["spike_torque"] += 1
+            return None
         obs = self._observer
         stamps = self._stamps
+        spikes = self._spikes
         if not obs.initialised:
             stamps.reset()
-        kind = stamps.admit(t)
-        if kind == "step":
-            obs.step(stamps.dt, w, qm)
-        elif kind in DROPPED:
+        kind, dt = stamps.peek(t)
+        if kind in DROPPED:
+            stamps.admit(t)
             c[kind] += 1
             return None
+        if not spikes.plausible(w, dt if kind == "step" else math.nan):
+            c["spike_omega"] += 1
+            return None
+        stamps.admit(t)
+        self._same = self._same + 1 if w == spikes.last else 0
+        spikes.accept(w)
+        if self.stuck:
+            c["stuck"] += 1
+        if kind == "step":
+            obs.step(dt, w, qm)
         else:  # first sample, time jumped back or a gap: (re)start from this sample
             if kind != "first":
                 c[kind] += 1
@@ -395,6 +491,12 @@ class ThrustEstimator:
         obs = self._observer
         w_hat, q_hat = obs.omega_hat, obs.torque_hat
         res = self._map.evaluate(w_hat, q_hat)
+        thrust = res.thrust
+        t_max, q_max = self._limits
+        if not (abs(thrust) <= t_max and abs(q_hat) <= q_max):
+            self._counters["clamped"] += 1
+            thrust = max(-t_max, min(t_max, thrust))
+            q_hat = max(-q_max, min(q_max, q_hat))
         base = self._baselines
         ct = math.nan
         bp = self._params.baseline
@@ -404,7 +506,7 @@ class ThrustEstimator:
             ct = base.ct((1.0 - wake) * u, w)
         est = Estimate(
             stamp=t,
-            thrust=res.thrust,
+            thrust=thrust,
             torque=q_hat,
             omega_hat=w_hat,
             j_hat=res.j_hat,

@@ -18,7 +18,11 @@ kind               condition                                       action
 ``max_backstep = 0``, so any stamp going back restarts it).  :class:`ControllerInput` adds the
 controller node's rules: a duplicate repeats the last command, a restart steps by
 :data:`RESTART_DT`, a thrust estimate is used only while fresh, and with no sample for
-``input_timeout`` the input is stale (one zero command, restart from the next sample).
+``input_timeout`` the input is stale (one zero command, restart from the next sample), and a
+thrust set-point that is not finite or beyond ``max_thrust`` is refused and counted
+(:attr:`ControllerInput.counters`).  :class:`SpikeFilter` is the one physical-plausibility test of a
+measured shaft speed (range and rate of change between accepted samples, docs/estimator.md "Input
+faults"), used by the estimator and the controller.
 """
 
 from __future__ import annotations
@@ -30,8 +34,10 @@ __all__ = [
     "DROPPED",
     "RESTARTS",
     "RESTART_DT",
+    "SETPOINT_COUNTER_KEYS",
     "STAMP_KINDS",
     "ControllerInput",
+    "SpikeFilter",
     "StampPolicy",
 ]
 
@@ -46,6 +52,50 @@ RESTARTS: Final = frozenset({"first", "time_backwards", "gap"})
 
 RESTART_DT: Final = 1.0e-3
 """Step [s] the controller takes when it restarts from a sample."""
+
+SETPOINT_COUNTER_KEYS: Final = ("setpoint_accepted", "setpoint_nonfinite", "setpoint_out_of_range")
+"""Keys of :attr:`ControllerInput.counters`."""
+
+
+class SpikeFilter:
+    """Is a measured shaft speed physically possible? (docs/estimator.md "Input faults").
+
+    A sample omega is a spike when |omega| > ``max_abs`` or, ``dt`` [s] after the last accepted
+    sample omega_last, |omega - omega_last| > ``max_rate`` dt + 2 ``noise``: the shaft cannot
+    accelerate faster than max_rate = (R_gb Q_m,max + Q_p,max + Q_f(omega_max)) / J_m (M11) and
+    each of the two samples may be off by the measurement noise bound ``noise``.  Infinite
+    bounds switch the tests off.  After :meth:`reset` (a restart) only the range test applies.
+    """
+
+    __slots__ = ("_last", "max_abs", "max_rate", "noise")
+
+    def __init__(self, max_abs: float = math.inf, max_rate: float = math.inf, noise: float = 0.0) -> None:
+        self.max_abs = max_abs
+        self.max_rate = max_rate
+        self.noise = noise
+        self._last = math.nan
+
+    @property
+    def last(self) -> float:
+        """The last accepted value (NaN after :meth:`reset`)."""
+        return self._last
+
+    def reset(self) -> None:
+        """Forget the last accepted value: the next one is tested against the range only."""
+        self._last = math.nan
+
+    def plausible(self, value: float, dt: float) -> bool:
+        """True when ``value`` can be real ``dt`` [s] after the last accepted one (NaN dt: range only)."""
+        if abs(value) > self.max_abs:
+            return False
+        last = self._last
+        if last != last or dt != dt:  # NaN: no last value, or a restart
+            return True
+        return abs(value - last) <= self.max_rate * dt + 2.0 * self.noise
+
+    def accept(self, value: float) -> None:
+        """Record ``value`` as the last accepted one."""
+        self._last = value
 
 
 class StampPolicy:
@@ -75,26 +125,23 @@ class StampPolicy:
         self._last = None
         self.dt = math.nan
 
-    def admit(self, stamp: float | int) -> str:
-        """The kind of ``stamp`` (one of :data:`STAMP_KINDS`); accepted unless in :data:`DROPPED`."""
+    def peek(self, stamp: float | int) -> tuple[str, float]:
+        """``(kind, dt)`` of ``stamp`` without accepting it (dt [s], NaN for ``first``)."""
         last = self._last
         if last is None:
-            self._last = stamp
-            self.dt = math.nan
-            return "first"
+            return "first", math.nan
         dt = (stamp - last) * self.scale
-        self.dt = dt
         if dt == 0.0:
-            return "duplicate"
+            return "duplicate", dt
         if dt < 0.0:
-            if -dt <= self.max_backstep:
-                return "out_of_order"
-            kind = "time_backwards"
-        elif dt > self.max_gap:
-            kind = "gap"
-        else:
-            kind = "step"
-        self._last = stamp
+            return ("out_of_order" if -dt <= self.max_backstep else "time_backwards"), dt
+        return ("gap" if dt > self.max_gap else "step"), dt
+
+    def admit(self, stamp: float | int) -> str:
+        """The kind of ``stamp`` (one of :data:`STAMP_KINDS`); accepted unless in :data:`DROPPED`."""
+        kind, self.dt = self.peek(stamp)
+        if kind not in DROPPED:
+            self._last = stamp
         return kind
 
 
@@ -103,25 +150,75 @@ class ControllerInput:
 
     ``input_timeout`` [s]: a longer stamp step restarts, and no sample for this long (by
     arrival, node clock) is stale; ``estimate_timeout`` [s]: the oldest thrust estimate (by stamp,
-    against the shaft sample) that is used.  ``now_ns`` is the arrival time of the start (the
-    input is stale ``input_timeout`` after it with no sample).
+    against the shaft sample) that is used; ``max_thrust`` [N]: the largest |T_d| accepted
+    (:meth:`setpoint`).  ``now_ns`` is the arrival time of the start (the input is stale
+    ``input_timeout`` after it with no sample).
     """
 
-    __slots__ = ("_arrival", "_estimate", "_stamps", "estimate_timeout", "input_timeout", "stale")
+    __slots__ = (
+        "_arrival",
+        "_counters",
+        "_estimate",
+        "_setpoint",
+        "_stamps",
+        "estimate_timeout",
+        "input_timeout",
+        "max_thrust",
+        "stale",
+    )
 
-    def __init__(self, input_timeout: float, estimate_timeout: float, now_ns: int) -> None:
+    def __init__(
+        self, input_timeout: float, estimate_timeout: float, now_ns: int, max_thrust: float = math.inf
+    ) -> None:
         self.input_timeout = input_timeout
         self.estimate_timeout = estimate_timeout
+        self.max_thrust = max_thrust
         self._stamps = StampPolicy(input_timeout, 0.0, 1e-9)
         self._arrival = now_ns
         self._estimate: tuple[int, float] | None = None
+        self._setpoint = 0.0
+        self._counters = dict.fromkeys(SETPOINT_COUNTER_KEYS, 0)
         self.stale = False
 
-    def configure(self, input_timeout: float, estimate_timeout: float) -> None:
-        """New timeouts [s]; the state is kept."""
+    def configure(
+        self, input_timeout: float, estimate_timeout: float, max_thrust: float | None = None
+    ) -> None:
+        """New timeouts [s] (and set-point bound [N]); the state is kept."""
         self.input_timeout = input_timeout
         self.estimate_timeout = estimate_timeout
+        if max_thrust is not None:
+            self.max_thrust = max_thrust
         self._stamps.max_gap = input_timeout
+
+    @property
+    def counters(self) -> dict[str, int]:
+        """A copy of the set-point counters (keys :data:`SETPOINT_COUNTER_KEYS`), for diagnostics."""
+        return dict(self._counters)
+
+    @property
+    def thrust_setpoint(self) -> float:
+        """The last accepted thrust set-point T_d [N] (0 before the first)."""
+        return self._setpoint
+
+    def setpoint(self, value: float) -> bool:
+        """A thrust set-point T_d [N] arrived: accept it (True) or refuse and count it (False).
+
+        Refused: not finite (``setpoint_nonfinite``), |T_d| > ``max_thrust``
+        (``setpoint_out_of_range``); the last accepted set-point stays in force.
+        """
+        try:
+            t_d = float(value)
+        except (TypeError, ValueError):
+            t_d = math.nan
+        if not math.isfinite(t_d):
+            self._counters["setpoint_nonfinite"] += 1
+            return False
+        if abs(t_d) > self.max_thrust:
+            self._counters["setpoint_out_of_range"] += 1
+            return False
+        self._counters["setpoint_accepted"] += 1
+        self._setpoint = t_d
+        return True
 
     @property
     def last_stamp(self) -> int | None:
