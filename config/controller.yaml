@@ -12,6 +12,12 @@ shaft_speed_controller:
     estimate_timeout: 0.5           # oldest thrust/estimate (by stamp) used in thrust_feedback [s], > 0
     diagnostics_period: 1.0         # period of /diagnostics [s], > 0
 
+    input:                          # input-fault bounds
+      max_thrust: 1711.0            # largest |T_d| accepted; beyond: refused (setpoint_out_of_range) [N], > 0
+      max_speed: 240.0              # largest possible |omega|; beyond: spike_omega [rad/s], > 0
+      max_acceleration: 54400.0     # largest possible |domega/dt|; |omega - omega_last| > max_acceleration dt + 2 omega_noise: spike_omega [rad/s^2], > 0
+      omega_noise: 5.0              # bound of the omega measurement noise [rad/s], >= 0
+
     propeller:                      # M16 from the linear K_T, K_Q fit
       diameter: 0.25                # D [m], > 0
       water_density: 1000.0         # rho [kg/m^3], > 0

@@ -11,7 +11,10 @@ steady operating range of the thrust_step UUV (J = 0.42 at 20 N .. 0.56 at
 1.2 % of K_T and 0.5 % of K_Q.  (Over the whole table, J in [-1.5, 1.1], a
 straight line misses K_T by more than 100 % near K_T = 0.)  The vehicle and
 axial-flow model are those of config/scenarios/thrust_step.yaml (000 eq. 31-34),
-shaft inertia and friction 001 Table II.  Every number has a decimal point.  The
+shaft inertia and friction 001 Table II.  The input-fault bounds (``input.*``, docs/estimator.md
+"Input faults") are those of config/estimator.yaml (scripts/make_estimator_config.py) and
+max_thrust = 1.5 rho D^4 alpha1 n_max^2, 1.5 times the M16 bollard thrust at the speed limit
+n_max = reference.max_speed.  Every number has a decimal point.  The
 comments are the parameters' descriptions (``describe()`` of the node's config
 classes, ``thrust_estimator.nodes.parameters.node_comments``).
 """
@@ -34,6 +37,8 @@ from thrust_estimator.nodes.parameters import node_comments, section_docs
 
 FIT_J = (0.3, 0.7)
 STEP = 0.05
+N_MAX = 25.0  # reference.max_speed [rev/s]
+MARGIN = 1.5
 
 
 NODE = "shaft_speed_controller"
@@ -59,6 +64,12 @@ def values(prop: FourQuadrantPropeller, fit: LinearFit) -> dict[str, Any]:
         "input_timeout": 0.2,
         "estimate_timeout": 0.5,
         "diagnostics_period": 1.0,
+        "input": {  # as config/estimator.yaml input.*; max_thrust: 1.5 x the M16 thrust at n_max
+            "max_thrust": float(round(MARGIN * prop.water_density * prop.diameter**4 * fit.alpha1 * N_MAX**2)),
+            "max_speed": 240.0,
+            "max_acceleration": 54400.0,
+            "omega_noise": 5.0,
+        },
         "propeller": {
             "diameter": prop.diameter,
             "water_density": prop.water_density,

@@ -440,3 +440,50 @@ def test_describe_yields_the_keys_of_the_shipped_yaml() -> None:
     assert specs["motor.max_torque"].describe() == "motor-torque limit (.inf: no limit) [N m], > 0"
     # and the shipped file is valid as a whole
     ControllerConfig.from_mapping(config_files.unflatten(shipped))
+
+
+# ---------------------------------------------------------------------------
+# Input faults (docs/estimator.md "Input faults")
+# ---------------------------------------------------------------------------
+
+LIMITS = {"max_thrust": 1711.0, "max_speed": 240.0, "max_acceleration": 54400.0, "omega_noise": 5.0}
+
+
+def _commands(spikes: dict[int, float], limits: dict[str, float] | None) -> tuple[np.ndarray, Any]:
+    """Torque commands of a closed loop (T_d = 40 N) whose speed reading is replaced at some steps."""
+    rng = np.random.default_rng(9)
+    cfg = config(input=limits) if limits is not None else config()
+    ctl = build_controller(cfg)
+    plant = ExactPlant(cfg, None)
+    dt, command = 0.01, 0.0
+    out = np.zeros(400)
+    for k in range(400):
+        true_t = plant.step(dt, command)
+        omega = plant.omega + 0.628 * rng.standard_normal()
+        res = ctl.update(dt, 40.0, spikes.get(k, omega), plant.u + 0.1 * rng.standard_normal(), true_t)
+        command = res.torque_command
+        out[k] = command
+    return out, ctl
+
+
+def test_a_spiked_speed_reading_gives_no_torque_spike() -> None:
+    clean, _ = _commands({}, LIMITS)
+    spikes = {200: 1.0e6, 250: -1.0e6, 300: 400.0, 301: -300.0}  # beyond the speed range
+    spiked, ctl = _commands(spikes, LIMITS)
+    assert ctl.counters == {"spike_omega": 4}
+    # a held reading: the command at and after a spike stays with the clean run's
+    assert np.max(np.abs(spiked - clean)) < 0.1 * np.max(np.abs(clean))
+    # without the bounds (the dataclass defaults) the same readings reach the torque
+    unbounded, ctl0 = _commands(spikes, None)
+    assert ctl0.counters == {"spike_omega": 0}
+    assert np.max(np.abs(unbounded - clean)) > np.max(np.abs(clean))
+
+
+def test_the_input_limits_are_parameters() -> None:
+    cfg = ControllerConfig.from_mapping(config(input=LIMITS))
+    assert cfg.input.max_thrust == 1711.0
+    assert math.isinf(ControllerConfig.from_mapping(config()).input.max_speed)
+    with pytest.raises(ParameterError, match=r"input\.max_thrust"):
+        ControllerConfig.from_mapping(config(input={"max_thrust": 0.0}))
+    with pytest.raises(ParameterError, match=r"input\.max_sped"):
+        ControllerConfig.from_mapping(config(input={"max_sped": 1.0}))

@@ -103,3 +103,51 @@ def test_controller_input_estimate_freshness_and_reconfigure() -> None:
     assert inp.arrived_since(0, 1000 * MS)
     assert not inp.arrived_since(0, 1001 * MS)
     assert not inp.arrived_since(None, 0)
+
+
+def test_controller_input_refuses_and_counts_bad_setpoints() -> None:
+    """Issue 9: NaN was dropped silently and -1e12 accepted; both are refused and counted."""
+    from thrust_estimator.core.input_policy import SETPOINT_COUNTER_KEYS
+
+    inp = ControllerInput(0.2, 0.5, 0, max_thrust=1711.0)
+    assert set(inp.counters) == set(SETPOINT_COUNTER_KEYS)
+    assert inp.thrust_setpoint == 0.0
+    assert inp.setpoint(40.0)
+    for bad in (math.nan, math.inf, -math.inf, "x"):
+        assert not inp.setpoint(bad)  # type: ignore[arg-type]
+    for absurd in (-1.0e12, 1711.5):
+        assert not inp.setpoint(absurd)
+    assert inp.setpoint(-1711.0)
+    assert inp.thrust_setpoint == -1711.0
+    assert inp.counters == {"setpoint_accepted": 2, "setpoint_nonfinite": 4, "setpoint_out_of_range": 2}
+    inp.configure(0.2, 0.5, max_thrust=100.0)
+    assert not inp.setpoint(-1000.0)
+    assert inp.thrust_setpoint == -1711.0  # the last accepted stays in force
+
+
+def test_spike_filter_range_and_rate() -> None:
+    from thrust_estimator.core.input_policy import SpikeFilter
+
+    f = SpikeFilter(max_abs=100.0, max_rate=1000.0, noise=0.5)
+    assert f.plausible(50.0, math.nan)
+    assert not f.plausible(150.0, math.nan)
+    f.accept(50.0)
+    assert f.plausible(50.0 + 1000.0 * 0.01 + 1.0, 0.01)  # at the bound: rate dt + 2 noise
+    assert not f.plausible(50.0 + 1000.0 * 0.01 + 1.01, 0.01)
+    assert not f.plausible(-80.0, 0.01)
+    assert f.plausible(-80.0, math.nan)  # a restart: the range only
+    f.reset()
+    assert math.isnan(f.last)
+    assert f.plausible(99.0, 0.001)
+    assert SpikeFilter().plausible(1e300, 1e-9)  # infinite bounds: off
+
+
+def test_stamp_policy_peek_does_not_accept() -> None:
+    p = StampPolicy(0.1, 1.0)
+    assert p.peek(1.0) == ("first", pytest.approx(math.nan, nan_ok=True))
+    assert p.admit(1.0) == "first"
+    assert p.peek(1.01)[0] == "step"
+    assert p.peek(1.01)[0] == "step"  # nothing accepted by peek
+    assert p.peek(1.0) == ("duplicate", 0.0)
+    assert p.admit(1.01) == "step"
+    assert p.last_stamp == 1.01

@@ -21,6 +21,7 @@ from typing import Any
 from thrust_estimator.core.axial_flow import AxialFlowEstimate, AxialFlowObserver
 from thrust_estimator.core.controller_params import ControllerConfig
 from thrust_estimator.core.errors import InputError, ParameterError
+from thrust_estimator.core.input_policy import SpikeFilter
 
 __all__ = [
     "ControlOutput",
@@ -137,11 +138,14 @@ class Controller:
     __slots__ = (
         "_bumpless",
         "_cfg",
+        "_counters",
         "_integral",
         "_last_u",
         "_n_ref",
         "_n_ref_dot",
         "_observer",
+        "_since",
+        "_spikes",
         "_started",
         "_thrust_corr",
     )
@@ -150,7 +154,19 @@ class Controller:
         if not isinstance(config, ControllerConfig):
             raise ParameterError("config", config, "must be a ControllerConfig")
         self._cfg = config
+        self._counters = {"spike_omega": 0}
+        self._spikes = SpikeFilter()
+        self._limits(config)
         self.reset()
+
+    def _limits(self, cfg: ControllerConfig) -> None:
+        spikes, lim = self._spikes, cfg.input
+        spikes.max_abs, spikes.max_rate, spikes.noise = lim.max_speed, lim.max_acceleration, lim.omega_noise
+
+    @property
+    def counters(self) -> dict[str, int]:
+        """A copy of the input counters: ``spike_omega`` (impossible speed readings, held)."""
+        return dict(self._counters)
 
     @property
     def config(self) -> ControllerConfig:
@@ -187,6 +203,8 @@ class Controller:
         self._last_u = 0.0
         self._started = False
         self._bumpless = False
+        self._spikes.reset()
+        self._since = 0.0
 
     def reconfigure(self, config: ControllerConfig | Mapping[str, Any]) -> None:
         """Switch to ``config``, keeping the reference, observer states and (bumpless) the torque."""
@@ -194,6 +212,7 @@ class Controller:
         old = self._cfg
         obs = self._observer
         self._cfg = cfg
+        self._limits(cfg)
         self._observer = AxialFlowObserver(cfg.observer_params, obs.u_hat, obs.u_p_hat)
         if cfg.mode != old.mode or self._gains(cfg) != self._gains(old):
             self._bumpless = self._started
@@ -214,9 +233,13 @@ class Controller:
     ) -> ControlOutput:
         """One step: ``dt`` [s] > 0, T_d [N], measured ``omega`` [rad/s] and ``surge_speed`` U [m/s].
 
-        ``thrust_estimate`` T_hat_p [N] is used in mode thrust_feedback (None: hold dT).
+        ``thrust_estimate`` T_hat_p [N] is used in mode thrust_feedback (None: hold dT).  A
+        physically impossible ``omega`` (``input.*``, :class:`SpikeFilter`) is counted
+        (``spike_omega``) and replaced by the last plausible one (0 before any), so a spike in
+        the speed reading gives no torque spike.
         """
         thrust_estimate = _checked_inputs(dt, thrust_setpoint, omega, surge_speed, thrust_estimate)
+        omega = self._plausible_speed(dt, omega)
         cfg = self._cfg
         n = omega / TWO_PI
         if not self._started:
@@ -236,6 +259,17 @@ class Controller:
         if cfg.mode == "thrust_feedback" and thrust_estimate is not None:
             aw = self._thrust_loop(dt, thrust_setpoint - thrust_estimate, saturated, ref) or aw
         return self._output(u_sat / cfg.shaft.gear_ratio, omega, n, ref, est, demand, saturated, aw)
+
+    def _plausible_speed(self, dt: float, omega: float) -> float:
+        spikes = self._spikes
+        self._since += dt
+        if spikes.plausible(omega, self._since if self._started else math.nan):
+            spikes.accept(omega)
+            self._since = 0.0
+            return omega
+        self._counters["spike_omega"] += 1
+        last = spikes.last
+        return last if math.isfinite(last) else 0.0
 
     # -- the phases of update -------------------------------------------------------------------
     def _reference(self, dt: float, demand: float, v_hat: float) -> _Reference:

@@ -35,6 +35,7 @@ __all__ = [
     "NODE_ONLY_KEYS",
     "AntiWindupParams",
     "ControllerConfig",
+    "ControllerInputLimits",
     "FrictionFeedforward",
     "MotorMap",
     "NonlinearGains",
@@ -197,6 +198,47 @@ class AntiWindupParams:
 
 
 @dataclass(frozen=True, slots=True)
+class ControllerInputLimits:
+    """Bounds of the controller's inputs (YAML ``input.*``; docs/estimator.md "Input faults").
+
+    A thrust set-point beyond ``max_thrust`` is refused
+    (:meth:`~thrust_estimator.core.input_policy.ControllerInput.setpoint`); a measured speed that is
+    physically impossible (:class:`~thrust_estimator.core.input_policy.SpikeFilter`) is replaced by
+    the last plausible one (:attr:`~thrust_estimator.core.controller.Controller.counters`).
+    """
+
+    max_thrust: float = param(
+        math.inf,
+        doc="largest |T_d| accepted; beyond: refused (setpoint_out_of_range)",
+        unit="N",
+        low=0.0,
+        low_open=True,
+        high=math.inf,
+    )
+    max_speed: float = param(
+        math.inf,
+        doc="largest possible |omega|; beyond: spike_omega",
+        unit="rad/s",
+        low=0.0,
+        low_open=True,
+        high=math.inf,
+    )
+    max_acceleration: float = param(
+        math.inf,
+        doc="largest possible |domega/dt|; |omega - omega_last| > max_acceleration dt + 2 omega_noise: "
+        "spike_omega",
+        unit="rad/s^2",
+        low=0.0,
+        low_open=True,
+        high=math.inf,
+    )
+    omega_noise: float = param(0.0, doc="bound of the omega measurement noise", unit="rad/s", low=0.0)
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+
+
+@dataclass(frozen=True, slots=True)
 class ControllerConfig:
     """The whole controller configuration (config/controller.yaml, ros__parameters), in its layout.
 
@@ -235,6 +277,9 @@ class ControllerConfig:
         0.5, doc="oldest thrust/estimate (by stamp) used in thrust_feedback", unit="s", low=0.0, low_open=True
     )
     diagnostics_period: float = param(1.0, doc="period of /diagnostics", unit="s", low=0.0, low_open=True)
+    input: ControllerInputLimits = section(
+        ControllerInputLimits, doc="input-fault bounds", default_factory=ControllerInputLimits
+    )
     observer_params: AxialFlowObserverParams = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
