@@ -170,3 +170,34 @@ def test_replay_rejects_spikes_and_keeps_the_estimate_physical(
     peak = max(abs(v) for v in clean.values())
     # every other sample's estimate is (nearly) the clean one: the spike never reached the observer
     assert max(abs(got[s] - clean[s]) for s in got) < 0.01 * peak
+
+
+def test_nonfinite_duplicate_jumping_and_gapped_stamps_are_counted(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    bag = tmp_path / "faults"
+    step = 5_000_000
+    with BagWriter(bag) as w:
+        t, log = 10 * NS, 10 * NS  # header stamp, record time (as ros2 bag record: on arrival)
+
+        def put(omega: float) -> None:
+            w.write_raw("shaft/state", JOINT_STATE, log, serialize_joint_state(t, omega, 1.0))
+
+        for k in range(200):
+            omega = float("nan") if k in (10, 11) else (float("inf") if k == 12 else 20.0 + 0.01 * k)
+            if k == 50:
+                t += 2 * NS  # a gap of 2 s
+                log += 2 * NS
+            if k == 100:
+                put(omega)  # a duplicate stamp
+            if k == 150:
+                t -= 5 * NS  # the header stamps jump back 5 s (a restarted driver clock)
+            put(omega)
+            t += step
+            log += step
+    out = tmp_path / "est"
+    assert main(["replay", str(bag), "--output", str(out), "--no-progress"]) == 0
+    text = capsys.readouterr().out
+    assert "rejected by the estimator (no output message): duplicate: 1, nonfinite: 3" in text
+    assert "observer re-initialised (estimate still written): gap: 1, time_backwards: 1" in text
+    assert "-> 197 thrust/estimate" in text

@@ -41,7 +41,8 @@ from typing import Any, TextIO
 from thrust_estimator import config
 from thrust_estimator import identify as ident
 from thrust_estimator.bag.metadata import SHAFT_JOINT as DEFAULT_JOINT
-from thrust_estimator.core.errors import InputError
+from thrust_estimator.cli.simulate import in_file
+from thrust_estimator.core.errors import InputError, ParameterError
 
 __all__ = ["register", "run"]
 
@@ -59,9 +60,19 @@ def _report_stream(args: argparse.Namespace) -> TextIO:
     return sys.stdout if args.output is not None else sys.stderr
 
 
+def _base(args: argparse.Namespace) -> tuple[dict[str, Any], dict[str, Any]]:
+    """(defaults merged with --base, --base alone); a --base the estimator refuses: one line, first."""
+    full, base = ident.base_params(args.base)
+    try:
+        ident.validate(full)
+    except ParameterError as exc:
+        raise in_file(str(args.base), exc) from None
+    return full, base
+
+
 def _run_friction(args: argparse.Namespace) -> int:
     ident.check_output(args.output, args.overwrite, [args.bag, args.base])
-    full, base = ident.base_params(args.base)
+    full, base = _base(args)
     gear = float(args.gear_ratio if args.gear_ratio is not None else ident.lookup(full, "shaft.gear_ratio"))
     eps = float(args.epsilon if args.epsilon is not None else ident.lookup(full, "shaft.friction.epsilon"))
     res = ident.friction_from_bag(
@@ -112,7 +123,7 @@ def _positive_option(option: str, value: float) -> float:
 
 def _run_open_water(args: argparse.Namespace) -> int:
     ident.check_output(args.output, args.overwrite, [args.bag, args.base])
-    full, base = ident.base_params(args.base)
+    full, base = _base(args)
     source = "--base" if args.base is not None else "the shipped config/estimator.yaml"
     diameter = float(args.diameter if args.diameter is not None else ident.lookup(full, "propeller.diameter"))
     rho = float(

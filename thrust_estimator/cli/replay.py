@@ -16,7 +16,8 @@ from typing import Any
 
 from thrust_estimator.bag.metadata import SHAFT_JOINT
 from thrust_estimator.bag.reader import one_line
-from thrust_estimator.core.errors import InputError, ThrustEstimatorError
+from thrust_estimator.cli.simulate import in_file
+from thrust_estimator.core.errors import InputError, ParameterError, ThrustEstimatorError
 from thrust_estimator.factory import load_estimator_params
 from thrust_estimator.replay import TopicNames, format_accuracy_table, format_counts, replay_bag
 
@@ -56,7 +57,10 @@ def register(subparsers: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Execute ``replay``; 0 ok, 2 bad input (ThrustEstimatorError propagates to the dispatcher)."""
-    params = load_estimator_params(args.params)
+    try:
+        params = load_estimator_params(args.params)
+    except ParameterError as exc:
+        raise in_file(str(args.params or "config/estimator.yaml"), exc) from None
     progress = sys.stderr if (not args.no_progress and sys.stderr.isatty()) else None
     topics = TopicNames(args.state_topic, args.velocity_topic, args.truth_topic, args.inflow_topic)
     try:

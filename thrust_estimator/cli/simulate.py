@@ -34,7 +34,7 @@ from thrust_estimator.core.errors import InputError, ParameterError
 from thrust_estimator.factory import build_controller_for, build_estimator_for
 from thrust_estimator.paths import check_output_paths, output_error
 
-__all__ = ["register", "run"]
+__all__ = ["in_file", "register", "run"]
 
 
 def register(subparsers: Any) -> None:
@@ -106,7 +106,8 @@ def _list(out: Any) -> int:
     return 0
 
 
-def _with_file(path: str, exc: Exception) -> InputError:
+def in_file(path: str, exc: Exception) -> InputError:
+    """``exc`` as one InputError line that names the file ``path`` (once)."""
     text = str(exc)
     return InputError(text if path in text else f"{path}: {text}")
 
@@ -121,11 +122,11 @@ def _load(args: argparse.Namespace) -> tuple[Any, Any]:
         known = ", ".join(sorted(getattr(exc, "known", ()))) or "none"
         raise InputError(f"unknown scenario {args.scenario!r}; known scenarios: {known}") from None
     except ParameterError as exc:
-        raise _with_file(str(args.scenario), exc) from None
+        raise in_file(str(args.scenario), exc) from None
     try:
         params = load_plant_params(args.params, overrides=scenario.plant_overrides)
     except ParameterError as exc:
-        raise _with_file(str(args.params or "config/plant_simulator.yaml"), exc) from None
+        raise in_file(str(args.params or "config/plant_simulator.yaml"), exc) from None
     return scenario, params
 
 
