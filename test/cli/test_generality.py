@@ -3,8 +3,9 @@
 Nothing in the estimator may depend on the default plant except through its
 parameter file. Here the plant runs a propeller of another diameter and water
 density whose four-quadrant curves are reshaped harmonic by harmonic, on a
-heavier shaft with other friction; the estimator gets that plant's tables
-(M10) and shaft in its parameter file, and nothing else.
+heavier shaft with other friction and a stronger drive; the estimator gets that plant's
+tables (M10), shaft and drive range (``input.*``, docs/estimator.md "Input faults") in its
+parameter file, and nothing else.
 """
 
 from __future__ import annotations
@@ -18,7 +19,9 @@ from bagcheck import thrust_nrmse
 
 from thrust_estimator import config
 from thrust_estimator.cli import main
+from thrust_estimator.core.estimator import output_limits
 from thrust_estimator.core.four_quadrant import FourQuadrantPropeller
+from thrust_estimator.core.shaft import Friction
 
 SHAFT: dict[str, Any] = {
     "inertia": 0.02,
@@ -51,8 +54,14 @@ def files(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path, Path]:
     tables = four_q.to_open_water(
         np.round(np.arange(-1.5, 1.1001, 0.05), 10), np.round(np.arange(-1.5, 0.9001, 0.05), 10)
     )
+    max_speed, max_torque = 240.0, 1.5 * 300.0  # the drive's range, with a margin
+    qp_max = output_limits(tables, max_speed)[1]
+    friction = Friction.from_mapping(SHAFT["friction"])
+    acc = (max_torque + qp_max + float(friction.torque(max_speed))) / SHAFT["inertia"]
+    bounds = {"max_speed": max_speed, "max_motor_torque": max_torque, "max_acceleration": acc}
     est = config.deep_merge(
-        config.load_default_params("thrust_estimator"), {"propeller": tables.to_mapping(), "shaft": SHAFT}
+        config.load_default_params("thrust_estimator"),
+        {"propeller": tables.to_mapping(), "shaft": SHAFT, "input": bounds},
     )
     config.write_params_file(tmp / "estimator.yaml", "thrust_estimator", est)
     return tmp, tmp / "plant.yaml", tmp / "estimator.yaml"
