@@ -55,6 +55,11 @@ and axial-flow model of the thrust_step UUV (000 eq. 31-34); shaft 001 Table II.
 Comments: each parameter's description [unit], rule (docs/controller.md lists them too)."""
 
 
+def max_thrust(prop: FourQuadrantPropeller, fit: LinearFit) -> float:
+    """1.5 x the M16 bollard thrust rho D^4 alpha1 n_max^2 at the speed limit [N], rounded."""
+    return float(round(MARGIN * prop.water_density * prop.diameter**4 * fit.alpha1 * N_MAX**2))
+
+
 def values(prop: FourQuadrantPropeller, fit: LinearFit) -> dict[str, Any]:
     """The nested parameters (the vehicle: m = 200 kg, X_udot = -0.05 m, X_u = -(m - X_udot) / 10 s,
     X_|u|u = -rho C_d A / 2 with C_d = 0.2, A = 0.126 m^2; the axial flow: m_f = rho A_p L gamma
@@ -65,7 +70,7 @@ def values(prop: FourQuadrantPropeller, fit: LinearFit) -> dict[str, Any]:
         "estimate_timeout": 0.5,
         "diagnostics_period": 1.0,
         "input": {  # as config/estimator.yaml input.*; max_thrust: 1.5 x the M16 thrust at n_max
-            "max_thrust": float(round(MARGIN * prop.water_density * prop.diameter**4 * fit.alpha1 * N_MAX**2)),
+            "max_thrust": max_thrust(prop, fit),
             "max_speed": 240.0,
             "max_acceleration": 54400.0,
             "omega_noise": 5.0,
