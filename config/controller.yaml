@@ -14,9 +14,9 @@ shaft_speed_controller:
 
     input:                          # input-fault bounds
       max_thrust: 1711.0            # largest |T_d| accepted; beyond: refused (setpoint_out_of_range) [N], > 0
-      max_speed: 240.0              # largest possible |omega|; beyond: spike_omega [rad/s], > 0
-      max_acceleration: 54400.0     # largest possible |domega/dt|; |omega - omega_last| > max_acceleration dt + 2 omega_noise: spike_omega [rad/s^2], > 0
-      omega_noise: 5.0              # bound of the omega measurement noise [rad/s], >= 0
+      max_speed: 240.0              # largest possible |omega|; beyond: spike_omega; the estimator bounds T_hat, Qp_hat by it [rad/s], > 0
+      max_acceleration: 54400.0     # largest possible |domega/dt| = (R_gb Q_m,max + Q_p,max + Q_f(omega_max)) / J_m; |omega - omega_last| > max_acceleration dt + 2 omega_noise: spike_omega (.inf: off) [rad/s^2], > 0
+      omega_noise: 5.0              # bound of the omega measurement noise (allowance of the rate test) [rad/s], >= 0
 
     propeller:                      # M16 from the linear K_T, K_Q fit
       diameter: 0.25                # D [m], > 0

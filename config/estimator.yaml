@@ -89,7 +89,7 @@ thrust_estimator:
       tau1: 10.0                    # propeller-torque time constant tau1 (M18) [s], > 0
 
     input:                          # input-stream rules
-      max_speed: 240.0              # largest possible |omega|; beyond: spike_omega; also bounds T_hat and Qp_hat (.inf: off) [rad/s], > 0
+      max_speed: 240.0              # largest possible |omega|; beyond: spike_omega; the estimator bounds T_hat, Qp_hat by it [rad/s], > 0
       max_motor_torque: 30.0        # largest possible |Q_m|; beyond: spike_torque (.inf: off) [N m], > 0
       max_acceleration: 54400.0     # largest possible |domega/dt| = (R_gb Q_m,max + Q_p,max + Q_f(omega_max)) / J_m; |omega - omega_last| > max_acceleration dt + 2 omega_noise: spike_omega (.inf: off) [rad/s^2], > 0
       omega_noise: 5.0              # bound of the omega measurement noise (allowance of the rate test) [rad/s], >= 0

@@ -160,8 +160,7 @@ class Controller:
         self.reset()
 
     def _limits(self, cfg: ControllerConfig) -> None:
-        spikes, lim = self._spikes, cfg.input
-        spikes.max_abs, spikes.max_rate, spikes.noise = lim.max_speed, lim.max_acceleration, lim.omega_noise
+        cfg.input.apply(self._spikes)
 
     @property
     def counters(self) -> dict[str, int]:

@@ -24,6 +24,7 @@ from thrust_estimator.core.axial_flow import (
     VehicleModel,
 )
 from thrust_estimator.core.errors import ParameterError
+from thrust_estimator.core.input_policy import SpeedBounds
 from thrust_estimator.core.motor import MOTOR_MODES, DCMotor
 from thrust_estimator.core.shaft import Friction
 from thrust_estimator.core.validation import build_section, check_fields, param, section, unknown_key
@@ -198,7 +199,7 @@ class AntiWindupParams:
 
 
 @dataclass(frozen=True, slots=True)
-class ControllerInputLimits:
+class ControllerInputLimits(SpeedBounds):
     """Bounds of the controller's inputs (YAML ``input.*``; docs/estimator.md "Input faults").
 
     A thrust set-point beyond ``max_thrust`` is refused
@@ -215,24 +216,6 @@ class ControllerInputLimits:
         low_open=True,
         high=math.inf,
     )
-    max_speed: float = param(
-        math.inf,
-        doc="largest possible |omega|; beyond: spike_omega",
-        unit="rad/s",
-        low=0.0,
-        low_open=True,
-        high=math.inf,
-    )
-    max_acceleration: float = param(
-        math.inf,
-        doc="largest possible |domega/dt|; |omega - omega_last| > max_acceleration dt + 2 omega_noise: "
-        "spike_omega",
-        unit="rad/s^2",
-        low=0.0,
-        low_open=True,
-        high=math.inf,
-    )
-    omega_noise: float = param(0.0, doc="bound of the omega measurement noise", unit="rad/s", low=0.0)
 
     def __post_init__(self) -> None:
         check_fields(self)

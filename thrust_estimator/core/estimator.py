@@ -25,7 +25,7 @@ from typing import Any
 from thrust_estimator.core.beta_arcs import arc_ct, uncovered_arcs
 from thrust_estimator.core.errors import ParameterError
 from thrust_estimator.core.four_quadrant import FourQuadrantPropeller
-from thrust_estimator.core.input_policy import DROPPED, SpikeFilter, StampPolicy
+from thrust_estimator.core.input_policy import DROPPED, SpeedBounds, SpikeFilter, StampPolicy
 from thrust_estimator.core.observer import (
     GainReport,
     Observer,
@@ -65,8 +65,9 @@ COUNTER_KEYS: tuple[str, ...] = (
 
 
 @dataclass(frozen=True, slots=True)
-class InputParams:
-    """Input-stream rules (YAML ``input.*``; :class:`~thrust_estimator.core.input_policy.StampPolicy`)."""
+class InputParams(SpeedBounds):
+    """Input-stream rules (YAML ``input.*``; :class:`~thrust_estimator.core.input_policy.StampPolicy`,
+    the speed bounds of :class:`~thrust_estimator.core.input_policy.SpeedBounds`)."""
 
     max_gap: float = param(
         0.1, doc="longest stamp step before the observer re-initialises", unit="s", low=0.0, low_open=True
@@ -78,14 +79,6 @@ class InputParams:
         low=0.0,
         low_open=True,
     )
-    max_speed: float = param(
-        math.inf,
-        doc="largest possible |omega|; beyond: spike_omega; also bounds T_hat and Qp_hat (.inf: off)",
-        unit="rad/s",
-        low=0.0,
-        low_open=True,
-        high=math.inf,
-    )
     max_motor_torque: float = param(
         math.inf,
         doc="largest possible |Q_m|; beyond: spike_torque (.inf: off)",
@@ -93,18 +86,6 @@ class InputParams:
         low=0.0,
         low_open=True,
         high=math.inf,
-    )
-    max_acceleration: float = param(
-        math.inf,
-        doc="largest possible |domega/dt| = (R_gb Q_m,max + Q_p,max + Q_f(omega_max)) / J_m; "
-        "|omega - omega_last| > max_acceleration dt + 2 omega_noise: spike_omega (.inf: off)",
-        unit="rad/s^2",
-        low=0.0,
-        low_open=True,
-        high=math.inf,
-    )
-    omega_noise: float = param(
-        0.0, doc="bound of the omega measurement noise (allowance of the rate test)", unit="rad/s", low=0.0
     )
     stuck_samples: int = param(
         0,
@@ -378,12 +359,8 @@ class ThrustEstimator:
         self._configure_input(params)
 
     def _configure_input(self, params: EstimatorParams) -> None:
-        inp = params.input
-        spikes = self._spikes
-        spikes.max_abs = inp.max_speed
-        spikes.max_rate = inp.max_acceleration
-        spikes.noise = inp.omega_noise
-        self._limits = output_limits(params.propeller, inp.max_speed)
+        params.input.apply(self._spikes)
+        self._limits = output_limits(params.propeller, params.input.max_speed)
 
     @property
     def output_limits(self) -> tuple[float, float]:

@@ -28,7 +28,10 @@ faults"), used by the estimator and the controller.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Final
+
+from thrust_estimator.core.validation import check_fields, param
 
 __all__ = [
     "DROPPED",
@@ -37,6 +40,7 @@ __all__ = [
     "SETPOINT_COUNTER_KEYS",
     "STAMP_KINDS",
     "ControllerInput",
+    "SpeedBounds",
     "SpikeFilter",
     "StampPolicy",
 ]
@@ -55,6 +59,44 @@ RESTART_DT: Final = 1.0e-3
 
 SETPOINT_COUNTER_KEYS: Final = ("setpoint_accepted", "setpoint_nonfinite", "setpoint_out_of_range")
 """Keys of :attr:`ControllerInput.counters`."""
+
+
+@dataclass(frozen=True, slots=True)
+class SpeedBounds:
+    """The bounds of a plausible shaft-speed reading (YAML ``input.*`` of the estimator and the
+    controller; :class:`SpikeFilter`, docs/estimator.md "Input faults"); ``.inf`` switches a test off."""
+
+    max_speed: float = param(
+        math.inf,
+        doc="largest possible |omega|; beyond: spike_omega; the estimator bounds T_hat, Qp_hat by it",
+        unit="rad/s",
+        low=0.0,
+        low_open=True,
+        high=math.inf,
+    )
+    max_acceleration: float = param(
+        math.inf,
+        doc="largest possible |domega/dt| = (R_gb Q_m,max + Q_p,max + Q_f(omega_max)) / J_m; "
+        "|omega - omega_last| > max_acceleration dt + 2 omega_noise: spike_omega (.inf: off)",
+        unit="rad/s^2",
+        low=0.0,
+        low_open=True,
+        high=math.inf,
+    )
+    omega_noise: float = param(
+        0.0, doc="bound of the omega measurement noise (allowance of the rate test)", unit="rad/s", low=0.0
+    )
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+
+    def apply(self, spikes: SpikeFilter) -> None:
+        """Set ``spikes``' bounds to these."""
+        spikes.max_abs, spikes.max_rate, spikes.noise = (
+            self.max_speed,
+            self.max_acceleration,
+            self.omega_noise,
+        )
 
 
 class SpikeFilter:
