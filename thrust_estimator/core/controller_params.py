@@ -24,6 +24,7 @@ from thrust_estimator.core.axial_flow import (
     VehicleModel,
 )
 from thrust_estimator.core.errors import ParameterError
+from thrust_estimator.core.input_policy import SpeedBounds
 from thrust_estimator.core.motor import MOTOR_MODES, DCMotor
 from thrust_estimator.core.shaft import Friction
 from thrust_estimator.core.validation import build_section, check_fields, param, section, unknown_key
@@ -35,6 +36,7 @@ __all__ = [
     "NODE_ONLY_KEYS",
     "AntiWindupParams",
     "ControllerConfig",
+    "ControllerInputLimits",
     "FrictionFeedforward",
     "MotorMap",
     "NonlinearGains",
@@ -197,6 +199,29 @@ class AntiWindupParams:
 
 
 @dataclass(frozen=True, slots=True)
+class ControllerInputLimits(SpeedBounds):
+    """Bounds of the controller's inputs (YAML ``input.*``; docs/estimator.md "Input faults").
+
+    A thrust set-point beyond ``max_thrust`` is refused
+    (:meth:`~thrust_estimator.core.input_policy.ControllerInput.setpoint`); a measured speed that is
+    physically impossible (:class:`~thrust_estimator.core.input_policy.SpikeFilter`) is replaced by
+    the last plausible one (:attr:`~thrust_estimator.core.controller.Controller.counters`).
+    """
+
+    max_thrust: float = param(
+        math.inf,
+        doc="largest |T_d| accepted; beyond: refused (setpoint_out_of_range)",
+        unit="N",
+        low=0.0,
+        low_open=True,
+        high=math.inf,
+    )
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+
+
+@dataclass(frozen=True, slots=True)
 class ControllerConfig:
     """The whole controller configuration (config/controller.yaml, ros__parameters), in its layout.
 
@@ -235,6 +260,9 @@ class ControllerConfig:
         0.5, doc="oldest thrust/estimate (by stamp) used in thrust_feedback", unit="s", low=0.0, low_open=True
     )
     diagnostics_period: float = param(1.0, doc="period of /diagnostics", unit="s", low=0.0, low_open=True)
+    input: ControllerInputLimits = section(
+        ControllerInputLimits, doc="input-fault bounds", default_factory=ControllerInputLimits
+    )
     observer_params: AxialFlowObserverParams = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
