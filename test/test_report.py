@@ -101,6 +101,6 @@ def test_report_refuses_an_output_colliding_with_the_bag(sim_bag: Path, tmp_path
     else:
         png = tmp_path / "link"
         os.symlink(sim_bag, png)
-    with pytest.raises(InputError, match=r"exists already|collides"):
+    with pytest.raises(InputError, match=r"exists already|into an input"):
         make_report(sim_bag, png, load_estimator_params(None))
     assert not (sim_bag / "r.png").exists()

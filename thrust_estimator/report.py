@@ -43,7 +43,7 @@ from thrust_estimator.bag.metadata import (
 )
 from thrust_estimator.bag.reader import open_bag_reader
 from thrust_estimator.core.errors import InputError
-from thrust_estimator.live.paths import check_new_output
+from thrust_estimator.paths import check_output_paths
 from thrust_estimator.replay import AccuracyRow, replay_bag
 
 __all__ = ["EXPECTED_TYPES", "Report", "draw_report", "load_report", "make_report", "quadrant_of"]
@@ -168,7 +168,7 @@ def load_report(bag: Path, params: Any, *, estimates: Path | None = None) -> Rep
     with the bag.
     """
     if estimates is not None:
-        check_new_output("--estimates", estimates, [bag])
+        check_output_paths([bag], estimates, False, option="--estimates", make_parents=True)
     raw, closed = _collect(bag)
     hat: list[tuple[int, float, float, float, float, float]] = []
 
@@ -358,10 +358,8 @@ def make_report(
     ``png`` must be new (or ``overwrite``) and must not collide with the bag; its folder must exist.
     Nothing is left at ``png`` or ``estimates`` when it fails.
     """
-    if overwrite and png.exists() and png.is_file() and not png.is_symlink():
-        check_new_output("--png", png.with_name(png.name + ".new"), [bag])
-    else:
-        check_new_output("--png", png, [bag])
+    replace = overwrite and png.exists() and png.is_file() and not png.is_symlink()
+    check_output_paths([bag], png, replace, option="--png", make_parents=True)
     if estimates is not None and png.absolute() == estimates.absolute():
         raise InputError(f"--png {str(png)!r}: the same path as --estimates")
     if not png.absolute().parent.is_dir():

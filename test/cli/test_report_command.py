@@ -78,7 +78,7 @@ def test_estimates_inside_the_bag_are_refused(tmp_path: Path) -> None:
     bag = tmp_path / "b"
     shutil.copytree(SAMPLE, bag)
     _one_line_error(
-        _cli(str(bag), "--png", str(tmp_path / "r.png"), "--estimates", str(bag / "est")), "collides"
+        _cli(str(bag), "--png", str(tmp_path / "r.png"), "--estimates", str(bag / "est")), "into an input"
     )
     assert sorted(p.name for p in bag.iterdir()) == sorted(p.name for p in SAMPLE.iterdir())
     assert not (tmp_path / "r.png").exists()

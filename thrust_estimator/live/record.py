@@ -25,9 +25,10 @@ from rclpy.context import Context
 from thrust_estimator.bag.metadata import Storage, absolute_topic
 from thrust_estimator.bag.writer import BagWriter
 from thrust_estimator.core.errors import InputError
-from thrust_estimator.live.paths import check_new_output, remove_stale_partials
+from thrust_estimator.live.paths import remove_stale_partials
 from thrust_estimator.live.qos import message_class, subscription_qos, to_bag_qos
 from thrust_estimator.live.session import Session
+from thrust_estimator.paths import check_output_paths
 
 __all__ = ["DEFAULT_WAIT_S", "RecordResult", "record"]
 
@@ -102,7 +103,7 @@ def record(
     if not wanted:
         raise InputError("--topics: give at least one topic")
     cleaned = remove_stale_partials(output)
-    check_new_output("OUT", output)
+    check_output_paths([], output, False, option="OUT", make_parents=True)
     stop = stop if stop is not None else threading.Event()
     result = RecordResult(path=output, cleaned=cleaned)
     with Session("thrust_estimator_recorder", context, ros_args=ros_args) as session:
