@@ -74,6 +74,12 @@ plant_simulator:
         mass: 6.0                   # m_f = rho A_p L gamma (000 eq. 33) [kg], > 0
         linear_damping: 12.0        # d_f0 = m_f / (0.5 s) (000 eq. 34) [kg/s], >= 0, > 0 when quadratic_damping is 0
         quadratic_damping: 98.2     # d_f = 2 rho A_p (momentum theory) [kg/m], >= 0
+      wake_variation: 0.0           # dw(t) added to the wake fraction, w(t) = w + dw(t) clamped to [0, 0.95]; a scenario profile [-], a number or a profile mapping (config/scenarios)
+      disc_lag: 0.0                 # first-order lag of the disc inflow u_a behind (1 - w)(1 - w_s) U; 0 = none [s], >= 0
+      turbulence:                   # Ornstein-Uhlenbeck turbulence on the disc inflow
+        enabled: false              # Ornstein-Uhlenbeck turbulence on the disc inflow, seeded, true or false
+        std: 0.04                   # standard deviation of the turbulent inflow [m/s], >= 0
+        correlation_time: 0.5       # correlation time of the turbulence [s], > 0
 
     losses:                         # thrust losses, every effect off by default
       wake_screen:                  # 001 VI-C: u_a scaled by (1 - w)

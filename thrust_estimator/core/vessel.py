@@ -10,7 +10,12 @@ Two vessel modes (section ``vessel``, :class:`VesselParams`):
 Inflow (section ``inflow``, :class:`InflowParams`):
 
 - quasi-steady (M5, 001 eq. 8 / 000 eq. 30): u_a = (1 - w) U with a wake fraction
-  w = ``wake_forward`` for U >= 0 and ``wake_reverse`` for U < 0;
+  w = ``wake_forward`` for U >= 0 and ``wake_reverse`` for U < 0, plus an optional time
+  profile ``wake_variation`` (w(t) = w + dw(t), clamped to [0, :data:`WAKE_MAX`]);
+- optionally the inflow dynamics a real propeller disc sees (docs/plant.md "Inflow dynamics"):
+  a first-order lag ``disc_lag`` of the disc inflow behind the quasi-steady u_a
+  (:func:`disc_inflow_rate`) and seeded Ornstein-Uhlenbeck ``turbulence`` on top
+  (:class:`TurbulenceParams`);
 - optionally the axial-flow dynamics of the water in the propeller disc
   (M15, 000 eq. 28), **corrected** here (see :class:`AxialFlowParams`):
   m_f du_p/dt + d_f0 (u_p - u_a) + d_f |u_p| (u_p - u_a) = T.
@@ -23,25 +28,35 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import field
 from typing import Any, Protocol
 
 from thrust_estimator.core.errors import ParameterError
+from thrust_estimator.core.profiles import ConstantProfile, Profile, profile_from_mapping
 from thrust_estimator.core.validation import build_section, check_fields, param, section
 
 __all__ = [
     "VESSEL_MODES",
+    "WAKE_MAX",
     "AxialFlowParams",
     "InflowParams",
     "M15Damping",
+    "TurbulenceParams",
     "VesselParams",
     "advance_speed",
     "axial_flow_rate",
     "axial_flow_steady",
+    "disc_inflow_rate",
     "steady_axial_flow",
     "surge_acceleration",
+    "wake_fraction",
 ]
 
 VESSEL_MODES = ("towed", "free_running")
+
+WAKE_MAX = 0.95
+"""Upper clamp of a time-varying wake fraction w(t) = w + dw(t) (``inflow.wake_variation``)."""
 
 _SNAME: dict[str, Any] = {"high": 0.0, "rule": "<= 0 (SNAME sign convention)"}
 
@@ -118,6 +133,35 @@ class AxialFlowParams:
 
 
 @dataclass(frozen=True, slots=True)
+class TurbulenceParams:
+    """Turbulence of the disc inflow (section ``inflow.turbulence``): u_a += std x(t).
+
+    x(t) is unit-variance Ornstein-Uhlenbeck noise of ``correlation_time``
+    (:class:`~thrust_estimator.core.losses.OrnsteinUhlenbeck`, its own seeded stream), drawn once
+    per plant step and held over it.
+    """
+
+    enabled: bool = param(False, doc="Ornstein-Uhlenbeck turbulence on the disc inflow, seeded", kind="bool")
+    std: float = param(0.04, doc="standard deviation of the turbulent inflow", unit="m/s", low=0.0)
+    correlation_time: float = param(
+        0.5, doc="correlation time of the turbulence", unit="s", low=0.0, low_open=True
+    )
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+
+    @classmethod
+    def from_mapping(cls, data: Any, prefix: str = "inflow.turbulence") -> TurbulenceParams:
+        """Build from the ``inflow.turbulence`` section; missing keys take their defaults."""
+        return build_section(cls, data, prefix)
+
+
+def _wake_profile(value: Any) -> Profile:
+    """The profile dw(t) of ``inflow.wake_variation`` (a number or a profile mapping)."""
+    return profile_from_mapping(value, "wake_variation")
+
+
+@dataclass(frozen=True, slots=True)
 class InflowParams:
     """Inflow to the propeller (section ``inflow``): M5 and, optionally, the corrected M15.
 
@@ -148,20 +192,76 @@ class InflowParams:
     axial_flow: AxialFlowParams = section(
         AxialFlowParams, doc="M15 as corrected (damping on u_p - u_a)", default_factory=AxialFlowParams
     )
+    wake_variation: Any = param(
+        0.0,
+        doc="dw(t) added to the wake fraction, w(t) = w + dw(t) clamped to [0, 0.95]; a scenario profile",
+        unit="-",
+        kind="any",
+        rule="a number or a profile mapping (config/scenarios)",
+    )
+    disc_lag: float = param(
+        0.0,
+        doc="first-order lag of the disc inflow u_a behind (1 - w)(1 - w_s) U; 0 = none",
+        unit="s",
+        low=0.0,
+    )
+    turbulence: TurbulenceParams = section(
+        TurbulenceParams, doc="Ornstein-Uhlenbeck turbulence on the disc inflow", default_factory=TurbulenceParams
+    )
+    wake_profile: Profile = field(init=False, repr=False, compare=False)
+    """dw(t) built from ``wake_variation`` (not a parameter)."""
 
     def __post_init__(self) -> None:
         check_fields(self)
+        value = self.wake_variation
+        if isinstance(value, Mapping):
+            value = dict(value)
+            object.__setattr__(self, "wake_variation", value)
+        elif isinstance(value, bool) or not isinstance(value, (int, float, Mapping)):
+            raise ParameterError("wake_variation", value, "must be a number or a profile mapping")
+        object.__setattr__(self, "wake_profile", _wake_profile(value))
+
+    @property
+    def wake_varies(self) -> bool:
+        """True unless ``wake_variation`` is the constant 0 (then w is exactly the constant M5 wake)."""
+        prof = self.wake_profile
+        return not (isinstance(prof, ConstantProfile) and prof.value == 0.0)
 
     @classmethod
     def from_mapping(cls, data: Any, prefix: str = "inflow") -> InflowParams:
         """Build from the ``inflow`` section; missing keys take their defaults."""
-        return build_section(cls, data, prefix, {"axial_flow": AxialFlowParams.from_mapping})
+        return build_section(
+            cls,
+            data,
+            prefix,
+            {"axial_flow": AxialFlowParams.from_mapping, "turbulence": TurbulenceParams.from_mapping},
+        )
 
 
-def advance_speed(inflow: InflowParams, surge_speed: float) -> float:
-    """u_a = (1 - w) U [m/s] (M5, 001 eq. 8), w by the sign of ``surge_speed`` U [m/s]."""
+def wake_fraction(inflow: InflowParams, surge_speed: float, t: float = 0.0) -> float:
+    """w [-] at time ``t`` [s]: ``wake_forward`` (U >= 0) or ``wake_reverse`` (U < 0) of M5,
+    plus ``wake_variation`` dw(t) clamped to [0, :data:`WAKE_MAX`] when one is given."""
     w = inflow.wake_forward if surge_speed >= 0.0 else inflow.wake_reverse
-    return (1.0 - w) * surge_speed
+    if not inflow.wake_varies:
+        return w
+    w += inflow.wake_profile(t)
+    return 0.0 if w < 0.0 else (WAKE_MAX if w > WAKE_MAX else w)
+
+
+def advance_speed(inflow: InflowParams, surge_speed: float, t: float = 0.0) -> float:
+    """u_a = (1 - w(t)) U [m/s] (M5, 001 eq. 8), w by the sign of ``surge_speed`` U [m/s]
+    (:func:`wake_fraction`); the quasi-steady inflow, before the disc lag and turbulence."""
+    return (1.0 - wake_fraction(inflow, surge_speed, t)) * surge_speed
+
+
+def disc_inflow_rate(inflow: InflowParams, u_disc: float, u_target: float) -> tuple[float, float]:
+    """(du_d/dt [m/s^2], its derivative with respect to u_d [1/s]) of the disc-inflow lag.
+
+    tau_d du_d/dt = u_target - u_d, ``u_target`` the quasi-steady (1 - w)(1 - w_s) U [m/s],
+    ``u_disc`` u_d [m/s], tau_d = ``disc_lag`` > 0.
+    """
+    inv = 1.0 / inflow.disc_lag
+    return (u_target - u_disc) * inv, -inv
 
 
 def surge_acceleration(vessel: VesselParams, surge_speed: float, thrust: float) -> tuple[float, float]:

@@ -59,7 +59,7 @@ def test_the_shaft_only_rosenbrock_step_is_the_full_step_with_the_other_states_f
     rhs = build_rhs(p, sc, False, LoadFluctuation())
     for w in (-60.0, -2.0, 0.5, 30.0, 80.0):
         for integ in (0.0, 1.5):
-            y = (w, integ, 0.0, 0.0, 0.0, 1.0)
+            y = (w, integ, 0.0, 0.0, 0.0, 1.0, 0.0)
             for h in (1e-3, 5e-3):
                 full = rosenbrock_step(rhs, 0.3, h, y, None, None)
                 fast = rosenbrock_shaft_step(rhs, 0.3, h, y, None, rhs(0.3, *y, None))
@@ -75,7 +75,7 @@ def test_implicit_euler_step_solves_its_equation() -> None:
     p = params()
     rhs = build_rhs(p, sc, False, LoadFluctuation())
     for w in (-0.01, -1e-4, 0.0, 2e-4, 0.05):
-        y = (w, 0.0, 0.0, 0.0, 0.0, 1.0)
+        y = (w, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0)
         h = 1e-3 / 16
         y1 = implicit_euler_step(rhs, 0.0, h, y, None)
         f = rhs(h, *y1, None)

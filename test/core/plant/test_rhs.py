@@ -44,11 +44,11 @@ def _rhs(overrides: dict[str, Any], free_running: bool = False, surge: Any = RAM
     return p, build_rhs(p, sc, free_running, LoadFluctuation())
 
 
-def test_rhs_output_names_twenty_slots_that_the_plant_reads_by_name() -> None:
+def test_rhs_output_names_twenty_three_slots_that_the_plant_reads_by_name() -> None:
     _, rhs = _rhs({})
-    out = rhs(1.0, 10.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.5)
+    out = rhs(1.0, 10.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.5)
     assert isinstance(out, RhsOutput)
-    assert len(out) == 20
+    assert len(out) == 23
     assert out.motor_torque == out.torque_command == 0.5
     assert math.isnan(out.shaft_speed_reference)  # torque mode
 
@@ -58,7 +58,7 @@ def test_friction_is_m12_of_the_shaft_with_its_drift() -> None:
     fr, drift = p.shaft.friction, p.losses.friction_drift
     for t in (0.0, 1.0, 5.0):
         for w in OMEGAS:
-            got = rhs(t, w, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0).friction_torque
+            got = rhs(t, w, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0).friction_torque
             assert got == pytest.approx(drift.scale(t) * fr.torque(w), rel=1e-12, abs=1e-15)
 
 
@@ -80,7 +80,7 @@ def test_advance_speed_is_m5_times_the_wake_screen() -> None:
     }
     p, rhs = _rhs(overrides)
     for t in TIMES:
-        out = rhs(t, 30.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0)
+        out = rhs(t, 30.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0)
         u = RAMP(t)
         assert out.surge_speed == u
         expected = advance_speed(p.inflow, u) * p.losses.wake_screen.factor(u)
@@ -93,7 +93,7 @@ def test_free_running_surge_is_m14() -> None:
     p, rhs = _rhs({"vessel": {"mode": "free_running"}}, free_running=True)
     for u in SPEEDS:
         for w in (-60.0, 0.0, 45.0):
-            out = rhs(0.0, w, 0.0, 0.0, u, 0.0, 1.0, 0.0)
+            out = rhs(0.0, w, 0.0, 0.0, u, 0.0, 1.0, 0.0, 0.0)
             acc, jac = surge_acceleration(p.vessel, u, out.thrust)
             assert out.d_surge == pytest.approx(acc, rel=1e-12, abs=1e-14)
             assert out.j_surge == pytest.approx(jac, rel=1e-12, abs=1e-14)
@@ -107,7 +107,7 @@ def test_axial_flow_is_the_corrected_m15_and_its_steady_solution() -> None:
         ua = RAMP(t)
         for w in (-60.0, -5.0, 0.0, 5.0, 60.0):
             for u_p in (ua - 0.5, ua, ua + 0.7):
-                out = rhs(t, w, 0.0, 0.0, 0.0, u_p, 1.0, 0.0)
+                out = rhs(t, w, 0.0, 0.0, 0.0, u_p, 1.0, 0.0, 0.0)
                 u_ss = axial_flow_steady(af, ua, series(ua, w)[0], u_p)
                 assert out.u_map == pytest.approx(ua + (u_p - u_ss), rel=1e-12, abs=1e-12)
                 rate, jac = axial_flow_rate(af, u_p, ua, out.thrust)
@@ -119,7 +119,7 @@ def test_ventilation_is_the_two_speed_lag_and_the_torque_factor() -> None:
     vent = p.losses.ventilation
     ratio = 0.1 / 0.125
     for factor in (0.2, 0.5, 0.8, 1.0):
-        out = rhs(3.5, 40.0, 0.0, 0.0, 0.0, 0.0, factor, 0.0)  # U = 0.5 m/s
+        out = rhs(3.5, 40.0, 0.0, 0.0, 0.0, 0.0, factor, 0.0, 0.0)  # U = 0.5 m/s
         assert out.submergence_ratio == pytest.approx(ratio)
         assert (out.d_vent, out.j_vent) == vent.rate(factor, ratio)
         t_ow, q_ow = p.propeller.thrust_torque(0.5, 40.0)

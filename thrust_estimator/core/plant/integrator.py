@@ -1,7 +1,7 @@
 """The plant's integrators: the two-stage L-stable Rosenbrock method and implicit Euler (no I/O).
 
 The state is ``(omega, speed-loop integral, delivered torque, surge speed, axial flow u_p,
-ventilation factor vent_T)`` (:data:`State`); ``rhs(t, *state, command)`` returns a
+ventilation factor vent_T, lagged disc inflow u_d)`` (:data:`State`); ``rhs(t, *state, command)`` returns a
 :class:`~thrust_estimator.core.plant.rhs.RhsOutput` whose ``d_*`` slots are the derivatives and
 whose ``j_*`` slots are the diagonal W of the Jacobian (a stabilising approximation: the
 Rosenbrock method keeps order 2 for any W).
@@ -32,11 +32,12 @@ __all__ = [
     "rosenbrock_step",
 ]
 
-State = tuple[float, float, float, float, float, float]
-"""(omega [rad/s], speed-loop integral [rad], delivered Q_m [N m], U [m/s], u_p [m/s], vent_T [-])."""
+State = tuple[float, float, float, float, float, float, float]
+"""(omega [rad/s], speed-loop integral [rad], delivered Q_m [N m], U [m/s], u_p [m/s], vent_T [-],
+u_d [m/s])."""
 
-Rhs = Callable[[float, float, float, float, float, float, float, "float | None"], RhsOutput]
-"""rhs(t, omega, integral, torque, surge, u_p, vent_factor, torque_command) -> RhsOutput."""
+Rhs = Callable[[float, float, float, float, float, float, float, float, "float | None"], RhsOutput]
+"""rhs(t, omega, integral, torque, surge, u_p, vent_factor, u_disc, torque_command) -> RhsOutput."""
 
 GAMMA = 1.0 - 1.0 / math.sqrt(2.0)
 """gamma of the Rosenbrock method: the accurate L-stable root (1 + 1/sqrt 2 is ~15x less accurate)."""
@@ -54,23 +55,33 @@ def rosenbrock_step(rhs: Rhs, t: float, h: float, y: State, cmd: float | None, f
     y+ = y + h (3/2 k1 + 1/2 k2).  Second order for any W, L-stable in the stiff
     diagonal.  ``f`` is f(t, y) when already known (first-same-as-last), else None.
     """
-    w, integ, q, u_s, u_p, vent = y
+    w, integ, q, u_s, u_p, vent, u_d = y
     gh = GAMMA * h
     if f is None:
-        f = rhs(t, w, integ, q, u_s, u_p, vent, cmd)
+        f = rhs(t, w, integ, q, u_s, u_p, vent, u_d, cmd)
     mw = 1.0 / (1.0 - gh * f.j_omega)
     mq = 1.0 / (1.0 - gh * f.j_torque)
     mu = 1.0 / (1.0 - gh * f.j_surge)
     mp = 1.0 / (1.0 - gh * f.j_axial)
     mv = 1.0 / (1.0 - gh * f.j_vent)
+    md = 1.0 / (1.0 - gh * f.j_disc)
     k1w = f.d_omega * mw
     k1i = f.d_integral
     k1q = f.d_torque * mq
     k1u = f.d_surge * mu
     k1p = f.d_axial * mp
     k1v = f.d_vent * mv
+    k1d = f.d_disc * md
     g = rhs(
-        t + h, w + h * k1w, integ + h * k1i, q + h * k1q, u_s + h * k1u, u_p + h * k1p, vent + h * k1v, cmd
+        t + h,
+        w + h * k1w,
+        integ + h * k1i,
+        q + h * k1q,
+        u_s + h * k1u,
+        u_p + h * k1p,
+        vent + h * k1v,
+        u_d + h * k1d,
+        cmd,
     )
     return (
         w + h * (1.5 * k1w + 0.5 * (g.d_omega - 2.0 * k1w) * mw),
@@ -79,6 +90,7 @@ def rosenbrock_step(rhs: Rhs, t: float, h: float, y: State, cmd: float | None, f
         u_s + h * (1.5 * k1u + 0.5 * (g.d_surge - 2.0 * k1u) * mu),
         u_p + h * (1.5 * k1p + 0.5 * (g.d_axial - 2.0 * k1p) * mp),
         vent + h * (1.5 * k1v + 0.5 * (g.d_vent - 2.0 * k1v) * mv),
+        u_d + h * (1.5 * k1d + 0.5 * (g.d_disc - 2.0 * k1d) * md),
     )
 
 
@@ -86,13 +98,13 @@ def rosenbrock_shaft_step(
     rhs: Rhs, t: float, h: float, y: State, cmd: float | None, f: RhsOutput | None
 ) -> State:
     """:func:`rosenbrock_step` when only omega and the speed-loop integral move (the common, fast case)."""
-    w, integ, q, u_s, u_p, vent = y
+    w, integ, q, u_s, u_p, vent, u_d = y
     if f is None:
-        f = rhs(t, w, integ, q, u_s, u_p, vent, cmd)
+        f = rhs(t, w, integ, q, u_s, u_p, vent, u_d, cmd)
     mw = 1.0 / (1.0 - GAMMA * h * f.j_omega)
     k1w = f.d_omega * mw
     k1i = f.d_integral
-    g = rhs(t + h, w + h * k1w, integ + h * k1i, q, u_s, u_p, vent, cmd)
+    g = rhs(t + h, w + h * k1w, integ + h * k1i, q, u_s, u_p, vent, u_d, cmd)
     return (
         w + h * (1.5 * k1w + 0.5 * (g.d_omega - 2.0 * k1w) * mw),
         integ + h * (1.5 * k1i + 0.5 * (g.d_integral - 2.0 * k1i)),
@@ -100,6 +112,7 @@ def rosenbrock_shaft_step(
         u_s,
         u_p,
         vent,
+        u_d,
     )
 
 
@@ -111,10 +124,10 @@ def implicit_euler_step(rhs: Rhs, t: float, h: float, y: State, cmd: float | Non
     second stage overshoots onto the flat part of the atan), while implicit
     Euler has exactly the true equilibria (sticking at Q_m < kf1 included).
     """
-    w0, i0, q0, u0, p0, v0 = y
-    w, integ, q, u_s, u_p, vent = y
+    w0, i0, q0, u0, p0, v0, d0 = y
+    w, integ, q, u_s, u_p, vent, u_d = y
     for _ in range(NEWTON_ITERATIONS):
-        f = rhs(t + h, w, integ, q, u_s, u_p, vent, cmd)
+        f = rhs(t + h, w, integ, q, u_s, u_p, vent, u_d, cmd)
         dw = (w0 + h * f.d_omega - w) / (1.0 - h * f.j_omega)
         w += dw
         integ = i0 + h * f.d_integral
@@ -122,6 +135,7 @@ def implicit_euler_step(rhs: Rhs, t: float, h: float, y: State, cmd: float | Non
         u_s += (u0 + h * f.d_surge - u_s) / (1.0 - h * f.j_surge)
         u_p += (p0 + h * f.d_axial - u_p) / (1.0 - h * f.j_axial)
         vent += (v0 + h * f.d_vent - vent) / (1.0 - h * f.j_vent)
+        u_d += (d0 + h * f.d_disc - u_d) / (1.0 - h * f.j_disc)
         if abs(dw) < 1e-9 + 1e-9 * abs(w):
             break
-    return (w, integ, q, u_s, u_p, vent)
+    return (w, integ, q, u_s, u_p, vent, u_d)

@@ -3,7 +3,8 @@
 It stands in for the rig of 001 (an electrically driven fixed-pitch propeller, D = 0.25 m, on a
 towing carriage, sampled at 200 Hz) and for the single-propeller vehicle of 000: the four-quadrant
 propeller M6-M9, the shaft M11 with friction M12 (and its drift), the drive (torque or speed mode),
-the vessel (towed or free-running M14), the inflow M5 with the corrected M15, and the losses of
+the vessel (towed or free-running M14), the inflow M5 with the corrected M15 (and, optionally, a
+time-varying wake, a lag of the disc inflow and turbulence, docs/plant.md), and the losses of
 :mod:`~thrust_estimator.core.losses` (docs/MODEL.md).  API::
 
     params = PlantParams.from_mapping(nested_ros_parameters)    # node 'plant_simulator'
@@ -13,7 +14,7 @@ the vessel (towed or free-running M14), the inflow M5 with the corrected M15, an
 Each ``step(dt)`` is split into ``ceil(dt / max_substep)`` equal substeps of the L-stable
 Rosenbrock method (:mod:`~thrust_estimator.core.plant.integrator`), redone by implicit Euler where
 omega crosses or nears zero; the right-hand side is :mod:`~thrust_estimator.core.plant.rhs`.  The
-random inputs (load fluctuation) are drawn once per ``step`` and held.
+random inputs (load fluctuation, inflow turbulence) are drawn once per ``step`` and held.
 """
 
 from __future__ import annotations
@@ -50,7 +51,8 @@ class PlantSample(NamedTuple):
     ``motor_torque_meas`` Q_m [N m], ``surge_speed_meas`` U [m/s].
     Truth: ``omega``, ``motor_torque`` (what the drive delivers), ``surge_speed``,
     ``thrust`` T_p [N], ``torque`` Q_p [N m] (propeller, after losses),
-    ``u_a`` [m/s] (the advance speed that enters the propeller map),
+    ``u_a`` [m/s] (the disc inflow that enters the propeller map: after the wake, the disc lag,
+    the waves, the turbulence and M15; ``truth/inflow``),
     ``friction_torque`` Q_f [N m] (M12, with drift), ``submergence_ratio`` h/R [-],
     ``quadrant`` 1..4 (MODEL.md: 1 u_a >= 0, omega >= 0; 2 u_a >= 0, omega < 0;
     3 u_a < 0, omega < 0; 4 u_a < 0, omega >= 0), ``thrust_setpoint`` T_d [N]
@@ -105,7 +107,7 @@ class Plant:
         self.free_running = scenario.free_running or (
             params.vessel.mode == "free_running" and scenario.surge_speed is None
         )
-        streams = spawn_streams(seed, 5)
+        streams = spawn_streams(seed, 6)
         self._n_omega, self._n_torque, self._n_speed = streams[0], streams[1], streams[2]
         ul = params.losses.unsteady_load
         self._ou_t = OrnsteinUhlenbeck(ul.correlation_time, streams[3])
@@ -113,6 +115,13 @@ class Plant:
         self._rho_tq = ul.thrust_torque_correlation
         self._fluct = ul.intensity if ul.enabled else 0.0
         self._load = LoadFluctuation()
+        turb = params.inflow.turbulence
+        self._turb_on = turb.enabled
+        self._turb_std = turb.std
+        self._ou_inflow = OrnsteinUhlenbeck(turb.correlation_time, streams[5]) if turb.enabled else None
+        if self._ou_inflow is not None:
+            self._load.turbulence = turb.std * self._ou_inflow.value
+        self._disc_on = params.inflow.disc_lag > 0.0
         self._command = 0.0
         self._rhs = build_rhs(params, scenario, self.free_running, self._load)
         self._zero_zone = ZERO_ZONE * params.shaft.friction.epsilon
@@ -128,6 +137,7 @@ class Plant:
             or params.drive.torque_time_constant > 0.0
             or params.inflow.axial_flow.enabled
             or params.losses.ventilation.enabled
+            or self._disc_on
         )
         self._method = rosenbrock_shaft_step if shaft_only else rosenbrock_step
         out = self._evaluate(self.t, list(self._y))
@@ -143,9 +153,13 @@ class Plant:
         else:
             w0 = sc.initial_shaft_speed
         u0 = sc.initial_surge_speed
-        y = [w0, 0.0, 0.0, u0, 0.0, 1.0]  # vent_T = 1: no ventilation loss
-        # ventilation starts at its static value; axial flow at its steady solution
+        y = [w0, 0.0, 0.0, u0, 0.0, 1.0, 0.0]  # vent_T = 1: no ventilation loss
+        # the disc inflow starts at its quasi-steady value; ventilation at its static value;
+        # axial flow at its steady solution
         first = self._evaluate(0.0, y)
+        if self._disc_on:
+            y[6] = first.u_target
+            first = self._evaluate(0.0, y)
         if p.losses.ventilation.enabled:
             y[5] = p.losses.ventilation.static_factor(first.submergence_ratio)
         if p.inflow.axial_flow.enabled:
@@ -163,10 +177,10 @@ class Plant:
                 y[1] = max(-p.drive.max_torque, min(p.drive.max_torque, load)) / sl.ki
         out = self._evaluate(0.0, y)
         y[2] = out.torque_command if p.drive.torque_time_constant > 0.0 else 0.0
-        return (y[0], y[1], y[2], y[3], y[4], y[5])
+        return (y[0], y[1], y[2], y[3], y[4], y[5], y[6])
 
     def _evaluate(self, t: float, y: list[float] | State) -> RhsOutput:
-        return self._rhs(t, y[0], y[1], y[2], y[3], y[4], y[5], self._command_for_step)
+        return self._rhs(t, y[0], y[1], y[2], y[3], y[4], y[5], y[6], self._command_for_step)
 
     _command_for_step: float | None = None
 
@@ -193,6 +207,8 @@ class Plant:
             rho = self._rho_tq
             self._load.thrust = a
             self._load.torque = rho * a + math.sqrt(max(0.0, 1.0 - rho * rho)) * b
+        if self._ou_inflow is not None:
+            self._load.turbulence = self._turb_std * self._ou_inflow.step(dt)
         ms = self._max_substep
         n = 1 if dt <= ms * (1.0 + 1e-9) else math.ceil(dt / ms - 1e-9)
         h = dt / n
@@ -205,7 +221,8 @@ class Plant:
         still = self._still
         # first-same-as-last: the last output evaluation is f(t0, y) unless the inputs changed
         cached = self._last_eval
-        f0 = cached[1] if (cached is not None and cached[0] == cmd and self._fluct == 0.0) else None
+        held = self._fluct == 0.0 and not self._turb_on  # the random inputs did not change
+        f0 = cached[1] if (cached is not None and cached[0] == cmd and held) else None
         for i in range(n):
             t = t0 + i * h
             y_new = method(rhs, t, h, y, cmd, f0)
@@ -228,7 +245,7 @@ class Plant:
             self._t_anchor, self._dt_run, self._k_run = t0, dt, 1
         self.t = t1 = self._t_anchor + self._k_run * dt
         self._y = y
-        out = rhs(t1, y[0], y[1], y[2], y[3], y[4], y[5], cmd)
+        out = rhs(t1, y[0], y[1], y[2], y[3], y[4], y[5], y[6], cmd)
         self._last_eval = (cmd, out)
         self.sample = self._output(out, t1)
         return self.sample

@@ -2,7 +2,7 @@
 
 :func:`build_rhs` binds the parameters and the scenario's profiles into ``rhs(t, *state,
 command)``, which returns an :class:`RhsOutput`: the state derivatives, the diagonal W of the
-Jacobian and the outputs of the step.  For speed the closure inlines M5 (advance speed), M12
+Jacobian and the outputs of the step.  For speed the closure inlines M5 (advance speed, with the time-varying wake and the disc-inflow lag), M12
 (friction, with the drift s(t)), M14 (surge) and the ventilation torque factor; it calls
 :func:`~thrust_estimator.core.losses.unsteady_weight`, the M15 functions of
 :mod:`~thrust_estimator.core.vessel` and :meth:`VentilationParams.rate
@@ -18,7 +18,7 @@ from collections.abc import Callable
 from typing import TYPE_CHECKING, Any, NamedTuple
 
 from thrust_estimator.core.losses import unsteady_weight
-from thrust_estimator.core.vessel import axial_flow_rate, axial_flow_steady
+from thrust_estimator.core.vessel import WAKE_MAX, axial_flow_rate, axial_flow_steady
 
 if TYPE_CHECKING:
     from thrust_estimator.core.plant.params import PlantParams, ScenarioSpec
@@ -33,12 +33,13 @@ class RhsOutput(NamedTuple):
     """What one evaluation of the right-hand side returns (a NamedTuple: built ~24 000 times per minute).
 
     ``d_*``: the derivatives of the state (omega, speed-loop integral, delivered torque, surge
-    speed, axial flow u_p, ventilation factor vent_T); ``j_*``: the diagonal W of the Jacobian
+    speed, axial flow u_p, ventilation factor vent_T, lagged disc inflow u_d); ``j_*``: the diagonal W of the Jacobian
     (the integral's own slope is 0); then the outputs: ``thrust`` T_p [N] and ``torque`` Q_p
     [N m] after the losses, ``motor_torque`` Q_m delivered [N m], ``u_map`` [m/s] the speed that
     enters the propeller map, ``friction_torque`` Q_f [N m] (M12 with drift),
     ``submergence_ratio`` h/R [-], ``surge_speed`` U [m/s], ``torque_command`` [N m] (the demand
-    before the lag), ``shaft_speed_reference`` [rad/s] (nan in torque mode).
+    before the lag), ``shaft_speed_reference`` [rad/s] (nan in torque mode), ``u_target`` [m/s]
+    the quasi-steady (1 - w(t))(1 - w_s) U that the disc inflow u_d lags behind.
     """
 
     d_omega: float
@@ -47,11 +48,13 @@ class RhsOutput(NamedTuple):
     d_surge: float
     d_axial: float
     d_vent: float
+    d_disc: float
     j_omega: float
     j_torque: float
     j_surge: float
     j_axial: float
     j_vent: float
+    j_disc: float
     thrust: float
     torque: float
     motor_torque: float
@@ -61,19 +64,22 @@ class RhsOutput(NamedTuple):
     surge_speed: float
     torque_command: float
     shaft_speed_reference: float
+    u_target: float
 
 
 _new = tuple.__new__  # RhsOutput without the Python-level NamedTuple.__new__ (~0.3 us per call)
 
 
 class LoadFluctuation:
-    """The unsteady-load factors x_T, x_Q held over one ``Plant.step`` (read by the rhs)."""
+    """The random inputs held over one ``Plant.step`` (read by the rhs): the unsteady-load factors
+    x_T, x_Q [-] and the turbulent disc inflow ``turbulence`` std x(t) [m/s]."""
 
-    __slots__ = ("thrust", "torque")
+    __slots__ = ("thrust", "torque", "turbulence")
 
     def __init__(self) -> None:
         self.thrust = 0.0
         self.torque = 0.0
+        self.turbulence = 0.0
 
 
 def _horner(coeffs: list[complex]) -> str:
@@ -170,6 +176,12 @@ def build_rhs(
     xu, xuu, one_t = ves.linear_damping, ves.quadratic_damping, 1.0 - ves.thrust_deduction
     inflow = p.inflow
     wf, wr = inflow.wake_forward, inflow.wake_reverse
+    wake_on = inflow.wake_varies
+    wake_profile = inflow.wake_profile
+    wake_max = WAKE_MAX
+    disc_on = inflow.disc_lag > 0.0
+    inv_disc = 1.0 / inflow.disc_lag if disc_on else 0.0
+    turb_on = inflow.turbulence.enabled
     depth = inflow.propeller_depth
     ws = p.losses.wake_screen
     ws_f = 1.0 - ws.wake_forward if ws.enabled else 1.0
@@ -193,11 +205,26 @@ def build_rhs(
         u_s: float,
         u_p: float,
         vent_t: float,
+        u_d: float,
         cmd_in: float | None,
     ) -> RhsOutput:
-        # --- vessel speed and inflow (M5, wake screen, waves)
+        # --- vessel speed and inflow (M5 with w(t), wake screen, disc lag, waves, turbulence)
         surge = surge_profile(t) if (towed and surge_profile is not None) else (0.0 if towed else u_s)
-        ua = (1.0 - wf) * ws_f * surge if surge >= 0.0 else (1.0 - wr) * ws_r * surge
+        if wake_on:
+            wt = (wf if surge >= 0.0 else wr) + wake_profile(t)
+            wt = 0.0 if wt < 0.0 else (wake_max if wt > wake_max else wt)
+            ua = (1.0 - wt) * (ws_f if surge >= 0.0 else ws_r) * surge
+        else:
+            ua = (1.0 - wf) * ws_f * surge if surge >= 0.0 else (1.0 - wr) * ws_r * surge
+        u_target = ua
+        if disc_on:
+            ddisc = (u_target - u_d) * inv_disc
+            jdisc = -inv_disc
+            ua = u_d
+        else:
+            ddisc = jdisc = 0.0
+        if turb_on:
+            ua += load.turbulence
         if waves_on:
             u_wave, h = waves.state(t, depth)
             ua += u_wave
@@ -297,11 +324,13 @@ def build_rhs(
                 du,
                 dup,
                 dvent,
+                ddisc,
                 jw,
                 jq,
                 ju,
                 jup,
                 jvent,
+                jdisc,
                 thrust,
                 torque,
                 qm,
@@ -311,6 +340,7 @@ def build_rhs(
                 surge,
                 demand,
                 ref,
+                u_target,
             ),
         )
 
