@@ -12,13 +12,13 @@ Thrust NRMSE = RMS(T_est - T_p) / max|T_p| over t >= 2 s, as in bench_estimator.
 
 Cases: every open-water, wake-screen, waves and thrust-step scenario; ``@other``: on the other
 propeller and shaft of test/cli/test_generality.py; ``!w+0.2``: told a wake wrong by +0.2;
-``~inflow``: a plant prototype (below) with the disc inflow lagging (1 - w) U by 0.3 s and
-Ornstein-Uhlenbeck turbulence of 0.04 m/s (correlation 0.5 s); ``~wakevar``: the true wake varies
-in time, w(t) = 0.2 + 0.1 sin(2 pi t / 15 s) for U >= 0 (0.1 for U < 0), told a constant 0.
-
-Prototype of the missing plant features (towed runs only): the inflow u_a(t) is computed here on a
-1 ms grid and given to the plant as its carriage speed with no wake, while the estimator is fed the
-real carriage speed U(t).  What the plant needs for this natively is in docs/speed_aid.md.
+``~inflow``: the plant's ``inflow`` section of config/scenarios/inflow_dynamics.yaml (the disc
+inflow lagging (1 - w) U by 0.3 s, Ornstein-Uhlenbeck turbulence of 0.04 m/s, correlation 0.5 s)
+over the scenario, told the scenario's true wake; ``~wakevar``: that of
+config/scenarios/wake_varying.yaml (w(t) = 0.2 + 0.1 sin(2 pi t / 15 s) for U >= 0, 0.1 + the same
+for U < 0), told a constant 0.  open_water_trapezoid~inflow and ~wakevar are those two scenario
+files exactly.  The plant does it natively (``inflow.disc_lag``, ``inflow.turbulence``,
+``inflow.wake_variation``, docs/plant.md); the estimators read the carriage speed U it logs.
 
 Targets (issue 12): NRMSE <= 3 %, never above 001, never > min(001, C_T) + 1 point; waves with
 ventilation <= 0.2 x C_T; with a wake told wrong by 0.2 <= 3 %.
@@ -31,7 +31,7 @@ import math
 import platform
 import sys
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -42,7 +42,6 @@ from _common import cpu_model
 from thrust_estimator import config
 from thrust_estimator.core.estimator import BaselineParams, EstimatorParams, ThrustEstimator
 from thrust_estimator.core.four_quadrant import FourQuadrantPropeller
-from thrust_estimator.core.losses import NormalStream, OrnsteinUhlenbeck
 from thrust_estimator.core.speed_aid import SpeedAidedEstimator, SpeedAidParams
 
 FloatArray = npt.NDArray[np.float64]
@@ -61,9 +60,10 @@ OTHER_SHAFT: dict[str, Any] = {
     "gear_ratio": 1.0,
     "friction": {"kf1": 0.8, "kf2": 0.02, "kf3": 0.015, "kf4": 0.05, "epsilon": 1.0e-3},
 }
-INFLOW_LAG = 0.3
-TURB_STD = 0.04
-TURB_TAU = 0.5
+INFLOW_SCENARIOS = {"inflow": "inflow_dynamics", "wakevar": "wake_varying"}
+"""Case tag -> the scenario file whose ``plant_overrides.inflow`` the case puts over its scenario."""
+TOLD_WAKE = {"wakevar": (0.0, 0.0)}
+"""Case tag -> the constant (wrong) wake told to the estimators; other cases are told the true one."""
 
 
 def _other_propeller() -> dict[str, Any]:
@@ -75,13 +75,13 @@ def _other_propeller() -> dict[str, Any]:
 
 @dataclass(frozen=True)
 class Case:
-    """A scenario, the plant it runs on, the wake error told, and an optional inflow prototype."""
+    """A scenario, the plant it runs on, the wake error told, and an optional inflow section."""
 
     name: str
     scenario: str
     other: bool = False
     wake_error: float = 0.0
-    inflow: str = ""  # "", "inflow" (lag + turbulence), "wakevar" (time-varying wake)
+    inflow: str = ""  # "", "inflow" (lag + turbulence), "wakevar" (time-varying wake): INFLOW_SCENARIOS
 
 
 def all_cases() -> list[Case]:
@@ -95,45 +95,12 @@ def all_cases() -> list[Case]:
     return out
 
 
-class GridProfile:
-    """A profile sampled on a uniform grid (linear interpolation, clamped)."""
+def inflow_section(kind: str) -> dict[str, Any]:
+    """The ``inflow`` plant overrides of the scenario file of the case tag ``kind``."""
+    from thrust_estimator.scenario import load_scenario
 
-    def __init__(self, t0: float, dt: float, values: FloatArray) -> None:
-        self._t0, self._dt, self._v = t0, dt, values.tolist()
-
-    def __call__(self, t: float) -> float:
-        x = (t - self._t0) / self._dt
-        n = len(self._v) - 1
-        if x <= 0.0:
-            return float(self._v[0])
-        if x >= n:
-            return float(self._v[n])
-        i = int(x)
-        f = x - i
-        return float(self._v[i] + f * (self._v[i + 1] - self._v[i]))
-
-
-def _inflow_prototype(
-    kind: str, surge: Callable[[float], float], wf: float, wr: float, duration: float, seed: int
-) -> tuple[GridProfile, GridProfile, float, float]:
-    """(u_a profile for the plant, U profile for the log, told wake fwd, rev) of an inflow prototype."""
-    dt = 1e-3
-    n = math.ceil((duration + 1.0) / dt) + 1
-    ts = np.arange(n) * dt
-    u = np.array([surge(float(t)) for t in ts])
-    if kind == "wakevar":
-        w_f = 0.2 + 0.1 * np.sin(2.0 * math.pi * ts / 15.0)
-        target = np.where(u >= 0.0, (1.0 - w_f) * u, (1.0 - 0.1) * u)
-        return GridProfile(0.0, dt, target), GridProfile(0.0, dt, u), 0.0, 0.0
-    target = np.where(u >= 0.0, (1.0 - wf) * u, (1.0 - wr) * u)
-    lagged = np.empty(n)
-    a = math.exp(-dt / INFLOW_LAG)
-    x = target[0]
-    ou = OrnsteinUhlenbeck(TURB_TAU, NormalStream(np.random.default_rng(1000 + seed)))
-    for i in range(n):
-        x = target[i] + (x - target[i]) * a
-        lagged[i] = x + TURB_STD * ou.step(dt)
-    return GridProfile(0.0, dt, lagged), GridProfile(0.0, dt, u), wf, wr
+    overrides = load_scenario(INFLOW_SCENARIOS[kind]).plant_overrides
+    return {"inflow": config.deep_merge({}, overrides.get("inflow", {}))}
 
 
 def record(case: Case, rate: float, seed: int) -> tuple[dict[str, FloatArray], float, float]:
@@ -152,20 +119,15 @@ def record(case: Case, rate: float, seed: int) -> tuple[dict[str, FloatArray], f
                 "drive": {"max_torque": 300.0, "speed_loop": {"kp": 2.0, "ki": 20.0}},
             }
         )
+    if case.inflow:
+        spec = replace(
+            spec, plant_overrides=config.deep_merge(spec.plant_overrides, inflow_section(case.inflow))
+        )
     merged = params.with_overrides(spec.plant_overrides)
     inflow, screen = merged.inflow, merged.losses.wake_screen
     wf = 1.0 - (1.0 - inflow.wake_forward) * ((1.0 - screen.wake_forward) if screen.enabled else 1.0)
     wr = 1.0 - (1.0 - inflow.wake_reverse) * ((1.0 - screen.wake_reverse) if screen.enabled else 1.0)
-    log_u: GridProfile | None = None
-    if case.inflow:
-        if spec.surge_speed is None:
-            raise SystemExit(f"{case.name}: the inflow prototype needs a towed scenario")
-        ua, log_u, wf, wr = _inflow_prototype(case.inflow, spec.surge_speed, wf, wr, spec.duration, seed)
-        no_wake = {
-            "inflow": {"wake_forward": 0.0, "wake_reverse": 0.0},
-            "losses": {"wake_screen": {"enabled": False}},
-        }
-        spec = replace(spec, surge_speed=ua, plant_overrides=config.deep_merge(spec.plant_overrides, no_wake))
+    wf, wr = TOLD_WAKE.get(case.inflow, (wf, wr))
     needs_controller = spec.motor_torque is None and spec.shaft_speed is None
     controller = build_controller_for("nonlinear") if needs_controller else None
     rows: list[tuple[float, ...]] = []
@@ -173,8 +135,7 @@ def record(case: Case, rate: float, seed: int) -> tuple[dict[str, FloatArray], f
     def collect(step: SimulationStep) -> None:
         s = step.sample
         t = step.stamp_ns * 1e-9
-        u = s.surge_speed_meas if log_u is None else log_u(t)
-        rows.append((t, s.omega_meas, s.motor_torque_meas, u, s.thrust, float(s.quadrant)))
+        rows.append((t, s.omega_meas, s.motor_torque_meas, s.surge_speed_meas, s.thrust, float(s.quadrant)))
 
     run_simulation(params, spec, rate_hz=rate, seed=seed, controller=controller, on_sample=collect)
     arr = np.array(rows, dtype=np.float64)

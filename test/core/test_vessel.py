@@ -7,14 +7,18 @@ import pytest
 from thrust_estimator.core.axial_flow import AxialFlowModel
 from thrust_estimator.core.errors import ParameterError
 from thrust_estimator.core.vessel import (
+    WAKE_MAX,
     AxialFlowParams,
     InflowParams,
+    TurbulenceParams,
     VesselParams,
     advance_speed,
     axial_flow_rate,
     axial_flow_steady,
+    disc_inflow_rate,
     steady_axial_flow,
     surge_acceleration,
+    wake_fraction,
 )
 
 
@@ -23,6 +27,43 @@ def test_wake_by_sign_of_u() -> None:
     assert advance_speed(inflow, 2.0) == pytest.approx(1.6)  # M5
     assert advance_speed(inflow, -2.0) == pytest.approx(-1.9)
     assert advance_speed(inflow, 0.0) == 0.0
+
+
+def test_wake_variation_is_added_to_the_wake_and_clamped() -> None:
+    sine = {"type": "sinusoid", "amplitude": 0.1, "frequency": 0.25}  # period 4 s
+    inflow = InflowParams.from_mapping({"wake_forward": 0.2, "wake_reverse": 0.05, "wake_variation": sine})
+    assert inflow.wake_varies
+    assert wake_fraction(inflow, 1.0, 1.0) == pytest.approx(0.3)  # sin(pi/2) = 1
+    assert wake_fraction(inflow, -1.0, 3.0) == 0.0  # 0.05 - 0.1 clamped at 0
+    assert advance_speed(inflow, 2.0, 3.0) == pytest.approx(2.0 * (1.0 - 0.1))
+    big = InflowParams.from_mapping({"wake_forward": 0.9, "wake_variation": 0.2})
+    assert wake_fraction(big, 1.0, 0.0) == WAKE_MAX
+    plain = InflowParams(wake_forward=0.9)
+    assert not plain.wake_varies
+    assert wake_fraction(plain, 1.0, 7.0) == 0.9  # no variation: the M5 wake as given, no clamp
+
+
+def test_wake_variation_refuses_what_is_not_a_profile() -> None:
+    with pytest.raises(ParameterError) as err:
+        InflowParams.from_mapping({"wake_variation": {"type": "sinusoid", "amplitude": 0.1}})
+    assert err.value.name == "inflow.wake_variation.frequency"
+    with pytest.raises(ParameterError) as err:
+        InflowParams.from_mapping({"wake_variation": "big"})
+    assert err.value.name == "inflow.wake_variation"
+
+
+def test_disc_inflow_lag_and_turbulence_parameters() -> None:
+    inflow = InflowParams(disc_lag=0.25)
+    rate, jac = disc_inflow_rate(inflow, 0.5, 1.5)
+    assert rate == pytest.approx((1.5 - 0.5) / 0.25)
+    assert jac == pytest.approx(-4.0)
+    with pytest.raises(ParameterError) as err:
+        InflowParams.from_mapping({"disc_lag": -0.1})
+    assert err.value.name == "inflow.disc_lag"
+    with pytest.raises(ParameterError) as err:
+        InflowParams.from_mapping({"turbulence": {"correlation_time": 0.0}})
+    assert err.value.name == "inflow.turbulence.correlation_time"
+    assert TurbulenceParams() == TurbulenceParams(enabled=False, std=0.04, correlation_time=0.5)
 
 
 def test_surge_steady_state_balances_thrust() -> None:

@@ -27,9 +27,8 @@ submergence ratio is h/R (001 ran the open-water tests at h/R = 4).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from collections.abc import Mapping
-from dataclasses import field
+from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 from thrust_estimator.core.errors import ParameterError
@@ -206,7 +205,9 @@ class InflowParams:
         low=0.0,
     )
     turbulence: TurbulenceParams = section(
-        TurbulenceParams, doc="Ornstein-Uhlenbeck turbulence on the disc inflow", default_factory=TurbulenceParams
+        TurbulenceParams,
+        doc="Ornstein-Uhlenbeck turbulence on the disc inflow",
+        default_factory=TurbulenceParams,
     )
     wake_profile: Profile = field(init=False, repr=False, compare=False)
     """dw(t) built from ``wake_variation`` (not a parameter)."""

@@ -23,6 +23,7 @@ from thrust_estimator.core.vessel import (
     advance_speed,
     axial_flow_rate,
     axial_flow_steady,
+    disc_inflow_rate,
     surge_acceleration,
 )
 
@@ -87,6 +88,46 @@ def test_advance_speed_is_m5_times_the_wake_screen() -> None:
         assert out.u_map == pytest.approx(expected, rel=1e-12, abs=1e-15)
         t_ref, q_ref = p.propeller.thrust_torque(expected, 30.0)
         assert (out.thrust, out.torque) == (pytest.approx(t_ref, rel=1e-9), pytest.approx(q_ref, rel=1e-9))
+
+
+def test_time_varying_wake_is_the_reference_wake_fraction() -> None:
+    """The inlined w(t) = clamp(w + dw(t)) against vessel.advance_speed(inflow, U, t)."""
+    overrides = {
+        "inflow": {
+            "wake_forward": 0.2,
+            "wake_reverse": 0.05,
+            "wake_variation": {"type": "sinusoid", "amplitude": 0.15, "frequency": 0.3},
+        },
+        "losses": {"wake_screen": {"enabled": True, "wake_forward": 0.3, "wake_reverse": 0.05}},
+    }
+    p, rhs = _rhs(overrides)
+    for t in np.linspace(0.0, 6.0, 61).tolist():
+        out = rhs(t, 30.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0)
+        u = RAMP(t)
+        expected = advance_speed(p.inflow, u, t) * p.losses.wake_screen.factor(u)
+        assert out.u_target == pytest.approx(expected, rel=1e-12, abs=1e-15)
+        assert out.u_map == out.u_target  # no lag, no turbulence
+        assert (out.d_disc, out.j_disc) == (0.0, 0.0)
+
+
+def test_disc_lag_is_the_reference_rate_and_turbulence_is_added() -> None:
+    """With inflow.disc_lag the map sees the state u_d (+ the held turbulence), u_d lags u_target."""
+    p = params(inflow={"wake_forward": 0.1, "disc_lag": 0.3, "turbulence": {"enabled": True}})
+    sc = ScenarioSpec(name="lag", duration=10.0, surge_speed=RAMP, motor_torque=ConstantProfile(0.0))
+    load = LoadFluctuation()
+    rhs = build_rhs(p, sc, False, load)
+    for t in TIMES:
+        for u_d in (-1.0, 0.0, 0.4, 2.0):
+            for turb in (0.0, -0.03, 0.05):
+                load.turbulence = turb
+                out = rhs(t, 30.0, 0.0, 0.0, 0.0, 0.0, 1.0, u_d, 0.0)
+                target = advance_speed(p.inflow, RAMP(t), t)
+                assert out.u_target == pytest.approx(target, rel=1e-12, abs=1e-15)
+                rate, jac = disc_inflow_rate(p.inflow, u_d, target)
+                assert (out.d_disc, out.j_disc) == (pytest.approx(rate, rel=1e-12), jac)
+                assert out.u_map == u_d + turb
+                t_ref, _ = p.propeller.thrust_torque(u_d + turb, 30.0)
+                assert out.thrust == pytest.approx(t_ref, rel=1e-9)
 
 
 def test_free_running_surge_is_m14() -> None:

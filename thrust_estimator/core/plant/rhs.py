@@ -2,8 +2,9 @@
 
 :func:`build_rhs` binds the parameters and the scenario's profiles into ``rhs(t, *state,
 command)``, which returns an :class:`RhsOutput`: the state derivatives, the diagonal W of the
-Jacobian and the outputs of the step.  For speed the closure inlines M5 (advance speed, with the time-varying wake and the disc-inflow lag), M12
-(friction, with the drift s(t)), M14 (surge) and the ventilation torque factor; it calls
+Jacobian and the outputs of the step.  For speed the closure inlines M5 (advance speed, with the
+time-varying wake and the disc-inflow lag), M12 (friction, with the drift s(t)), M14 (surge) and
+the ventilation torque factor; it calls
 :func:`~thrust_estimator.core.losses.unsteady_weight`, the M15 functions of
 :mod:`~thrust_estimator.core.vessel` and :meth:`VentilationParams.rate
 <thrust_estimator.core.losses.VentilationParams.rate>`.  The 21-harmonic C_T/C_Q series (M7-M9)
@@ -33,13 +34,13 @@ class RhsOutput(NamedTuple):
     """What one evaluation of the right-hand side returns (a NamedTuple: built ~24 000 times per minute).
 
     ``d_*``: the derivatives of the state (omega, speed-loop integral, delivered torque, surge
-    speed, axial flow u_p, ventilation factor vent_T, lagged disc inflow u_d); ``j_*``: the diagonal W of the Jacobian
-    (the integral's own slope is 0); then the outputs: ``thrust`` T_p [N] and ``torque`` Q_p
-    [N m] after the losses, ``motor_torque`` Q_m delivered [N m], ``u_map`` [m/s] the speed that
-    enters the propeller map, ``friction_torque`` Q_f [N m] (M12 with drift),
-    ``submergence_ratio`` h/R [-], ``surge_speed`` U [m/s], ``torque_command`` [N m] (the demand
-    before the lag), ``shaft_speed_reference`` [rad/s] (nan in torque mode), ``u_target`` [m/s]
-    the quasi-steady (1 - w(t))(1 - w_s) U that the disc inflow u_d lags behind.
+    speed, axial flow u_p, ventilation factor vent_T, lagged disc inflow u_d); ``j_*``: the
+    diagonal W of the Jacobian (the integral's own slope is 0); then the outputs: ``thrust`` T_p
+    [N] and ``torque`` Q_p [N m] after the losses, ``motor_torque`` Q_m delivered [N m],
+    ``u_map`` [m/s] the speed that enters the propeller map, ``friction_torque`` Q_f [N m] (M12
+    with drift), ``submergence_ratio`` h/R [-], ``surge_speed`` U [m/s], ``torque_command``
+    [N m] (the demand before the lag), ``shaft_speed_reference`` [rad/s] (nan in torque mode),
+    ``u_target`` [m/s] the quasi-steady (1 - w(t))(1 - w_s) U that the disc inflow u_d lags.
     """
 
     d_omega: float
