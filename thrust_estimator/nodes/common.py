@@ -24,15 +24,17 @@ from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import TwistStamped, WrenchStamped
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
+from rclpy.exceptions import ParameterException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
 from thrust_estimator.config import unflatten
-from thrust_estimator.core.errors import ThrustEstimatorError
+from thrust_estimator.core.errors import ParameterError, ThrustEstimatorError
 from thrust_estimator.core.validation import unknown_key
-from thrust_estimator.nodes.parameters import NodeParameter
+from thrust_estimator.nodes.parameters import NodeParameter, node_parameters
+from thrust_estimator.nodes.ros_args import check_ros_args, file_of
 
 __all__ = [
     "QOS_PUBLISHER",
@@ -218,6 +220,7 @@ class ParameterBinder(Generic[T]):
         self.value: T = build(unflatten(self._values))
         node.add_on_set_parameters_callback(self._validate)
         node.add_post_set_parameters_callback(self._apply)
+        self._batch_set_parameters_service()
 
     @property
     def names(self) -> list[str]:
@@ -227,6 +230,34 @@ class ParameterBinder(Generic[T]):
     def nested(self) -> dict[str, Any]:
         """The current parameter values as a nested mapping."""
         return unflatten(self._values)
+
+    def _batch_set_parameters_service(self) -> None:
+        """Make ``/<node>/set_parameters`` validate the parameters of one request as one candidate set.
+
+        rclpy's service sets them one by one (``set_parameters_atomically([p])`` each), so a
+        consistent change of a table (``propeller.forward.{j,kt,kq}``) is refused key by key.
+        Here a request of several parameters is first tried as one atomic change; only if
+        that is refused are they set one by one as rclpy does (each result its own reason).
+        """
+        name = f"{self._node.get_name()}/set_parameters"  # as rclpy's ParameterService names it
+        for service in self._node.services:
+            if service.srv_name == name:
+                original = service.callback
+
+                def batch(request: Any, response: Any, original: Any = original) -> Any:
+                    params = [Parameter.from_parameter_msg(p) for p in request.parameters]
+                    if len(params) > 1:
+                        try:
+                            result = self._node.set_parameters_atomically(params)
+                        except ParameterException:
+                            result = SetParametersResult(successful=False)
+                        if result.successful:
+                            response.results = [SetParametersResult(successful=True) for _ in params]
+                            return response
+                    return original(request, response)
+
+                service.callback = batch
+                return
 
     def _validate(self, params: Sequence[Parameter]) -> SetParametersResult:
         candidate = dict(self._values)
@@ -259,24 +290,43 @@ class ParameterBinder(Generic[T]):
             self._on_change(self.value)
 
 
-def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None) -> int:
-    """Init rclpy, spin the node from ``factory`` until Ctrl-C, shut down; return the exit status.
+def run_node(
+    factory: Callable[[], Node], args: Sequence[str] | None = None, *, node_name: str | None = None
+) -> int:
+    """Init rclpy, spin the node from ``factory`` until Ctrl-C or SIGTERM, shut down; return the exit status.
 
-    A configuration error at start-up (a ParameterError from the parameter
-    file, or rclpy refusing a value outside a declared range) is printed as
-    one line and gives exit status 2.
+    With ``node_name`` (the node's own name, :func:`~thrust_estimator.nodes.parameters.node_parameters`)
+    the ``--ros-args`` are checked first (:func:`~thrust_estimator.nodes.ros_args.check_ros_args`):
+    a params file that is missing, not YAML or holds a key the node does not declare, and a
+    ``-p`` of an unknown key, end the node with one ``error:`` line naming the file and key;
+    a params file with no section for the node is one ``warning:`` line. A configuration
+    error at start-up (a ParameterError, or rclpy refusing a value outside a declared range)
+    is printed as one line (naming the params file that set the key) and gives exit status 2.
     """
     import rclpy
-    from rclpy.exceptions import ParameterException
     from rclpy.executors import ExternalShutdownException
+    from rclpy.impl.implementation_singleton import rclpy_implementation
 
-    rclpy.init(args=list(args) if args is not None else None)
+    argv = list(args) if args is not None else list(sys.argv)
+    if node_name is not None:
+        try:
+            declared = [p.name for p in node_parameters(node_name)]
+            for warning in check_ros_args(argv, node_name, declared):
+                print(warning, file=sys.stderr)
+        except ThrustEstimatorError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
+    try:
+        rclpy.init(args=argv)
+    except rclpy_implementation.RCLError as exc:
+        print(f"error: invalid --ros-args: {str(exc).splitlines()[0]}", file=sys.stderr)
+        return 2
     node: Node | None = None
     try:
         node = factory()
         rclpy.spin(node)
     except (ThrustEstimatorError, ParameterException) as exc:
-        print(f"error: {exc}", file=sys.stderr)
+        print(f"error: {_where(exc, argv, node_name)}{exc}", file=sys.stderr)
         return 2
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
@@ -285,3 +335,12 @@ def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None) -> 
             node.destroy_node()
         rclpy.try_shutdown()
     return 0
+
+
+def _where(exc: Exception, argv: Sequence[str], node_name: str | None) -> str:
+    """``"<file>: "`` when a params file of ``argv`` set the parameter ``exc`` is about, else ``""``."""
+    if node_name is None:
+        return ""
+    name = exc.name if isinstance(exc, ParameterError) else (exc.args[-1] if len(exc.args) > 1 else None)
+    path = file_of(argv, node_name, name) if isinstance(name, str) else None
+    return f"{path}: " if path else ""

@@ -40,11 +40,13 @@ from thrust_estimator.nodes.common import (
     QOS_PUBLISHER,
     QOS_SUBSCRIBER,
     ParameterBinder,
+    diagnostic_level,
     joint_velocity,
     make_diagnostic_array,
     run_node,
     stamp_to_ns,
 )
+from thrust_estimator.nodes.health import OutputHealth, template_literal
 from thrust_estimator.nodes.parameters import JointSettings, gain_condition_text, node_parameters
 
 __all__ = ["NODE_NAME", "ControllerNode", "main"]
@@ -76,6 +78,7 @@ class ControllerNode(Node):
         self._samples = 0
         self._malformed = 0
         self._last_warn: int | None = None
+        self._health = OutputHealth("motor/torque_command")
         self._pub_cmd = self.create_publisher(Float64, "motor/torque_command", QOS_PUBLISHER)
         self._pub_drive = self.create_publisher(Float64, "motor/drive_command", QOS_PUBLISHER)
         self._pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", QOS_PUBLISHER)
@@ -133,6 +136,11 @@ class ControllerNode(Node):
         omega = joint_velocity(msg, self._joint)
         if omega is None:
             self._malformed += 1
+            joint = template_literal(repr(self._joint))
+            reason = f"no sample for joint {joint} in {{n}} messages"
+            if self._joint in msg.name or not msg.name:
+                reason = "{n} non-finite shaft speeds"
+            self._health.reject(reason, self._now() * 1e-9)
             return
         stamp = stamp_to_ns(msg.header.stamp)
         self._samples += 1
@@ -148,6 +156,7 @@ class ControllerNode(Node):
         self._publish(out)
 
     def _publish(self, out: ControlOutput) -> None:
+        self._health.output(self._now() * 1e-9)
         self._pub_cmd.publish(Float64(data=float(out.torque_command)))
         if self.params.motor.mode != "torque":
             self._pub_drive.publish(Float64(data=float(out.drive_command)))
@@ -202,19 +211,23 @@ class ControllerNode(Node):
     def _publish_diagnostics(self) -> None:
         values = self.diagnostic_values()
         stale = values["stale_inputs"]
+        health = self._health.status(self._now() * 1e-9)
         if self._input.stale:
-            level, message = DiagnosticStatus.ERROR, "no shaft/state: commanding zero torque"
+            cause = health.message if health.level else "no shaft/state"
+            level, message = DiagnosticStatus.ERROR, f"{cause}: commanding zero torque"
         elif stale != "none" or values.get("saturated"):
             level, message = DiagnosticStatus.WARN, f"stale: {stale}; saturated: {values.get('saturated')}"
         else:
             level, message = DiagnosticStatus.OK, f"{self.params.mode} control"
+        if not self._input.stale and health.level > diagnostic_level(level):
+            level, message = health.level, health.message  # shaft/state arrives, every sample refused
         stamp = self.get_clock().now().to_msg()
         self._pub_diag.publish(make_diagnostic_array(stamp, f"{NODE_NAME}: control", level, message, values))
 
 
 def main(args: Sequence[str] | None = None) -> int:
     """Console entry point: ``ros2 run thrust_estimator controller --ros-args --params-file FILE``."""
-    return run_node(ControllerNode, args)
+    return run_node(ControllerNode, args, node_name=NODE_NAME)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -49,9 +49,11 @@ from thrust_estimator.nodes.common import (
     QOS_PUBLISHER,
     QOS_SUBSCRIBER,
     ParameterBinder,
+    diagnostic_level,
     make_diagnostic_array,
     run_node,
 )
+from thrust_estimator.nodes.health import OutputHealth, template_literal
 from thrust_estimator.nodes.parameters import JointSettings, node_parameters
 
 __all__ = ["NODE_NAME", "EstimatorNode", "main"]
@@ -61,6 +63,9 @@ DROP_REASONS = ("nonfinite", "duplicate", "out_of_order")  # counted and dropped
 REINIT_REASONS = ("gap", "time_backwards")  # observer re-initialised, estimate published
 DIAGNOSTIC_PERIOD_S = 1.0
 STALE_AFTER_S = 1.0
+REJECTION_TEXT = {"nonfinite": "{n} non-finite samples", "duplicate": "{n} duplicate stamps",
+                  "out_of_order": "{n} out-of-order stamps"}  # fmt: skip
+"""How the diagnostics name a dominant rejection (templates; others '{n} samples rejected (key)')."""
 
 
 class EstimatorNode(Node):
@@ -80,6 +85,8 @@ class EstimatorNode(Node):
         self._accepted = 0
         self._malformed: Counter[str] = Counter()
         self._last_zone: object = "-"
+        self._health = OutputHealth("thrust/estimate")
+        self._seen_counters = self._estimator.counters
         self._diag_time = self._clock_s()
         self._pub_est = self.create_publisher(WrenchStamped, "thrust/estimate", QOS_PUBLISHER)
         self._pub_ct = self.create_publisher(WrenchStamped, "thrust/estimate_ct", QOS_PUBLISHER)
@@ -130,20 +137,38 @@ class EstimatorNode(Node):
             stamp, omega, torque = parse_joint_state(raw, self._joint)
         except ValueError as err:
             self._malformed[str(err)] += 1
+            self._health.reject(self._malformed_text(str(err)), self._last_arrival)
             return
         except struct.error:
             self._malformed["truncated message"] += 1
+            self._health.reject("{n} truncated messages", self._last_arrival)
             return
         est = self._estimator.update(self._seconds(stamp), omega, torque)
         if est is None:
+            self._health.reject(self._rejection_text(), self._last_arrival)
             return
         self._accepted += 1
+        self._health.output(self._last_arrival)
         self._last_zone = est.zone
         self._pub_est.publish(pack_wrench_stamped(stamp, est.thrust, est.torque))
         if self._pub_inflow.get_subscription_count():
             self._pub_inflow.publish(pack_twist_stamped(stamp, est.u_a_hat))
         if self._sub_velocity is not None and math.isfinite(est.thrust_ct):
             self._pub_ct.publish(pack_wrench_stamped(stamp, est.thrust_ct, math.nan))
+
+    def _malformed_text(self, error: str) -> str:
+        if error == f"joint {self._joint!r} not in name":
+            return "no sample for joint " + template_literal(repr(self._joint)) + " in {n} messages"
+        return "{n} malformed messages (" + template_literal(error) + ")"
+
+    def _rejection_text(self) -> str:
+        """The template of the counter the last refused sample raised (OutputHealth)."""
+        now = self._estimator.counters
+        seen, self._seen_counters = self._seen_counters, now
+        for key, count in now.items():
+            if count > seen.get(key, 0) and key not in REINIT_REASONS and not key.startswith("velocity"):
+                return REJECTION_TEXT.get(key, f"{{n}} samples rejected ({key})")
+        return "{n} samples rejected"
 
     def _on_velocity(self, raw: bytes) -> None:
         try:
@@ -193,6 +218,9 @@ class EstimatorNode(Node):
             level, text = DiagnosticStatus.WARN, f"shaft/state stale for {stale:.1f} s"
         else:
             level, text = DiagnosticStatus.OK, f"ok ({rejected} samples rejected or malformed so far)"
+        health = self._health.status(self._clock_s())
+        if self._last_arrival is not None and health.level > diagnostic_level(level):
+            level, text = health.level, health.message  # the output stopped for a known reason
         stamp = self.get_clock().now().to_msg()
         name = f"{self.get_name()}: thrust estimator"
         self._pub_diag.publish(make_diagnostic_array(stamp, name, level, text, values))
@@ -200,7 +228,7 @@ class EstimatorNode(Node):
 
 def main(args: Sequence[str] | None = None) -> int:
     """Console entry point: ``ros2 run thrust_estimator estimator --ros-args --params-file FILE``."""
-    return run_node(EstimatorNode, args)
+    return run_node(EstimatorNode, args, node_name=NODE_NAME)
 
 
 if __name__ == "__main__":  # pragma: no cover

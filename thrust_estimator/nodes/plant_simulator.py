@@ -210,7 +210,7 @@ class PlantSimulatorNode(Node):
 
 def main(args: Sequence[str] | None = None) -> int:
     """Console script ``plant_simulator``: spin the node until Ctrl-C."""
-    return run_node(PlantSimulatorNode, args)
+    return run_node(PlantSimulatorNode, args, node_name=NODE_NAME)
 
 
 if __name__ == "__main__":  # pragma: no cover
