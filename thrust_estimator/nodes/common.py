@@ -341,6 +341,7 @@ def _where(exc: Exception, argv: Sequence[str], node_name: str | None) -> str:
     """``"<file>: "`` when a params file of ``argv`` set the parameter ``exc`` is about, else ``""``."""
     if node_name is None:
         return ""
-    name = exc.name if isinstance(exc, ParameterError) else (exc.args[-1] if len(exc.args) > 1 else None)
-    path = file_of(argv, node_name, name) if isinstance(name, str) else None
+    # rclpy's ParameterException text ends with ": <parameter name>"
+    name = exc.name if isinstance(exc, ParameterError) else str(exc).rpartition(": ")[2]
+    path = file_of(argv, node_name, name)
     return f"{path}: " if path else ""
