@@ -201,3 +201,50 @@ def test_live_descriptors_equal_the_specs(node_name: str) -> None:
         result = node.set_parameters([Parameter("no_such.parameter", value=1.0)])[0]
         assert not result.successful
         assert result.reason == "no_such.parameter = 1.0: is not a known parameter"
+
+
+# -- case 8 of issue 9: one set_parameters request is one candidate set ------------------------------
+def _table(node: Node, step: int) -> list[Parameter]:
+    names = ("propeller.forward.j", "propeller.forward.kt", "propeller.forward.kq")
+    return [Parameter(n, value=list(node.get_parameter(n).value)[::step]) for n in names]
+
+
+def _call(ros: RosHarness, future: Any) -> Any:
+    assert ros.spin_until(future.done, timeout=10.0)
+    return future.result()
+
+
+def test_set_parameters_service_validates_one_request_as_one_candidate_set() -> None:
+    from rclpy.parameter_client import AsyncParameterClient
+
+    from thrust_estimator.nodes.estimator import EstimatorNode
+
+    with RosHarness() as ros:
+        node = ros.add(EstimatorNode(context=ros.context))
+        client = AsyncParameterClient(ros.helper_node, "thrust_estimator")
+        assert client.wait_for_services(timeout_sec=10.0)
+        full = _table(node, 1)
+        half = _table(node, 2)
+        assert len(half[0].value) < len(full[0].value)
+        # one key alone is inconsistent (j no longer as long as kt): refused, naming it
+        alone = _call(ros, client.set_parameters(half[:1])).results
+        assert [r.successful for r in alone] == [False]
+        assert "propeller.forward" in alone[0].reason
+        # the three keys in one set_parameters request: one consistent candidate set, accepted
+        before = node.params
+        together = _call(ros, client.set_parameters(half)).results
+        assert [r.successful for r in together] == [True, True, True], [r.reason for r in together]
+        assert node.params is not before
+        assert [len(node.get_parameter(p.name).value) for p in half] == [len(half[0].value)] * 3
+        # a request that is not consistent as a whole falls back to key by key, each refusal named
+        bad = [Parameter("propeller.forward.j", value=full[0].value), Parameter("observer.l3", value=1.0)]
+        results = _call(ros, client.set_parameters(bad)).results
+        assert [r.successful for r in results] == [False, False]
+        assert "propeller.forward" in results[0].reason
+        assert results[1].reason == "observer.l3 = 1.0: is not a known parameter"
+        assert not node.has_parameter("observer.l3")
+        assert len(node.get_parameter("propeller.forward.j").value) == len(half[0].value)
+        # set_parameters_atomically does the same for one aggregate result
+        atomic = _call(ros, client.set_parameters_atomically(full)).result
+        assert atomic.successful, atomic.reason
+        assert len(node.get_parameter("propeller.forward.kq").value) == len(full[2].value)
