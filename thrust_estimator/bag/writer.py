@@ -8,10 +8,13 @@ A bag (metadata version 9, ROS 2 Jazzy message definitions) in MCAP (default) or
 
 * An existing ``path`` is refused (:class:`InputError` naming it) unless ``overwrite=True``; even
   then only a rosbag2 bag folder, a bag file or an empty folder is replaced, never another folder.
-* The bag is written into a hidden temporary sibling folder (``.<name>.partial-XXXX``) and renamed
-  into place only when the ``with`` block ends without an exception; an exception (including
-  ``KeyboardInterrupt``) removes the temporary folder, so a failed or interrupted run leaves no
-  half-written bag.  (Only a hard kill can leave the hidden folder behind.)
+* The bag is written into a hidden temporary sibling folder (``.<name>.partial-<pid>-XXXX``) and
+  renamed into place only when the ``with`` block ends without an exception; an exception
+  (including ``KeyboardInterrupt``; while a bag is open, SIGTERM with no handler of its own raises
+  ``SystemExit(143)``) removes the temporary folder, so a failed, interrupted or terminated run
+  leaves no half-written bag.  Only a hard kill
+  (SIGKILL) leaves the hidden folder behind, named as a leftover; the next writer of the same
+  ``path`` removes the leftovers whose process ``<pid>`` is gone (:func:`stale_partials`).
 * Topic names are stored absolute: ``"shaft/state"`` is written as ``"/shaft/state"``.
 * The log time of each message equals its ``header.stamp`` (``stamp_ns``, integer nanoseconds);
   messages without a header use ``stamp_ns`` as log time.
@@ -28,6 +31,8 @@ import contextlib
 import os
 import secrets
 import shutil
+import signal
+import threading
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from types import TracebackType
@@ -58,7 +63,7 @@ from thrust_estimator.bag.metadata import (
 )
 from thrust_estimator.core.errors import InputError
 
-__all__ = ["GROUP_FIELDS", "BagWriter"]
+__all__ = ["GROUP_FIELDS", "BagWriter", "partial_name", "stale_partials"]
 
 GROUP_FIELDS: Final = {JOINT_STATE: 2, WRENCH_STAMPED: 2, TWIST_STAMPED: 1, FLOAT64: 1, CLOCK: 0}
 """The message types :meth:`BagWriter.group` packs, with their number of variable fields."""
@@ -71,6 +76,61 @@ def _remove(path: Path) -> None:
         shutil.rmtree(path)
     else:
         path.unlink()
+
+
+def partial_name(path: Path, pid: int | None = None) -> str:
+    """The name of the temporary sibling folder a writer of ``path`` writes into (process ``pid``)."""
+    return f".{path.name}.partial-{os.getpid() if pid is None else pid}-{secrets.token_hex(4)}"
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # somebody else's process
+        return True
+    return True
+
+
+def stale_partials(path: Path) -> list[Path]:
+    """The leftover temporary folders of writers of ``path`` whose process is gone (a killed run)."""
+    parent = path.absolute().parent
+    prefix = f".{path.name}.partial-"
+    out: list[Path] = []
+    with contextlib.suppress(OSError):
+        for cand in parent.iterdir():
+            if not cand.name.startswith(prefix) or not cand.is_dir() or cand.is_symlink():
+                continue
+            pid_text, _, token = cand.name[len(prefix) :].partition("-")
+            if pid_text.isdigit() and token and not _pid_alive(int(pid_text)):
+                out.append(cand)
+    return sorted(out)
+
+
+_SIGTERM_EXIT: Final = 128 + signal.SIGTERM
+_terminate_guard: list[Any] = []  # [previous handler, number of open writers] while installed
+
+
+def _on_sigterm(signum: int, frame: Any) -> None:
+    raise SystemExit(_SIGTERM_EXIT)
+
+
+def _guard_sigterm(enter: bool) -> None:
+    """While a writer is open, SIGTERM (if nobody handles it) unwinds like Ctrl-C: the bag is aborted."""
+    if threading.current_thread() is not threading.main_thread():
+        return
+    if enter:
+        if _terminate_guard:
+            _terminate_guard[1] += 1
+        elif signal.getsignal(signal.SIGTERM) is signal.SIG_DFL:
+            signal.signal(signal.SIGTERM, _on_sigterm)
+            _terminate_guard[:] = [signal.SIG_DFL, 1]
+    elif _terminate_guard:
+        _terminate_guard[1] -= 1
+        if _terminate_guard[1] <= 0:
+            signal.signal(signal.SIGTERM, _terminate_guard[0])
+            _terminate_guard.clear()
 
 
 def _bad_stamp(stamp_ns: object) -> InputError:
@@ -128,6 +188,7 @@ class BagWriter:
         self.compress = bool(compress) and storage == "mcap"
         self._check_target()
         self._tmpdir: Path | None = None
+        self._guarded = False  # holds the SIGTERM guard (open)
         self._writer: Any = None  # rosbags.rosbag2.Writer while open
         self._connections: dict[str, Any] = {}  # absolute topic -> rosbags connection
         self._alias: dict[tuple[str, str], Any] = {}  # (topic as given, msgtype) -> connection
@@ -153,8 +214,12 @@ class BagWriter:
         self._check_target()
         parent = self.path.absolute().parent
         parent.mkdir(parents=True, exist_ok=True)
-        self._tmpdir = parent / f".{self.path.name}.partial-{secrets.token_hex(4)}"
+        for leftover in stale_partials(self.path):  # of a killed run: never a finished bag
+            shutil.rmtree(leftover, ignore_errors=True)
+        self._tmpdir = parent / partial_name(self.path)
         self._tmpdir.mkdir()
+        _guard_sigterm(True)
+        self._guarded = True
         plugin = StoragePlugin.MCAP if self.storage == "mcap" else StoragePlugin.SQLITE3
         try:
             typestore()  # created once per process (~0.1 s), before the first message
@@ -163,8 +228,7 @@ class BagWriter:
                 writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
             writer.open()
         except BaseException:
-            shutil.rmtree(self._tmpdir, ignore_errors=True)
-            self._tmpdir = None
+            self.abort()
             raise
         self._writer = writer
         return self
@@ -190,7 +254,13 @@ class BagWriter:
             raise
         shutil.rmtree(tmpdir, ignore_errors=True)
         self._tmpdir = None
+        self._unguard()
         return self.path
+
+    def _unguard(self) -> None:
+        if self._guarded:
+            self._guarded = False
+            _guard_sigterm(False)
 
     def abort(self) -> None:
         """Drop everything written so far; ``path`` is left as it was."""
@@ -201,6 +271,7 @@ class BagWriter:
         if self._tmpdir is not None:
             shutil.rmtree(self._tmpdir, ignore_errors=True)
             self._tmpdir = None
+        self._unguard()
 
     def __enter__(self) -> BagWriter:
         return self.open()
