@@ -9,6 +9,7 @@ from typing import Any
 
 import pytest
 from diagnostic_msgs.msg import DiagnosticStatus
+from geometry_msgs.msg import WrenchStamped
 from harness import RosHarness
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -248,3 +249,43 @@ def test_set_parameters_service_validates_one_request_as_one_candidate_set() -> 
         atomic = _call(ros, client.set_parameters_atomically(full)).result
         assert atomic.successful, atomic.reason
         assert len(node.get_parameter("propeller.forward.kq").value) == len(full[2].value)
+
+
+def test_parameter_changes_under_load_keep_the_node_estimating() -> None:
+    """Valid and invalid changes through the parameter service while samples stream (200 Hz stamps)."""
+    from rclpy.parameter_client import AsyncParameterClient
+
+    from thrust_estimator.bag.codec import serialize_joint_state
+    from thrust_estimator.nodes.estimator import EstimatorNode
+
+    with RosHarness() as ros:
+        node = ros.add(EstimatorNode(context=ros.context))
+        got = ros.collect("thrust/estimate", WrenchStamped, raw=True)
+        pub = ros.publisher("shaft/state", JointState)
+        assert ros.wait_for_subscribers(pub)
+        assert ros.spin_until(lambda: node.count_subscribers("thrust/estimate") >= 1)
+        client = AsyncParameterClient(ros.helper_node, "thrust_estimator")
+        assert client.wait_for_services(timeout_sec=10.0)
+        changes = [
+            [Parameter("observer.tau1", value=3.0)],  # valid
+            [Parameter("propeller.diameter", value=-1.0)],  # out of range
+            [Parameter("observer.l3", value=1.0)],  # undeclared
+            [Parameter("observer.tau1", value="slow")],  # wrong type
+            [Parameter("observer.tau1", value=2.0)],  # valid
+        ]
+        futures = []
+        sent = 0
+        for batch in range(100):
+            if batch % 20 == 0:
+                futures.append(client.set_parameters(changes[batch // 20]))
+            before = len(got)
+            for _ in range(4):
+                pub.publish(serialize_joint_state(1_000_000_000 + sent * 5_000_000, 30.0, 2.2))
+                sent += 1
+            assert ros.spin_until(lambda b=before: len(got) >= b + 4, timeout=10.0), (batch, len(got))
+        assert ros.spin_until(lambda: all(f.done() for f in futures), timeout=10.0)
+        ok = [all(r.successful for r in f.result().results) for f in futures]
+        assert ok == [True, False, False, False, True]
+        assert len(got) == sent  # every sample estimated, through every change
+        assert node.params.observer.tau1 == pytest.approx(2.0)
+        assert node.get_parameter("propeller.diameter").value == pytest.approx(0.25)
