@@ -10,9 +10,11 @@ monotonic clock, one stamp step 1/rate apart) and counts what comes back on
 ``thrust/estimate`` and ``passthrough/state``.
 
 Reported: RSS of both node processes at start (after a 10 s warm-up) and at the end, the
-slope of a least-squares line through the RSS samples [KiB/min], and the loss of each
-(1 - received / published). "No loss beyond a pass-through node's" means the estimator's
-loss is at most the pass-through's plus 0.5 percentage points.
+slope of a least-squares line through the RSS samples [KiB/min], and the loss of each: at its
+input (1 - samples the node received / published; the estimator's ``samples`` diagnostic,
+the pass-through's own count) and at its output as this process received it (which adds the
+sink's own misses). "No loss beyond a pass-through node's" means the estimator's input loss is
+at most the pass-through's plus 0.5 percentage points.
 """
 
 from __future__ import annotations
@@ -64,12 +66,19 @@ def passthrough() -> int:
     rclpy.init()
     node = Node("passthrough")
     pub = node.create_publisher(JointState, "passthrough/state", QOS_PUBLISHER)
-    node.create_subscription(JointState, "shaft/state", pub.publish, QOS_SUBSCRIBER, raw=True)
+    arrivals = [0]
+
+    def relay(raw: bytes) -> None:
+        arrivals[0] += 1
+        pub.publish(raw)
+
+    node.create_subscription(JointState, "shaft/state", relay, QOS_SUBSCRIBER, raw=True)
     try:
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
+        print(f"arrivals {arrivals[0]}", flush=True)
         node.destroy_node()  # type: ignore[no-untyped-call]
         rclpy.try_shutdown()
     return 0
@@ -78,6 +87,7 @@ def passthrough() -> int:
 def soak(minutes: float, rate: float, sample_s: float) -> dict[str, Any]:
     """Run the soak; return the figures."""
     import rclpy
+    from diagnostic_msgs.msg import DiagnosticArray
     from geometry_msgs.msg import WrenchStamped
     from rclpy.context import Context
     from rclpy.executors import SingleThreadedExecutor
@@ -94,9 +104,11 @@ def soak(minutes: float, rate: float, sample_s: float) -> dict[str, Any]:
     env = process_env(domain)
     os.environ.update({k: env[k] for k in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE")})
     os.environ["FASTDDS_BUILTIN_TRANSPORTS"] = env["FASTDDS_BUILTIN_TRANSPORTS"]
-    procs = {
+    procs: dict[str, subprocess.Popen[Any]] = {
         "estimator": subprocess.Popen([str(find_executable("estimator"))], env=env),
-        "passthrough": subprocess.Popen([sys.executable, __file__, "--passthrough"], env=env),
+        "passthrough": subprocess.Popen(
+            [sys.executable, __file__, "--passthrough"], env=env, stdout=subprocess.PIPE, text=True
+        ),
     }
     ctx = Context()
     rclpy.init(context=ctx)
@@ -104,6 +116,13 @@ def soak(minutes: float, rate: float, sample_s: float) -> dict[str, Any]:
     ex = SingleThreadedExecutor(context=ctx)
     ex.add_node(node)
     counts = {"estimator": 0, "passthrough": 0}
+    arrivals = {"estimator": 0, "passthrough": 0}
+
+    def on_diagnostics(msg: DiagnosticArray) -> None:
+        for status in msg.status:
+            if "thrust estimator" in status.name:
+                values = {kv.key: kv.value for kv in status.values}
+                arrivals["estimator"] = int(values.get("samples", 0))
 
     def counter(key: str) -> Any:
         def cb(_raw: bytes) -> None:
@@ -114,6 +133,7 @@ def soak(minutes: float, rate: float, sample_s: float) -> dict[str, Any]:
     sink = QoSProfile(depth=1000, reliability=ReliabilityPolicy.BEST_EFFORT, history=HistoryPolicy.KEEP_LAST)  # type: ignore[no-untyped-call]
     node.create_subscription(WrenchStamped, "thrust/estimate", counter("estimator"), sink, raw=True)
     node.create_subscription(JointState, "passthrough/state", counter("passthrough"), sink, raw=True)
+    node.create_subscription(DiagnosticArray, "/diagnostics", on_diagnostics, 10)
     pub = node.create_publisher(JointState, "shaft/state", QOS_PUBLISHER)
     try:
         deadline = time.monotonic() + 30.0
@@ -145,21 +165,31 @@ def soak(minutes: float, rate: float, sample_s: float) -> dict[str, Any]:
                     rss[key].append(((now - t0 - WARMUP_S) / 60.0, _rss_kib(proc.pid)))
                 next_sample += sample_s
             ex.spin_once(timeout_sec=0.002)
-        settle = time.monotonic() + 2.0
+        settle = time.monotonic() + 3.0  # the estimator's last 1 Hz diagnostics hold its final count
         while time.monotonic() < settle:
             ex.spin_once(timeout_sec=0.05)
     finally:
         for proc in procs.values():
             proc.send_signal(signal.SIGINT)
-        for proc in procs.values():
+        for key, proc in procs.items():
             try:
-                proc.wait(10)
+                out, _ = proc.communicate(timeout=10)
             except subprocess.TimeoutExpired:
                 proc.kill()
+                out = ""
+            for line in (out or "").splitlines():
+                if line.startswith("arrivals "):
+                    arrivals[key] = int(line.split()[1])
         ex.shutdown()
         node.destroy_node()  # type: ignore[no-untyped-call]
         rclpy.try_shutdown(context=ctx)
-    return {"published": published, "counts": counts, "rss": rss, "elapsed_s": time.monotonic() - t0}
+    return {
+        "published": published,
+        "counts": counts,
+        "arrivals": arrivals,
+        "rss": rss,
+        "elapsed_s": time.monotonic() - t0,
+    }
 
 
 def main() -> int:
@@ -178,19 +208,23 @@ def main() -> int:
           f" Python {platform.python_version()}")  # fmt: skip
     print(f"# load average at the end (1, 5, 15 min): {', '.join(f'{x:.1f}' for x in os.getloadavg())}")
     print(f"# published {r['published']} samples in {r['elapsed_s']:.0f} s")
-    print("| node | RSS start [MiB] | RSS end [MiB] | slope [KiB/min] | received | loss [%] |")
-    print("|---|---|---|---|---|---|")
+    print("| node | RSS start [MiB] | RSS end [MiB] | slope [KiB/min] | in: received | in: loss [%] "
+          "| out: at the sink | out: loss [%] |")  # fmt: skip
+    print("|---|---|---|---|---|---|---|---|")
     loss: dict[str, float] = {}
+    pub = r["published"] or 1
     for key in ("estimator", "passthrough"):
         pts = r["rss"][key]
         start, end = (pts[0][1], pts[-1][1]) if pts else (0, 0)
-        got = r["counts"][key]
-        loss[key] = 100.0 * (1.0 - got / r["published"]) if r["published"] else 0.0
-        row = (key, f"{start / 1024:.1f}", f"{end / 1024:.1f}", f"{_slope(pts):.1f}", got, f"{loss[key]:.3f}")
+        got, came = r["counts"][key], r["arrivals"][key]
+        loss[key] = 100.0 * (1.0 - came / pub)
+        mib = (f"{start / 1024:.1f}", f"{end / 1024:.1f}", f"{_slope(pts):.1f}")
+        row = (key, *mib, came, f"{loss[key]:.3f}", got, f"{100.0 * (1.0 - got / pub):.3f}")
         print("| " + " | ".join(str(c) for c in row) + " |")
     extra = loss["estimator"] - loss["passthrough"]
     verdict = "ok" if extra <= 0.5 else "FAIL"
-    print(f"# estimator loss beyond the pass-through's: {extra:+.3f} percentage points ({verdict})")
+    print(f"# estimator input loss beyond the pass-through's: {extra:+.3f} percentage points ({verdict});"
+          " 'out' also counts what this process (the sink, same CPU) missed")  # fmt: skip
     return 0 if verdict == "ok" else 1
 
 
