@@ -12,9 +12,9 @@ monotonic clock, one stamp step 1/rate apart) and counts what comes back on
 Reported: RSS of both node processes at start (after a 10 s warm-up) and at the end, the
 slope of a least-squares line through the RSS samples [KiB/min], and the loss of each: at its
 input (1 - samples the node received / published; the estimator's ``samples`` diagnostic,
-the pass-through's own count) and at its output as this process received it (which adds the
-sink's own misses). "No loss beyond a pass-through node's" means the estimator's input loss is
-at most the pass-through's plus 0.5 percentage points.
+the pass-through's own count) and at its output as this process received it (the verdict; the sink's own misses, 'out' minus 'in',
+have been nil). "No loss beyond a pass-through node's" means the estimator's loss is at most the
+pass-through's plus 0.5 percentage points.
 """
 
 from __future__ import annotations
@@ -27,6 +27,7 @@ import random
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 from typing import Any
@@ -72,13 +73,17 @@ def passthrough() -> int:
         arrivals[0] += 1
         pub.publish(raw)
 
+    def report() -> None:  # the count once a second: a kill or a slow exit loses at most 1 s of it
+        print(f"arrivals {arrivals[0]}", flush=True)
+
     node.create_subscription(JointState, "shaft/state", relay, QOS_SUBSCRIBER, raw=True)
+    node.create_timer(1.0, report)
     try:
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
-        print(f"arrivals {arrivals[0]}", flush=True)
+        report()
         node.destroy_node()  # type: ignore[no-untyped-call]
         rclpy.try_shutdown()
     return 0
@@ -104,10 +109,11 @@ def soak(minutes: float, rate: float, sample_s: float) -> dict[str, Any]:
     env = process_env(domain)
     os.environ.update({k: env[k] for k in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE")})
     os.environ["FASTDDS_BUILTIN_TRANSPORTS"] = env["FASTDDS_BUILTIN_TRANSPORTS"]
+    counts_file = tempfile.TemporaryFile("w+")  # noqa: SIM115 - the pass-through's "arrivals N" lines
     procs: dict[str, subprocess.Popen[Any]] = {
         "estimator": subprocess.Popen([str(find_executable("estimator"))], env=env),
         "passthrough": subprocess.Popen(
-            [sys.executable, __file__, "--passthrough"], env=env, stdout=subprocess.PIPE, text=True
+            [sys.executable, __file__, "--passthrough"], env=env, stdout=counts_file, text=True
         ),
     }
     ctx = Context()
@@ -122,7 +128,7 @@ def soak(minutes: float, rate: float, sample_s: float) -> dict[str, Any]:
         for status in msg.status:
             if "thrust estimator" in status.name:
                 values = {kv.key: kv.value for kv in status.values}
-                arrivals["estimator"] = int(values.get("samples", 0))
+                arrivals["estimator"] = max(arrivals["estimator"], int(values.get("samples", 0)))
 
     def counter(key: str) -> Any:
         def cb(_raw: bytes) -> None:
@@ -171,15 +177,16 @@ def soak(minutes: float, rate: float, sample_s: float) -> dict[str, Any]:
     finally:
         for proc in procs.values():
             proc.send_signal(signal.SIGINT)
-        for key, proc in procs.items():
+        for proc in procs.values():
             try:
-                out, _ = proc.communicate(timeout=10)
+                proc.wait(timeout=10)
             except subprocess.TimeoutExpired:
                 proc.kill()
-                out = ""
-            for line in (out or "").splitlines():
-                if line.startswith("arrivals "):
-                    arrivals[key] = int(line.split()[1])
+        counts_file.seek(0)
+        for line in counts_file.read().splitlines():
+            if line.startswith("arrivals "):
+                arrivals["passthrough"] = int(line.split()[1])
+        counts_file.close()
         ex.shutdown()
         node.destroy_node()  # type: ignore[no-untyped-call]
         rclpy.try_shutdown(context=ctx)
@@ -217,14 +224,15 @@ def main() -> int:
         pts = r["rss"][key]
         start, end = (pts[0][1], pts[-1][1]) if pts else (0, 0)
         got, came = r["counts"][key], r["arrivals"][key]
-        loss[key] = 100.0 * (1.0 - came / pub)
+        loss[key] = 100.0 * (1.0 - got / pub)
         mib = (f"{start / 1024:.1f}", f"{end / 1024:.1f}", f"{_slope(pts):.1f}")
-        row = (key, *mib, came, f"{loss[key]:.3f}", got, f"{100.0 * (1.0 - got / pub):.3f}")
+        came_text = f"{100.0 * (1.0 - came / pub):.3f}" if came >= got else "n/a (count not reported)"
+        row = (key, *mib, came, came_text, got, f"{loss[key]:.3f}")
         print("| " + " | ".join(str(c) for c in row) + " |")
     extra = loss["estimator"] - loss["passthrough"]
     verdict = "ok" if extra <= 0.5 else "FAIL"
-    print(f"# estimator input loss beyond the pass-through's: {extra:+.3f} percentage points ({verdict});"
-          " 'out' also counts what this process (the sink, same CPU) missed")  # fmt: skip
+    print(f"# estimator loss (out) beyond the pass-through's: {extra:+.3f} percentage points ({verdict});"
+          " 'in' is what each node says it received")  # fmt: skip
     return 0 if verdict == "ok" else 1
 
 
