@@ -12,9 +12,9 @@ monotonic clock, one stamp step 1/rate apart) and counts what comes back on
 Reported: RSS of both node processes at start (after a 10 s warm-up) and at the end, the
 slope of a least-squares line through the RSS samples [KiB/min], and the loss of each: at its
 input (1 - samples the node received / published; the estimator's ``samples`` diagnostic,
-the pass-through's own count) and at its output as this process received it (the verdict; the sink's own misses, 'out' minus 'in',
-have been nil). "No loss beyond a pass-through node's" means the estimator's loss is at most the
-pass-through's plus 0.5 percentage points.
+the pass-through's own count) and at its output as this process received it (the verdict;
+the sink's own misses, 'in' minus 'out', have been nil). "No loss beyond a pass-through
+node's" means the estimator's loss is at most the pass-through's plus 0.5 percentage points.
 """
 
 from __future__ import annotations
