@@ -12,9 +12,9 @@ A bag (metadata version 9, ROS 2 Jazzy message definitions) in MCAP (default) or
   renamed into place only when the ``with`` block ends without an exception; an exception
   (including ``KeyboardInterrupt``; while a bag is open, SIGTERM with no handler of its own raises
   ``SystemExit(143)``) removes the temporary folder, so a failed, interrupted or terminated run
-  leaves no half-written bag.  Only a hard kill
-  (SIGKILL) leaves the hidden folder behind, named as a leftover; the next writer of the same
-  ``path`` removes the leftovers whose process ``<pid>`` is gone (:func:`stale_partials`).
+  leaves no half-written bag.  Only a hard kill (SIGKILL) leaves the hidden folder behind, named
+  as a leftover; the next writer of the same ``path`` removes the leftovers whose process
+  ``<pid>`` is gone (:func:`stale_partials`).
 * Topic names are stored absolute: ``"shaft/state"`` is written as ``"/shaft/state"``.
 * The log time of each message equals its ``header.stamp`` (``stamp_ns``, integer nanoseconds);
   messages without a header use ``stamp_ns`` as log time.
