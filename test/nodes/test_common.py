@@ -13,6 +13,7 @@ from geometry_msgs.msg import WrenchStamped
 from harness import RosHarness
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.parameter_client import AsyncParameterClient
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
@@ -216,8 +217,6 @@ def _call(ros: RosHarness, future: Any) -> Any:
 
 
 def test_set_parameters_service_validates_one_request_as_one_candidate_set() -> None:
-    from rclpy.parameter_client import AsyncParameterClient
-
     from thrust_estimator.nodes.estimator import EstimatorNode
 
     with RosHarness() as ros:
@@ -253,8 +252,6 @@ def test_set_parameters_service_validates_one_request_as_one_candidate_set() -> 
 
 def test_parameter_changes_under_load_keep_the_node_estimating() -> None:
     """Valid and invalid changes through the parameter service while samples stream (200 Hz stamps)."""
-    from rclpy.parameter_client import AsyncParameterClient
-
     from thrust_estimator.bag.codec import serialize_joint_state
     from thrust_estimator.nodes.estimator import EstimatorNode
 
