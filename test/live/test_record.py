@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import subprocess
 import threading
 import time
 from pathlib import Path
@@ -14,6 +15,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
 from thrust_estimator.bag.reader import open_bag_reader, read_messages
+from thrust_estimator.bag.writer import partial_name
 from thrust_estimator.core.errors import InputError
 from thrust_estimator.live.record import record
 
@@ -29,10 +31,17 @@ def _stamp(msg: object, k: int) -> None:
         header.stamp.sec, header.stamp.nanosec = divmod(k * 5_000_000, 1_000_000_000)
 
 
+def _dead_pid() -> int:
+    """The pid of a process that has ended (its leftover folder is stale)."""
+    proc = subprocess.Popen(["true"])
+    proc.wait()
+    return proc.pid
+
+
 @pytest.mark.slow
 def test_record_loses_nothing_at_200_hz_on_four_topics_and_keeps_the_qos(tmp_path: Path) -> None:
     out = tmp_path / "rec"
-    stale = tmp_path / ".rec.partial-deadbeef"  # what a SIGKILLed run leaves
+    stale = tmp_path / partial_name(out, _dead_pid())  # what a SIGKILLed run leaves
     (stale / "rec").mkdir(parents=True)
     qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
     with spun("talker") as (ctx, (talker,), _ex):

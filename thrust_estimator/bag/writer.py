@@ -63,7 +63,7 @@ from thrust_estimator.bag.metadata import (
 )
 from thrust_estimator.core.errors import InputError
 
-__all__ = ["GROUP_FIELDS", "BagWriter", "partial_name", "stale_partials"]
+__all__ = ["GROUP_FIELDS", "BagWriter", "partial_name", "remove_stale_partials", "stale_partials"]
 
 GROUP_FIELDS: Final = {JOINT_STATE: 2, WRENCH_STAMPED: 2, TWIST_STAMPED: 1, FLOAT64: 1, CLOCK: 0}
 """The message types :meth:`BagWriter.group` packs, with their number of variable fields."""
@@ -106,6 +106,14 @@ def stale_partials(path: Path) -> list[Path]:
             if pid_text.isdigit() and token and not _pid_alive(int(pid_text)):
                 out.append(cand)
     return sorted(out)
+
+
+def remove_stale_partials(path: Path) -> list[Path]:
+    """Remove :func:`stale_partials` of ``path`` (leftovers of killed runs); returns what was removed."""
+    found = stale_partials(path)
+    for leftover in found:
+        shutil.rmtree(leftover, ignore_errors=True)
+    return found
 
 
 _SIGTERM_EXIT: Final = 128 + signal.SIGTERM
@@ -214,8 +222,7 @@ class BagWriter:
         self._check_target()
         parent = self.path.absolute().parent
         parent.mkdir(parents=True, exist_ok=True)
-        for leftover in stale_partials(self.path):  # of a killed run: never a finished bag
-            shutil.rmtree(leftover, ignore_errors=True)
+        remove_stale_partials(self.path)  # of a killed run: never a finished bag
         self._tmpdir = parent / partial_name(self.path)
         self._tmpdir.mkdir()
         _guard_sigterm(True)

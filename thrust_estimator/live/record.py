@@ -23,9 +23,8 @@ from typing import Final
 from rclpy.context import Context
 
 from thrust_estimator.bag.metadata import Storage, absolute_topic
-from thrust_estimator.bag.writer import BagWriter
+from thrust_estimator.bag.writer import BagWriter, remove_stale_partials
 from thrust_estimator.core.errors import InputError
-from thrust_estimator.live.paths import remove_stale_partials
 from thrust_estimator.live.qos import message_class, subscription_qos, to_bag_qos
 from thrust_estimator.live.session import Session
 from thrust_estimator.paths import check_output_paths
