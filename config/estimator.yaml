@@ -93,3 +93,14 @@ thrust_estimator:
       max_motor_torque: 30.0        # largest possible |Q_m|; beyond: spike_torque (.inf: off) [N m], > 0
       max_acceleration: 54400.0     # largest possible |domega/dt| = (R_gb Q_m,max + Q_p,max + Q_f(omega_max)) / J_m; |omega - omega_last| > max_acceleration dt + 2 omega_noise: spike_omega (.inf: off) [rad/s^2], > 0
       omega_noise: 5.0              # bound of the omega measurement noise (allowance of the rate test) [rad/s], >= 0
+
+    speed_aid:                      # speed-aided thrust map (S1-S10, extension)
+      enabled: false                # use the surge speed in the thrust map (S1-S10), true or false
+      sigma_torque: 0.005           # sigma_Q of the torque estimate in units of max|C_Q| q D (S4) [-], > 0
+      sigma_wake: 0.1               # uncertainty of the told wake fraction (S3) [-], >= 0
+      sigma_inflow: 0.1             # uncertainty of the inflow not proportional to U: log noise, waves, turbulence (S3) [m/s], > 0
+      inflow_learning_time: 10.0    # time constant of the least-squares inflow factor (S10; 0: off, the told wake is used) [s], >= 0
+      fall_time: 0.0                # time constant of the weight when consistency drops (S8) [s], >= 0
+      rise_time: 1.0                # time constant of the weight when consistency returns (S8) [s], >= 0
+      fade_time: 0.5                # time over which the weight fades in/out when the surge speed turns fresh/stale (S7) [s], > 0
+      speed_filter: 0.05            # time constant of the low-pass on (1 - w) U (S2) [s], >= 0

@@ -35,6 +35,7 @@ from thrust_estimator.core.estimator import output_limits
 from thrust_estimator.core.four_quadrant import FourQuadrantPropeller
 from thrust_estimator.core.propeller import OpenWaterPropeller
 from thrust_estimator.core.shaft import Friction
+from thrust_estimator.core.speed_aid_params import SpeedAidParams
 from thrust_estimator.nodes.parameters import node_comments, section_docs
 
 FORWARD_J = (-1.5, 1.1)
@@ -87,7 +88,8 @@ fmt = functools.partial(yaml_float, digits=10)
 
 
 def values(propeller: FourQuadrantPropeller, step: float) -> dict[str, Any]:
-    """The nested parameters: open-water tables on the J grids, shaft and observer of 001, input bounds."""
+    """The nested parameters: open-water tables on the J grids, shaft and observer of 001, input bounds,
+    the speed aid's defaults (disabled)."""
     jf = grid(*FORWARD_J, step)
     jr = grid(*REVERSE_J, step)
     ow = propeller.to_open_water(jf, jr)
@@ -101,6 +103,7 @@ def values(propeller: FourQuadrantPropeller, step: float) -> dict[str, Any]:
         "shaft": {"inertia": INERTIA, "gear_ratio": GEAR_RATIO, "friction": dict(FRICTION)},
         "observer": dict(OBSERVER),
         "input": input_bounds(ow),
+        "speed_aid": SpeedAidParams().to_mapping(),  # listed, off: the 001 scheme is the default
     }
 
 

@@ -17,7 +17,8 @@ from thrust_estimator.core.errors import InputError, ParameterError
 
 if TYPE_CHECKING:
     from thrust_estimator.core.controller import Controller
-    from thrust_estimator.core.estimator import EstimatorParams, ThrustEstimator
+    from thrust_estimator.core.estimator import EstimatorParams
+    from thrust_estimator.core.speed_aid import AnyEstimator
 
 __all__ = [
     "CONTROLLER_NODE",
@@ -70,13 +71,18 @@ def build_controller_for(mode: str, params_file: str | Path | None = None) -> Co
         raise InputError(f"--controller {mode} ({_where(CONTROLLER_NODE, params_file)}): {exc}") from None
 
 
-def build_estimator_for(params_file: str | Path | None = None) -> ThrustEstimator:
-    """Build the thrust estimator from ``params_file`` (node ``thrust_estimator``) or the shipped defaults."""
-    from thrust_estimator.core.estimator import EstimatorParams, ThrustEstimator
+def build_estimator_for(params_file: str | Path | None = None) -> AnyEstimator:
+    """Build the thrust estimator from ``params_file`` (node ``thrust_estimator``) or the shipped defaults.
+
+    Speed-aided when the file sets ``speed_aid.enabled: true``
+    (:func:`thrust_estimator.core.speed_aid.build_estimator`).
+    """
+    from thrust_estimator.core.estimator import EstimatorParams
+    from thrust_estimator.core.speed_aid import build_estimator
 
     nested, _ = load_node_params(ESTIMATOR_NODE, params_file)
     try:
-        return ThrustEstimator(EstimatorParams.from_mapping(nested))
+        return build_estimator(EstimatorParams.from_mapping(nested))
     except ParameterError as exc:
         raise InputError(f"{_where(ESTIMATOR_NODE, params_file)}: {exc}") from None
 

@@ -1,8 +1,9 @@
 """Offline replay: run the estimator over a recorded rosbag2 bag and write its estimates as a bag.
 
 Every ``shaft/state`` sample of the input (MCAP or sqlite3, as ``ros2 bag record`` writes them)
-goes through the same core as the live node (:class:`thrust_estimator.core.estimator.
-ThrustEstimator`, MODEL.md M17-M23), in the bag's order, computed from ``header.stamp`` (never
+goes through the same core as the live node
+(:func:`thrust_estimator.core.speed_aid.build_estimator`: the 001 ThrustEstimator, MODEL.md M17-M23,
+speed-aided with ``speed_aid.enabled``, S1-S10), in the bag's order, computed from ``header.stamp`` (never
 the record time).  The output is an MCAP bag (metadata version 9) holding
 
 - ``thrust/estimate`` (WrenchStamped): ``force.x`` = T_hat [N], ``torque.x`` = Qp_hat [N m],
@@ -18,7 +19,8 @@ produce no output message; each is counted by reason.  Every input topic must ca
 type (JointState, TwistStamped, WrenchStamped; else one-line refusal), and no output path may
 replace, sit in or hold an input (:func:`thrust_estimator.paths.check_output_paths`).  A ``gap``
 or ``time_backwards`` re-initialises the observer and still gives an estimate.  Where the bag
-holds ``truth/thrust`` the accuracy table (:func:`accuracy_table`) is computed.  The output is
+holds ``truth/thrust`` the accuracy table (:func:`accuracy_table`) is computed; with the speed aid on,
+the result counts the estimates it was in use for and the mean weight of the measured ratio.  The output is
 written atomically by :class:`thrust_estimator.bag.BagWriter`: a failed run leaves nothing at the
 output path.
 """
@@ -48,10 +50,12 @@ from thrust_estimator.bag.metadata import (
 from thrust_estimator.bag.reader import check_topic_type, open_bag_reader, reading
 from thrust_estimator.bag.writer import BagWriter
 from thrust_estimator.core.errors import InputError
+from thrust_estimator.core.speed_aid import SpeedAidedEstimator, build_estimator
 from thrust_estimator.paths import check_output_paths, output_error
 
 if TYPE_CHECKING:
-    from thrust_estimator.core.estimator import Estimate, EstimatorParams, ThrustEstimator
+    from thrust_estimator.core.estimator import Estimate, EstimatorParams
+    from thrust_estimator.core.speed_aid import AnyEstimator
 
 __all__ = [
     "DIAGNOSED",
@@ -239,6 +243,8 @@ class ReplayResult:
     reinitialised: dict[str, int] = field(default_factory=dict)
     accuracy: list[AccuracyRow] = field(default_factory=list)
     seconds: float = 0.0
+    aid_in_use: int = -1  # estimates with the speed aid in use (weight > 0); -1: speed aid off
+    aid_weight_mean: float = math.nan  # mean weight of the measured ratio (S9) over the estimates
 
 
 class Progress:
@@ -289,7 +295,8 @@ def _plan(bag: Path, reader: Any, topics: TopicNames, params: EstimatorParams) -
     )
     if state not in by_topic:
         raise InputError(f"bag {str(bag)!r}: no topic {state!r} (topics: {', '.join(sorted(by_topic))})")
-    velocity = vel if bool(params.baseline.enabled) and vel in by_topic else None
+    wants_speed = bool(params.baseline.enabled) or bool(params.speed_aid.enabled)
+    velocity = vel if wants_speed and vel in by_topic else None
     roles = (state, velocity, truth, inflow)
     for topic, msgtype in zip(
         roles, (JOINT_STATE, TWIST_STAMPED, WRENCH_STAMPED, TWIST_STAMPED), strict=True
@@ -306,7 +313,7 @@ class _Replay:
 
     def __init__(
         self,
-        estimator: ThrustEstimator,
+        estimator: AnyEstimator,
         out: BagWriter,
         plan: _Plan,
         joint: str,
@@ -314,6 +321,11 @@ class _Replay:
         on_estimate: Callable[[int, Any], None] | None,
     ) -> None:
         self.estimator = estimator
+        self.aided = (
+            estimator if isinstance(estimator, SpeedAidedEstimator) and estimator.params.enabled else None
+        )
+        self.aid_weights = 0.0
+        self.aid_in_use = 0
         self.out = out
         self.plan = plan
         self.joint = joint
@@ -375,6 +387,10 @@ class _Replay:
             result.written_ct += 1
         result.written += 1
         self.series.append((stamp, omega, est.thrust, est.torque, est.thrust_ct, est.thrust_static))
+        if self.aided is not None:
+            w = self.aided.aid.weight
+            self.aid_weights += w
+            self.aid_in_use += w > 0.0
         if self.on_estimate is not None:
             self.on_estimate(stamp, est)
 
@@ -385,6 +401,9 @@ class _Replay:
         result.rejected = {k: int(counters[k]) for k in DROP_REASONS if counters.get(k)} | result.rejected
         result.diagnosed = {k: int(counters[k]) for k in DIAGNOSED if counters.get(k)}
         result.reinitialised = {k: int(counters[k]) for k in REINIT_REASONS if counters.get(k)}
+        if self.aided is not None:
+            result.aid_in_use = self.aid_in_use
+            result.aid_weight_mean = self.aid_weights / result.written if result.written else math.nan
         if not (self.truth and self.series):
             return
         stamps = np.array([s[0] for s in self.series], dtype=np.int64)
@@ -425,8 +444,6 @@ def replay_bag(
     state topic or with a topic of the wrong type, or an unusable output path; nothing is left
     at ``output`` then.
     """
-    from thrust_estimator.core.estimator import ThrustEstimator
-
     check_output(bag, output, overwrite, inputs)
     reader = open_bag_reader(bag)
     result = ReplayResult()
@@ -436,7 +453,7 @@ def replay_bag(
         bar = Progress(sum(int(c.msgcount) for c in plan.connections), progress)
         try:
             with BagWriter(output, storage="mcap", overwrite=overwrite) as out:
-                step = _Replay(ThrustEstimator(params), out, plan, joint, result, on_estimate)
+                step = _Replay(build_estimator(params), out, plan, joint, result, on_estimate)
                 names = {c.id: absolute_topic(c.topic) for c in plan.connections}
                 messages = reading(bag, reader.messages(connections=plan.connections))
                 for done, (conn, _t_log, raw) in enumerate(messages, 1):

@@ -52,6 +52,9 @@ def test_every_number_is_a_float(path: Path) -> None:
     leaves = _walk(_load(path))
     assert leaves
     for name, value in leaves:
+        if name.endswith(".enabled"):  # a switch (speed_aid.enabled), not a number
+            assert isinstance(value, bool), name
+            continue
         assert isinstance(value, float), f"{name} = {value!r} is not a float"
         assert math.isfinite(value), name
     # and written with a decimal point (ROS 2 reads '1e-3' or '1' as another type)

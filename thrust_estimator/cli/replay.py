@@ -92,6 +92,11 @@ def run(args: argparse.Namespace) -> int:
         print("diagnosed (estimate still written): " + format_counts(result.diagnosed))
     if result.malformed:
         print("malformed messages dropped: " + format_counts(result.malformed))
+    if result.aid_in_use >= 0:
+        print(
+            f"speed aid: in use for {result.aid_in_use} of {result.written} estimates,"
+            f" mean weight of the measured ratio {result.aid_weight_mean:.2f}"
+        )
     if result.accuracy:
         print(format_accuracy_table(result.accuracy))
     return 0

@@ -34,6 +34,7 @@ from thrust_estimator.core.observer import (
 )
 from thrust_estimator.core.propeller import OpenWaterPropeller
 from thrust_estimator.core.shaft import Shaft
+from thrust_estimator.core.speed_aid_params import SpeedAidParams
 from thrust_estimator.core.thrust_map import CurveMap, ThrustMap, ThrustMapParams
 from thrust_estimator.core.validation import build_section, check_fields, param, section
 
@@ -144,6 +145,9 @@ class EstimatorParams:
         ThrustMapParams, doc="thrust map settings (M19-M23)", default_factory=ThrustMapParams
     )
     baseline: BaselineParams = section(BaselineParams, doc="C_T baseline", default_factory=BaselineParams)
+    speed_aid: SpeedAidParams = section(
+        SpeedAidParams, doc="speed-aided thrust map (S1-S10, extension)", default_factory=SpeedAidParams
+    )
     four_quadrant: FourQuadrantPropeller | None = None
 
     def __post_init__(self) -> None:
@@ -166,7 +170,7 @@ class EstimatorParams:
 
         Required: ``propeller``, ``shaft``, ``observer``; optional:
         ``observer.max_substep``, ``input``, ``thrust_map``, ``baseline``,
-        ``propeller.four_quadrant``.  Other top-level keys (e.g. ROS node
+        ``speed_aid``, ``propeller.four_quadrant``.  Other top-level keys (e.g. ROS node
         settings) are ignored; unknown keys inside the estimator's sections are refused.
         """
         if not isinstance(data, Mapping):
@@ -200,6 +204,7 @@ class EstimatorParams:
                 "wake_fraction_reverse": self.baseline.wake_fraction_reverse,
                 "max_age": self.baseline.max_age,
             },
+            "speed_aid": self.speed_aid.to_mapping(),
         }
 
 

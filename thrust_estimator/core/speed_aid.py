@@ -1,4 +1,4 @@
-"""The speed-aided thrust map (docs/speed_aid.md S1–S10; an extension beyond the papers).
+"""The speed-aided thrust map (docs/MODEL.md S1–S10; an extension beyond the papers).
 
 With a fresh surge speed U, the advance ratio measured from it, J_m (S1–S2, MODEL.md M1, M5, with an
 inflow factor learnt where K_Q is steep, S10), and the observer's torque Q_p_hat (M17–M18) are fused
@@ -8,108 +8,40 @@ unexplained torque that gives the least variance, and blended with the 001 map (
 (S7–S9) that falls at once when the two measurements cannot be reconciled (ventilation, a wrong wake,
 a lying speed log) and fades out without a jump when U goes stale.  :class:`SpeedAidedEstimator`
 composes a :class:`~thrust_estimator.core.estimator.ThrustEstimator` and leaves it unchanged; with
-``speed_aid.enabled: false`` its estimates are the 001 scheme's.
+``speed_aid.enabled: false`` its estimates are the 001 scheme's.  :func:`build_estimator` is the one
+place that picks the plain or the aided estimator from ``EstimatorParams.speed_aid`` (node, replay,
+simulate, report); :func:`aid_diagnostics` gives the diagnostic key/values of either.
 """
 
 from __future__ import annotations
 
 import bisect
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TypeAlias
 
 from thrust_estimator.core.errors import ParameterError
 from thrust_estimator.core.estimator import Estimate, EstimatorParams, ThrustEstimator
+from thrust_estimator.core.observer import GainReport
+from thrust_estimator.core.speed_aid_params import SpeedAidParams
 from thrust_estimator.core.thrust_map import CurveMap, ThrustMap
-from thrust_estimator.core.validation import build_section, check_fields, param
 
 __all__ = [
     "AidState",
+    "AnyEstimator",
     "SpeedAidParams",
     "SpeedAidedEstimator",
+    "aid_diagnostics",
+    "build_estimator",
     "cq_reference",
     "fade",
     "fuse_ratio",
     "measured_advance_ratio",
     "ratio_weight",
+    "reconfigure_estimator",
     "weight_filter",
 ]
-
-
-@dataclass(frozen=True, slots=True)
-class SpeedAidParams:
-    """Settings of the speed aid (YAML ``speed_aid.*``); it also uses ``baseline.wake_fraction``,
-    ``baseline.wake_fraction_reverse`` and ``baseline.max_age`` (docs/speed_aid.md)."""
-
-    enabled: bool = param(False, kind="bool", doc="use the surge speed in the thrust map (S1-S10)")
-    sigma_torque: float = param(
-        0.005,
-        doc="sigma_Q of the torque estimate in units of max|C_Q| q D (S4)",
-        unit="-",
-        low=0.0,
-        low_open=True,
-    )
-    sigma_wake: float = param(
-        0.1,
-        doc="uncertainty of the told wake fraction (S3)",
-        unit="-",
-        low=0.0,
-    )
-    sigma_inflow: float = param(
-        0.1,
-        doc="uncertainty of the inflow not proportional to U: log noise, waves, turbulence (S3)",
-        unit="m/s",
-        low=0.0,
-        low_open=True,
-    )
-    inflow_learning_time: float = param(
-        10.0,
-        doc="time constant of the least-squares inflow factor (S10; 0: off, the told wake is used)",
-        unit="s",
-        low=0.0,
-    )
-    fall_time: float = param(
-        0.0, doc="time constant of the weight when consistency drops (S8)", unit="s", low=0.0
-    )
-    rise_time: float = param(
-        1.0, doc="time constant of the weight when consistency returns (S8)", unit="s", low=0.0
-    )
-    fade_time: float = param(
-        0.5,
-        doc="time over which the weight fades in/out when the surge speed turns fresh/stale (S7)",
-        unit="s",
-        low=0.0,
-        low_open=True,
-    )
-    speed_filter: float = param(
-        0.05, doc="time constant of the low-pass on (1 - w) U (S2)", unit="s", low=0.0
-    )
-
-    def __post_init__(self) -> None:
-        check_fields(self)
-
-    @classmethod
-    def from_mapping(cls, data: Mapping[str, Any] | None, prefix: str = "speed_aid") -> SpeedAidParams:
-        """Build from the optional section ``speed_aid``; unknown keys are refused."""
-        return build_section(cls, data, prefix)
-
-    def to_mapping(self) -> dict[str, Any]:
-        """The inverse of :meth:`from_mapping`."""
-        return {f: getattr(self, f) for f in _FIELDS}
-
-
-_FIELDS = (
-    "enabled",
-    "sigma_torque",
-    "sigma_wake",
-    "sigma_inflow",
-    "inflow_learning_time",
-    "fall_time",
-    "rise_time",
-    "fade_time",
-    "speed_filter",
-)
 
 
 # -- the pure functions (S1-S9) ------------------------------------------------------------------
@@ -331,26 +263,21 @@ class SpeedAidedEstimator:
         "aid",
     )
 
-    def __init__(self, params: EstimatorParams, aid: SpeedAidParams | None = None) -> None:
-        a = SpeedAidParams() if aid is None else aid
-        if not isinstance(a, SpeedAidParams):
-            raise ParameterError("speed_aid", a, "must be a SpeedAidParams")
-        self._base = ThrustEstimator(params)
-        self._aid = a
-        self._density = params.propeller.water_density
-        tmap = self._base.thrust_map
-        self._q_ref_c = cq_reference(tmap)
-        ob = params.observer
-        k = params.shaft.friction.kf2 + ob.l1
-        self._tau_obs = k / (ob.l2 + k / ob.tau1)  # (S4) ramp-following lag of Qp_hat (M17-M18)
+    def __init__(
+        self,
+        params: EstimatorParams,
+        aid: SpeedAidParams | None = None,
+        *,
+        base: ThrustEstimator | None = None,
+    ) -> None:
+        """``aid`` defaults to ``params.speed_aid``; ``base``: a running 001 estimator to compose (its
+        state kept; it must already use ``params``), else a new one."""
+        self._base = ThrustEstimator(params) if base is None else base
+        self._aid = self._check(params.speed_aid if aid is None else aid)
+        self._configure(params)
         self._eta = [1.0, 1.0]
         self._sxx = [0.0, 0.0]
         self._sxy = [0.0, 0.0]
-        self._a0 = 0.25 * math.pi * params.propeller.diameter**2
-        self._tables = tuple(
-            (cm.curve.j.tolist(), cm.curve.kq.tolist(), cm.curve.kt.tolist())
-            for cm in (tmap.forward, tmap.reverse)
-        )
         self._q_pred = math.nan
         self._u = math.nan
         self._u_stamp = math.nan
@@ -359,6 +286,26 @@ class SpeedAidedEstimator:
         self._weight = 0.0
         self._last_t = math.nan
         self.aid: AidState = _IDLE
+
+    @staticmethod
+    def _check(aid: object) -> SpeedAidParams:
+        if not isinstance(aid, SpeedAidParams):
+            raise ParameterError("speed_aid", aid, "must be a SpeedAidParams")
+        return aid
+
+    def _configure(self, params: EstimatorParams) -> None:
+        """The constants of S3–S6 taken from the base estimator's parameters and map."""
+        self._density = params.propeller.water_density
+        tmap = self._base.thrust_map
+        self._q_ref_c = cq_reference(tmap)
+        ob = params.observer
+        k = params.shaft.friction.kf2 + ob.l1
+        self._tau_obs = k / (ob.l2 + k / ob.tau1)  # (S4) ramp-following lag of Qp_hat (M17-M18)
+        self._a0 = 0.25 * math.pi * params.propeller.diameter**2
+        self._tables = tuple(
+            (cm.curve.j.tolist(), cm.curve.kq.tolist(), cm.curve.kt.tolist())
+            for cm in (tmap.forward, tmap.reverse)
+        )
 
     @property
     def base(self) -> ThrustEstimator:
@@ -370,9 +317,43 @@ class SpeedAidedEstimator:
         """The speed-aid settings in use."""
         return self._aid
 
+    # -- the base estimator's read-outs (what the node, replay and simulation use) ----------
+    @property
+    def counters(self) -> dict[str, int]:
+        """A copy of the base estimator's counters."""
+        return self._base.counters
+
+    @property
+    def residual(self) -> float:
+        """omega - omega_hat at the last accepted sample [rad/s] (the base estimator's)."""
+        return self._base.residual
+
+    @property
+    def gain_report(self) -> GainReport:
+        """The observer gains' report (the base estimator's)."""
+        return self._base.gain_report
+
+    @property
+    def thrust_map(self) -> ThrustMap:
+        """The 001 thrust map in use."""
+        return self._base.thrust_map
+
+    def reconfigure(self, params: EstimatorParams) -> None:
+        """Use new parameters (base and ``params.speed_aid``), keeping the state; switching the aid
+        on or off forgets the aid's state (S7: it fades in again from a = 0)."""
+        aid = self._check(params.speed_aid)
+        self._base.reconfigure(params)
+        self._configure(params)
+        if aid.enabled != self._aid.enabled:
+            self._reset_aid()
+        self._aid = aid
+
     def reset(self) -> None:
         """Forget the state of the base estimator and of the aid."""
         self._base.reset()
+        self._reset_aid()
+
+    def _reset_aid(self) -> None:
         self._u = self._u_stamp = self._ua_f = self._last_t = self._q_pred = math.nan
         self._avail = self._weight = 0.0
         self._eta, self._sxx, self._sxy = [1.0, 1.0], [0.0, 0.0], [0.0, 0.0]
@@ -506,3 +487,49 @@ class SpeedAidedEstimator:
             residual=e.residual,
             reinitialised=e.reinitialised,
         )
+
+
+AnyEstimator: TypeAlias = ThrustEstimator | SpeedAidedEstimator
+
+
+def build_estimator(params: EstimatorParams) -> AnyEstimator:
+    """The estimator ``params`` ask for: a :class:`SpeedAidedEstimator` when ``speed_aid.enabled``,
+    else the plain :class:`~thrust_estimator.core.estimator.ThrustEstimator` (the 001 scheme)."""
+    if params.speed_aid.enabled:
+        return SpeedAidedEstimator(params)
+    return ThrustEstimator(params)
+
+
+def reconfigure_estimator(est: AnyEstimator, params: EstimatorParams) -> AnyEstimator:
+    """``est`` with ``params`` in use, keeping its state (:meth:`ThrustEstimator.reconfigure`).
+
+    A plain estimator whose new parameters switch the aid on comes back wrapped in a
+    :class:`SpeedAidedEstimator` (its observer state kept); an aided one stays aided and with
+    ``speed_aid.enabled: false`` gives the base estimates."""
+    if isinstance(est, SpeedAidedEstimator):
+        est.reconfigure(params)
+        return est
+    est.reconfigure(params)
+    if not params.speed_aid.enabled:
+        return est
+    return SpeedAidedEstimator(params, base=est)
+
+
+def aid_diagnostics(est: AnyEstimator) -> dict[str, object]:
+    """The speed aid's diagnostic key/values (node diagnostics, replay summary).
+
+    ``speed_aid``: ``off`` (disabled), ``in use`` (the measured ratio has weight) or ``idle``
+    (enabled, but no fresh surge speed or no consistency); with the aid enabled also
+    ``speed_aid.weight`` (w of S9), ``speed_aid.availability`` (S7), ``speed_aid.consistency`` (S8)
+    and ``speed_aid.speed_fresh``.
+    """
+    if not isinstance(est, SpeedAidedEstimator) or not est.params.enabled:
+        return {"speed_aid": "off"}
+    s = est.aid
+    return {
+        "speed_aid": "in use" if s.in_use else "idle",
+        "speed_aid.weight": float(s.weight),
+        "speed_aid.availability": float(s.availability),
+        "speed_aid.consistency": float(s.consistency),
+        "speed_aid.speed_fresh": bool(s.fresh),
+    }

@@ -4,7 +4,7 @@ Subscribes (BEST_EFFORT, depth 5):
 - ``shaft/state`` (sensor_msgs/JointState): velocity = omega [rad/s], effort = Q_m [N m] of the
   joint ``joint_name`` (default ``propeller_shaft``; index 0 when ``name`` is empty);
 - ``vessel/velocity`` (geometry_msgs/TwistStamped, linear.x = U [m/s]), only while the CT
-  baseline is enabled (``baseline.enabled``).
+  baseline or the speed aid is enabled (``baseline.enabled``, ``speed_aid.enabled``).
 
 Publishes (RELIABLE, depth 10), one message per accepted ``shaft/state`` sample, each with
 ``header.stamp`` = the input sample's stamp (``frame_id`` empty):
@@ -13,7 +13,8 @@ Publishes (RELIABLE, depth 10), one message per accepted ``shaft/state`` sample,
 - ``thrust/estimate_ct`` (WrenchStamped, extension): force.x = the C_T baseline thrust [N] (001),
   torque.x = NaN, while the baseline is enabled and a surge speed has been received;
 - ``/diagnostics`` (DiagnosticArray) at 1 Hz: input rate, staleness, rejected and malformed
-  samples by reason, observer residual, thrust-map zone, gain-condition check.
+  samples by reason, observer residual, thrust-map zone, gain-condition check, speed aid in use and
+  the weight of the measured ratio (``speed_aid.*``, MODEL.md S7-S9).
 
 Every key of ``config/estimator.yaml`` is a parameter (dynamically typed, so a YAML ``7`` is
 accepted for a double), described by ``describe(EstimatorParams)``; a change at run time is
@@ -44,7 +45,8 @@ from thrust_estimator.bag.codec import (
     parse_joint_state,
     parse_vector_stamped,
 )
-from thrust_estimator.core.estimator import EstimatorParams, ThrustEstimator
+from thrust_estimator.core.estimator import EstimatorParams
+from thrust_estimator.core.speed_aid import aid_diagnostics, build_estimator, reconfigure_estimator
 from thrust_estimator.nodes.common import (
     QOS_PUBLISHER,
     QOS_SUBSCRIBER,
@@ -77,7 +79,7 @@ class EstimatorNode(Node):
             self, node_parameters(NODE_NAME), EstimatorParams.from_mapping, on_change=self._on_params
         )
         self._joint = JointSettings(**self._binder.fixed).joint_name
-        self._estimator = ThrustEstimator(self._binder.value)
+        self._estimator = build_estimator(self._binder.value)
         self._t0: int | None = None
         self._arrivals = 0
         self._arrivals_at_diag = 0
@@ -106,11 +108,11 @@ class EstimatorNode(Node):
         return self._binder.value
 
     def _on_params(self, params: EstimatorParams) -> None:
-        self._estimator.reconfigure(params)
+        self._estimator = reconfigure_estimator(self._estimator, params)
         self._sync_velocity_subscription()
 
     def _sync_velocity_subscription(self) -> None:
-        enabled = bool(self.params.baseline.enabled)
+        enabled = bool(self.params.baseline.enabled) or bool(self.params.speed_aid.enabled)
         if enabled and self._sub_velocity is None:
             self._sub_velocity = self.create_subscription(
                 TwistStamped, "vessel/velocity", self._on_velocity, QOS_SUBSCRIBER, raw=True
@@ -196,7 +198,8 @@ class EstimatorNode(Node):
             "zone": self._last_zone,
             "gain_check": "ok" if report.stable and report.prop1_holds else "stable only",
             "gain_check_detail": report.summary(),
-            "baseline_ct": "on" if self._sub_velocity is not None else "off",
+            "baseline_ct": "on" if self.params.baseline.enabled else "off",
+            **aid_diagnostics(self._estimator),
         }
         counters = self._estimator.counters
         for reason in DROP_REASONS:

@@ -1,0 +1,89 @@
+"""The speed aid's settings (YAML ``speed_aid.*``, MODEL.md S1–S10): a section of
+:class:`~thrust_estimator.core.estimator.EstimatorParams`, in a module of its own so that the
+estimator's parameters can hold it without importing the aided estimator
+(:mod:`thrust_estimator.core.speed_aid`)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from thrust_estimator.core.validation import build_section, check_fields, param
+
+__all__ = ["SpeedAidParams"]
+
+
+@dataclass(frozen=True, slots=True)
+class SpeedAidParams:
+    """Settings of the speed aid (YAML ``speed_aid.*``); it also uses ``baseline.wake_fraction``,
+    ``baseline.wake_fraction_reverse`` and ``baseline.max_age`` (docs/speed_aid.md)."""
+
+    enabled: bool = param(False, kind="bool", doc="use the surge speed in the thrust map (S1-S10)")
+    sigma_torque: float = param(
+        0.005,
+        doc="sigma_Q of the torque estimate in units of max|C_Q| q D (S4)",
+        unit="-",
+        low=0.0,
+        low_open=True,
+    )
+    sigma_wake: float = param(
+        0.1,
+        doc="uncertainty of the told wake fraction (S3)",
+        unit="-",
+        low=0.0,
+    )
+    sigma_inflow: float = param(
+        0.1,
+        doc="uncertainty of the inflow not proportional to U: log noise, waves, turbulence (S3)",
+        unit="m/s",
+        low=0.0,
+        low_open=True,
+    )
+    inflow_learning_time: float = param(
+        10.0,
+        doc="time constant of the least-squares inflow factor (S10; 0: off, the told wake is used)",
+        unit="s",
+        low=0.0,
+    )
+    fall_time: float = param(
+        0.0, doc="time constant of the weight when consistency drops (S8)", unit="s", low=0.0
+    )
+    rise_time: float = param(
+        1.0, doc="time constant of the weight when consistency returns (S8)", unit="s", low=0.0
+    )
+    fade_time: float = param(
+        0.5,
+        doc="time over which the weight fades in/out when the surge speed turns fresh/stale (S7)",
+        unit="s",
+        low=0.0,
+        low_open=True,
+    )
+    speed_filter: float = param(
+        0.05, doc="time constant of the low-pass on (1 - w) U (S2)", unit="s", low=0.0
+    )
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+
+    @classmethod
+    def from_mapping(cls, data: Mapping[str, Any] | None, prefix: str = "speed_aid") -> SpeedAidParams:
+        """Build from the optional section ``speed_aid``; unknown keys are refused."""
+        return build_section(cls, data, prefix)
+
+    def to_mapping(self) -> dict[str, Any]:
+        """The inverse of :meth:`from_mapping`."""
+        return {f: getattr(self, f) for f in _FIELDS}
+
+
+_FIELDS = (
+    "enabled",
+    "sigma_torque",
+    "sigma_wake",
+    "sigma_inflow",
+    "inflow_learning_time",
+    "fall_time",
+    "rise_time",
+    "fade_time",
+    "speed_filter",
+)
