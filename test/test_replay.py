@@ -76,3 +76,82 @@ def test_replay_bag_writes_what_it_estimates(sim_bag: Path, tmp_path: Path) -> N
     assert (res.samples, res.written, res.malformed, res.rejected) == (3000, 3000, {}, {})
     assert [r.label for r in res.accuracy][:1] == ["all"]
     assert np.isfinite(res.accuracy[0].nrmse)
+
+
+# -- the speed aid (speed_aid.enabled, MODEL.md S1-S10) ----------------------------------------
+
+
+@pytest.fixture(scope="module")
+def trapezoid_bag(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """open_water_trapezoid at 200 Hz, seed 0 (the speed-aid benchmark's case; 48 s, four quadrants)."""
+    from thrust_estimator.bag import BagWriter
+    from thrust_estimator.scenario import load_plant_params, load_scenario
+    from thrust_estimator.simulation import run_simulation
+
+    out = tmp_path_factory.mktemp("trap") / "run"
+    with BagWriter(out) as bag:
+        run_simulation(
+            load_plant_params(), load_scenario("open_water_trapezoid"), rate_hz=200.0, seed=0, writer=bag
+        )
+    return out
+
+
+def _aid_file(tmp_path: Path, enabled: bool) -> Path:
+    path = tmp_path / f"aid_{enabled}.yaml"
+    path.write_text(
+        f"thrust_estimator:\n  ros__parameters:\n    speed_aid:\n      enabled: {str(enabled).lower()}\n"
+    )
+    return path
+
+
+def _direct_001(bag: Path) -> list[tuple[int, float, float]]:
+    """The plain 001 ThrustEstimator fed the bag's state and velocity messages in log order."""
+    from rosbags.rosbag2 import Reader
+
+    from thrust_estimator.bag import parse_joint_state
+    from thrust_estimator.bag.codec import parse_vector_stamped
+    from thrust_estimator.core.estimator import ThrustEstimator
+
+    est = ThrustEstimator(load_estimator_params(None))
+    t0: int | None = None
+    out: list[tuple[int, float, float]] = []
+    with Reader(bag) as reader:
+        conns = [c for c in reader.connections if c.topic in ("/shaft/state", "/vessel/velocity")]
+        for conn, _t, raw in reader.messages(connections=conns):
+            if conn.topic == "/vessel/velocity":
+                stamp, values = parse_vector_stamped(raw)
+                t0 = stamp if t0 is None else t0
+                est.update_velocity((stamp - t0) * 1e-9, values[0])
+                continue
+            stamp, omega, qm = parse_joint_state(raw)
+            t0 = stamp if t0 is None else t0
+            e = est.update((stamp - t0) * 1e-9, omega, qm)
+            if e is not None:
+                out.append((stamp, e.thrust, e.torque))
+    return out
+
+
+@pytest.mark.slow
+def test_speed_aid_from_a_params_file_lowers_the_thrust_error(trapezoid_bag: Path, tmp_path: Path) -> None:
+    """speed_aid.enabled: true in a params file: NRMSE 1.84 % against the 001 scheme's 3.52 %
+    (docs/benchmarks.md); the summary says the aid was in use and how much the measured ratio weighed."""
+    off_file, on_file = _aid_file(tmp_path, False), _aid_file(tmp_path, True)
+    off = replay_bag(trapezoid_bag, load_estimator_params(off_file), tmp_path / "off")
+    on = replay_bag(trapezoid_bag, load_estimator_params(on_file), tmp_path / "on")
+    nrmse_off, nrmse_on = off.accuracy[0].nrmse, on.accuracy[0].nrmse
+    assert off.accuracy[0].label == on.accuracy[0].label == "all"
+    assert nrmse_off == pytest.approx(3.52, abs=0.01)  # the 001 figure is unchanged
+    assert nrmse_on < 2.2
+    assert nrmse_on < nrmse_off - 1.0
+    assert (off.aid_in_use, np.isnan(off.aid_weight_mean)) == (-1, True)
+    assert on.written > on.aid_in_use > 0.9 * on.written
+    assert 0.5 < on.aid_weight_mean < 0.9
+    assert on.accuracy[0].nrmse_ct == off.accuracy[0].nrmse_ct  # the C_T baseline is untouched
+
+
+@pytest.mark.slow
+def test_speed_aid_off_is_bit_identical_to_the_001_estimator(trapezoid_bag: Path, tmp_path: Path) -> None:
+    replay_bag(trapezoid_bag, load_estimator_params(_aid_file(tmp_path, False)), tmp_path / "off")
+    written = [(stamp, thrust, torque) for _log, stamp, thrust, torque in iter_estimates(tmp_path / "off")]
+    assert written == _direct_001(trapezoid_bag)
+    assert len(written) == 9600

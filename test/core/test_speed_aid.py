@@ -1,4 +1,4 @@
-"""The speed-aided thrust map (core.speed_aid; docs/speed_aid.md S1–S8)."""
+"""The speed-aided thrust map (core.speed_aid; docs/MODEL.md S1–S10) and its section speed_aid.*."""
 
 from __future__ import annotations
 
@@ -14,14 +14,18 @@ from thrust_estimator.core.estimator import BaselineParams, EstimatorParams, Thr
 from thrust_estimator.core.speed_aid import (
     SpeedAidedEstimator,
     SpeedAidParams,
+    aid_diagnostics,
+    build_estimator,
     fade,
     fuse_ratio,
     measured_advance_ratio,
     ratio_weight,
+    reconfigure_estimator,
     torque_share,
     weight_filter,
 )
 from thrust_estimator.core.thrust_map import ThrustMap
+from thrust_estimator.core.validation import describe
 
 RATE = 200.0
 DT = 1.0 / RATE
@@ -267,3 +271,78 @@ def test_a_wrong_wake_is_learnt_where_k_q_is_steep(params: EstimatorParams) -> N
     assert est.aid.j_m == pytest.approx(0.754, abs=0.01)  # J_m with the learnt inflow factor
     assert est.aid.weight > 0.9
     assert thrust[-1] == pytest.approx(_table_thrust(tmap, 0.9, 30.0), rel=1e-2)  # observer bias 0.37 %
+
+
+# -- the speed_aid section of EstimatorParams, the factory, the diagnostics ---------------------
+
+
+def _with_aid(params: EstimatorParams, **aid: object) -> EstimatorParams:
+    return EstimatorParams.from_mapping({**params.to_mapping(), "speed_aid": aid})
+
+
+def test_the_section_is_described_validated_and_off_by_default(params: EstimatorParams) -> None:
+    keys = describe(EstimatorParams)
+    aid = describe(SpeedAidParams)
+    assert {k for k in keys if k.startswith("speed_aid.")} == {f"speed_aid.{k}" for k in aid}
+    assert keys["speed_aid.enabled"].kind == "bool"
+    assert "S1-S10" in keys["speed_aid.enabled"].describe()
+    assert params.speed_aid == SpeedAidParams()  # the shipped file lists the section, disabled
+    assert EstimatorParams.from_mapping(params.to_mapping()) == params
+    on = _with_aid(params, enabled=True, rise_time=2.0)
+    assert (on.speed_aid.enabled, on.speed_aid.rise_time) == (True, 2.0)
+    assert EstimatorParams.from_mapping(on.to_mapping()) == on
+    with pytest.raises(ParameterError) as err:
+        _with_aid(params, enabled=True, fade_time=0.0)
+    assert err.value.name == "speed_aid.fade_time"
+    with pytest.raises(ParameterError) as err:
+        _with_aid(params, enable=True)
+    assert err.value.name == "speed_aid.enable"
+
+
+def test_build_estimator_picks_the_aided_one_only_when_enabled(params: EstimatorParams) -> None:
+    plain = build_estimator(params)
+    assert type(plain) is ThrustEstimator
+    assert aid_diagnostics(plain) == {"speed_aid": "off"}
+    aided = build_estimator(_with_aid(params, enabled=True))
+    assert isinstance(aided, SpeedAidedEstimator)
+    assert aided.params.enabled
+    assert aid_diagnostics(aided)["speed_aid"] == "idle"  # no surge speed yet
+    tmap = aided.thrust_map
+    _drive(aided, tmap, 1000, 0.5, 40.0)  # 5 s: 5 rise times
+    diag = aid_diagnostics(aided)
+    assert diag["speed_aid"] == "in use"
+    assert diag["speed_aid.weight"] == aided.aid.weight
+    assert float(str(diag["speed_aid.weight"])) > 0.9
+    assert diag["speed_aid.speed_fresh"] is True
+    _drive(aided, tmap, 200, 0.5, 40.0, t0=5.0, speed=False)  # U stale: faded out (S7)
+    diag = aid_diagnostics(aided)
+    assert (diag["speed_aid"], diag["speed_aid.weight"], diag["speed_aid.speed_fresh"]) == (
+        "idle",
+        0.0,
+        False,
+    )
+
+
+def test_reconfigure_switches_the_aid_keeping_the_001_state(params: EstimatorParams) -> None:
+    est = build_estimator(params)
+    tmap = est.thrust_map
+    _drive(est, tmap, 100, 0.5, 40.0)
+    counters = est.counters
+    on = reconfigure_estimator(est, _with_aid(params, enabled=True))
+    assert isinstance(on, SpeedAidedEstimator)
+    assert on.base is est  # the running observer, stamps and counters are kept
+    assert on.counters == counters
+    _drive(on, tmap, 400, 0.5, 40.0, t0=0.5)
+    assert on.aid.in_use
+    off = reconfigure_estimator(on, params)
+    assert off is on
+    assert aid_diagnostics(off) == {"speed_aid": "off"}
+    # switched off: the estimates are the composed 001 estimator's, bit for bit
+    twin = ThrustEstimator(params)
+    _drive(twin, tmap, 100, 0.5, 40.0)
+    _drive(twin, tmap, 400, 0.5, 40.0, t0=0.5)
+    for k in range(50):
+        t = 2.5 + k * DT
+        assert off.update(t, 40.0 + 0.1 * k, 1.0) == twin.update(t, 40.0 + 0.1 * k, 1.0)
+    assert type(reconfigure_estimator(build_estimator(params), params)) is ThrustEstimator
+    assert reconfigure_estimator(off, _with_aid(params, enabled=True)).aid.weight == 0.0  # state forgotten
