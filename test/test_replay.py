@@ -155,3 +155,37 @@ def test_speed_aid_off_is_bit_identical_to_the_001_estimator(trapezoid_bag: Path
     written = [(stamp, thrust, torque) for _log, stamp, thrust, torque in iter_estimates(tmp_path / "off")]
     assert written == _direct_001(trapezoid_bag)
     assert len(written) == 9600
+
+
+@pytest.mark.slow
+def test_simulate_with_the_estimator_feeds_it_the_surge_speed(tmp_path: Path) -> None:
+    """`simulate --estimator --estimator-params FILE` builds through the factory; the run's logged surge
+    speed reaches the estimator, so the aid lowers the thrust error and the 001 figure is unchanged."""
+    from thrust_estimator.core.speed_aid import SpeedAidedEstimator
+    from thrust_estimator.factory import build_estimator_for
+    from thrust_estimator.scenario import load_plant_params, load_scenario
+    from thrust_estimator.simulation import run_simulation
+
+    rms = {}
+    for enabled in (False, True):
+        est = build_estimator_for(_aid_file(tmp_path, enabled))
+        assert isinstance(est, SpeedAidedEstimator) is enabled
+        summary = run_simulation(
+            load_plant_params(), load_scenario("open_water_trapezoid"), rate_hz=200.0, seed=0, estimator=est
+        )
+        rms[enabled] = summary.thrust_error_rms
+        assert est.counters["velocity_accepted"] == 9600
+    assert rms[False] == pytest.approx(5.635, abs=0.001)  # as before the aid existed
+    assert rms[True] < 0.6 * rms[False]
+
+
+@pytest.mark.slow
+def test_report_replays_with_the_speed_aid(trapezoid_bag: Path, tmp_path: Path) -> None:
+    from thrust_estimator.report import load_report
+
+    rep = load_report(trapezoid_bag, load_estimator_params(_aid_file(tmp_path, True)))
+    row = rep.row()
+    assert row is not None
+    assert row.nrmse < 2.2
+    assert 0.5 < rep.aid_weight_mean < 0.9
+    assert np.isnan(load_report(trapezoid_bag, load_estimator_params(None)).aid_weight_mean)

@@ -75,6 +75,7 @@ class Report:
     closed_loop: bool = False
     estimates_from_bag: bool = False
     accuracy: list[AccuracyRow] = field(default_factory=list)
+    aid_weight_mean: float = math.nan  # the replay's mean speed-aid weight (S9); NaN: speed aid off
 
     def get(self, key: str) -> tuple[FloatArray, FloatArray]:
         """The series ``key`` (empty when absent)."""
@@ -206,6 +207,7 @@ def load_report(bag: Path, params: Any, *, estimates: Path | None = None) -> Rep
         put("thrust_hat", hat, 2)
         put("torque_hat", hat, 3)
         put("thrust_ct", [h for h in hat if math.isfinite(h[4])], 4)
+    rep.aid_weight_mean = result.aid_weight_mean
     rep.accuracy = list(result.accuracy)  # the replay's numbers (bags/README.md's table is made of them)
     return rep
 
@@ -238,6 +240,8 @@ def draw_report(rep: Report, png: Path, *, title: str = "", radius: float = 0.12
             numbers += f", C_T baseline {row.nrmse_ct:.2f} %"
         numbers += f" of peak |T_p|, RMS Q̂_p error {row.rms_torque:.3f} N·m (after 2 s)"
     src = "live estimator node" if rep.estimates_from_bag else "replay"
+    if not rep.estimates_from_bag and math.isfinite(rep.aid_weight_mean):
+        src += f", speed-aided: mean weight {rep.aid_weight_mean:.2f}"
     plt.rcParams.update({"font.size": 8})
     if rep.closed_loop:
         fig, axes = plt.subplots(4, 1, figsize=(8.0, 8.0), sharex=True)

@@ -252,7 +252,14 @@ def _control(
 
 
 def _estimate(estimator: EstimatorLike, ts: int, s: Any, tally: _Tally, channels: _Channels | None) -> Any:
-    """The estimator's answer to sample ``s`` (or None), counted and written to the bag."""
+    """The estimator's answer to sample ``s`` (or None), counted and written to the bag.
+
+    An estimator with ``update_velocity`` is given the sample's logged surge speed first (as the node
+    and replay give it ``vessel/velocity``): the C_T baseline and the speed aid (``speed_aid.*``) use it.
+    """
+    feed_speed = getattr(estimator, "update_velocity", None)
+    if feed_speed is not None:
+        feed_speed(ts / _NS, s.surge_speed_meas)
     estimate = estimator.update(ts / _NS, s.omega_meas, s.motor_torque_meas)
     if estimate is not None:
         tally.n_est += 1
