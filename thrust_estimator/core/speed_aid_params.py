@@ -17,7 +17,7 @@ __all__ = ["SpeedAidParams"]
 @dataclass(frozen=True, slots=True)
 class SpeedAidParams:
     """Settings of the speed aid (YAML ``speed_aid.*``); it also uses ``baseline.wake_fraction``,
-    ``baseline.wake_fraction_reverse`` and ``baseline.max_age`` (docs/speed_aid.md)."""
+    ``baseline.wake_fraction_reverse`` and ``baseline.max_age`` (docs/MODEL.md S1–S10)."""
 
     enabled: bool = param(False, kind="bool", doc="use the surge speed in the thrust map (S1-S10)")
     sigma_torque: float = param(
