@@ -41,8 +41,8 @@ from _common import cpu_model
 
 from thrust_estimator import config
 from thrust_estimator.core.estimator import BaselineParams, EstimatorParams, ThrustEstimator
-from thrust_estimator.core.four_quadrant import FourQuadrantPropeller
 from thrust_estimator.core.speed_aid import SpeedAidedEstimator, SpeedAidParams
+from thrust_estimator.testing.other_plant import other_estimator_overrides, other_plant_overrides
 
 FloatArray = npt.NDArray[np.float64]
 SETTLE_S = 2.0
@@ -54,23 +54,10 @@ SCENARIOS = (
     "waves",
     "thrust_step",
 )
-# test/cli/test_generality.py: another propeller, shaft and friction
-OTHER_SHAFT: dict[str, Any] = {
-    "inertia": 0.02,
-    "gear_ratio": 1.0,
-    "friction": {"kf1": 0.8, "kf2": 0.02, "kf3": 0.015, "kf4": 0.05, "epsilon": 1.0e-3},
-}
 INFLOW_SCENARIOS = {"inflow": "inflow_dynamics", "wakevar": "wake_varying"}
 """Case tag -> the scenario file whose ``plant_overrides.inflow`` the case puts over its scenario."""
 TOLD_WAKE = {"wakevar": (0.0, 0.0)}
 """Case tag -> the constant (wrong) wake told to the estimators; other cases are told the true one."""
-
-
-def _other_propeller() -> dict[str, Any]:
-    fq = config.load_default_params("plant_simulator")["propeller"]["four_quadrant"]
-    warp = 1.0 + 0.15 * np.cos(0.7 * np.arange(len(fq["a_t"])))
-    coeffs = {key: (np.array(fq[key]) * warp * (0.9 if key.endswith("_t") else 1.0)).tolist() for key in fq}
-    return {"diameter": 0.35, "water_density": 1025.0, "four_quadrant": coeffs}
 
 
 @dataclass(frozen=True)
@@ -112,13 +99,7 @@ def record(case: Case, rate: float, seed: int) -> tuple[dict[str, FloatArray], f
     spec = load_scenario(case.scenario)
     params = load_plant_params()
     if case.other:
-        params = params.with_overrides(
-            {
-                "propeller": _other_propeller(),
-                "shaft": OTHER_SHAFT,
-                "drive": {"max_torque": 300.0, "speed_loop": {"kp": 2.0, "ki": 20.0}},
-            }
-        )
+        params = params.with_overrides(other_plant_overrides())
     if case.inflow:
         spec = replace(
             spec, plant_overrides=config.deep_merge(spec.plant_overrides, inflow_section(case.inflow))
@@ -147,11 +128,7 @@ def record(case: Case, rate: float, seed: int) -> tuple[dict[str, FloatArray], f
 def estimator_params(case: Case, base: Mapping[str, Any], wf: float, wr: float) -> EstimatorParams:
     nested: Mapping[str, Any] = base
     if case.other:
-        prop = _other_propeller()
-        tables = FourQuadrantPropeller.from_mapping(prop, prefix="propeller").to_open_water(
-            np.round(np.arange(-1.5, 1.1001, 0.05), 10), np.round(np.arange(-1.5, 0.9001, 0.05), 10)
-        )
-        nested = config.deep_merge(base, {"propeller": tables.to_mapping(), "shaft": OTHER_SHAFT})
+        nested = config.deep_merge(base, other_estimator_overrides())
     p = EstimatorParams.from_mapping(nested)
     return replace(p, baseline=BaselineParams(True, wf, wr, p.baseline.max_age))
 

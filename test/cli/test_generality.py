@@ -11,58 +11,28 @@ parameter file, and nothing else.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
 
-import numpy as np
 import pytest
 from bagcheck import thrust_nrmse
 
 from thrust_estimator import config
 from thrust_estimator.cli import main
-from thrust_estimator.core.estimator import output_limits
-from thrust_estimator.core.four_quadrant import FourQuadrantPropeller
-from thrust_estimator.core.shaft import Friction
+from thrust_estimator.testing.other_plant import (
+    OTHER_SHAFT,
+    other_estimator_overrides,
+    other_plant_overrides,
+    other_propeller,
+)
 
-SHAFT: dict[str, Any] = {
-    "inertia": 0.02,
-    "gear_ratio": 1.0,
-    "friction": {"kf1": 0.8, "kf2": 0.02, "kf3": 0.015, "kf4": 0.05, "epsilon": 1.0e-3},
-}
-
-
-def _other_propeller() -> dict[str, Any]:
-    fq = config.load_default_params("plant_simulator")["propeller"]["four_quadrant"]
-    warp = 1.0 + 0.15 * np.cos(0.7 * np.arange(len(fq["a_t"])))
-    coeffs = {key: (np.array(fq[key]) * warp * (0.9 if key.endswith("_t") else 1.0)).tolist() for key in fq}
-    return {"diameter": 0.35, "water_density": 1025.0, "four_quadrant": coeffs}
+SHAFT = OTHER_SHAFT
 
 
 @pytest.fixture(scope="module")
 def files(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path, Path]:
     tmp = tmp_path_factory.mktemp("generality")
-    prop = _other_propeller()
-    plant = config.deep_merge(
-        config.load_default_params("plant_simulator"),
-        {
-            "propeller": prop,
-            "shaft": SHAFT,
-            "drive": {"max_torque": 300.0, "speed_loop": {"kp": 2.0, "ki": 20.0}},
-        },
-    )
+    plant = config.deep_merge(config.load_default_params("plant_simulator"), other_plant_overrides())
     config.write_params_file(tmp / "plant.yaml", "plant_simulator", plant)
-    four_q = FourQuadrantPropeller.from_mapping(prop, prefix="propeller")
-    tables = four_q.to_open_water(
-        np.round(np.arange(-1.5, 1.1001, 0.05), 10), np.round(np.arange(-1.5, 0.9001, 0.05), 10)
-    )
-    max_speed, max_torque = 240.0, 1.5 * 300.0  # the drive's range, with a margin
-    qp_max = output_limits(tables, max_speed)[1]
-    friction = Friction.from_mapping(SHAFT["friction"])
-    acc = (max_torque + qp_max + float(friction.torque(max_speed))) / SHAFT["inertia"]
-    bounds = {"max_speed": max_speed, "max_motor_torque": max_torque, "max_acceleration": acc}
-    est = config.deep_merge(
-        config.load_default_params("thrust_estimator"),
-        {"propeller": tables.to_mapping(), "shaft": SHAFT, "input": bounds},
-    )
+    est = config.deep_merge(config.load_default_params("thrust_estimator"), other_estimator_overrides())
     config.write_params_file(tmp / "estimator.yaml", "thrust_estimator", est)
     return tmp, tmp / "plant.yaml", tmp / "estimator.yaml"
 
@@ -118,7 +88,7 @@ def test_closed_loop_on_another_propeller_and_shaft(files: tuple[Path, Path, Pat
     from thrust_estimator.bag import read_messages
 
     tmp, plant, est = files
-    (tmp / "prop.yaml").write_text(yaml.safe_dump(_other_propeller()))
+    (tmp / "prop.yaml").write_text(yaml.safe_dump(other_propeller()))
     script = Path(__file__).resolve().parents[2] / "scripts" / "make_controller_config.py"
     made = subprocess.run(
         [sys.executable, str(script), str(tmp / "prop.yaml"), str(tmp / "ctl0.yaml")],
