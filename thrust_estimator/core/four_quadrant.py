@@ -27,6 +27,7 @@ from thrust_estimator.core.propeller import (
 )
 from thrust_estimator.core.validation import (
     check_fields,
+    finite_series,
     param,
     positive,
     prefixed,
@@ -293,15 +294,8 @@ def fit_fourier(beta: FloatArray, values: FloatArray, harmonics: int) -> tuple[F
     if isinstance(harmonics, bool) or not isinstance(harmonics, (int, np.integer)) or harmonics < 0:
         raise ParameterError("harmonics", harmonics, "must be a whole number >= 0")
     n = int(harmonics)
-    bb = np.asarray(beta, dtype=np.float64)
-    vv = np.asarray(values, dtype=np.float64)
-    for name, arr in (("beta", bb), ("values", vv)):
-        if arr.ndim != 1:
-            raise InputError(f"{name}: must be 1-D, got shape {arr.shape}")
-        bad = ~np.isfinite(arr)
-        if bad.any():
-            i = int(np.argmax(bad))
-            raise InputError(f"{name}[{i}] = {float(arr[i])!r}: must be finite")
+    bb = finite_series("beta", beta)
+    vv = finite_series("values", values)
     if vv.shape[0] != bb.shape[0]:
         raise InputError(f"values: {vv.shape[0]} samples, but beta has {bb.shape[0]}")
     if bb.shape[0] < 2 * n + 1:

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -22,7 +21,7 @@ import numpy.typing as npt
 from thrust_estimator.core.errors import InputError
 from thrust_estimator.core.propeller import advance_ratio
 from thrust_estimator.core.shaft import Friction
-from thrust_estimator.core.validation import positive
+from thrust_estimator.core.validation import finite_series, positive
 
 __all__ = [
     "FrictionFit",
@@ -64,20 +63,6 @@ class FrictionFit:
     samples: int
 
 
-def _column(name: str, values: Any) -> FloatArray:
-    try:
-        arr = np.asarray(values, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise InputError(f"{name}: must be a 1-D sequence of numbers") from None
-    if arr.ndim != 1:
-        raise InputError(f"{name}: must be 1-D, got shape {arr.shape}")
-    bad = ~np.isfinite(arr)
-    if bad.any():
-        i = int(np.argmax(bad))
-        raise InputError(f"{name}[{i}] = {float(arr[i])!r}: must be finite")
-    return arr
-
-
 def identify_friction(
     omega: FloatArray,
     omega_dot: FloatArray,
@@ -105,10 +90,10 @@ def identify_friction(
     fewer than 10 samples, non-finite values, data with no speed excursion, or
     a fit whose parameters are not all > 0 (data that do not excite the model).
     """
-    w = _column("omega", omega)
-    wd = _column("omega_dot", omega_dot)
-    qm = _column("motor_torque", motor_torque)
-    qp = _column("propeller_torque", propeller_torque)
+    w = finite_series("omega", omega)
+    wd = finite_series("omega_dot", omega_dot)
+    qm = finite_series("motor_torque", motor_torque)
+    qp = finite_series("propeller_torque", propeller_torque)
     for name, arr in (("omega_dot", wd), ("motor_torque", qm), ("propeller_torque", qp)):
         if arr.shape[0] != w.shape[0]:
             raise InputError(f"{name}: {arr.shape[0]} samples, but omega has {w.shape[0]}")

@@ -25,7 +25,7 @@ from thrust_estimator.core.errors import ParameterError
 from thrust_estimator.core.estimator import Estimate, EstimatorParams, ThrustEstimator
 from thrust_estimator.core.observer import GainReport
 from thrust_estimator.core.speed_aid_params import SpeedAidParams
-from thrust_estimator.core.thrust_map import CurveMap, ThrustMap
+from thrust_estimator.core.thrust_map import CurveMap, ThrustMap, interp_clamped
 
 __all__ = [
     "AidState",
@@ -133,7 +133,7 @@ def fuse_ratio(
             moved = 1
         else:
             break
-    kq = _interp(j, js, kqs)
+    kq = interp_clamped(j, js, kqs)
     e = (g * kq - torque_hat) / sigma_q
     return j, a * (j - j_m) ** 2 + e * e
 
@@ -169,17 +169,6 @@ def _value_slope(xs: Sequence[float], ys: Sequence[float], x: float) -> tuple[fl
     if x >= x1:
         return ys[i + 1], s
     return ys[i] + (x - x0) * s, s
-
-
-def _interp(x: float, xs: Sequence[float], ys: Sequence[float]) -> float:
-    """Linear interpolation in increasing ``xs``, clamped to the ends."""
-    if x <= xs[0]:
-        return ys[0]
-    if x >= xs[-1]:
-        return ys[-1]
-    i = bisect.bisect_right(xs, x) - 1
-    x0, x1 = xs[i], xs[i + 1]
-    return ys[i] + (x - x0) / (x1 - x0) * (ys[i + 1] - ys[i])
 
 
 def weight_filter(weight: float, target: float, dt: float, fall_time: float, rise_time: float) -> float:
@@ -446,7 +435,7 @@ class SpeedAidedEstimator:
         ua = ua * self._eta[side]
         j_m = measured_advance_ratio(cm, ua, w_hat)
         sq0 = p.sigma_torque * self._q_ref_c * 0.5 * self._density * (ua * ua + tip * tip) * self._a0 * d
-        q_pred = g * _interp(j_m, js, kqs)  # the torque the speed side predicts (S4)
+        q_pred = g * interp_clamped(j_m, js, kqs)  # the torque the speed side predicts (S4)
         rate = (q_pred - self._q_pred) / dt if dt > 0.0 and math.isfinite(self._q_pred) else 0.0
         self._q_pred = q_pred
         lag = self._tau_obs * rate  # (S4) the observer's lag behind the predicted torque's change

@@ -33,6 +33,7 @@ __all__ = [
     "ThrustMap",
     "ThrustMapParams",
     "g_qt_error",
+    "interp_clamped",
 ]
 
 FloatArray = npt.NDArray[np.float64]
@@ -123,8 +124,8 @@ class MapResult:
     kq_hat: float
 
 
-def _interp(x: float, xs: Sequence[float], ys: Sequence[float]) -> float:
-    """Linear interpolation in increasing ``xs``, clamped to the ends."""
+def interp_clamped(x: float, xs: Sequence[float], ys: Sequence[float]) -> float:
+    """Linear interpolation in increasing ``xs``, clamped to the ends (scalar: the per-sample path)."""
     if x <= xs[0]:
         return ys[0]
     if x >= xs[-1]:
@@ -240,8 +241,8 @@ class CurveMap:
                     [j_lo, j_hi],
                     f"must satisfy {t_lo:g} <= j_lo < j_hi <= {t_hi:g} (the J range of the table)",
                 )
-            khi = _interp(j_lo, j, k)
-            klo = _interp(j_hi, j, k)
+            khi = interp_clamped(j_lo, j, k)
+            klo = interp_clamped(j_hi, j, k)
             left = [*k[: bisect.bisect_left(j, j_lo)], khi]
             right = [klo, *k[bisect.bisect_right(j, j_hi) :]]
             inner = [x for jj, x in zip(j, k, strict=True) if j_lo <= jj <= j_hi] + [khi, klo]
@@ -282,7 +283,7 @@ class CurveMap:
     @staticmethod
     def _invert_nodes(kv: float, js: list[float], ks: list[float]) -> float:
         """J on a strictly falling run (js, ks) where k = kv (clamped to the run)."""
-        return _interp(kv, ks[::-1], js[::-1])
+        return interp_clamped(kv, ks[::-1], js[::-1])
 
     @property
     def diameter(self) -> float:
@@ -319,11 +320,11 @@ class CurveMap:
 
     def kq_at(self, j: float) -> float:
         """K_Q(J) of the table [-] (linear, clamped)."""
-        return _interp(j, self._j, self._kq)
+        return interp_clamped(j, self._j, self._kq)
 
     def kt_at(self, j: float) -> float:
         """K_T(J) of the table [-] (linear, clamped)."""
-        return _interp(j, self._j, self._kt)
+        return interp_clamped(j, self._j, self._kt)
 
     def invert(self, kq: float) -> tuple[float, int]:
         """(J_hat, zone) for a K_Q value (M20 with the blend; K_Q clamped to the table range)."""
@@ -334,18 +335,18 @@ class CurveMap:
         """(J_hat, zone, J of the inverse branch, weight s of the branch vs j_rep in [0, 1])."""
         k = self._sign * kq
         if self.zone2 is None:
-            jv = _interp(k, self._b1k, self._b1j)
+            jv = interp_clamped(k, self._b1k, self._b1j)
             return jv, (1 if jv < self.j_rep else 3), jv, 1.0
         jr = self.j_rep
         if k > self.kq_hi:
-            jv = _interp(k, self._b1k, self._b1j)
+            jv = interp_clamped(k, self._b1k, self._b1j)
             bw = self._bw1
             if k < self.kq_hi + bw:
                 w = _smoothstep((k - self.kq_hi) / bw)
                 return jr + w * (jv - jr), 1, jv, w
             return jv, 1, jv, 1.0
         if k < self.kq_lo:
-            jv = _interp(k, self._b3k, self._b3j)
+            jv = interp_clamped(k, self._b3k, self._b3j)
             bw = self._bw3
             if k > self.kq_lo - bw:
                 w = _smoothstep((self.kq_lo - k) / bw)

@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING, Any, Final, TypeVar
 import numpy as np
 import numpy.typing as npt
 
-from thrust_estimator.core.errors import ParameterError
+from thrust_estimator.core.errors import InputError, ParameterError
 
 if TYPE_CHECKING:
     from _typeshed import DataclassInstance
@@ -32,6 +32,7 @@ __all__ = [
     "deep_merge",
     "describe",
     "finite",
+    "finite_series",
     "float_array",
     "in_range",
     "nonnegative",
@@ -124,6 +125,22 @@ def float_array(name: str, values: Any, *, min_len: int = 1) -> FloatArray:
         i = int(np.argmax(bad))
         raise ParameterError(f"{name}[{i}]", float(arr[i]), "must be finite")
     arr.setflags(write=False)
+    return arr
+
+
+def finite_series(name: str, values: Any) -> FloatArray:
+    """Measured data ``values`` as a finite 1-D float64 array; InputError (not ParameterError) naming
+    ``name`` and the first bad index otherwise."""
+    try:
+        arr = np.asarray(values, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise InputError(f"{name}: must be a 1-D sequence of numbers") from None
+    if arr.ndim != 1:
+        raise InputError(f"{name}: must be 1-D, got shape {arr.shape}")
+    bad = ~np.isfinite(arr)
+    if bad.any():
+        i = int(np.argmax(bad))
+        raise InputError(f"{name}[{i}] = {float(arr[i])!r}: must be finite")
     return arr
 
 
