@@ -4,7 +4,7 @@ The plant, the estimator and the controller run as separate processes started
 from their console scripts with ``--params-file config/<file>.yaml`` (no
 launch system; :func:`thrust_estimator.testing.start_processes`); this test
 publishes a thrust set-point and checks that the true thrust follows it and
-that the estimate tracks the true thrust. The plant runs at twice real time
+that the estimate tracks the true thrust. The plant runs at real time
 (``real_time_factor``); the estimator and the controller compute from the
 message stamps, so the pace does not change what they compute. Discovery is
 kept on this host on a domain of its own.
@@ -30,7 +30,7 @@ def test_shipped_yamls_close_the_loop(tmp_path: Path) -> None:
     with start_processes(
         domain_id=next_domain_id(),
         log_dir=tmp_path,
-        parameters={"plant_simulator": {"real_time_factor": 2.0}},
+        parameters={"plant_simulator": {"real_time_factor": 1.0}},
     ) as nodes:
         ros = nodes.ros
         assert ros is not None
