@@ -153,3 +153,28 @@ def test_mode_switch_at_run_time() -> None:
         values = _values(rig.last_status())
         assert values["mode"] == "thrust_feedback"
         assert "thrust/estimate" in values["stale_inputs"]  # none published
+
+
+def test_refuses_a_nonfinite_or_absurd_setpoint_counts_it_and_keeps_the_last_good_one() -> None:
+    """Issue 9 case 2: NaN was dropped silently and -1e12 accepted; now both are refused and counted."""
+    with RosHarness() as ros:
+        rig = Rig(ros)
+        rig.inputs(thrust=40.0)
+        rig.samples(3)
+        for bad in (math.nan, -1.0e12, math.inf):
+            rig.setpoint.publish(Float64(data=bad))
+        ros.spin_for(0.1)
+        assert rig.node.diagnostic_values()["thrust_setpoint"] == 40.0
+        cmds = rig.samples(3)
+        assert all(
+            math.isfinite(c) and abs(c) < 10.0 for c in cmds
+        )  # no torque spike from the refused set-points
+        values = rig.node.diagnostic_values()
+        assert values["setpoint_nonfinite"] == 2
+        assert values["setpoint_out_of_range"] == 1
+        assert values["setpoint_accepted"] >= 1
+        n_diag = len(rig.diagnostics)
+        assert ros.spin_until(lambda: len(rig.diagnostics) > n_diag, timeout=5.0)
+        published = _values(rig.last_status())
+        assert published["setpoint_nonfinite"] == "2"
+        assert published["setpoint_out_of_range"] == "1"

@@ -73,7 +73,9 @@ class ControllerNode(Node):
         self._surge_arrival: int | None = None
         cfg = self._binder.value
         # the start counts as an arrival: stale after input_timeout
-        self._input = ControllerInput(cfg.input_timeout, cfg.estimate_timeout, self._now())
+        self._input = ControllerInput(
+            cfg.input_timeout, cfg.estimate_timeout, self._now(), max_thrust=cfg.input.max_thrust
+        )
         self._last_out: ControlOutput | None = None
         self._samples = 0
         self._malformed = 0
@@ -111,7 +113,7 @@ class ControllerNode(Node):
     def _on_params(self, cfg: ControllerConfig) -> None:
         old = self._controller.config
         self._controller.reconfigure(cfg)
-        self._input.configure(cfg.input_timeout, cfg.estimate_timeout)
+        self._input.configure(cfg.input_timeout, cfg.estimate_timeout, cfg.input.max_thrust)
         if (old.input_timeout, old.diagnostics_period) != (cfg.input_timeout, cfg.diagnostics_period):
             self._make_timers()
         self.get_logger().info(f"configuration changed: mode {cfg.mode}")
@@ -121,8 +123,9 @@ class ControllerNode(Node):
 
     # -- inputs --------------------------------------------------------------------------------
     def _on_setpoint(self, msg: Float64) -> None:
-        if math.isfinite(msg.data):
-            self._setpoint = float(msg.data)
+        # refused (non-finite, |T_d| > input.max_thrust) set-points are counted; the last good one holds
+        if self._input.setpoint(msg.data):
+            self._setpoint = self._input.thrust_setpoint
 
     def _on_velocity(self, msg: TwistStamped) -> None:
         if math.isfinite(msg.twist.linear.x):
@@ -201,6 +204,8 @@ class ControllerNode(Node):
             "stale_inputs": ",".join(stale) or "none",
             "thrust_setpoint": self._setpoint,
             "gain_condition": gain_condition_text(self.params),
+            **self._input.counters,
+            **self._controller.counters,
         }
         if out is not None and not self._input.stale:
             obs = self._controller.observer
