@@ -5,7 +5,7 @@
 # M16 fitted to K_T = alpha1 + alpha2 J, K_Q = beta1 + beta2 J over J in [0.3, 0.7]; the vehicle
 # and axial-flow model of the thrust_step UUV (000 eq. 31-34); shaft 001 Table II.
 # Comments: each parameter's description [unit], rule (docs/controller.md lists them too).
-shaft_speed_controller:
+/**/shaft_speed_controller:
   ros__parameters:
     mode: nonlinear                 # nonlinear (000 Thm 2, eq. 95-96) | pi (000 eq. 102) | thrust_feedback, one of 'nonlinear', 'pi', 'thrust_feedback'
     input_timeout: 0.2              # no shaft/state for this long -> zero torque [s], > 0

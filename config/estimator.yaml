@@ -5,7 +5,7 @@
 # Comments: each parameter's description [unit], rule (docs/estimator.md lists them too).
 # Regenerate:
 #   .venv/bin/python scripts/make_estimator_config.py config/propellers/b4_70.yaml <this file>
-thrust_estimator:
+/**/thrust_estimator:
   ros__parameters:
     propeller:                      # open-water tables (M2-M3)
       diameter: 0.25                # D [m], > 0

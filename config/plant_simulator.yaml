@@ -5,7 +5,7 @@
 # `plant_overrides` (and its `losses`, `noise`, `drive_mode`) over these values.
 # Comments: each parameter's description [unit], rule (docs/plant.md lists them too). Regenerate with
 #   .venv/bin/python scripts/make_plant_config.py config/plant_simulator.yaml config/plant_simulator.yaml
-plant_simulator:
+/**/plant_simulator:
   ros__parameters:
     rate_hz: 200.0                  # output rate (shaft/state, truth/*): node 1..1000, simulate 50..1000 [Hz], > 0
     scenario: thrust_step           # file stem in config/scenarios/ or a path; thrust_step closes the loop with controller.yaml, a non-empty string

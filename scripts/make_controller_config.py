@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from thrust_estimator.config import render_params_file, yaml_float
+from thrust_estimator.config import node_key, render_params_file, yaml_float
 from thrust_estimator.core.four_quadrant import FourQuadrantPropeller
 from thrust_estimator.core.propeller import LinearFit, OpenWaterCurve, fit_linear
 from thrust_estimator.nodes.parameters import node_comments, section_docs
@@ -126,7 +126,12 @@ def render(source: Path, prop: FourQuadrantPropeller, fit: LinearFit) -> str:
     """The parameter file as text."""
     header = HEADER.format(source=source.as_posix(), j0=fmt(FIT_J[0]), j1=fmt(FIT_J[1]))
     return render_params_file(
-        NODE, values(prop, fit), node_comments(NODE), sections=section_docs(NODE), header=header, number=fmt
+        node_key(NODE),
+        values(prop, fit),
+        node_comments(NODE),
+        sections=section_docs(NODE),
+        header=header,
+        number=fmt,
     )
 
 

@@ -27,7 +27,7 @@ import numpy as np
 import numpy.typing as npt
 import yaml
 
-from thrust_estimator.config import render_params_file, yaml_float
+from thrust_estimator.config import node_key, render_params_file, yaml_float
 from thrust_estimator.core.four_quadrant import FourQuadrantPropeller
 from thrust_estimator.nodes.parameters import node_comments, section_docs
 
@@ -86,7 +86,7 @@ def render(source: Path, propeller: FourQuadrantPropeller, step: float) -> str:
         ]
     )
     return render_params_file(
-        NODE,
+        node_key(NODE),
         values(propeller, step),
         node_comments(NODE),
         sections=section_docs(NODE),
@@ -108,7 +108,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     propeller = FourQuadrantPropeller.from_mapping(data)
     text = render(args.propeller, propeller, args.step)
     # round trip: the text must load back to the same numbers
-    check = yaml.safe_load(text)["thrust_estimator"]["ros__parameters"]
+    check = yaml.safe_load(text)[node_key(NODE)]["ros__parameters"]
     assert check["propeller"]["diameter"] == propeller.diameter
     args.output.write_text(text, encoding="utf-8")
     return 0

@@ -18,7 +18,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from thrust_estimator.config import load_params_file, render_params_file
+from thrust_estimator.config import load_params_file, node_key, render_params_file
 from thrust_estimator.nodes.parameters import node_comments, section_docs
 
 NODE = "plant_simulator"
@@ -35,7 +35,9 @@ Comments: each parameter's description [unit], rule (docs/plant.md lists them to
 
 def render(nested: dict[str, Any]) -> str:
     """The parameter file holding ``nested`` as text."""
-    return render_params_file(NODE, nested, node_comments(NODE), sections=section_docs(NODE), header=HEADER)
+    return render_params_file(
+        node_key(NODE), nested, node_comments(NODE), sections=section_docs(NODE), header=HEADER
+    )
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -86,10 +86,15 @@ def read_yaml(path: str | Path) -> Any:
         raise InputError(f"{p}:{where} is not valid YAML ({getattr(exc, 'problem', exc)})") from None
 
 
+def node_key(node_name: str) -> str:
+    """The key of a shipped parameter file: ``/**/<name>``, which applies under any namespace."""
+    return "/**/" + node_name.strip("/").split("/")[-1]
+
+
 def _node_keys(node_name: str) -> list[str]:
     bare = node_name.strip("/").split("/")[-1]
     full = "/" + node_name.strip("/")
-    return [node_name, full, full.lstrip("/"), "/" + bare, bare, "/**"]
+    return [node_name, full, full.lstrip("/"), "/" + bare, bare, node_key(bare), "/**"]
 
 
 def load_params_file(path: str | Path, node_name: str) -> dict[str, Any]:

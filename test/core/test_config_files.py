@@ -33,9 +33,9 @@ def _load(path: Path) -> Any:
 
 def _params() -> dict[str, Any]:
     data = _load(ESTIMATOR)
-    assert list(data) == ["thrust_estimator"]
-    assert list(data["thrust_estimator"]) == ["ros__parameters"]
-    params: dict[str, Any] = data["thrust_estimator"]["ros__parameters"]
+    assert list(data) == ["/**/thrust_estimator"]
+    assert list(data["/**/thrust_estimator"]) == ["ros__parameters"]
+    params: dict[str, Any] = data["/**/thrust_estimator"]["ros__parameters"]
     return params
 
 

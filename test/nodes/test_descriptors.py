@@ -78,7 +78,12 @@ def test_joint_name_is_a_read_only_node_setting() -> None:
         assert joint.read_only
         assert joint.default == "propeller_shaft"
         assert joint.spec is describe(JointSettings)["joint_name"]
-    assert not any(p.read_only for p in node_parameters("plant_simulator"))
+    # the plant's joint name may change at run time; the set of joints it simulates may not
+    assert [p.name for p in node_parameters("plant_simulator") if p.read_only] == ["joint_names"]
+    assert [p.name for p in node_parameters("thrust_estimator") if p.read_only] == [
+        "joint_name",
+        "joint_names",
+    ]
 
 
 def test_node_parameters_module_imports_no_rclpy() -> None:

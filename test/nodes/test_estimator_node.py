@@ -19,12 +19,18 @@ pytestmark = pytest.mark.ros
 SEC = 1_000_000_000
 
 
-def _state(stamp_ns: int, omega: float, torque: float, names: tuple[str, ...] = ("propeller_shaft",)) -> Any:
+def _state(
+    stamp_ns: int,
+    omega: float,
+    torque: float,
+    names: tuple[str, ...] = ("propeller_shaft",),
+    effort: bool = True,
+) -> Any:
     msg = JointState()
     msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp_ns, SEC)
     msg.name = list(names)
     msg.velocity = [omega] * max(len(names), 1)
-    msg.effort = [torque] * max(len(names), 1)
+    msg.effort = [torque] * max(len(names), 1) if effort else []
     return msg
 
 
@@ -88,7 +94,8 @@ def test_malformed_and_rejected_samples_are_counted_in_diagnostics() -> None:
         assert ros.wait_for_subscribers(pub)
         t0 = 50 * SEC
         _publish_run(ros, pub, got, t0, 3)
-        pub.publish(_state(t0 + 20_000_000, 30.0, 0.4, names=("rudder",)))  # joint not found
+        pub.publish(_state(t0 + 20_000_000, 30.0, 0.4, names=("rudder",)))  # another joint: ignored
+        pub.publish(_state(t0 + 22_000_000, 30.0, 0.4, names=("propeller_shaft",), effort=False))
         pub.publish(_state(t0 + 25_000_000, math.nan, 0.4))  # non-finite
         pub.publish(_state(t0 + 10_000_000, 30.0, 0.4))  # duplicate stamp of sample 3
         values: dict[str, str] = {}
@@ -103,6 +110,7 @@ def test_malformed_and_rejected_samples_are_counted_in_diagnostics() -> None:
 
         assert ros.spin_until(seen, timeout=5.0)
         assert any(k.startswith("malformed.") and v == "1" for k, v in values.items())
+        assert values["other_joints"] == "1", "a message of other joints only is not malformed"
         assert int(values["samples"]) == 6
         assert int(values["estimates"]) == 3
         for key in ("input_rate_hz", "staleness_s", "residual_rad_s", "zone", "gain_check"):

@@ -25,9 +25,11 @@ from thrust_estimator.core.errors import InputError
 
 __all__ = [
     "DiagnosticEntry",
+    "JointValues",
     "pack_twist_stamped",
     "pack_wrench_stamped",
     "parse_joint_state",
+    "parse_joint_states",
     "parse_vector_stamped",
     "serialize_clock",
     "serialize_diagnostics",
@@ -236,7 +238,8 @@ def parse_joint_state(raw: bytes | memoryview, joint: str = SHAFT_JOINT) -> tupl
         raise MalformedMessageError("truncated message") from None
 
 
-def _parse_joint_state(raw: bytes | memoryview, joint: str) -> tuple[int, float, float]:
+def _scan_joint_state(raw: bytes | memoryview) -> tuple[str, int, list[bytes], list[int], list[int]]:
+    """(byte order, stamp [ns], names, starts and counts of position/velocity/effort) of a JointState."""
     e = _endian(raw)
     u32 = _U32S[e].unpack_from
     sec, nsec, off = _read_header(raw, e)
@@ -244,22 +247,15 @@ def _parse_joint_state(raw: bytes | memoryview, joint: str) -> tuple[int, float,
     off = (off + 3) & ~3
     (count,) = u32(raw, off + 4)
     off += 4
-    index = 0
-    if count:
-        found = -1
-        want = joint.encode("utf-8")
-        for i in range(count):
-            off = (off + 3) & ~3
-            (length,) = u32(raw, off + 4)
-            off += 4
-            if off + length > n or length < 1:
-                raise MalformedMessageError("bad name string")
-            if found < 0 and raw[off + 4 : off + 3 + length] == want:
-                found = i
-            off += length
-        if found < 0:
-            raise MalformedMessageError(f"joint {joint!r} not in name")
-        index = found
+    names: list[bytes] = []
+    for _ in range(count):
+        off = (off + 3) & ~3
+        (length,) = u32(raw, off + 4)
+        off += 4
+        if off + length > n or length < 1:
+            raise MalformedMessageError("bad name string")
+        names.append(bytes(raw[off + 4 : off + 3 + length]))
+        off += length
     counts = [0, 0, 0]
     starts = [0, 0, 0]
     for k in range(3):  # position, velocity, effort
@@ -273,6 +269,17 @@ def _parse_joint_state(raw: bytes | memoryview, joint: str) -> tuple[int, float,
         counts[k] = cnt
         starts[k] = off
         off += 8 * cnt
+    return e, sec * _NS + nsec, names, starts, counts
+
+
+def _parse_joint_state(raw: bytes | memoryview, joint: str) -> tuple[int, float, float]:
+    e, stamp, names, starts, counts = _scan_joint_state(raw)
+    index = 0
+    if names:
+        try:
+            index = names.index(joint.encode("utf-8"))
+        except ValueError:
+            raise MalformedMessageError(f"joint {joint!r} not in name") from None
     if counts[1] <= index:
         raise MalformedMessageError("no velocity for the joint")
     if counts[2] <= index:
@@ -280,7 +287,38 @@ def _parse_joint_state(raw: bytes | memoryview, joint: str) -> tuple[int, float,
     f64 = _F64S[e].unpack_from
     (omega,) = f64(raw, starts[1] + 4 + 8 * index)
     (torque,) = f64(raw, starts[2] + 4 + 8 * index)
-    return sec * _NS + nsec, omega, torque
+    return stamp, omega, torque
+
+
+JointValues = tuple[float, float] | str | None
+"""Of one joint: (omega, Q_m), a reason why the message holds no usable values for it, or None if absent."""
+
+
+def parse_joint_states(raw: bytes | memoryview, joints: Sequence[bytes]) -> tuple[int, list[JointValues]]:
+    """Decode a CDR JointState for several joints (names as UTF-8 bytes): (stamp [ns], one entry per joint).
+
+    An entry is ``(omega, Q_m)``, None when the joint is not in ``name`` (another driver's message),
+    or a short reason (``"no velocity for the joint"``).  A malformed message as a whole raises
+    :class:`MalformedMessageError`.
+    """
+    try:
+        e, stamp, names, starts, counts = _scan_joint_state(raw)
+    except struct.error:
+        raise MalformedMessageError("truncated message") from None
+    f64 = _F64S[e].unpack_from
+    index = {name: i for i, name in enumerate(names)}
+    out: list[JointValues] = []
+    for joint in joints:
+        i = index.get(joint)
+        if i is None:
+            out.append(None)
+        elif counts[1] <= i:
+            out.append("no velocity for the joint")
+        elif counts[2] <= i:
+            out.append("no effort for the joint")
+        else:
+            out.append((f64(raw, starts[1] + 4 + 8 * i)[0], f64(raw, starts[2] + 4 + 8 * i)[0]))
+    return stamp, out
 
 
 def parse_vector_stamped(

@@ -13,12 +13,16 @@ that sample's measurements); ``motor/drive_command`` (Float64, extension: I_d [A
 ``motor.mode`` is current or voltage; ``/diagnostics`` every ``diagnostics_period`` (mode, n_d,
 u_p_hat, saturation, anti-windup, stale inputs, observer damping margin).
 
-A timer checks every ``input_timeout / 4``: with no shaft/state for ``input_timeout`` (node clock;
-also right after start) the node publishes one zero torque command, says so in the diagnostics
-(ERROR) and in a warning throttled to one per 5 s, and restarts from the next sample. Every key
-of config/controller.yaml is a parameter (dynamic typing: a YAML ``7`` is accepted for a double);
+A timer checks every ``input_timeout / 4``: with no shaft/state for ``input_timeout`` (node clock,
+``/clock`` under ``use_sim_time``: a paused clock never times out; also right after start) the
+node publishes one zero torque command, says so in the diagnostics (ERROR) and in a warning
+throttled to one per 5 s, and restarts from the next sample. Every key of config/controller.yaml
+is a parameter (dynamic typing: a YAML ``7`` is accepted for a double);
 a change is validated as a whole by ``ControllerConfig.from_mapping`` and a refused change keeps the
-running configuration; an accepted one reconfigures the controller bumplessly.
+running configuration; an accepted one reconfigures the controller bumplessly. A node clock
+that goes back (a simulation restarted) restarts the controller and its input timing from that
+moment (``clock_jumps_back`` in the diagnostics). A JointState that holds other joints only
+(another driver's, on a shared ``/joint_states``) is ignored and counted (``other_joints``).
 """
 
 from __future__ import annotations
@@ -71,10 +75,13 @@ class ControllerNode(Node):
         self._surge_arrival: int | None = None
         cfg = self._binder.value
         # the start counts as an arrival: stale after input_timeout
+        self._last_now = -1
         self._input = ControllerInput(cfg.input_timeout, cfg.estimate_timeout, self._now())
         self._last_out: ControlOutput | None = None
         self._samples = 0
         self._malformed = 0
+        self._other_joints = 0
+        self._clock_jumps = 0
         self._last_warn: int | None = None
         self._pub_cmd = self.create_publisher(Float64, "motor/torque_command", QOS_PUBLISHER)
         self._pub_drive = self.create_publisher(Float64, "motor/drive_command", QOS_PUBLISHER)
@@ -114,7 +121,23 @@ class ControllerNode(Node):
         self.get_logger().info(f"configuration changed: mode {cfg.mode}")
 
     def _now(self) -> int:
-        return int(self.get_clock().now().nanoseconds)
+        """The node clock [ns]; a clock gone back (sim time restarted) restarts the inputs first."""
+        now = int(self.get_clock().now().nanoseconds)
+        if now < self._last_now:
+            self._on_clock_back(now)
+        self._last_now = now
+        return now
+
+    def _on_clock_back(self, now: int) -> None:
+        """The node clock jumped back: forget arrivals, the estimate and the warning time; restart."""
+        cfg = self.params
+        self._clock_jumps += 1
+        self._input = ControllerInput(cfg.input_timeout, cfg.estimate_timeout, now)
+        self._controller.reset()
+        self._last_out = None
+        self._surge_arrival = None
+        self._last_warn = None
+        self.get_logger().info("node clock jumped back: controller restarted")
 
     # -- inputs --------------------------------------------------------------------------------
     def _on_setpoint(self, msg: Float64) -> None:
@@ -127,16 +150,21 @@ class ControllerNode(Node):
             self._surge_arrival = self._now()
 
     def _on_estimate(self, msg: WrenchStamped) -> None:
+        self._now()  # a clock gone back replaces self._input
         self._input.estimate(stamp_to_ns(msg.header.stamp), float(msg.wrench.force.x))
 
     def _on_state(self, msg: JointState) -> None:
+        if msg.name and self._joint not in msg.name:
+            self._other_joints += 1  # another driver's joints on a shared topic
+            return
         omega = joint_velocity(msg, self._joint)
         if omega is None:
             self._malformed += 1
             return
         stamp = stamp_to_ns(msg.header.stamp)
         self._samples += 1
-        action, dt = self._input.state(stamp, self._now(), self._last_out is not None)
+        now = self._now()  # first: a clock gone back replaces self._input
+        action, dt = self._input.state(stamp, now, self._last_out is not None)
         if action == "repeat" and self._last_out is not None:
             self._publish(self._last_out)  # a duplicate: the same command again
             return
@@ -163,7 +191,7 @@ class ControllerNode(Node):
             self._pub_cmd.publish(Float64(data=0.0))
             if self.params.motor.mode != "torque":
                 self._pub_drive.publish(Float64(data=self.params.motor.command_for(0.0, 0.0)))
-        if self._last_warn is None or now - self._last_warn >= WARN_PERIOD_S * 1e9:
+        if self._last_warn is None or not 0 <= now - self._last_warn < WARN_PERIOD_S * 1e9:
             self._last_warn = now
             self.get_logger().warning(
                 f"no shaft/state for {self.params.input_timeout:g} s: commanding zero torque"
@@ -189,6 +217,8 @@ class ControllerNode(Node):
             "mode": self.params.mode,
             "samples": self._samples,
             "malformed": self._malformed,
+            "other_joints": self._other_joints,
+            "clock_jumps_back": self._clock_jumps,
             "stale_inputs": ",".join(stale) or "none",
             "thrust_setpoint": self._setpoint,
             "gain_condition": gain_condition_text(self.params),

@@ -2,7 +2,9 @@
 
 Subscribes (BEST_EFFORT, depth 5):
 - ``shaft/state`` (sensor_msgs/JointState): velocity = omega [rad/s], effort = Q_m [N m] of the
-  joint ``joint_name`` (default ``propeller_shaft``; index 0 when ``name`` is empty);
+  joint ``joint_name`` (default ``propeller_shaft``; index 0 when ``name`` is empty); a message
+  holding other joints only (another driver's, on a shared ``/joint_states``) is ignored and
+  counted (``other_joints``);
 - ``vessel/velocity`` (geometry_msgs/TwistStamped, linear.x = U [m/s]), only while the CT
   baseline is enabled (``baseline.enabled``).
 
@@ -15,11 +17,18 @@ Publishes (RELIABLE, depth 10), one message per accepted ``shaft/state`` sample,
 - ``/diagnostics`` (DiagnosticArray) at 1 Hz: input rate, staleness, rejected and malformed
   samples by reason, observer residual, thrust-map zone, gain-condition check.
 
+Several joints (``joint_names: [port, stbd]``): one estimator per joint, configured by the
+top-level parameters deep-merged with its own ``joints.<joint>.*`` (e.g.
+``joints.stbd.propeller.diameter``); the topics above become ``<joint>/thrust/estimate``,
+``<joint>/inflow/estimate``, ``<joint>/thrust/estimate_ct``, and ``/diagnostics`` carries one
+status per joint.  The JointState is decoded once for all joints.
+
 Every key of ``config/estimator.yaml`` is a parameter (dynamically typed, so a YAML ``7`` is
 accepted for a double), described by ``describe(EstimatorParams)``; a change at run time is
 validated as a whole by ``EstimatorParams.from_mapping`` and refused with the ParameterError
 text, keeping the running configuration.  The estimator computes from ``header.stamp`` only,
-never the arrival time.
+never the arrival time; input rate and staleness are measured on the node's clock (``/clock``
+under ``use_sim_time``).
 
 For 1 kHz input the node takes and publishes serialized messages (the small CDR codec of
 ``thrust_estimator.bag.codec``), skipping rclpy's per-message conversion to Python objects.
@@ -30,7 +39,7 @@ from __future__ import annotations
 import math
 import struct
 from collections import Counter
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
@@ -42,6 +51,7 @@ from thrust_estimator.bag.codec import (
     pack_twist_stamped,
     pack_wrench_stamped,
     parse_joint_state,
+    parse_joint_states,
     parse_vector_stamped,
 )
 from thrust_estimator.core.estimator import EstimatorParams, ThrustEstimator
@@ -49,10 +59,17 @@ from thrust_estimator.nodes.common import (
     QOS_PUBLISHER,
     QOS_SUBSCRIBER,
     ParameterBinder,
-    make_diagnostic_array,
+    diagnostic_level,
+    make_diagnostic_status,
     run_node,
 )
-from thrust_estimator.nodes.parameters import JointSettings, node_parameters
+from thrust_estimator.nodes.parameters import (
+    JointSettings,
+    build_per_joint,
+    check_joint_names,
+    joint_overrides,
+    node_parameters,
+)
 
 __all__ = ["NODE_NAME", "EstimatorNode", "main"]
 
@@ -61,6 +78,25 @@ DROP_REASONS = ("nonfinite", "duplicate", "out_of_order")  # counted and dropped
 REINIT_REASONS = ("gap", "time_backwards")  # observer re-initialised, estimate published
 DIAGNOSTIC_PERIOD_S = 1.0
 STALE_AFTER_S = 1.0
+_NOT_IN_NAME = "not in name"
+
+
+class _Channel:
+    """One joint: its estimator, publishers and counters."""
+
+    def __init__(self, node: Node, joint: str, prefix: str, params: EstimatorParams, now: float) -> None:
+        self.joint = joint
+        self.estimator = ThrustEstimator(params)
+        self.arrivals = 0
+        self.arrivals_at_diag = 0
+        self.last_arrival: float | None = None
+        self.accepted = 0
+        self.malformed: Counter[str] = Counter()
+        self.last_zone: object = "-"
+        self.diag_time = now
+        self.pub_est = node.create_publisher(WrenchStamped, f"{prefix}thrust/estimate", QOS_PUBLISHER)
+        self.pub_ct = node.create_publisher(WrenchStamped, f"{prefix}thrust/estimate_ct", QOS_PUBLISHER)
+        self.pub_inflow = node.create_publisher(TwistStamped, f"{prefix}inflow/estimate", QOS_PUBLISHER)
 
 
 class EstimatorNode(Node):
@@ -68,25 +104,35 @@ class EstimatorNode(Node):
 
     def __init__(self, **node_kwargs: Any) -> None:
         super().__init__(NODE_NAME, **{**ParameterBinder.NODE_OPTIONS, **node_kwargs})
-        self._binder: ParameterBinder[EstimatorParams] = ParameterBinder(
-            self, node_parameters(NODE_NAME), EstimatorParams.from_mapping, on_change=self._on_params
+        overrides = {k: p.value for k, p in getattr(self, "_parameter_overrides", {}).items()}
+        joints = check_joint_names("joint_names", list(overrides.get("joint_names") or []))
+        params = node_parameters(NODE_NAME) + joint_overrides(NODE_NAME, joints, overrides)
+        build: Any = (
+            (lambda nested: build_per_joint(EstimatorParams.from_mapping, nested, joints))
+            if joints
+            else EstimatorParams.from_mapping
         )
-        self._joint = JointSettings(**self._binder.fixed).joint_name
-        self._estimator = ThrustEstimator(self._binder.value)
+        self._binder: ParameterBinder[Any] = ParameterBinder(self, params, build, on_change=self._on_params)
+        self._multi = bool(joints)
+        names = joints or (JointSettings(joint_name=self._binder.fixed["joint_name"]).joint_name,)
+        self._joint = names[0]
+        self._joint_bytes = [name.encode("utf-8") for name in names]
         self._t0: int | None = None
-        self._arrivals = 0
-        self._arrivals_at_diag = 0
-        self._last_arrival: float | None = None
-        self._accepted = 0
-        self._malformed: Counter[str] = Counter()
-        self._last_zone: object = "-"
-        self._diag_time = self._clock_s()
-        self._pub_est = self.create_publisher(WrenchStamped, "thrust/estimate", QOS_PUBLISHER)
-        self._pub_ct = self.create_publisher(WrenchStamped, "thrust/estimate_ct", QOS_PUBLISHER)
-        self._pub_inflow = self.create_publisher(TwistStamped, "inflow/estimate", QOS_PUBLISHER)
+        self._other_joints = 0
+        self._clock_jumps = 0
+        self._last_clock = -math.inf
+        now = self._clock_s()
+        self._channels = [
+            _Channel(self, name, f"{name}/" if self._multi else "", cfg, now)
+            for name, cfg in zip(names, self._configs(), strict=True)
+        ]
         self._pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", QOS_PUBLISHER)
         self._sub_state = self.create_subscription(
-            JointState, "shaft/state", self._on_state, QOS_SUBSCRIBER, raw=True
+            JointState,
+            "shaft/state",
+            self._on_states if self._multi else self._on_state,
+            QOS_SUBSCRIBER,
+            raw=True,
         )
         self._sub_velocity: Any = None
         self._sync_velocity_subscription()
@@ -95,15 +141,30 @@ class EstimatorNode(Node):
     # -- configuration -------------------------------------------------------------------------
     @property
     def params(self) -> EstimatorParams:
-        """The running (validated) estimator configuration."""
-        return self._binder.value
+        """The running (validated) estimator configuration (of the first joint when several)."""
+        return self._configs()[0]
 
-    def _on_params(self, params: EstimatorParams) -> None:
-        self._estimator.reconfigure(params)
+    @property
+    def joint_params(self) -> dict[str, EstimatorParams]:
+        """The running configuration of every joint served."""
+        return {ch.joint: cfg for ch, cfg in zip(self._channels, self._configs(), strict=True)}
+
+    @property
+    def joint_names(self) -> list[str]:
+        """The joints served, in order."""
+        return [ch.joint for ch in self._channels]
+
+    def _configs(self) -> list[EstimatorParams]:
+        value = self._binder.value
+        return list(value.values()) if isinstance(value, Mapping) else [value]
+
+    def _on_params(self, _value: object) -> None:
+        for channel, cfg in zip(self._channels, self._configs(), strict=True):
+            channel.estimator.reconfigure(cfg)
         self._sync_velocity_subscription()
 
     def _sync_velocity_subscription(self) -> None:
-        enabled = bool(self.params.baseline.enabled)
+        enabled = any(bool(cfg.baseline.enabled) for cfg in self._configs())
         if enabled and self._sub_velocity is None:
             self._sub_velocity = self.create_subscription(
                 TwistStamped, "vessel/velocity", self._on_velocity, QOS_SUBSCRIBER, raw=True
@@ -113,7 +174,16 @@ class EstimatorNode(Node):
             self._sub_velocity = None
 
     def _clock_s(self) -> float:
-        return float(self.get_clock().now().nanoseconds) * 1e-9
+        """The node clock [s]; when it went back (sim time restarted) rate and staleness restart."""
+        now = float(self.get_clock().now().nanoseconds) * 1e-9
+        if now < self._last_clock:
+            self._clock_jumps += 1
+            for ch in getattr(self, "_channels", ()):
+                ch.diag_time, ch.arrivals_at_diag = now, ch.arrivals
+                if ch.last_arrival is not None:
+                    ch.last_arrival = now
+        self._last_clock = now
+        return now
 
     # -- input ---------------------------------------------------------------------------------
     def _seconds(self, stamp: int) -> float:
@@ -123,79 +193,133 @@ class EstimatorNode(Node):
         return (stamp - self._t0) * 1e-9
 
     def _on_state(self, raw: bytes) -> None:
-        """One serialized JointState: decode (CDR), estimate, publish serialized estimates."""
-        self._arrivals += 1
-        self._last_arrival = self._clock_s()
+        """One serialized JointState of the one joint: decode (CDR), estimate, publish."""
+        ch = self._channels[0]
         try:
             stamp, omega, torque = parse_joint_state(raw, self._joint)
         except ValueError as err:
-            self._malformed[str(err)] += 1
+            if _NOT_IN_NAME in str(err):
+                self._other_joints += 1  # another driver's joints on a shared topic
+                return
+            ch.arrivals += 1
+            ch.last_arrival = self._clock_s()
+            ch.malformed[str(err)] += 1
             return
         except struct.error:
-            self._malformed["truncated message"] += 1
+            ch.arrivals += 1
+            ch.malformed["truncated message"] += 1
             return
-        est = self._estimator.update(self._seconds(stamp), omega, torque)
+        ch.arrivals += 1
+        ch.last_arrival = self._clock_s()
+        self._estimate(ch, stamp, omega, torque)
+
+    def _on_states(self, raw: bytes) -> None:
+        """One serialized JointState for several joints: decoded once, one estimate per joint in it."""
+        try:
+            stamp, values = parse_joint_states(raw, self._joint_bytes)
+        except ValueError as err:
+            for ch in self._channels:
+                ch.malformed[str(err)] += 1
+            return
+        now: float | None = None
+        for ch, value in zip(self._channels, values, strict=True):
+            if value is None:
+                continue
+            if now is None:
+                now = self._clock_s()
+            ch.arrivals += 1
+            ch.last_arrival = now
+            if isinstance(value, str):
+                ch.malformed[value] += 1
+                continue
+            self._estimate(ch, stamp, value[0], value[1])
+        if now is None:
+            self._other_joints += 1
+
+    def _estimate(self, ch: _Channel, stamp: int, omega: float, torque: float) -> None:
+        est = ch.estimator.update(self._seconds(stamp), omega, torque)
         if est is None:
             return
-        self._accepted += 1
-        self._last_zone = est.zone
-        self._pub_est.publish(pack_wrench_stamped(stamp, est.thrust, est.torque))
-        if self._pub_inflow.get_subscription_count():
-            self._pub_inflow.publish(pack_twist_stamped(stamp, est.u_a_hat))
+        ch.accepted += 1
+        ch.last_zone = est.zone
+        ch.pub_est.publish(pack_wrench_stamped(stamp, est.thrust, est.torque))
+        if ch.pub_inflow.get_subscription_count():
+            ch.pub_inflow.publish(pack_twist_stamped(stamp, est.u_a_hat))
         if self._sub_velocity is not None and math.isfinite(est.thrust_ct):
-            self._pub_ct.publish(pack_wrench_stamped(stamp, est.thrust_ct, math.nan))
+            ch.pub_ct.publish(pack_wrench_stamped(stamp, est.thrust_ct, math.nan))
 
     def _on_velocity(self, raw: bytes) -> None:
         try:
             stamp, values = parse_vector_stamped(raw)
         except (ValueError, struct.error):
-            self._malformed["vessel/velocity: malformed"] += 1
+            self._channels[0].malformed["vessel/velocity: malformed"] += 1
             return
-        self._estimator.update_velocity(self._seconds(stamp), values[0])
+        t = self._seconds(stamp)
+        for ch in self._channels:
+            ch.estimator.update_velocity(t, values[0])
 
     # -- diagnostics ---------------------------------------------------------------------------
-    def diagnostic_values(self) -> dict[str, object]:
-        """The key/value pairs of the diagnostic status (also used by tests)."""
+    def diagnostic_values(self, joint: str | None = None) -> dict[str, object]:
+        """The key/value pairs of the diagnostic status of ``joint`` (default: the first; also for tests)."""
+        ch = self._channel(joint)
         now = self._clock_s()  # the node's clock: /clock under use_sim_time
-        period = now - self._diag_time  # <= 0 once the clock jumped back: no rate this time
-        rate = (self._arrivals - self._arrivals_at_diag) / period if period > 0 else 0.0
-        self._diag_time, self._arrivals_at_diag = now, self._arrivals
-        stale = math.inf if self._last_arrival is None else max(now - self._last_arrival, 0.0)
-        report = self._estimator.gain_report
+        period = now - ch.diag_time
+        rate = (ch.arrivals - ch.arrivals_at_diag) / period if period > 0 else 0.0
+        ch.diag_time, ch.arrivals_at_diag = now, ch.arrivals
+        stale = math.inf if ch.last_arrival is None else max(now - ch.last_arrival, 0.0)
+        estimator = ch.estimator
+        report = estimator.gain_report
         values: dict[str, object] = {
+            "joint": ch.joint,
             "input_rate_hz": rate,
             "staleness_s": stale,
-            "samples": self._arrivals,
-            "estimates": self._accepted,
-            "residual_rad_s": float(self._estimator.residual),
-            "zone": self._last_zone,
+            "samples": ch.arrivals,
+            "estimates": ch.accepted,
+            "other_joints": self._other_joints,
+            "clock_jumps_back": self._clock_jumps,
+            "residual_rad_s": float(estimator.residual),
+            "zone": ch.last_zone,
             "gain_check": "ok" if report.stable and report.prop1_holds else "stable only",
             "gain_check_detail": report.summary(),
             "baseline_ct": "on" if self._sub_velocity is not None else "off",
         }
-        counters = self._estimator.counters
+        counters = estimator.counters
         for reason in DROP_REASONS:
             values[f"rejected.{reason}"] = int(counters.get(reason, 0))
         for reason in REINIT_REASONS:
             values[f"reinitialised.{reason}"] = int(counters.get(reason, 0))
         values["velocity_rejected"] = int(counters.get("velocity_rejected", 0))
-        for reason, count in sorted(self._malformed.items()):
+        for reason, count in sorted(ch.malformed.items()):
             values[f"malformed.{reason}"] = int(count)
         return values
 
+    def _channel(self, joint: str | None) -> _Channel:
+        if joint is None:
+            return self._channels[0]
+        for ch in self._channels:
+            if ch.joint == joint:
+                return ch
+        raise KeyError(f"joint {joint!r} is not served (joints: {self.joint_names})")
+
     def _publish_diagnostics(self) -> None:
-        values = self.diagnostic_values()
+        array = DiagnosticArray()
+        array.header.stamp = self.get_clock().now().to_msg()
+        array.status = [self._status(ch) for ch in self._channels]
+        self._pub_diag.publish(array)
+
+    def _status(self, ch: _Channel) -> DiagnosticStatus:
+        values = self.diagnostic_values(ch.joint)
         stale = float(str(values["staleness_s"]))
         rejected = sum(int(str(v)) for k, v in values.items() if k.startswith(("rejected.", "malformed.")))
-        if self._last_arrival is None:
-            level, text = DiagnosticStatus.STALE, "no shaft/state received yet"
+        what = f"shaft/state ({ch.joint})" if self._multi else "shaft/state"
+        if ch.last_arrival is None:
+            level, text = DiagnosticStatus.STALE, f"no {what} received yet"
         elif stale > STALE_AFTER_S:
-            level, text = DiagnosticStatus.WARN, f"shaft/state stale for {stale:.1f} s"
+            level, text = DiagnosticStatus.WARN, f"{what} stale for {stale:.1f} s"
         else:
             level, text = DiagnosticStatus.OK, f"ok ({rejected} samples rejected or malformed so far)"
-        stamp = self.get_clock().now().to_msg()
-        name = f"{self.get_name()}: thrust estimator"
-        self._pub_diag.publish(make_diagnostic_array(stamp, name, level, text, values))
+        name = f"{self.get_name()}: thrust estimator" + (f" {ch.joint}" if self._multi else "")
+        return make_diagnostic_status(name, diagnostic_level(level), text, values)
 
 
 def main(args: Sequence[str] | None = None) -> int:

@@ -15,9 +15,10 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+import re
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, fields
-from typing import Any
+from typing import Any, TypeVar
 
 from thrust_estimator import config
 from thrust_estimator.core.controller_params import ControllerConfig
@@ -38,17 +39,22 @@ from thrust_estimator.core.validation import (
 )
 
 __all__ = [
+    "JOINTS_KEY",
     "NODES",
     "PLANT_SIMULATOR_DEFAULTS",
     "PLANT_SIMULATOR_ONLY",
     "SIMULATOR_KEYS",
     "SIMULATOR_RATE_HZ",
     "JointSettings",
+    "MultiJointSettings",
     "NodeParameter",
     "SimulatorConfig",
     "SimulatorSettings",
+    "build_per_joint",
     "build_simulator_config",
+    "check_joint_names",
     "gain_condition_text",
+    "joint_overrides",
     "node_comments",
     "node_defaults",
     "node_parameters",
@@ -56,6 +62,8 @@ __all__ = [
     "plant_part",
     "section_docs",
 ]
+
+T = TypeVar("T")
 
 
 # -- node parameters: one source (describe() of the config classes) ------------------------------
@@ -69,6 +77,84 @@ class JointSettings:
 
     def __post_init__(self) -> None:
         check_fields(self)
+
+
+JOINTS_KEY = "joints"
+"""Section of a multi-joint node's per-joint parameters: ``joints.<joint>.<key>`` overrides ``<key>``."""
+_TOKEN = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
+
+
+def check_joint_names(name: str, value: Any) -> tuple[str, ...]:
+    """``value`` as a tuple of distinct joint names, each a ROS topic token (``port``, ``stbd_2``)."""
+    if isinstance(value, str) or not isinstance(value, list | tuple):
+        raise ParameterError(name, value, "must be a list of joint names")
+    names = tuple(value)
+    for joint in names:
+        if not isinstance(joint, str) or not _TOKEN.fullmatch(joint):
+            raise ParameterError(name, value, f"{joint!r} is not a name of letters, digits and _")
+    if len(set(names)) != len(names):
+        raise ParameterError(name, value, "must not repeat a joint")
+    return names
+
+
+@dataclass(frozen=True, slots=True)
+class MultiJointSettings:
+    """A node serving several joints of one JointState (read-only: fixed at start-up)."""
+
+    joint_names: Any = param(
+        (),
+        doc="joints served by this node, each with its own topics <joint>/...; empty: joint_name alone"
+        " (per-joint values: joints.<joint>.<key>)",
+        kind="any",
+        rule="a list of distinct names of letters, digits and _",
+    )
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "joint_names", check_joint_names("joint_names", list(self.joint_names)))
+
+
+def joint_overrides(
+    node_name: str, joints: Sequence[str], values: Mapping[str, Any], *, exclude: Sequence[str] = ()
+) -> list[NodeParameter]:
+    """The per-joint parameters ``joints.<joint>.<key>`` among ``values`` (a node's overrides).
+
+    Each takes the description and range of ``<key>``; a joint not in ``joints``, a key the node
+    does not know, a read-only key or one of ``exclude`` (node-wide settings) is refused.
+    """
+    node = _node(node_name)
+    specs = node_specs(node_name)
+    fixed = {k for cls in node.read_only for k in describe(cls)} | set(exclude)
+    prefix = JOINTS_KEY + "."
+    out: list[NodeParameter] = []
+    for name, value in values.items():
+        if not name.startswith(prefix):
+            continue
+        joint, _, key = name[len(prefix) :].partition(".")
+        if joint not in joints:
+            raise ParameterError(name, value, f"joint {joint!r} is not one of joint_names {list(joints)}")
+        spec = specs.get(key)
+        if spec is None or key in fixed or any(key.startswith(x + ".") for x in fixed):
+            raise unknown_key(name, value)
+        out.append(NodeParameter.of(name, value, spec))
+    return out
+
+
+def build_per_joint(
+    build: Callable[[Mapping[str, Any]], T], nested: Mapping[str, Any], joints: Sequence[str]
+) -> dict[str, T]:
+    """``{joint: build(top-level values deep-merged with joints.<joint>)}``; errors name the joint's key."""
+    top = {k: v for k, v in nested.items() if k != JOINTS_KEY}
+    own = nested.get(JOINTS_KEY) or {}
+    out: dict[str, T] = {}
+    for joint in joints:
+        mine = own.get(joint) or {}
+        try:
+            out[joint] = build(deep_merge(top, mine))
+        except ParameterError as err:
+            if err.name in config.flatten(mine):
+                raise ParameterError(f"{JOINTS_KEY}.{joint}.{err.name}", err.value, err.rule) from None
+            raise
+    return out
 
 
 @dataclass(frozen=True, slots=True)
@@ -115,7 +201,7 @@ def _estimator_defaults() -> dict[str, Any]:
     shipped = config.load_default_params("thrust_estimator")
     # every key of config/estimator.yaml, plus the core's optional sections at their defaults
     core = deep_merge(EstimatorParams.from_mapping(shipped).to_mapping(), shipped)
-    return {**_dataclass_defaults(JointSettings), **core}
+    return {**_dataclass_defaults(JointSettings), **_dataclass_defaults(MultiJointSettings), **core}
 
 
 def _controller_defaults() -> dict[str, Any]:
@@ -124,7 +210,9 @@ def _controller_defaults() -> dict[str, Any]:
 
 def _plant_simulator_defaults() -> dict[str, Any]:
     defaults = deep_merge(PLANT_SIMULATOR_DEFAULTS, config.load_default_params("plant_simulator"))
-    defaults.setdefault("publish_setpoint", SimulatorSettings().publish_setpoint)
+    own = {**_dataclass_defaults(SimulatorSettings), **_dataclass_defaults(MultiJointSettings)}
+    for key in PLANT_SIMULATOR_ONLY:
+        defaults.setdefault(key, own[key])
     return defaults
 
 
@@ -224,15 +312,29 @@ class SimulatorSettings:
     publish_setpoint: bool = param(
         False, doc="publish the scenario's T_d on thrust/setpoint (extension)", kind="bool"
     )
+    joint_name: str = param("propeller_shaft", doc="joint name of shaft/state (JointState.name)", kind="str")
+    lockstep: bool = param(
+        False,
+        doc="step k+1 waits for a motor/torque_command after step k (from the first command on)",
+        kind="bool",
+    )
+    lockstep_timeout: float = param(
+        0.5,
+        doc="wall time a lockstep step waits for its command, then goes on (lockstep_timeouts)",
+        unit="s",
+        low=0.0,
+        high=60.0,
+        low_open=True,
+    )
 
     def __post_init__(self) -> None:
         positive("real_time_factor", self.real_time_factor)  # "> 0" before the range, as the node always said
         check_fields(self)
 
 
-SIMULATOR_KEYS = tuple(describe(SimulatorSettings))
+SIMULATOR_KEYS = (*describe(SimulatorSettings), *describe(MultiJointSettings))
 """The node's own keys (:class:`SimulatorSettings`), taken out before the rest builds the PlantParams."""
-PLANT_SIMULATOR_ONLY = ("publish_setpoint",)
+PLANT_SIMULATOR_ONLY = ("publish_setpoint", "joint_name", "lockstep", "lockstep_timeout", "joint_names")
 """The node's keys that config/plant_simulator.yaml does not hold (not in :attr:`SimulatorConfig.source`)."""
 PLANT_SIMULATOR_DEFAULTS: dict[str, Any] = {
     "scenario": "thrust_step",
@@ -243,6 +345,8 @@ PLANT_SIMULATOR_DEFAULTS: dict[str, Any] = {
 }
 """Fallbacks of the node settings a parameter file may leave out (the file's values win)."""
 SIMULATOR_RATE_HZ = (1.0, 1000.0)
+SIMULATOR_NODE_WIDE = ("rate_hz", "real_time_factor", "publish_clock", "lockstep", "lockstep_timeout")
+"""Settings of the whole plant_simulator node: no restart on change, not per joint."""
 """The node's range of ``rate_hz`` [Hz] (the batch simulate allows 50..1000)."""
 
 
@@ -267,7 +371,8 @@ def build_simulator_config(nested: Mapping[str, Any]) -> SimulatorConfig:
 
     params = PlantParams.from_mapping({k: v for k, v in nested.items() if k not in SIMULATOR_KEYS})
     in_range("rate_hz", params.rate_hz, *SIMULATOR_RATE_HZ)
-    settings = SimulatorSettings(**{k: nested[k] for k in SIMULATOR_KEYS if k in nested})
+    own = describe(SimulatorSettings)
+    settings = SimulatorSettings(**{k: nested[k] for k in own if k in nested})
     try:
         scenario = load_scenario(params.scenario)
     except ParameterError:
@@ -281,18 +386,22 @@ def build_simulator_config(nested: Mapping[str, Any]) -> SimulatorConfig:
 
 def plant_part(source: Mapping[str, Any]) -> dict[str, Any]:
     """The parameters whose change restarts the scenario (all but the pace and publishing flags)."""
-    return {k: v for k, v in source.items() if k not in ("rate_hz", "real_time_factor", "publish_clock")}
+    return {k: v for k, v in source.items() if k not in SIMULATOR_NODE_WIDE}
 
 
 # -- the three nodes ---------------------------------------------------------------------------------
 NODES: dict[str, _Node] = {
-    "thrust_estimator": _Node((JointSettings, EstimatorParams), (JointSettings,), _estimator_defaults),
+    "thrust_estimator": _Node(
+        (JointSettings, MultiJointSettings, EstimatorParams),
+        (JointSettings, MultiJointSettings),
+        _estimator_defaults,
+    ),
     "shaft_speed_controller": _Node(
         (JointSettings, ControllerConfig), (JointSettings,), _controller_defaults
     ),
     "plant_simulator": _Node(
-        (SimulatorSettings, PlantParams),
-        (),
+        (SimulatorSettings, MultiJointSettings, PlantParams),
+        (MultiJointSettings,),
         _plant_simulator_defaults,
         (("propeller", FourQuadrantPropeller),),
     ),

@@ -14,7 +14,7 @@ from thrust_estimator.config import config_dir, read_yaml
 from thrust_estimator.core.errors import ParameterError
 from thrust_estimator.core.plant import NODE_KEYS, PlantParams
 from thrust_estimator.core.validation import describe
-from thrust_estimator.nodes.parameters import SimulatorSettings
+from thrust_estimator.nodes.parameters import PLANT_SIMULATOR_ONLY, SimulatorSettings
 
 
 @pytest.mark.parametrize(
@@ -71,7 +71,9 @@ def _dotted_keys(tree: Mapping[str, Any], prefix: str = "") -> set[str]:
     return keys
 
 
-SHIPPED = _dotted_keys(read_yaml(config_dir() / "plant_simulator.yaml")["plant_simulator"]["ros__parameters"])
+SHIPPED = _dotted_keys(  # the shipped file applies under any namespace
+    read_yaml(config_dir() / "plant_simulator.yaml")["/**/plant_simulator"]["ros__parameters"]
+)
 OTHER_OWNERS = ("propeller.", "shaft.")  # core.four_quadrant / core.shaft describe their own fields
 
 
@@ -82,7 +84,7 @@ def test_describe_yields_every_key_of_the_shipped_plant_file() -> None:
     described = model | node
     assert {k for k in described if not k.startswith(OTHER_OWNERS)} == {
         k for k in SHIPPED if not k.startswith(OTHER_OWNERS)
-    } | {"publish_setpoint"}  # the node's extension (default false) is not in the shipped file
+    } | set(PLANT_SIMULATOR_ONLY) - {"joint_names"}  # the node's own extensions are not in the file
     assert {k for k in described if k.startswith(OTHER_OWNERS)} <= SHIPPED
     for key, spec in describe(PlantParams).items():
         assert spec.doc, key
