@@ -26,7 +26,7 @@ from thrust_estimator.testing import RosHarness, make_graph, next_domain_id, sta
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
-RTF = {"in_process": 3.0, "processes": 5.0}  # one thread runs all three nodes in process
+RTF = 5.0  # the plant runs in lockstep with the controller: a loaded machine slows it, drops nothing
 DURATION_S = 120.0  # config/scenarios/thrust_step.yaml
 PHASES = ((30.0, 40.0, 20.0), (70.0, 80.0, 60.0), (110.0, 120.0, 30.0))  # window [s], T_d [N]
 TRACKING = 0.03  # |mean T - T_d| / T_d
@@ -36,7 +36,7 @@ ESTIMATION = 0.02  # |mean T^ - mean T| / mean T
 @contextmanager
 def _graph(kind: str, tmp_path: Path) -> Iterator[tuple[RosHarness, Any]]:
     domain = next_domain_id()
-    params = {"plant_simulator": {"real_time_factor": RTF[kind], "publish_setpoint": True}}
+    params = {"plant_simulator": {"real_time_factor": RTF, "publish_setpoint": True}}
     if kind == "in_process":
         with make_graph(use_sim_time=True, parameters=params, domain_id=domain) as graph:
             yield graph.ros, lambda: None

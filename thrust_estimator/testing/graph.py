@@ -11,7 +11,7 @@ shipped YAML (config/<executable>.yaml), which is also its default.
 from __future__ import annotations
 
 from collections.abc import Callable, Iterator, Mapping, Sequence
-from contextlib import contextmanager
+from contextlib import ExitStack, contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -28,6 +28,7 @@ __all__ = [
     "NODE_CLASSES",
     "NodeGraph",
     "make_graph",
+    "node_overrides",
     "ros_args",
     "shipped_params_file",
 ]
@@ -133,23 +134,29 @@ def make_graph(
     use_sim_time: bool = False,
     domain_id: int | None = None,
     discovery: str | None = "OFF",
+    ros: RosHarness | None = None,
 ) -> Iterator[NodeGraph]:
     """Bring up ``executables`` in one process; yield the :class:`NodeGraph`; tear it down.
 
     ``params_files`` and ``parameters`` are keyed by executable name. With
-    ``use_sim_time`` the plant publishes ``/clock`` (``publish_clock: true``) and the
+    ``use_sim_time`` the plant publishes ``/clock`` (``publish_clock: true``), runs in
+    lockstep with the controller (``lockstep: true``, when there is one) and the
     other nodes and the helper node follow it; set the pace with
-    ``parameters={"plant_simulator": {"real_time_factor": 5.0}}``.
+    ``parameters={"plant_simulator": {"real_time_factor": 5.0}}``. With ``ros`` (another
+    graph's ``.ros``) the nodes join that harness (its Context and executor; ``domain_id``,
+    ``discovery`` and ``use_sim_time`` of the harness stay as they are): several graphs, for
+    example one per thruster namespace, talk to each other in one process.
     """
     unknown = sorted(set(executables) - set(NODE_CLASSES))
     if unknown:
         raise ValueError(f"unknown executables {unknown}: known are {list(NODE_CLASSES)}")
-    with RosHarness(domain_id, discovery=discovery, use_sim_time=use_sim_time) as ros:
+    joined = ros is not None
+    with ExitStack() as stack:
+        if ros is None:
+            ros = stack.enter_context(RosHarness(domain_id, discovery=discovery, use_sim_time=use_sim_time))
         graph = NodeGraph(ros, namespace=ros_args_namespace(namespace))
         for exe in executables:
-            params = dict((parameters or {}).get(exe, {}))
-            if use_sim_time and exe == "plant_simulator":
-                params.setdefault("publish_clock", True)
+            params = node_overrides(exe, executables, parameters, use_sim_time)
             cli = ros_args(
                 namespace=namespace,
                 remaps=remaps,
@@ -158,7 +165,31 @@ def make_graph(
                 use_sim_time=use_sim_time and exe != "plant_simulator",
             )
             graph.nodes[exe] = ros.add(NODE_CLASSES[exe](context=ros.context, cli_args=cli))
-        yield graph
+        try:
+            yield graph
+        finally:
+            if joined:  # the host harness lives on: take this graph's nodes out of it
+                for node in graph.nodes.values():
+                    ros.remove(node)
+
+
+def node_overrides(
+    executable: str,
+    executables: Sequence[str],
+    parameters: Mapping[str, Mapping[str, ParamValue]] | None,
+    use_sim_time: bool,
+) -> dict[str, ParamValue]:
+    """The ``-p`` overrides of ``executable``: the given ones, and under sim time the plant's clock.
+
+    Under ``use_sim_time`` the plant publishes ``/clock`` and, with a controller in the graph,
+    runs in lockstep with it (``lockstep: true``: a step waits for the command of the one
+    before), so a loaded machine slows the simulation instead of dropping samples.
+    """
+    params = dict((parameters or {}).get(executable, {}))
+    if use_sim_time and executable == "plant_simulator":
+        params.setdefault("publish_clock", True)
+        params.setdefault("lockstep", "controller" in executables)
+    return params
 
 
 def ros_args_namespace(namespace: str | None) -> str:

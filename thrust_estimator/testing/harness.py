@@ -120,6 +120,13 @@ class RosHarness:
         self.executor.add_node(node)
         return node
 
+    def remove(self, node: Node) -> None:
+        """Take ``node`` out of the executor and destroy it now."""
+        if node in self._nodes:
+            self._nodes.remove(node)
+            self.executor.remove_node(node)
+            node.destroy_node()
+
     @property
     def clock(self) -> Clock:
         """The helper node's clock (``/clock`` under ``use_sim_time``, else the system clock)."""

@@ -23,7 +23,13 @@ from pathlib import Path
 from typing import IO
 
 from thrust_estimator.testing.env import clean_shm, process_env
-from thrust_estimator.testing.graph import EXECUTABLES, ParamValue, ros_args, ros_args_namespace
+from thrust_estimator.testing.graph import (
+    EXECUTABLES,
+    ParamValue,
+    node_overrides,
+    ros_args,
+    ros_args_namespace,
+)
 from thrust_estimator.testing.harness import RosHarness
 
 __all__ = ["NodeProcesses", "ProcessExitedError", "find_executable", "start_processes"]
@@ -128,9 +134,7 @@ def start_processes(
     group = NodeProcesses(domain_id, log_dir, namespace=ros_args_namespace(namespace))
     try:
         for exe in executables:
-            params = dict((parameters or {}).get(exe, {}))
-            if use_sim_time and exe == "plant_simulator":
-                params.setdefault("publish_clock", True)
+            params = node_overrides(exe, executables, parameters, use_sim_time)
             cmd = [
                 str(find_executable(exe)),
                 *ros_args(

@@ -1,0 +1,80 @@
+"""Two thrusters, one set of nodes each: /port and /stbd share /joint_states, no cross-talk.
+
+Each namespace runs plant simulator, controller and estimator from the shipped YAML files
+unchanged (their node keys ``/**/<node>`` apply under any namespace); ``joint_name`` picks
+the thruster's joint, every node's ``shaft/state`` is remapped to the one ``/joint_states``,
+so each node also sees the other thruster's JointStates and must ignore them. Port follows
+20 N, starboard 40 N; in the last simulated seconds each true thrust holds its own demand
+and each estimate its own true thrust.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import pytest
+from geometry_msgs.msg import WrenchStamped
+
+from thrust_estimator.testing import RosHarness, stamp_seconds
+
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
+
+DEMAND = {"port": 20.0, "stbd": 40.0}  # T_d [N]
+SETTLED = (5.0, 8.0)  # window of simulated time [s] the means are taken over
+SHARED = {"shaft/state": "/joint_states"}
+
+
+def _parameters(joint: str, lockstep: bool) -> dict[str, dict[str, Any]]:
+    plant: dict[str, Any] = {"joint_name": joint, "lockstep": lockstep}
+    return {"plant_simulator": plant, "estimator": {"joint_name": joint}, "controller": {"joint_name": joint}}
+
+
+def _mean(msgs: list[WrenchStamped]) -> float:
+    values = [m.wrench.force.x for m in msgs if SETTLED[0] <= stamp_seconds(m) < SETTLED[1]]
+    assert len(values) >= 20, f"only {len(values)} samples in {SETTLED} s"
+    return sum(values) / len(values)
+
+
+def _run_two_loops(ros: RosHarness, check: Callable[[], None] = lambda: None) -> None:
+    truth = {j: ros.collect(f"/{j}/truth/thrust", WrenchStamped) for j in DEMAND}
+    estimate = {j: ros.collect(f"/{j}/thrust/estimate", WrenchStamped) for j in DEMAND}
+
+    def settled() -> bool:
+        check()
+        for joint, demand in DEMAND.items():
+            ros.publish_setpoint(demand, topic=f"/{joint}/thrust/setpoint")
+        return all(bool(e) and stamp_seconds(e[-1]) >= SETTLED[1] for e in estimate.values())
+
+    assert ros.spin_until(settled, 120.0), {j: len(e) for j, e in estimate.items()}
+    for joint, demand in DEMAND.items():
+        mean_truth, mean_est = _mean(truth[joint]), _mean(estimate[joint])
+        print(f"{joint}: T_d {demand:g} N, T {mean_truth:.2f} N, T^ {mean_est:.2f} N")
+        assert mean_truth == pytest.approx(demand, rel=0.1), f"{joint}: true thrust does not follow its T_d"
+        assert mean_est == pytest.approx(mean_truth, rel=0.1), f"{joint}: estimate does not follow its thrust"
+
+
+def test_two_closed_loops_in_one_process(te_make_graph: Callable[..., Any]) -> None:
+    port = te_make_graph(namespace="port", remaps=SHARED, parameters=_parameters("port", True))
+    stbd = te_make_graph(namespace="stbd", remaps=SHARED, parameters=_parameters("stbd", True), ros=port.ros)
+    _run_two_loops(port.ros)
+    for graph, other in ((port, "stbd"), (stbd, "port")):
+        values = graph.estimator.diagnostic_values()
+        assert int(str(values["other_joints"])) > 0, f"the {other} JointStates reach this estimator"
+        assert not [k for k in values if k.startswith("malformed.")], "another joint is not malformed"
+        controls = graph.controller.diagnostic_values()
+        assert int(str(controls["other_joints"])) > 0
+        assert controls["malformed"] == 0
+        assert graph.plant.joint_names == [graph.namespace.strip("/")]
+
+
+def test_two_closed_loops_as_processes(te_start_processes: Callable[..., Any]) -> None:
+    port = te_start_processes(namespace="port", remaps=SHARED, parameters=_parameters("port", False))
+    stbd = te_start_processes(namespace="stbd", remaps=SHARED, parameters=_parameters("stbd", False))
+    assert port.ros is not None
+
+    def running() -> None:
+        port.check_running()
+        stbd.check_running()
+
+    _run_two_loops(port.ros, running)
