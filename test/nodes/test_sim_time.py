@@ -106,3 +106,65 @@ def test_a_clock_jumping_back_restarts_the_filters() -> None:
         assert float(str(values["staleness_s"])) < 1.0, "staleness is measured on the node's clock"
         assert not graph.controller.stale, "a jump back must not read as stale shaft/state"
         assert all(abs(c.data) < 1e6 for c in commands)
+
+
+def _feeder(ros: RosHarness) -> Any:
+    clock = ros.publisher("/clock", ClockMsg)
+
+    def run(t0: float, seconds: float, *, states: bool = True) -> None:
+        """Publish /clock (and shaft/state when ``states``) every 5 ms of [t0, t0 + seconds)."""
+        for k in range(round(seconds * 200)):
+            ns = round((t0 + k / 200) * 1e9)
+            clock.publish(ClockMsg(clock=ns_to_stamp(ns)))
+            if states:
+                ros.publish_joint_state(ns, {"propeller_shaft": (30.0, 1.0)})
+            ros.executor.spin_once(timeout_sec=0.001)
+
+    return run
+
+
+def test_a_paused_clock_times_nothing_out() -> None:
+    """/clock stops: wall seconds pass, but no timeout of the controller or the estimator fires."""
+    with make_graph(
+        executables=("estimator", "controller"), use_sim_time=True, domain_id=next_domain_id()
+    ) as graph:
+        ros = graph.ros
+        commands = ros.collect("/motor/torque_command", Float64)
+        run = _feeder(ros)
+        assert ros.wait_for_subscribers(ros.publisher("/shaft/state", JointState), count=2)
+        run(10.0, 1.0)
+        assert commands
+        ros.spin_for(1.5)  # wall time: longer than input_timeout (0.2 s) and the estimator's 1 s
+        assert not graph.controller.stale, "a paused clock is no reason to declare shaft/state stale"
+        assert all(c.data != 0.0 for c in commands), "no zero command while the clock stands still"
+        assert float(str(graph.estimator.diagnostic_values()["staleness_s"])) < 0.1
+        run(11.0, 0.5, states=False)  # the clock goes on without shaft/state: now it is stale
+        assert ros.spin_until(lambda: graph.controller.stale, timeout=5.0)
+        assert commands[-1].data == 0.0
+        assert float(str(graph.estimator.diagnostic_values()["staleness_s"])) >= 0.4
+
+
+def test_a_clock_jumping_back_restarts_the_stale_check() -> None:
+    """After a jump back the stale check (and its warning) counts from the jump, not the old time."""
+    with make_graph(
+        executables=("estimator", "controller"), use_sim_time=True, domain_id=next_domain_id()
+    ) as graph:
+        ros = graph.ros
+        commands = ros.collect("/motor/torque_command", Float64)
+        run = _feeder(ros)
+        assert ros.wait_for_subscribers(ros.publisher("/shaft/state", JointState), count=2)
+        run(10.0, 1.0)
+        run(11.0, 0.5, states=False)
+        assert ros.spin_until(lambda: graph.controller.stale, timeout=5.0)
+        warnings = int(str(graph.controller.diagnostic_values()["stale_warnings"]))
+        assert warnings == 1
+        run(2.0, 1.0)  # the clock and the samples jump back 9.5 s: fresh input
+        assert not graph.controller.stale
+        zeros = sum(1 for c in commands if c.data == 0.0)
+        run(3.0, 0.5, states=False)  # 0.5 s of the new clock without samples: stale again, warned again
+        assert ros.spin_until(lambda: graph.controller.stale, timeout=5.0)
+        assert sum(1 for c in commands if c.data == 0.0) == zeros + 1
+        values = graph.controller.diagnostic_values()
+        assert values["clock_jumps_back"] == 1
+        assert values["stale_warnings"] == warnings + 1, "the warning's throttle must not outlast a jump back"
+        assert float(str(graph.estimator.diagnostic_values()["staleness_s"])) < 1.0

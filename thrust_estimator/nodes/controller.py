@@ -82,6 +82,7 @@ class ControllerNode(Node):
         self._malformed = 0
         self._other_joints = 0
         self._clock_jumps = 0
+        self._stale_warnings = 0
         self._last_warn: int | None = None
         self._pub_cmd = self.create_publisher(Float64, "motor/torque_command", QOS_PUBLISHER)
         self._pub_drive = self.create_publisher(Float64, "motor/drive_command", QOS_PUBLISHER)
@@ -193,6 +194,7 @@ class ControllerNode(Node):
                 self._pub_drive.publish(Float64(data=self.params.motor.command_for(0.0, 0.0)))
         if self._last_warn is None or not 0 <= now - self._last_warn < WARN_PERIOD_S * 1e9:
             self._last_warn = now
+            self._stale_warnings += 1
             self.get_logger().warning(
                 f"no shaft/state for {self.params.input_timeout:g} s: commanding zero torque"
             )
@@ -219,6 +221,7 @@ class ControllerNode(Node):
             "malformed": self._malformed,
             "other_joints": self._other_joints,
             "clock_jumps_back": self._clock_jumps,
+            "stale_warnings": self._stale_warnings,
             "stale_inputs": ",".join(stale) or "none",
             "thrust_setpoint": self._setpoint,
             "gain_condition": gain_condition_text(self.params),

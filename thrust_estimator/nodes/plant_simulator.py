@@ -151,6 +151,16 @@ class PlantSimulatorNode(Node):
         return list(value.values()) if isinstance(value, Mapping) else [value]
 
     @property
+    def stamp_ns(self) -> int:
+        """Stamp [ns] of the last step published (simulated time)."""
+        return self._stamp_ns
+
+    @property
+    def torque_commands(self) -> int:
+        """Torque commands received so far (all joints)."""
+        return sum(t.commands for t in self._thrusters)
+
+    @property
     def joint_names(self) -> list[str]:
         """The joints this node simulates, in the order of its JointState."""
         return [t.joint for t in self._thrusters]

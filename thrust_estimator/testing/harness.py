@@ -125,7 +125,7 @@ class RosHarness:
         if node in self._nodes:
             self._nodes.remove(node)
             self.executor.remove_node(node)
-            node.destroy_node()
+            cast(Any, node).destroy_node()
 
     @property
     def clock(self) -> Clock:
