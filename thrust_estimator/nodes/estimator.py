@@ -11,7 +11,8 @@ Subscribes (BEST_EFFORT, depth 5):
 Publishes (RELIABLE, depth 10), one message per accepted ``shaft/state`` sample, each with
 ``header.stamp`` = the input sample's stamp (``frame_id`` empty):
 - ``thrust/estimate`` (WrenchStamped): force.x = T_hat [N] (M22), torque.x = Qp_hat [N m] (M17-M18);
-- ``inflow/estimate`` (TwistStamped, extension): linear.x = u_a_hat [m/s] (M23), while subscribed;
+- ``inflow/estimate`` (TwistStamped, extension): linear.x = u_a_hat [m/s] (M23), while subscribed
+  (its matched event);
 - ``thrust/estimate_ct`` (WrenchStamped, extension): force.x = the C_T baseline thrust [N] (001),
   torque.x = NaN, while the baseline is enabled and a surge speed has been received;
 - ``/diagnostics`` (DiagnosticArray) at 1 Hz: input rate, staleness, rejected and malformed
@@ -28,7 +29,7 @@ accepted for a double), described by ``describe(EstimatorParams)``; a change at 
 validated as a whole by ``EstimatorParams.from_mapping`` and refused with the ParameterError
 text, keeping the running configuration.  The estimator computes from ``header.stamp`` only,
 never the arrival time; input rate and staleness are measured on the node's clock (``/clock``
-under ``use_sim_time``).
+under ``use_sim_time``), staleness by a 0.1 s mark timer, so that no sample reads the clock.
 
 For 1 kHz input the node takes and publishes serialized messages (the small CDR codec of
 ``thrust_estimator.bag.codec``), skipping rclpy's per-message conversion to Python objects.
@@ -44,6 +45,7 @@ from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import TwistStamped, WrenchStamped
+from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
@@ -78,6 +80,8 @@ DROP_REASONS = ("nonfinite", "duplicate", "out_of_order")  # counted and dropped
 REINIT_REASONS = ("gap", "time_backwards")  # observer re-initialised, estimate published
 DIAGNOSTIC_PERIOD_S = 1.0
 STALE_AFTER_S = 1.0
+MARK_PERIOD_S = 0.1
+"""Period [s, node clock] of the arrival mark: staleness to this resolution, no clock read per sample."""
 _NOT_IN_NAME = "not in name"
 
 
@@ -89,14 +93,24 @@ class _Channel:
         self.estimator = ThrustEstimator(params)
         self.arrivals = 0
         self.arrivals_at_diag = 0
-        self.last_arrival: float | None = None
+        self.arrivals_at_mark = 0
+        self.last_arrival: float | None = None  # node clock at the first mark after an arrival
+        self.inflow_wanted = False  # inflow/estimate has subscribers (its matched event)
         self.accepted = 0
         self.malformed: Counter[str] = Counter()
         self.last_zone: object = "-"
         self.diag_time = now
         self.pub_est = node.create_publisher(WrenchStamped, f"{prefix}thrust/estimate", QOS_PUBLISHER)
         self.pub_ct = node.create_publisher(WrenchStamped, f"{prefix}thrust/estimate_ct", QOS_PUBLISHER)
-        self.pub_inflow = node.create_publisher(TwistStamped, f"{prefix}inflow/estimate", QOS_PUBLISHER)
+        self.pub_inflow = node.create_publisher(
+            TwistStamped,
+            f"{prefix}inflow/estimate",
+            QOS_PUBLISHER,
+            event_callbacks=PublisherEventCallbacks(matched=self._on_inflow_matched),
+        )
+
+    def _on_inflow_matched(self, info: Any) -> None:
+        self.inflow_wanted = int(info.current_count) > 0
 
 
 class EstimatorNode(Node):
@@ -137,6 +151,7 @@ class EstimatorNode(Node):
         self._sub_velocity: Any = None
         self._sync_velocity_subscription()
         self._timer = self.create_timer(DIAGNOSTIC_PERIOD_S, self._publish_diagnostics)
+        self._mark_timer = self.create_timer(MARK_PERIOD_S, self._mark)
 
     # -- configuration -------------------------------------------------------------------------
     @property
@@ -192,6 +207,13 @@ class EstimatorNode(Node):
             self._t0 = stamp
         return (stamp - self._t0) * 1e-9
 
+    def _mark(self) -> None:
+        """On the node clock: note whether samples arrived since the last mark (staleness)."""
+        now = self._clock_s()
+        for ch in self._channels:
+            if ch.arrivals != ch.arrivals_at_mark:
+                ch.arrivals_at_mark, ch.last_arrival = ch.arrivals, now
+
     def _on_state(self, raw: bytes) -> None:
         """One serialized JointState of the one joint: decode (CDR), estimate, publish."""
         ch = self._channels[0]
@@ -202,7 +224,6 @@ class EstimatorNode(Node):
                 self._other_joints += 1  # another driver's joints on a shared topic
                 return
             ch.arrivals += 1
-            ch.last_arrival = self._clock_s()
             ch.malformed[str(err)] += 1
             return
         except struct.error:
@@ -210,7 +231,6 @@ class EstimatorNode(Node):
             ch.malformed["truncated message"] += 1
             return
         ch.arrivals += 1
-        ch.last_arrival = self._clock_s()
         self._estimate(ch, stamp, omega, torque)
 
     def _on_states(self, raw: bytes) -> None:
@@ -221,19 +241,17 @@ class EstimatorNode(Node):
             for ch in self._channels:
                 ch.malformed[str(err)] += 1
             return
-        now: float | None = None
+        mine = False
         for ch, value in zip(self._channels, values, strict=True):
             if value is None:
                 continue
-            if now is None:
-                now = self._clock_s()
+            mine = True
             ch.arrivals += 1
-            ch.last_arrival = now
             if isinstance(value, str):
                 ch.malformed[value] += 1
                 continue
             self._estimate(ch, stamp, value[0], value[1])
-        if now is None:
+        if not mine:
             self._other_joints += 1
 
     def _estimate(self, ch: _Channel, stamp: int, omega: float, torque: float) -> None:
@@ -243,7 +261,7 @@ class EstimatorNode(Node):
         ch.accepted += 1
         ch.last_zone = est.zone
         ch.pub_est.publish(pack_wrench_stamped(stamp, est.thrust, est.torque))
-        if ch.pub_inflow.get_subscription_count():
+        if ch.inflow_wanted:
             ch.pub_inflow.publish(pack_twist_stamped(stamp, est.u_a_hat))
         if self._sub_velocity is not None and math.isfinite(est.thrust_ct):
             ch.pub_ct.publish(pack_wrench_stamped(stamp, est.thrust_ct, math.nan))
@@ -266,7 +284,10 @@ class EstimatorNode(Node):
         period = now - ch.diag_time
         rate = (ch.arrivals - ch.arrivals_at_diag) / period if period > 0 else 0.0
         ch.diag_time, ch.arrivals_at_diag = now, ch.arrivals
-        stale = math.inf if ch.last_arrival is None else max(now - ch.last_arrival, 0.0)
+        if ch.arrivals != ch.arrivals_at_mark:  # arrived since the last mark
+            stale = 0.0
+        else:
+            stale = math.inf if ch.last_arrival is None else max(now - ch.last_arrival, 0.0)
         estimator = ch.estimator
         report = estimator.gain_report
         values: dict[str, object] = {
@@ -312,7 +333,7 @@ class EstimatorNode(Node):
         stale = float(str(values["staleness_s"]))
         rejected = sum(int(str(v)) for k, v in values.items() if k.startswith(("rejected.", "malformed.")))
         what = f"shaft/state ({ch.joint})" if self._multi else "shaft/state"
-        if ch.last_arrival is None:
+        if ch.last_arrival is None and ch.arrivals == 0:
             level, text = DiagnosticStatus.STALE, f"no {what} received yet"
         elif stale > STALE_AFTER_S:
             level, text = DiagnosticStatus.WARN, f"{what} stale for {stale:.1f} s"
