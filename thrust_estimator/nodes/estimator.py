@@ -82,6 +82,8 @@ DIAGNOSTIC_PERIOD_S = 1.0
 STALE_AFTER_S = 1.0
 MARK_PERIOD_S = 0.1
 """Period [s, node clock] of the arrival mark: staleness to this resolution, no clock read per sample."""
+_MARKS_PER_DIAGNOSTIC = round(DIAGNOSTIC_PERIOD_S / MARK_PERIOD_S)
+_NO_EVENTS = PublisherEventCallbacks(use_default_callbacks=False)  # fewer waitables: a faster executor
 _NOT_IN_NAME = "not in name"
 
 
@@ -101,12 +103,16 @@ class _Channel:
         self.last_zone: object = "-"
         self.diag_time = now
         self.pub_est = node.create_publisher(WrenchStamped, f"{prefix}thrust/estimate", QOS_PUBLISHER)
-        self.pub_ct = node.create_publisher(WrenchStamped, f"{prefix}thrust/estimate_ct", QOS_PUBLISHER)
+        self.pub_ct = node.create_publisher(
+            WrenchStamped, f"{prefix}thrust/estimate_ct", QOS_PUBLISHER, event_callbacks=_NO_EVENTS
+        )
         self.pub_inflow = node.create_publisher(
             TwistStamped,
             f"{prefix}inflow/estimate",
             QOS_PUBLISHER,
-            event_callbacks=PublisherEventCallbacks(matched=self._on_inflow_matched),
+            event_callbacks=PublisherEventCallbacks(
+                matched=self._on_inflow_matched, use_default_callbacks=False
+            ),
         )
 
     def _on_inflow_matched(self, info: Any) -> None:
@@ -140,7 +146,9 @@ class EstimatorNode(Node):
             _Channel(self, name, f"{name}/" if self._multi else "", cfg, now)
             for name, cfg in zip(names, self._configs(), strict=True)
         ]
-        self._pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", QOS_PUBLISHER)
+        self._pub_diag = self.create_publisher(
+            DiagnosticArray, "/diagnostics", QOS_PUBLISHER, event_callbacks=_NO_EVENTS
+        )
         self._sub_state = self.create_subscription(
             JointState,
             "shaft/state",
@@ -150,8 +158,8 @@ class EstimatorNode(Node):
         )
         self._sub_velocity: Any = None
         self._sync_velocity_subscription()
-        self._timer = self.create_timer(DIAGNOSTIC_PERIOD_S, self._publish_diagnostics)
-        self._mark_timer = self.create_timer(MARK_PERIOD_S, self._mark)
+        self._marks = 0
+        self._timer = self.create_timer(MARK_PERIOD_S, self._mark)  # one timer: marks and diagnostics
 
     # -- configuration -------------------------------------------------------------------------
     @property
@@ -213,6 +221,9 @@ class EstimatorNode(Node):
         for ch in self._channels:
             if ch.arrivals != ch.arrivals_at_mark:
                 ch.arrivals_at_mark, ch.last_arrival = ch.arrivals, now
+        self._marks += 1
+        if self._marks % _MARKS_PER_DIAGNOSTIC == 0:
+            self._publish_diagnostics()
 
     def _on_state(self, raw: bytes) -> None:
         """One serialized JointState of the one joint: decode (CDR), estimate, publish."""
