@@ -55,8 +55,18 @@ def _run_two_loops(ros: RosHarness, check: Callable[[], None] = lambda: None) ->
 
 
 def test_two_closed_loops_in_one_process(te_make_graph: Callable[..., Any]) -> None:
-    port = te_make_graph(namespace="port", remaps=SHARED, parameters=_parameters("port", True))
-    stbd = te_make_graph(namespace="stbd", remaps=SHARED, parameters=_parameters("stbd", True), ros=port.ros)
+    """One thread runs six nodes: on /clock (port's plant), each plant in lockstep with its controller.
+
+    So a loaded machine slows the simulation instead of letting a controller's input time out.
+    """
+    port = te_make_graph(
+        namespace="port", remaps=SHARED, parameters=_parameters("port", True), use_sim_time=True
+    )
+    stbd_params = _parameters("stbd", True)
+    stbd_params["plant_simulator"]["publish_clock"] = False  # one clock: port's plant
+    stbd = te_make_graph(
+        namespace="stbd", remaps=SHARED, parameters=stbd_params, use_sim_time=True, ros=port.ros
+    )
     _run_two_loops(port.ros)
     for graph, other in ((port, "stbd"), (stbd, "port")):
         values = graph.estimator.diagnostic_values()
