@@ -14,6 +14,7 @@ from std_msgs.msg import Float64
 
 from thrust_estimator.nodes.common import ns_to_stamp
 from thrust_estimator.testing import (
+    EXECUTABLES,
     NodeGraph,
     NodeProcesses,
     ProcessExitedError,
@@ -142,3 +143,23 @@ def test_processes_start_from_their_executables_and_stop(
     assert all(code in (0, -2) for code in codes.values()), codes  # SIGINT: a clean exit
     with pytest.raises(ProcessExitedError, match="exited"):
         nodes.check_running()
+
+
+def test_sim_time_runs_the_plant_on_its_clock_in_lockstep_with_a_controller() -> None:
+    from thrust_estimator.testing.graph import node_overrides
+
+    given = {"plant_simulator": {"real_time_factor": 5.0}}
+    assert node_overrides("plant_simulator", EXECUTABLES, given, True) == {
+        "real_time_factor": 5.0,
+        "publish_clock": True,
+        "lockstep": True,
+    }
+    assert (
+        node_overrides("plant_simulator", ("plant_simulator", "estimator"), None, True)["lockstep"] is False
+    )
+    assert node_overrides("plant_simulator", EXECUTABLES, {"plant_simulator": {"lockstep": False}}, True) == {
+        "lockstep": False,
+        "publish_clock": True,
+    }
+    assert node_overrides("plant_simulator", EXECUTABLES, given, False) == {"real_time_factor": 5.0}
+    assert node_overrides("estimator", EXECUTABLES, given, True) == {}
