@@ -26,7 +26,7 @@ SHARED = {"shaft/state": "/joint_states"}
 
 
 def _parameters(joint: str, lockstep: bool) -> dict[str, dict[str, Any]]:
-    plant: dict[str, Any] = {"joint_name": joint, "lockstep": lockstep}
+    plant: dict[str, Any] = {"joint_name": joint, "lockstep": lockstep, "real_time_factor": 2.0}
     return {"plant_simulator": plant, "estimator": {"joint_name": joint}, "controller": {"joint_name": joint}}
 
 
@@ -79,8 +79,13 @@ def test_two_closed_loops_in_one_process(te_make_graph: Callable[..., Any]) -> N
 
 
 def test_two_closed_loops_as_processes(te_start_processes: Callable[..., Any]) -> None:
-    port = te_start_processes(namespace="port", remaps=SHARED, parameters=_parameters("port", False))
-    stbd = te_start_processes(namespace="stbd", remaps=SHARED, parameters=_parameters("stbd", False))
+    """Six processes on port's /clock, each plant in lockstep with its controller (robust under load)."""
+    port = te_start_processes(
+        namespace="port", remaps=SHARED, parameters=_parameters("port", True), use_sim_time=True
+    )
+    stbd_params = _parameters("stbd", True)
+    stbd_params["plant_simulator"]["publish_clock"] = False  # one clock: port's plant
+    stbd = te_start_processes(namespace="stbd", remaps=SHARED, parameters=stbd_params, use_sim_time=True)
     assert port.ros is not None
 
     def running() -> None:
