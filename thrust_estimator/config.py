@@ -31,6 +31,7 @@ __all__ = [
     "flatten",
     "load_default_params",
     "load_params_file",
+    "node_key",
     "read_yaml",
     "render_params_file",
     "unflatten",
