@@ -218,6 +218,14 @@ class PlantSimulatorNode(Node):
         )
 
     def _tick(self) -> None:
+        try:
+            self._run_due_steps()
+        except Exception:
+            if self.context.ok():
+                raise
+            # shut down (SIGINT) in the middle of a burst: a publish on the closed context fails
+
+    def _run_due_steps(self) -> None:
         now = time.monotonic()
         if self._failure:  # stopped: keep reporting it once a (wall) second
             if now - self._failure_wall >= 1.0:
