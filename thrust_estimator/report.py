@@ -43,7 +43,7 @@ from thrust_estimator.bag.metadata import (
 )
 from thrust_estimator.bag.reader import open_bag_reader
 from thrust_estimator.core.errors import InputError
-from thrust_estimator.live.paths import check_new_output
+from thrust_estimator.paths import check_output_paths
 from thrust_estimator.replay import AccuracyRow, replay_bag
 
 __all__ = ["EXPECTED_TYPES", "Report", "draw_report", "load_report", "make_report", "quadrant_of"]
@@ -75,6 +75,7 @@ class Report:
     closed_loop: bool = False
     estimates_from_bag: bool = False
     accuracy: list[AccuracyRow] = field(default_factory=list)
+    aid_weight_mean: float = math.nan  # the replay's mean speed-aid weight (S9); NaN: speed aid off
 
     def get(self, key: str) -> tuple[FloatArray, FloatArray]:
         """The series ``key`` (empty when absent)."""
@@ -168,7 +169,7 @@ def load_report(bag: Path, params: Any, *, estimates: Path | None = None) -> Rep
     with the bag.
     """
     if estimates is not None:
-        check_new_output("--estimates", estimates, [bag])
+        check_output_paths([bag], estimates, False, option="--estimates", make_parents=True)
     raw, closed = _collect(bag)
     hat: list[tuple[int, float, float, float, float, float]] = []
 
@@ -206,6 +207,7 @@ def load_report(bag: Path, params: Any, *, estimates: Path | None = None) -> Rep
         put("thrust_hat", hat, 2)
         put("torque_hat", hat, 3)
         put("thrust_ct", [h for h in hat if math.isfinite(h[4])], 4)
+    rep.aid_weight_mean = result.aid_weight_mean
     rep.accuracy = list(result.accuracy)  # the replay's numbers (bags/README.md's table is made of them)
     return rep
 
@@ -238,6 +240,8 @@ def draw_report(rep: Report, png: Path, *, title: str = "", radius: float = 0.12
             numbers += f", C_T baseline {row.nrmse_ct:.2f} %"
         numbers += f" of peak |T_p|, RMS Q̂_p error {row.rms_torque:.3f} N·m (after 2 s)"
     src = "live estimator node" if rep.estimates_from_bag else "replay"
+    if not rep.estimates_from_bag and math.isfinite(rep.aid_weight_mean):
+        src += f", speed-aided: mean weight {rep.aid_weight_mean:.2f}"
     plt.rcParams.update({"font.size": 8})
     if rep.closed_loop:
         fig, axes = plt.subplots(4, 1, figsize=(8.0, 8.0), sharex=True)
@@ -358,10 +362,8 @@ def make_report(
     ``png`` must be new (or ``overwrite``) and must not collide with the bag; its folder must exist.
     Nothing is left at ``png`` or ``estimates`` when it fails.
     """
-    if overwrite and png.exists() and png.is_file() and not png.is_symlink():
-        check_new_output("--png", png.with_name(png.name + ".new"), [bag])
-    else:
-        check_new_output("--png", png, [bag])
+    replace = overwrite and png.exists() and png.is_file() and not png.is_symlink()
+    check_output_paths([bag], png, replace, option="--png", make_parents=True)
     if estimates is not None and png.absolute() == estimates.absolute():
         raise InputError(f"--png {str(png)!r}: the same path as --estimates")
     if not png.absolute().parent.is_dir():

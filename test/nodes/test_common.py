@@ -9,9 +9,11 @@ from typing import Any
 
 import pytest
 from diagnostic_msgs.msg import DiagnosticStatus
+from geometry_msgs.msg import WrenchStamped
 from harness import RosHarness
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.parameter_client import AsyncParameterClient
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
@@ -201,3 +203,86 @@ def test_live_descriptors_equal_the_specs(node_name: str) -> None:
         result = node.set_parameters([Parameter("no_such.parameter", value=1.0)])[0]
         assert not result.successful
         assert result.reason == "no_such.parameter = 1.0: is not a known parameter"
+
+
+# -- case 8 of issue 9: one set_parameters request is one candidate set ------------------------------
+def _table(node: Node, step: int) -> list[Parameter]:
+    names = ("propeller.forward.j", "propeller.forward.kt", "propeller.forward.kq")
+    return [Parameter(n, value=list(node.get_parameter(n).value)[::step]) for n in names]
+
+
+def _call(ros: RosHarness, future: Any) -> Any:
+    assert ros.spin_until(future.done, timeout=10.0)
+    return future.result()
+
+
+def test_set_parameters_service_validates_one_request_as_one_candidate_set() -> None:
+    from thrust_estimator.nodes.estimator import EstimatorNode
+
+    with RosHarness() as ros:
+        node = ros.add(EstimatorNode(context=ros.context))
+        client = AsyncParameterClient(ros.helper_node, "thrust_estimator")
+        assert client.wait_for_services(timeout_sec=10.0)
+        full = _table(node, 1)
+        half = _table(node, 2)
+        assert len(half[0].value) < len(full[0].value)
+        # one key alone is inconsistent (j no longer as long as kt): refused, naming it
+        alone = _call(ros, client.set_parameters(half[:1])).results
+        assert [r.successful for r in alone] == [False]
+        assert "propeller.forward" in alone[0].reason
+        # the three keys in one set_parameters request: one consistent candidate set, accepted
+        before = node.params
+        together = _call(ros, client.set_parameters(half)).results
+        assert [r.successful for r in together] == [True, True, True], [r.reason for r in together]
+        assert node.params is not before
+        assert [len(node.get_parameter(p.name).value) for p in half] == [len(half[0].value)] * 3
+        # a request that is not consistent as a whole falls back to key by key, each refusal named
+        bad = [Parameter("propeller.forward.j", value=full[0].value), Parameter("observer.l3", value=1.0)]
+        results = _call(ros, client.set_parameters(bad)).results
+        assert [r.successful for r in results] == [False, False]
+        assert "propeller.forward" in results[0].reason
+        assert results[1].reason == "observer.l3 = 1.0: is not a known parameter"
+        assert not node.has_parameter("observer.l3")
+        assert len(node.get_parameter("propeller.forward.j").value) == len(half[0].value)
+        # set_parameters_atomically does the same for one aggregate result
+        atomic = _call(ros, client.set_parameters_atomically(full)).result
+        assert atomic.successful, atomic.reason
+        assert len(node.get_parameter("propeller.forward.kq").value) == len(full[2].value)
+
+
+def test_parameter_changes_under_load_keep_the_node_estimating() -> None:
+    """Valid and invalid changes through the parameter service while samples stream (200 Hz stamps)."""
+    from thrust_estimator.bag.codec import serialize_joint_state
+    from thrust_estimator.nodes.estimator import EstimatorNode
+
+    with RosHarness() as ros:
+        node = ros.add(EstimatorNode(context=ros.context))
+        got = ros.collect("thrust/estimate", WrenchStamped, raw=True)
+        pub = ros.publisher("shaft/state", JointState)
+        assert ros.wait_for_subscribers(pub)
+        assert ros.spin_until(lambda: node.count_subscribers("thrust/estimate") >= 1)
+        client = AsyncParameterClient(ros.helper_node, "thrust_estimator")
+        assert client.wait_for_services(timeout_sec=10.0)
+        changes = [
+            [Parameter("observer.tau1", value=3.0)],  # valid
+            [Parameter("propeller.diameter", value=-1.0)],  # out of range
+            [Parameter("observer.l3", value=1.0)],  # undeclared
+            [Parameter("observer.tau1", value="slow")],  # wrong type
+            [Parameter("observer.tau1", value=2.0)],  # valid
+        ]
+        futures = []
+        sent = 0
+        for batch in range(100):
+            if batch % 20 == 0:
+                futures.append(client.set_parameters(changes[batch // 20]))
+            before = len(got)
+            for _ in range(4):
+                pub.publish(serialize_joint_state(1_000_000_000 + sent * 5_000_000, 30.0, 2.2))
+                sent += 1
+            assert ros.spin_until(lambda b=before: len(got) >= b + 4, timeout=10.0), (batch, len(got))
+        assert ros.spin_until(lambda: all(f.done() for f in futures), timeout=10.0)
+        ok = [all(r.successful for r in f.result().results) for f in futures]
+        assert ok == [True, False, False, False, True]
+        assert len(got) == sent  # every sample estimated, through every change
+        assert node.params.observer.tau1 == pytest.approx(2.0)
+        assert node.get_parameter("propeller.diameter").value == pytest.approx(0.25)

@@ -6,7 +6,7 @@ Subscribes (BEST_EFFORT, depth 5):
   holding other joints only (another driver's, on a shared ``/joint_states``) is ignored and
   counted (``other_joints``);
 - ``vessel/velocity`` (geometry_msgs/TwistStamped, linear.x = U [m/s]), only while the CT
-  baseline is enabled (``baseline.enabled``).
+  baseline or the speed aid is enabled (``baseline.enabled``, ``speed_aid.enabled``).
 
 Publishes (RELIABLE, depth 10), one message per accepted ``shaft/state`` sample, each with
 ``header.stamp`` = the input sample's stamp (``frame_id`` empty):
@@ -16,7 +16,8 @@ Publishes (RELIABLE, depth 10), one message per accepted ``shaft/state`` sample,
 - ``thrust/estimate_ct`` (WrenchStamped, extension): force.x = the C_T baseline thrust [N] (001),
   torque.x = NaN, while the baseline is enabled and a surge speed has been received;
 - ``/diagnostics`` (DiagnosticArray) at 1 Hz: input rate, staleness, rejected and malformed
-  samples by reason, observer residual, thrust-map zone, gain-condition check.
+  samples by reason, observer residual, thrust-map zone, gain-condition check, speed aid in use and
+  the weight of the measured ratio (``speed_aid.*``, MODEL.md S7-S9).
 
 Several joints (``joint_names: [port, stbd]``): one estimator per joint, configured by the
 top-level parameters deep-merged with its own ``joints.<joint>.*`` (e.g.
@@ -56,7 +57,8 @@ from thrust_estimator.bag.codec import (
     parse_joint_states,
     parse_vector_stamped,
 )
-from thrust_estimator.core.estimator import EstimatorParams, ThrustEstimator
+from thrust_estimator.core.estimator import EstimatorParams
+from thrust_estimator.core.speed_aid import aid_diagnostics, build_estimator, reconfigure_estimator
 from thrust_estimator.nodes.common import (
     QOS_PUBLISHER,
     QOS_SUBSCRIBER,
@@ -65,6 +67,7 @@ from thrust_estimator.nodes.common import (
     make_diagnostic_status,
     run_node,
 )
+from thrust_estimator.nodes.health import OK, OutputHealth, template_literal
 from thrust_estimator.nodes.parameters import (
     JointSettings,
     build_per_joint,
@@ -80,9 +83,11 @@ DROP_REASONS = ("nonfinite", "duplicate", "out_of_order")  # counted and dropped
 REINIT_REASONS = ("gap", "time_backwards")  # observer re-initialised, estimate published
 DIAGNOSTIC_PERIOD_S = 1.0
 STALE_AFTER_S = 1.0
+REJECTION_TEXT = {"nonfinite": "{n} non-finite samples", "duplicate": "{n} duplicate stamps",
+                  "out_of_order": "{n} out-of-order stamps"}  # fmt: skip
+"""How the diagnostics name a dominant rejection (templates; others '{n} samples rejected (key)')."""
 MARK_PERIOD_S = 0.1
 """Period [s, node clock] of the arrival mark: staleness to this resolution, no clock read per sample."""
-_MARKS_PER_DIAGNOSTIC = round(DIAGNOSTIC_PERIOD_S / MARK_PERIOD_S)
 _NO_EVENTS = PublisherEventCallbacks(use_default_callbacks=False)  # fewer waitables: a faster executor
 _NOT_IN_NAME = "not in name"
 
@@ -92,7 +97,9 @@ class _Channel:
 
     def __init__(self, node: Node, joint: str, prefix: str, params: EstimatorParams, now: float) -> None:
         self.joint = joint
-        self.estimator = ThrustEstimator(params)
+        self.estimator = build_estimator(params)
+        self.health = OutputHealth(f"{prefix}thrust/estimate")
+        self.seen_counters = self.estimator.counters  # for the reason of the next refusal
         self.arrivals = 0
         self.arrivals_at_diag = 0
         self.arrivals_at_mark = 0
@@ -119,6 +126,21 @@ class _Channel:
         self.inflow_wanted = int(info.current_count) > 0
 
 
+def _malformed_text(error: str) -> str:
+    """The OutputHealth template of a malformed message."""
+    return "{n} malformed messages (" + template_literal(error) + ")"
+
+
+def _rejection_text(ch: _Channel) -> str:
+    """The template of the counter the last refused sample of ``ch`` raised (OutputHealth)."""
+    now = ch.estimator.counters
+    seen, ch.seen_counters = ch.seen_counters, now
+    for key, count in now.items():
+        if count > seen.get(key, 0) and key not in REINIT_REASONS and not key.startswith("velocity"):
+            return REJECTION_TEXT.get(key, f"{{n}} samples rejected ({key})")
+    return "{n} samples rejected"
+
+
 class EstimatorNode(Node):
     """The ``thrust_estimator`` node; ``node_kwargs`` go to ``rclpy.node.Node`` (context, overrides, ...)."""
 
@@ -141,7 +163,7 @@ class EstimatorNode(Node):
         self._other_joints = 0
         self._clock_jumps = 0
         self._last_clock = -math.inf
-        now = self._clock_s()
+        self._now_s = now = self._clock_s()  # the last clock read (marks): the time of OutputHealth
         self._channels = [
             _Channel(self, name, f"{name}/" if self._multi else "", cfg, now)
             for name, cfg in zip(names, self._configs(), strict=True)
@@ -158,7 +180,7 @@ class EstimatorNode(Node):
         )
         self._sub_velocity: Any = None
         self._sync_velocity_subscription()
-        self._marks = 0
+        self._diag_at = now  # node clock of the last diagnostics
         self._timer = self.create_timer(MARK_PERIOD_S, self._mark)  # one timer: marks and diagnostics
 
     # -- configuration -------------------------------------------------------------------------
@@ -183,11 +205,11 @@ class EstimatorNode(Node):
 
     def _on_params(self, _value: object) -> None:
         for channel, cfg in zip(self._channels, self._configs(), strict=True):
-            channel.estimator.reconfigure(cfg)
+            channel.estimator = reconfigure_estimator(channel.estimator, cfg)
         self._sync_velocity_subscription()
 
     def _sync_velocity_subscription(self) -> None:
-        enabled = any(bool(cfg.baseline.enabled) for cfg in self._configs())
+        enabled = any(bool(cfg.baseline.enabled) or bool(cfg.speed_aid.enabled) for cfg in self._configs())
         if enabled and self._sub_velocity is None:
             self._sub_velocity = self.create_subscription(
                 TwistStamped, "vessel/velocity", self._on_velocity, QOS_SUBSCRIBER, raw=True
@@ -205,7 +227,7 @@ class EstimatorNode(Node):
                 ch.diag_time, ch.arrivals_at_diag = now, ch.arrivals
                 if ch.last_arrival is not None:
                     ch.last_arrival = now
-        self._last_clock = now
+        self._last_clock = self._now_s = now
         return now
 
     # -- input ---------------------------------------------------------------------------------
@@ -221,8 +243,10 @@ class EstimatorNode(Node):
         for ch in self._channels:
             if ch.arrivals != ch.arrivals_at_mark:
                 ch.arrivals_at_mark, ch.last_arrival = ch.arrivals, now
-        self._marks += 1
-        if self._marks % _MARKS_PER_DIAGNOSTIC == 0:
+        if now < self._diag_at:  # the clock went back
+            self._diag_at = now
+        if now - self._diag_at >= DIAGNOSTIC_PERIOD_S - 0.5 * MARK_PERIOD_S:  # 1 s of the node clock
+            self._diag_at = now
             self._publish_diagnostics()
 
     def _on_state(self, raw: bytes) -> None:
@@ -233,13 +257,16 @@ class EstimatorNode(Node):
         except ValueError as err:
             if _NOT_IN_NAME in str(err):
                 self._other_joints += 1  # another driver's joints on a shared topic
+                ch.health.reject(self._no_sample_text(ch), self._now_s)
                 return
             ch.arrivals += 1
             ch.malformed[str(err)] += 1
+            ch.health.reject(_malformed_text(str(err)), self._now_s)
             return
         except struct.error:
             ch.arrivals += 1
             ch.malformed["truncated message"] += 1
+            ch.health.reject("{n} truncated messages", self._now_s)
             return
         ch.arrivals += 1
         self._estimate(ch, stamp, omega, torque)
@@ -251,15 +278,18 @@ class EstimatorNode(Node):
         except ValueError as err:
             for ch in self._channels:
                 ch.malformed[str(err)] += 1
+                ch.health.reject(_malformed_text(str(err)), self._now_s)
             return
         mine = False
         for ch, value in zip(self._channels, values, strict=True):
             if value is None:
+                ch.health.reject(self._no_sample_text(ch), self._now_s)
                 continue
             mine = True
             ch.arrivals += 1
             if isinstance(value, str):
                 ch.malformed[value] += 1
+                ch.health.reject(_malformed_text(value), self._now_s)
                 continue
             self._estimate(ch, stamp, value[0], value[1])
         if not mine:
@@ -268,14 +298,20 @@ class EstimatorNode(Node):
     def _estimate(self, ch: _Channel, stamp: int, omega: float, torque: float) -> None:
         est = ch.estimator.update(self._seconds(stamp), omega, torque)
         if est is None:
+            ch.health.reject(_rejection_text(ch), self._now_s)
             return
         ch.accepted += 1
+        ch.health.output(self._now_s)
         ch.last_zone = est.zone
         ch.pub_est.publish(pack_wrench_stamped(stamp, est.thrust, est.torque))
         if ch.inflow_wanted:
             ch.pub_inflow.publish(pack_twist_stamped(stamp, est.u_a_hat))
         if self._sub_velocity is not None and math.isfinite(est.thrust_ct):
             ch.pub_ct.publish(pack_wrench_stamped(stamp, est.thrust_ct, math.nan))
+
+    @staticmethod
+    def _no_sample_text(ch: _Channel) -> str:
+        return "no sample for joint " + template_literal(repr(ch.joint)) + " in {n} messages"
 
     def _on_velocity(self, raw: bytes) -> None:
         try:
@@ -313,7 +349,8 @@ class EstimatorNode(Node):
             "zone": ch.last_zone,
             "gain_check": "ok" if report.stable and report.prop1_holds else "stable only",
             "gain_check_detail": report.summary(),
-            "baseline_ct": "on" if self._sub_velocity is not None else "off",
+            "baseline_ct": "on" if self.params.baseline.enabled else "off",
+            **aid_diagnostics(estimator),
         }
         counters = estimator.counters
         for reason in DROP_REASONS:
@@ -350,13 +387,16 @@ class EstimatorNode(Node):
             level, text = DiagnosticStatus.WARN, f"{what} stale for {stale:.1f} s"
         else:
             level, text = DiagnosticStatus.OK, f"ok ({rejected} samples rejected or malformed so far)"
+        health = ch.health.status(self._clock_s())
+        if health.level != OK and (ch.arrivals == 0 or health.level > diagnostic_level(level)):
+            level, text = health.level, health.message  # the output stopped for a known reason
         name = f"{self.get_name()}: thrust estimator" + (f" {ch.joint}" if self._multi else "")
         return make_diagnostic_status(name, diagnostic_level(level), text, values)
 
 
 def main(args: Sequence[str] | None = None) -> int:
     """Console entry point: ``ros2 run thrust_estimator estimator --ros-args --params-file FILE``."""
-    return run_node(EstimatorNode, args)
+    return run_node(EstimatorNode, args, node_name=NODE_NAME)
 
 
 if __name__ == "__main__":  # pragma: no cover
