@@ -103,7 +103,11 @@ def test_unknown_override_is_refused(exe: str, tmp_path: Path) -> None:
 
 @pytest.mark.slow
 def test_shipped_file_under_a_namespace_is_one_warning_and_the_node_runs(tmp_path: Path) -> None:
-    shipped = config_dir() / SHIPPED["estimator"]
+    # the shipped file's key is '/**/thrust_estimator' (any namespace): a copy keyed by the plain
+    # name 'thrust_estimator' (which means '/thrust_estimator') is the file with no section
+    shipped = tmp_path / SHIPPED["estimator"]
+    text = (config_dir() / SHIPPED["estimator"]).read_text()
+    shipped.write_text(text.replace("/**/thrust_estimator:", "thrust_estimator:", 1))
     env = process_env(next_domain_id())
     proc = subprocess.Popen(
         [str(BIN / "estimator"), "--ros-args", "--params-file", str(shipped), "-r", "__ns:=/boat"],
