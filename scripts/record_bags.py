@@ -42,7 +42,12 @@ OPEN_LOOP = (
     "/diagnostics",
 )
 PLANT_TOPICS = ("/shaft/state", "/vessel/velocity", "/truth/thrust", "/truth/inflow")
-CLOSED_LOOP = (*OPEN_LOOP, "thrust/setpoint", "motor/torque_command")
+# closed loop: without inflow/estimate (not in the 000 figures; replay makes it), so the bag stays under 5 MB
+CLOSED_LOOP = (
+    *(t for t in OPEN_LOOP if t != "inflow/estimate"),
+    "thrust/setpoint",
+    "motor/torque_command",
+)
 
 
 @dataclass(frozen=True)
