@@ -24,6 +24,7 @@ import platform
 import signal
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 from collections.abc import Sequence
@@ -193,8 +194,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0] if __doc__ else None)
     ap.add_argument("--seconds", type=float, default=10.0, help="counted seconds per case (default 10)")
     ap.add_argument("--warmup", type=float, default=1.0, help="seconds not counted (default 1)")
-    ap.add_argument("--log-dir", type=Path, default=Path("/tmp/bench_latency"), help="node logs")
+    ap.add_argument("--log-dir", type=Path, default=None, help="node logs (default: a new temporary folder)")
     args = ap.parse_args(argv)
+    if args.log_dir is None:
+        args.log_dir = Path(tempfile.mkdtemp(prefix="bench_latency-"))
     cases = [(Case(200.0, 1), 1.1), (Case(1000.0, 1), 1.1), (Case(200.0, 8), 1.3)]
     load = os.getloadavg()
     print(f"# bench_latency: {cpu_model()}, {os.cpu_count()} cores, Python {platform.python_version()}")
