@@ -12,7 +12,7 @@ from harness import RosHarness
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 
-from thrust_estimator.nodes.estimator import EstimatorNode
+from thrust_estimator.nodes.estimator import MARK_PERIOD_S, EstimatorNode
 
 pytestmark = pytest.mark.ros
 
@@ -61,6 +61,8 @@ def test_estimates_carry_the_input_stamps_and_a_bad_parameter_is_refused() -> No
         assert ros.wait_for_subscribers(pub)
         assert ros.spin_until(lambda: node.count_publishers("thrust/estimate") == 1)
         assert ros.spin_until(lambda: node.count_subscribers("thrust/estimate") >= 1)
+        assert ros.spin_until(lambda: node.count_subscribers("inflow/estimate") >= 1)
+        ros.spin_for(2 * MARK_PERIOD_S)  # inflow/estimate is published once a mark saw its subscriber
         stamps = _publish_run(ros, pub, got, 1_700_000_000 * SEC, 20)
         assert [_stamp(m) for m in got] == stamps
         assert all(math.isfinite(m.wrench.force.x) and m.wrench.force.x > 0 for m in got)

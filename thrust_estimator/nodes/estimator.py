@@ -12,12 +12,14 @@ Publishes (RELIABLE, depth 10), one message per accepted ``shaft/state`` sample,
 ``header.stamp`` = the input sample's stamp (``frame_id`` empty):
 - ``thrust/estimate`` (WrenchStamped): force.x = T_hat [N] (M22), torque.x = Qp_hat [N m] (M17-M18);
 - ``inflow/estimate`` (TwistStamped, extension): linear.x = u_a_hat [m/s] (M23), while subscribed
-  (its matched event);
+  (counted at each 0.1 s mark);
 - ``thrust/estimate_ct`` (WrenchStamped, extension): force.x = the C_T baseline thrust [N] (001),
   torque.x = NaN, while the baseline is enabled and a surge speed has been received;
 - ``/diagnostics`` (DiagnosticArray) at 1 Hz: input rate, staleness, rejected and malformed
   samples by reason, observer residual, thrust-map zone, gain-condition check, speed aid in use and
-  the weight of the measured ratio (``speed_aid.*``, MODEL.md S7-S9).
+  the weight of the measured ratio (``speed_aid.*``, MODEL.md S7-S9), and the endpoints on the
+  node's topics that cannot talk to it (``endpoints``: the graph checked once per period, so no
+  QoS-event waitables slow the per-sample executor; :mod:`thrust_estimator.nodes.endpoints`).
 
 Several joints (``joint_names: [port, stbd]``): one estimator per joint, configured by the
 top-level parameters deep-merged with its own ``joints.<joint>.*`` (e.g.
@@ -46,7 +48,6 @@ from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import TwistStamped, WrenchStamped
-from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
@@ -67,6 +68,7 @@ from thrust_estimator.nodes.common import (
     make_diagnostic_status,
     run_node,
 )
+from thrust_estimator.nodes.endpoints import NO_PUBLISHER_EVENTS, NO_SUBSCRIPTION_EVENTS, EndpointCheck
 from thrust_estimator.nodes.health import OK, OutputHealth, template_literal
 from thrust_estimator.nodes.parameters import (
     JointSettings,
@@ -88,14 +90,22 @@ REJECTION_TEXT = {"nonfinite": "{n} non-finite samples", "duplicate": "{n} dupli
 """How the diagnostics name a dominant rejection (templates; others '{n} samples rejected (key)')."""
 MARK_PERIOD_S = 0.1
 """Period [s, node clock] of the arrival mark: staleness to this resolution, no clock read per sample."""
-_NO_EVENTS = PublisherEventCallbacks(use_default_callbacks=False)  # fewer waitables: a faster executor
 _NOT_IN_NAME = "not in name"
+_QUIET = (diagnostic_level(DiagnosticStatus.OK), diagnostic_level(DiagnosticStatus.STALE))
 
 
 class _Channel:
     """One joint: its estimator, publishers and counters."""
 
-    def __init__(self, node: Node, joint: str, prefix: str, params: EstimatorParams, now: float) -> None:
+    def __init__(
+        self,
+        node: Node,
+        endpoints: EndpointCheck,
+        joint: str,
+        prefix: str,
+        params: EstimatorParams,
+        now: float,
+    ) -> None:
         self.joint = joint
         self.estimator = build_estimator(params)
         self.health = OutputHealth(f"{prefix}thrust/estimate")
@@ -104,26 +114,24 @@ class _Channel:
         self.arrivals_at_diag = 0
         self.arrivals_at_mark = 0
         self.last_arrival: float | None = None  # node clock at the first mark after an arrival
-        self.inflow_wanted = False  # inflow/estimate has subscribers (its matched event)
+        self.inflow_wanted = False  # inflow/estimate has subscribers (counted at each mark)
         self.accepted = 0
         self.malformed: Counter[str] = Counter()
         self.last_zone: object = "-"
         self.diag_time = now
-        self.pub_est = node.create_publisher(WrenchStamped, f"{prefix}thrust/estimate", QOS_PUBLISHER)
-        self.pub_ct = node.create_publisher(
-            WrenchStamped, f"{prefix}thrust/estimate_ct", QOS_PUBLISHER, event_callbacks=_NO_EVENTS
+        # no QoS-event waitables (a faster executor): their peers are checked at 1 Hz (endpoints)
+        self.pub_est, self.pub_ct, self.pub_inflow = (
+            endpoints.watch(
+                node.create_publisher(
+                    kind, prefix + topic, QOS_PUBLISHER, event_callbacks=NO_PUBLISHER_EVENTS
+                )
+            )
+            for kind, topic in (
+                (WrenchStamped, "thrust/estimate"),
+                (WrenchStamped, "thrust/estimate_ct"),
+                (TwistStamped, "inflow/estimate"),
+            )
         )
-        self.pub_inflow = node.create_publisher(
-            TwistStamped,
-            f"{prefix}inflow/estimate",
-            QOS_PUBLISHER,
-            event_callbacks=PublisherEventCallbacks(
-                matched=self._on_inflow_matched, use_default_callbacks=False
-            ),
-        )
-
-    def _on_inflow_matched(self, info: Any) -> None:
-        self.inflow_wanted = int(info.current_count) > 0
 
 
 def _malformed_text(error: str) -> str:
@@ -164,19 +172,24 @@ class EstimatorNode(Node):
         self._clock_jumps = 0
         self._last_clock = -math.inf
         self._now_s = now = self._clock_s()  # the last clock read (marks): the time of OutputHealth
+        self._endpoints = EndpointCheck(self)
+        self._endpoint_problems: list[str] = []
         self._channels = [
-            _Channel(self, name, f"{name}/" if self._multi else "", cfg, now)
+            _Channel(self, self._endpoints, name, f"{name}/" if self._multi else "", cfg, now)
             for name, cfg in zip(names, self._configs(), strict=True)
         ]
         self._pub_diag = self.create_publisher(
-            DiagnosticArray, "/diagnostics", QOS_PUBLISHER, event_callbacks=_NO_EVENTS
+            DiagnosticArray, "/diagnostics", QOS_PUBLISHER, event_callbacks=NO_PUBLISHER_EVENTS
         )
-        self._sub_state = self.create_subscription(
-            JointState,
-            "shaft/state",
-            self._on_states if self._multi else self._on_state,
-            QOS_SUBSCRIBER,
-            raw=True,
+        self._sub_state = self._endpoints.watch(
+            self.create_subscription(
+                JointState,
+                "shaft/state",
+                self._on_states if self._multi else self._on_state,
+                QOS_SUBSCRIBER,
+                raw=True,
+                event_callbacks=NO_SUBSCRIPTION_EVENTS,
+            )
         )
         self._sub_velocity: Any = None
         self._sync_velocity_subscription()
@@ -211,10 +224,18 @@ class EstimatorNode(Node):
     def _sync_velocity_subscription(self) -> None:
         enabled = any(bool(cfg.baseline.enabled) or bool(cfg.speed_aid.enabled) for cfg in self._configs())
         if enabled and self._sub_velocity is None:
-            self._sub_velocity = self.create_subscription(
-                TwistStamped, "vessel/velocity", self._on_velocity, QOS_SUBSCRIBER, raw=True
+            self._sub_velocity = self._endpoints.watch(
+                self.create_subscription(
+                    TwistStamped,
+                    "vessel/velocity",
+                    self._on_velocity,
+                    QOS_SUBSCRIBER,
+                    raw=True,
+                    event_callbacks=NO_SUBSCRIPTION_EVENTS,
+                )
             )
         elif not enabled and self._sub_velocity is not None:
+            self._endpoints.unwatch(self._sub_velocity)
             self.destroy_subscription(self._sub_velocity)
             self._sub_velocity = None
 
@@ -238,9 +259,10 @@ class EstimatorNode(Node):
         return (stamp - self._t0) * 1e-9
 
     def _mark(self) -> None:
-        """On the node clock: note whether samples arrived since the last mark (staleness)."""
+        """On the node clock: note whether samples arrived since the last mark (staleness), inflow wanted."""
         now = self._clock_s()
         for ch in self._channels:
+            ch.inflow_wanted = ch.pub_inflow.get_subscription_count() > 0
             if ch.arrivals != ch.arrivals_at_mark:
                 ch.arrivals_at_mark, ch.last_arrival = ch.arrivals, now
         if now < self._diag_at:  # the clock went back
@@ -300,10 +322,10 @@ class EstimatorNode(Node):
         if est is None:
             ch.health.reject(_rejection_text(ch), self._now_s)
             return
+        ch.pub_est.publish(pack_wrench_stamped(stamp, est.thrust, est.torque))  # first: the latency
         ch.accepted += 1
         ch.health.output(self._now_s)
         ch.last_zone = est.zone
-        ch.pub_est.publish(pack_wrench_stamped(stamp, est.thrust, est.torque))
         if ch.inflow_wanted:
             ch.pub_inflow.publish(pack_twist_stamped(stamp, est.u_a_hat))
         if self._sub_velocity is not None and math.isfinite(est.thrust_ct):
@@ -350,6 +372,7 @@ class EstimatorNode(Node):
             "gain_check": "ok" if report.stable and report.prop1_holds else "stable only",
             "gain_check_detail": report.summary(),
             "baseline_ct": "on" if self.params.baseline.enabled else "off",
+            "endpoints": "; ".join(self._endpoint_problems) or "ok",
             **aid_diagnostics(estimator),
         }
         counters = estimator.counters
@@ -373,6 +396,7 @@ class EstimatorNode(Node):
     def _publish_diagnostics(self) -> None:
         array = DiagnosticArray()
         array.header.stamp = self.get_clock().now().to_msg()
+        self._endpoint_problems = self._endpoints.check()
         array.status = [self._status(ch) for ch in self._channels]
         self._pub_diag.publish(array)
 
@@ -390,6 +414,10 @@ class EstimatorNode(Node):
         health = ch.health.status(self._clock_s())
         if health.level != OK and (ch.arrivals == 0 or health.level > diagnostic_level(level)):
             level, text = health.level, health.message  # the output stopped for a known reason
+        elif self._endpoint_problems and diagnostic_level(level) in _QUIET:  # what may explain no input
+            more = len(self._endpoint_problems) - 1
+            level = DiagnosticStatus.WARN
+            text = self._endpoint_problems[0] + (f" (and {more} more)" if more else "")
         name = f"{self.get_name()}: thrust estimator" + (f" {ch.joint}" if self._multi else "")
         return make_diagnostic_status(name, diagnostic_level(level), text, values)
 
