@@ -49,10 +49,24 @@ def test_a_bag_played_into_the_estimator_node_gives_the_replay_estimates(tmp_pat
             got[stamp] = (msg.wrench.force.x, msg.wrench.torque.x)
 
         qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
-        collector.create_subscription(WrenchStamped, "thrust/estimate", keep, qos)
+        sub = collector.create_subscription(WrenchStamped, "thrust/estimate", keep, qos)
+
+        def both_sides_matched(_types: dict[str, str]) -> None:
+            # play waits until its publishers have matched a subscriber; a reader that has not yet
+            # matched the writer drops the first samples (seen under load), so wait for the readers too
+            readers = (estimator._sub_state, sub)
+            deadline = time.monotonic() + 10
+            while any(r.get_publisher_count() < 1 for r in readers) and time.monotonic() < deadline:
+                time.sleep(0.01)
+
         # a pace the estimator keeps (its subscription is BEST_EFFORT depth 5): a quarter of real time
         result = play(
-            bag, rate=0.25, topics=["/shaft/state", "/vessel/velocity"], context=ctx, wait_subscribers=10
+            bag,
+            rate=0.25,
+            topics=["/shaft/state", "/vessel/velocity"],
+            context=ctx,
+            wait_subscribers=10,
+            on_ready=both_sides_matched,
         )
         deadline = time.monotonic() + 10
         while len(got) < len(want) and time.monotonic() < deadline:
