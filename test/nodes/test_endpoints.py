@@ -6,6 +6,8 @@ import pytest
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import WrenchStamped
 from harness import RosHarness
+from rclpy.event_handler import EventHandler
+from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
@@ -91,6 +93,10 @@ def test_the_estimator_reports_a_publisher_of_another_type_on_shaft_state() -> N
         status = next(s for arr in diags for s in arr.status if s.level == DiagnosticStatus.WARN)
         values = {kv.key: kv.value for kv in status.values}
         assert "shaft/state has type std_msgs/msg/String" in values["endpoints"]
-        assert not node.waitables or all(  # no QoS-event handler of the hot path left in the wait set
-            "RCL_SUBSCRIPTION" not in str(getattr(w, "event_type", "")) for w in node.waitables
-        )
+        # no QoS-event handler of its own topics in the wait set: only those rclpy gives every node
+        bare = ros.add(Node("bare", context=ros.context))
+        assert _event_handlers(node) == _event_handlers(bare)
+
+
+def _event_handlers(node: Node) -> list[str]:
+    return sorted(str(w.event_type) for w in node.waitables if isinstance(w, EventHandler))

@@ -47,26 +47,25 @@ class EndpointCheck:
 
     def __init__(self, node: Node) -> None:
         self._node = node
-        self._watched: list[tuple[str, str, QoSProfile, bool]] = []  # topic, type, qos, is_publisher
+        self._watched: list[Any] = []  # the node's Publisher and Subscription objects
         self._reported: set[tuple[str, bytes]] = set()
 
     def watch(self, endpoint: Any) -> Any:
         """Watch a publisher or subscription of the node (returned unchanged)."""
-        is_publisher = hasattr(endpoint, "publish")
-        self._watched.append(
-            (endpoint.topic_name, type_name(endpoint.msg_type), endpoint.qos_profile, is_publisher)
-        )
+        self._watched.append(endpoint)
         return endpoint
 
     def unwatch(self, endpoint: Any) -> None:
         """Stop watching ``endpoint`` (before it is destroyed)."""
-        self._watched = [w for w in self._watched if w[0] != endpoint.topic_name]
+        self._watched = [w for w in self._watched if w is not endpoint]
 
     def check(self) -> list[str]:
         """One line per endpoint of the graph that cannot talk to a watched topic (new ones logged)."""
         node = self._node
         problems: list[str] = []
-        for topic, ours, qos, is_publisher in self._watched:
+        for endpoint in self._watched:
+            topic, ours, qos = endpoint.topic_name, type_name(endpoint.msg_type), endpoint.qos_profile
+            is_publisher = hasattr(endpoint, "publish")
             peers = (
                 node.get_subscriptions_info_by_topic(topic)
                 if is_publisher
