@@ -230,9 +230,9 @@ def _median(values: Sequence[float]) -> float:
 
 
 def _rows(
-    case: Case, runs: list[dict[str, dict[str, float]]], target: float, subject: str
+    case: Case, runs: list[dict[str, dict[str, float]]], target: float, control: bool
 ) -> tuple[list[str], bool]:
-    """The table rows of the runs of one case (medians over runs; loss summed); met?"""
+    """The table rows of the runs of one case (medians over runs; loss summed); met (control: True)?"""
     rows = []
     met_all = True
     for name in ("pass_through", "estimator"):
@@ -240,19 +240,19 @@ def _rows(
         ratio_cb = _median([r[name]["p50_cb"] / r["pass_through"]["p50_cb"] for r in runs])
         lost = sum(r[name]["lost"] for r in runs)
         expected = sum(r[name]["expected"] for r in runs)
-        met = ""
+        met = goal = ""
         label = name
-        if name == "estimator" and subject != "estimator":  # the control: no target
-            label = subject
+        if name == "estimator" and control:  # a second pass-through in its slot: no target
+            label = "pass_through (control)"
         elif name == "estimator":
             good = ratio <= target and lost <= sum(r["pass_through"]["lost"] for r in runs)
             met_all = good
             met = "yes" if good else "NO"
+            goal = f"<= {target:g}"
         p50 = _median([r[name]["p50"] for r in runs])
         p99 = _median([r[name]["p99"] for r in runs])
         p50_cb = _median([r[name]["p50_cb"] for r in runs])
         cpu = _median([r[name]["cpu_us"] for r in runs])
-        goal = "" if name == "pass_through" or subject != "estimator" else f"<= {target:g}"
         rows.append(
             f"| {case.rate_hz:g} Hz | {case.joints} | {label} | {p50:.0f} | {p99:.0f} | "
             f"{lost:.0f} / {expected:.0f} | {ratio:.2f} | {goal} | {met} | "
@@ -282,14 +282,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     print("|---:|---:|---|---:|---:|---:|---:|---:|---|---:|---:|---:|")
     ok = True
     for case, target in cases:
-        subjects = [("estimator", False)] + ([("pass_through (control)", True)] if args.control else [])
-        for subject, control in subjects:
+        for control in (False, True) if args.control else (False,):
             runs = [  # the node matched first alternates (the DDS sends in match order)
                 run_case(case, args.seconds, args.warmup, args.log_dir, control, NODES[k % 2])
                 for k in range(args.repeat)
             ]
-            rows, met = _rows(case, runs, target, subject)
-            ok &= met or control
+            rows, met = _rows(case, runs, target, control)
+            ok &= met
             print("\n".join(rows), flush=True)
     print(f"\n# load average at end {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     return 0 if ok else 1
