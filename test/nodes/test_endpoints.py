@@ -21,6 +21,7 @@ from thrust_estimator.nodes.endpoints import (
 )
 from thrust_estimator.nodes.estimator import EstimatorNode
 from thrust_estimator.testing import next_domain_id
+from thrust_estimator.testing.passthrough import PassThroughNode
 
 pytestmark = pytest.mark.ros
 
@@ -78,7 +79,7 @@ def test_wrong_type_and_incompatible_qos_are_found_and_matching_peers_are_not() 
 def test_the_estimator_reports_a_publisher_of_another_type_on_shaft_state() -> None:
     ours, other = _pair()
     with ours as ros, other:
-        node = ros.add(EstimatorNode(context=ros.context))
+        ros.add(EstimatorNode(context=ros.context))
         diags = ros.collect("/diagnostics", DiagnosticArray)
         other.publisher("shaft/state", String)
 
@@ -93,7 +94,13 @@ def test_the_estimator_reports_a_publisher_of_another_type_on_shaft_state() -> N
         status = next(s for arr in diags for s in arr.status if s.level == DiagnosticStatus.WARN)
         values = {kv.key: kv.value for kv in status.values}
         assert "shaft/state has type std_msgs/msg/String" in values["endpoints"]
-        # no QoS-event handler of its own topics in the wait set: only those rclpy gives every node
+
+
+@pytest.mark.parametrize("make", [EstimatorNode, PassThroughNode])
+def test_hot_path_nodes_have_only_the_qos_event_handlers_rclpy_gives_every_node(make: type[Node]) -> None:
+    # the pass-through is the latency floor of the estimator: both create their topics without handlers
+    with RosHarness(next_domain_id()) as ros:
+        node = ros.add(make(context=ros.context))
         bare = ros.add(Node("bare", context=ros.context))
         assert _event_handlers(node) == _event_handlers(bare)
 

@@ -2,7 +2,7 @@
 
 The floor that rclpy sets on a machine for the estimator node's latency
 (``benchmarks/bench_latency.py``): it subscribes ``shaft/state`` as the estimator does
-(serialized, BEST_EFFORT depth 5), takes the header stamp out of the CDR bytes and
+(serialized, BEST_EFFORT depth 5, no QoS-event handlers), takes the header stamp out of the CDR bytes and
 publishes, serialized, one ``thrust/estimate`` per message (RELIABLE depth 10), or with
 ``joint_names`` one ``<joint>/thrust/estimate`` per joint, each with that stamp and zero
 force. Run it as ``python -m thrust_estimator.testing.passthrough --ros-args ...``.
@@ -20,6 +20,7 @@ from sensor_msgs.msg import JointState
 
 from thrust_estimator.bag.codec import pack_wrench_stamped
 from thrust_estimator.nodes.common import QOS_PUBLISHER, QOS_SUBSCRIBER, run_node
+from thrust_estimator.nodes.endpoints import NO_PUBLISHER_EVENTS, NO_SUBSCRIPTION_EVENTS
 
 __all__ = ["NODE_NAME", "PassThroughNode", "main"]
 
@@ -34,8 +35,18 @@ class PassThroughNode(Node):
         super().__init__(NODE_NAME, **node_kwargs)
         joints = list(self.declare_parameter("joint_names", [""]).value or [""])
         topics = [f"{j}/thrust/estimate" if j else "thrust/estimate" for j in joints]
-        self._pubs = [self.create_publisher(WrenchStamped, t, QOS_PUBLISHER) for t in topics]
-        self.create_subscription(JointState, "shaft/state", self._on_state, QOS_SUBSCRIBER, raw=True)
+        self._pubs = [
+            self.create_publisher(WrenchStamped, t, QOS_PUBLISHER, event_callbacks=NO_PUBLISHER_EVENTS)
+            for t in topics
+        ]
+        self.create_subscription(
+            JointState,
+            "shaft/state",
+            self._on_state,
+            QOS_SUBSCRIBER,
+            raw=True,
+            event_callbacks=NO_SUBSCRIPTION_EVENTS,
+        )
 
     def _on_state(self, raw: bytes) -> None:
         sec, nsec = _STAMP.unpack_from(raw, 4)
