@@ -20,7 +20,7 @@ one node's estimate while the other's arrives, is not counted against the second
 at the callback (the arrival in this process's subscription callback) is printed too. Each case
 runs ``--repeat`` times, the node started (and matched) first alternating, since the DDS sends a
 sample to its readers in the order they matched; the table gives the median over the runs
-(loss: the sum); with
+(with an even number of runs the upper of the two middle values; loss: the sum); with
 ``--control`` each case also runs with a second pass-through in the estimator's place, so the
 ratio that two identical nodes get on this machine shows how far the figures can be trusted.
 
