@@ -38,9 +38,9 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from thrust_estimator.bag.codec import serialize_joint_state
-from thrust_estimator.factory import build_estimator_for
-from thrust_estimator.nodes.common import QOS_PUBLISHER
+from thrust_estimator.config.factory import build_estimator_for
 from thrust_estimator.nodes.estimator import EstimatorNode
+from thrust_estimator.nodes.qos import QOS_PUBLISHER
 from thrust_estimator.testing.passthrough import PassThroughNode
 
 PERIOD_NS = 5_000_000

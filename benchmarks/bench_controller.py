@@ -27,9 +27,9 @@ from typing import Any
 
 import numpy as np
 
-from thrust_estimator.factory import build_controller_for, build_estimator_for
-from thrust_estimator.scenario import load_plant_params, load_scenario
-from thrust_estimator.simulation import SimulationStep, run_simulation
+from thrust_estimator.config.factory import build_controller_for, build_estimator_for
+from thrust_estimator.config.scenario import load_plant_params, load_scenario
+from thrust_estimator.runs.simulation import SimulationStep, run_simulation
 
 SCENARIO = "thrust_step"
 STEADY_WINDOW = 10.0  # [s] at the end of each step of T_d

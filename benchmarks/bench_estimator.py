@@ -87,9 +87,9 @@ def record(name: str, rate: float, seed: int) -> tuple[dict[str, FloatArray], tu
     ``name + "+drift+noise"`` with the friction drifting to 0.8 of the model (time constant
     20 s) and the plant's measurement noise, both unknown to the estimator.
     """
-    from thrust_estimator.factory import build_controller_for
-    from thrust_estimator.scenario import load_plant_params, load_scenario
-    from thrust_estimator.simulation import SimulationStep, run_simulation
+    from thrust_estimator.config.factory import build_controller_for
+    from thrust_estimator.config.scenario import load_plant_params, load_scenario
+    from thrust_estimator.runs.simulation import SimulationStep, run_simulation
 
     base_name, overrides = _variant(name)
     spec = load_scenario(base_name)
@@ -282,8 +282,8 @@ def table_cost(base: EstimatorParams, recorded: Mapping[str, Mapping[str, FloatA
 
 
 def main(argv: list[str] | None = None) -> int:
-    from thrust_estimator.factory import load_estimator_params
-    from thrust_estimator.scenario import list_scenarios
+    from thrust_estimator.config.factory import load_estimator_params
+    from thrust_estimator.config.scenario import list_scenarios
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0] if __doc__ else None)
     ap.add_argument("--scenarios", default="", help="comma-separated names (default: all)")

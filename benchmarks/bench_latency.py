@@ -53,7 +53,8 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import serialize_message
 from sensor_msgs.msg import JointState
 
-from thrust_estimator.nodes.common import QOS_PUBLISHER, ns_to_stamp
+from thrust_estimator.nodes.qos import QOS_PUBLISHER
+from thrust_estimator.nodes.stamps import ns_to_stamp
 from thrust_estimator.testing import (
     find_executable,
     next_domain_id,

@@ -20,10 +20,10 @@ import time
 
 import numpy as np
 
+from thrust_estimator.config.scenario import list_scenarios, load_plant_params, load_scenario
 from thrust_estimator.core.identification import identify_friction
 from thrust_estimator.core.plant import Plant, PlantSample
 from thrust_estimator.core.validation import deep_merge
-from thrust_estimator.scenario import list_scenarios, load_plant_params, load_scenario
 
 __all__ = ["bench", "main", "physics"]
 

@@ -34,9 +34,9 @@ from _common import cpu_model
 
 from thrust_estimator import config
 from thrust_estimator.bag import BagWriter
+from thrust_estimator.config.factory import load_estimator_params
 from thrust_estimator.core.estimator import ThrustEstimator
-from thrust_estimator.factory import load_estimator_params
-from thrust_estimator.replay import replay_bag
+from thrust_estimator.runs.replay import replay_bag
 
 RATE_HZ = 1000
 
@@ -199,8 +199,8 @@ def bench_live(seconds: float, *, events: bool = False, listen: bool = True) -> 
     from rclpy.node import Node
     from sensor_msgs.msg import JointState
 
-    from thrust_estimator.nodes.common import QOS_PUBLISHER, QOS_SUBSCRIBER
     from thrust_estimator.nodes.estimator import EstimatorNode
+    from thrust_estimator.nodes.qos import QOS_PUBLISHER, QOS_SUBSCRIBER
 
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "OFF")
     ctx = Context()
@@ -252,7 +252,7 @@ def bench_live_process(seconds: float) -> tuple[int, int, int]:
     from rclpy.node import Node
     from sensor_msgs.msg import JointState
 
-    from thrust_estimator.nodes.common import QOS_PUBLISHER, QOS_SUBSCRIBER
+    from thrust_estimator.nodes.qos import QOS_PUBLISHER, QOS_SUBSCRIBER
 
     domain = 100 + os.getpid() % 100
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_DOMAIN_ID=str(domain))

@@ -51,9 +51,9 @@ def _child(
     if cpu and hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {int(cpu)})
     from thrust_estimator.bag import BagWriter
-    from thrust_estimator.factory import build_controller_for, build_estimator_for
-    from thrust_estimator.scenario import load_plant_params, load_scenario
-    from thrust_estimator.simulation import run_simulation
+    from thrust_estimator.config.factory import build_controller_for, build_estimator_for
+    from thrust_estimator.config.scenario import load_plant_params, load_scenario
+    from thrust_estimator.runs.simulation import run_simulation
 
     scenario = load_scenario(scenario_name)
     params = load_plant_params(None, overrides=scenario.plant_overrides)
@@ -116,7 +116,7 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     name = args.scenario
     if name is None:
-        from thrust_estimator.scenario import list_scenarios
+        from thrust_estimator.config.scenario import list_scenarios
 
         names = list_scenarios()
         name = "open_water_trapezoid" if "open_water_trapezoid" in names else names[0]

@@ -62,7 +62,7 @@ def passthrough() -> int:
     from rclpy.node import Node
     from sensor_msgs.msg import JointState
 
-    from thrust_estimator.nodes.common import QOS_PUBLISHER, QOS_SUBSCRIBER
+    from thrust_estimator.nodes.qos import QOS_PUBLISHER, QOS_SUBSCRIBER
 
     rclpy.init()
     node = Node("passthrough")
@@ -101,7 +101,7 @@ def soak(minutes: float, rate: float, sample_s: float) -> dict[str, Any]:
     from sensor_msgs.msg import JointState
 
     from thrust_estimator.bag.codec import serialize_joint_state
-    from thrust_estimator.nodes.common import QOS_PUBLISHER
+    from thrust_estimator.nodes.qos import QOS_PUBLISHER
     from thrust_estimator.testing.env import process_env
     from thrust_estimator.testing.processes import find_executable
 

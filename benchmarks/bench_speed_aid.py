@@ -84,7 +84,7 @@ def all_cases() -> list[Case]:
 
 def inflow_section(kind: str) -> dict[str, Any]:
     """The ``inflow`` plant overrides of the scenario file of the case tag ``kind``."""
-    from thrust_estimator.scenario import load_scenario
+    from thrust_estimator.config.scenario import load_scenario
 
     overrides = load_scenario(INFLOW_SCENARIOS[kind]).plant_overrides
     return {"inflow": config.deep_merge({}, overrides.get("inflow", {}))}
@@ -92,9 +92,9 @@ def inflow_section(kind: str) -> dict[str, Any]:
 
 def record(case: Case, rate: float, seed: int) -> tuple[dict[str, FloatArray], float, float]:
     """Run the case's plant; arrays of the samples and the wake (forward, reverse) told to the estimators."""
-    from thrust_estimator.factory import build_controller_for
-    from thrust_estimator.scenario import load_plant_params, load_scenario
-    from thrust_estimator.simulation import SimulationStep, run_simulation
+    from thrust_estimator.config.factory import build_controller_for
+    from thrust_estimator.config.scenario import load_plant_params, load_scenario
+    from thrust_estimator.runs.simulation import SimulationStep, run_simulation
 
     spec = load_scenario(case.scenario)
     params = load_plant_params()

@@ -16,7 +16,7 @@ shaft inertia and friction 001 Table II.  The input-fault bounds (``input.*``, d
 max_thrust = 1.5 rho D^4 alpha1 n_max^2, 1.5 times the M16 bollard thrust at the speed limit
 n_max = reference.max_speed.  Every number has a decimal point.  The
 comments are the parameters' descriptions (``describe()`` of the node's config
-classes, ``thrust_estimator.nodes.parameters.node_comments``).
+classes, ``thrust_estimator.config.parameters.node_comments``).
 """
 
 from __future__ import annotations
@@ -31,9 +31,9 @@ import numpy as np
 import yaml
 
 from thrust_estimator.config import node_key, render_params_file, yaml_float
+from thrust_estimator.config.parameters import node_comments, section_docs
 from thrust_estimator.core.four_quadrant import FourQuadrantPropeller
 from thrust_estimator.core.propeller import LinearFit, OpenWaterCurve, fit_linear
-from thrust_estimator.nodes.parameters import node_comments, section_docs
 
 FIT_J = (0.3, 0.7)
 STEP = 0.05

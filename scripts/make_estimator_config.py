@@ -13,7 +13,7 @@ plant (config/plant_simulator.yaml: drive torque limit 20 N m; the controller's 
 The layout is the one of shared/design/INTERFACE.md.  Every number is
 written with a decimal point, so YAML loaders read it as a float.  The comments
 are the parameters' descriptions (``describe()`` of the node's config classes,
-``thrust_estimator.nodes.parameters.node_comments``).
+``thrust_estimator.config.parameters.node_comments``).
 """
 
 from __future__ import annotations
@@ -31,12 +31,12 @@ import numpy.typing as npt
 import yaml
 
 from thrust_estimator.config import node_key, render_params_file, yaml_float
+from thrust_estimator.config.parameters import node_comments, section_docs
 from thrust_estimator.core.estimator import output_limits
 from thrust_estimator.core.four_quadrant import FourQuadrantPropeller
 from thrust_estimator.core.propeller import OpenWaterPropeller
 from thrust_estimator.core.shaft import Friction
 from thrust_estimator.core.speed_aid_params import SpeedAidParams
-from thrust_estimator.nodes.parameters import node_comments, section_docs
 
 FORWARD_J = (-1.5, 1.1)
 REVERSE_J = (-1.5, 0.9)

@@ -7,7 +7,7 @@
 Each table sits between ``<!-- BEGIN generated: <node> parameters -->`` and
 ``<!-- END generated: <node> parameters -->`` (``<node>`` the ROS node name) and lists every
 parameter the node declares: key | default | unit | rule | description, made from
-``thrust_estimator.nodes.parameters.node_parameters`` (``describe()`` of the node's config
+``thrust_estimator.config.parameters.node_parameters`` (``describe()`` of the node's config
 classes, the same source as the descriptors ``ros2 param describe`` shows and the comments
 of config/*.yaml); the defaults are those of the shipped files.
 """
@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from thrust_estimator.config import yaml_float
-from thrust_estimator.nodes.parameters import NODES, NodeParameter, node_parameters
+from thrust_estimator.config.parameters import NODES, NodeParameter, node_parameters
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"

@@ -5,7 +5,7 @@
 
 The values are those of the input file (the shipped plant is tuned by hand: the 001 rig, the
 thrust_step UUV); the comments are the parameters' descriptions (``describe()`` of the node's
-config classes, ``thrust_estimator.nodes.parameters.node_comments``), so the file cannot drift
+config classes, ``thrust_estimator.config.parameters.node_comments``), so the file cannot drift
 from the descriptors of ``ros2 param describe`` and the docs' tables.  ``--check`` exits 1 if
 the output file differs instead of writing it.
 """
@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from thrust_estimator.config import load_params_file, node_key, render_params_file
-from thrust_estimator.nodes.parameters import node_comments, section_docs
+from thrust_estimator.config.parameters import node_comments, section_docs
 
 NODE = "plant_simulator"
 

@@ -59,6 +59,15 @@ def test_executables_are_installed_under_lib(install: Path) -> None:
     assert list((share / "config" / "scenarios").glob("*.yaml"))
 
 
+def test_every_subpackage_is_installed(install: Path) -> None:
+    site = next((install / "lib").glob("python3*/site-packages"))
+    packages = sorted(p.parent.relative_to(REPO) for p in (REPO / "thrust_estimator").rglob("__init__.py"))
+    assert Path("thrust_estimator/config") in packages
+    assert Path("thrust_estimator/runs") in packages
+    missing = [str(p) for p in packages if not (site / p / "__init__.py").is_file()]
+    assert missing == []
+
+
 def _env(install: Path) -> dict[str, str]:
     site = next((install / "lib").glob("python3*/site-packages"))
     env = dict(os.environ)

@@ -17,7 +17,7 @@ def test_ros_modules_are_recognised() -> None:
 
 
 def test_chains_through_a_helper_the_package_or_directly(tmp_path: Path) -> None:
-    assert ros_import_chain(TEST / "nodes" / "test_common.py")[-1].endswith("_msgs.msg")
+    assert ros_import_chain(TEST / "nodes" / "test_binder.py")[-1].endswith("_msgs.msg")
     (tmp_path / "helper.py").write_text("import os\nfrom rclpy.node import Node\n")
     lazy = tmp_path / "test_lazy.py"
     lazy.write_text("def test_x() -> None:\n    import helper\n")
@@ -31,7 +31,7 @@ def test_chains_through_a_helper_the_package_or_directly(tmp_path: Path) -> None
 
 def test_no_chain_where_there_is_no_ros() -> None:
     for path in (
-        "nodes/test_parameters.py",
+        "config/test_parameters.py",
         "core/test_estimator.py",
         "bag/test_codec.py",
         "cli/test_replay_command.py",

@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from thrust_estimator.cli import main
-from thrust_estimator.demo import run_mode
+from thrust_estimator.runs.demo import run_mode
 
 
 def test_demo_prints_the_table(capsys: pytest.CaptureFixture[str]) -> None:

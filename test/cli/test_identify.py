@@ -13,9 +13,9 @@ import yaml
 from thrust_estimator import config
 from thrust_estimator.bag import BagWriter
 from thrust_estimator.cli import main
+from thrust_estimator.config.factory import load_estimator_params
 from thrust_estimator.core.four_quadrant import FourQuadrantPropeller
 from thrust_estimator.core.shaft import Friction, Shaft
-from thrust_estimator.factory import load_estimator_params
 
 
 def _b4_70() -> FourQuadrantPropeller:

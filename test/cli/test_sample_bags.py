@@ -16,8 +16,8 @@ from bagcheck import thrust_nrmse
 from thrust_estimator.bag import bag_topics
 from thrust_estimator.bag.reader import open_bag_reader
 from thrust_estimator.cli import main
-from thrust_estimator.factory import load_estimator_params
-from thrust_estimator.replay import replay_bag
+from thrust_estimator.config.factory import load_estimator_params
+from thrust_estimator.runs.replay import replay_bag
 
 REPO = Path(__file__).resolve().parents[2]
 README = REPO / "bags" / "README.md"

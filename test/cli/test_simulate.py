@@ -16,7 +16,7 @@ from thrust_estimator import config
 from thrust_estimator.bag import bag_topics, read_messages
 from thrust_estimator.cli import main
 from thrust_estimator.cli import simulate as simulate_cli
-from thrust_estimator.scenario import list_scenarios
+from thrust_estimator.config.scenario import list_scenarios
 
 SCENARIO = """\
 description: "cli test: towed U sinusoid, motor torque sinusoid, constant thrust set-point"
@@ -295,7 +295,7 @@ def test_controller_params_file_is_used(tmp_path: Path, capsys: pytest.CaptureFi
 
 
 def test_partial_controller_file_is_merged_over_the_shipped_one(tmp_path: Path) -> None:
-    from thrust_estimator.factory import build_controller_for
+    from thrust_estimator.config.factory import build_controller_for
 
     path = tmp_path / "ctl.yaml"
     config.write_params_file(path, "shaft_speed_controller", {"nonlinear": {"kp": 0.7}})

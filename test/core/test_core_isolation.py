@@ -1,9 +1,8 @@
-"""Layering: `thrust_estimator.core` imports and runs with numpy alone, and no package layer above it;
-library modules (everything outside `thrust_estimator.cli`) import no CLI."""
+"""`thrust_estimator.core` imports and runs with numpy alone: no ROS 2, rosbags or yaml, no layer above it
+(the order of the layers is test/test_layering.py's)."""
 
 from __future__ import annotations
 
-import ast
 import pkgutil
 import re
 import subprocess
@@ -17,7 +16,7 @@ REPO = Path(__file__).resolve().parents[2]
 _BLOCKER = """
 import importlib.abc, sys
 BLOCKED = ("rclpy", "rosbags", "yaml", "rosidl", "rmw", "builtin_interfaces", "mcap")
-LAYERS = ("thrust_estimator.cli", "thrust_estimator.nodes", "thrust_estimator.bag", "thrust_estimator.bagio")
+LAYERS = tuple("thrust_estimator." + p for p in ("config", "bag", "runs", "live", "nodes", "cli", "testing"))
 class _Block(importlib.abc.MetaPathFinder):
     def find_spec(self, name, path=None, target=None):
         root = name.split(".")[0]
@@ -61,74 +60,3 @@ def test_core_sources_do_not_name_ros_packages() -> None:
     for src in core_dir.glob("*.py"):
         match = pattern.search(src.read_text())
         assert match is None, f"{src.name} imports {match.group(0).strip()!r}"
-
-
-PACKAGE = REPO / "thrust_estimator"
-
-
-def _imported_names(src: Path, root: Path = REPO) -> set[str]:
-    """Every module an ``import``/``from`` statement of ``src`` names, at any depth (function-level too)."""
-    names: set[str] = set()
-    for node in ast.walk(ast.parse(src.read_text(), filename=str(src))):
-        if isinstance(node, ast.Import):
-            names.update(alias.name for alias in node.names)
-        elif isinstance(node, ast.ImportFrom):
-            module = node.module or ""
-            if node.level:  # relative: resolve against the module's package
-                package = src.relative_to(root).parent.parts
-                base = ".".join(package[: len(package) - node.level + 1])
-                module = f"{base}.{module}" if module else base
-            names.add(module)
-            names.update(f"{module}.{alias.name}" for alias in node.names)
-    return names
-
-
-def _within(name: str, layers: tuple[str, ...]) -> bool:
-    return any(name == layer or name.startswith(layer + ".") for layer in layers)
-
-
-def test_core_sources_import_no_upper_layer() -> None:
-    """No core module names thrust_estimator.cli, .nodes, .bag or .bagio, even in a function body."""
-    layers = (
-        "thrust_estimator.cli",
-        "thrust_estimator.nodes",
-        "thrust_estimator.bag",
-        "thrust_estimator.bagio",
-    )
-    sources = sorted((PACKAGE / "core").rglob("*.py"))
-    assert PACKAGE / "core" / "identification.py" in sources
-    bad = {
-        str(p.relative_to(REPO)): sorted(n for n in _imported_names(p) if _within(n, layers)) for p in sources
-    }
-    assert {k: v for k, v in bad.items() if v} == {}
-
-
-def test_library_modules_import_no_cli() -> None:
-    """Only thrust_estimator/cli/ (and the ``python -m`` entry point) may import thrust_estimator.cli."""
-    entry = {PACKAGE / "__main__.py"}
-    sources = sorted(p for p in PACKAGE.rglob("*.py") if "cli" not in p.relative_to(PACKAGE).parts[:1])
-    sources = [p for p in sources if p not in entry]
-    assert PACKAGE / "factory.py" in sources
-    assert not any(p.is_relative_to(PACKAGE / "cli") for p in sources)
-    bad = {
-        str(p.relative_to(REPO)): sorted(
-            n for n in _imported_names(p) if _within(n, ("thrust_estimator.cli",))
-        )
-        for p in sources
-    }
-    assert {k: v for k, v in bad.items() if v} == {}
-
-
-def test_import_scan_sees_function_level_and_relative_imports(tmp_path: Path) -> None:
-    """The scanner above is not blind: a lazy import in a function body and a relative import are seen."""
-    pkg = tmp_path / "thrust_estimator" / "core"
-    pkg.mkdir(parents=True)
-    src = pkg / "x.py"
-    src.write_text(
-        "def f():\n    from thrust_estimator.cli import main\n\n"
-        "from ..nodes import common\nfrom .. import bag\n"
-    )
-    names = _imported_names(src, root=tmp_path)
-    assert "thrust_estimator.cli" in names
-    assert "thrust_estimator.nodes" in names
-    assert "thrust_estimator.bag" in names

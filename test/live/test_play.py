@@ -12,12 +12,12 @@ from live_helpers import simulated_bag, spun
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from thrust_estimator.bag.reader import iter_estimates, open_bag_reader
+from thrust_estimator.config.factory import load_estimator_params
 from thrust_estimator.core.errors import InputError
-from thrust_estimator.factory import load_estimator_params
 from thrust_estimator.live.play import play
 from thrust_estimator.live.record import record
 from thrust_estimator.nodes.estimator import EstimatorNode
-from thrust_estimator.replay import replay_bag
+from thrust_estimator.runs.replay import replay_bag
 
 pytestmark = [pytest.mark.ros]
 

@@ -12,7 +12,6 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
-from thrust_estimator.nodes.common import QOS_PUBLISHER, QOS_SUBSCRIBER
 from thrust_estimator.nodes.endpoints import (
     NO_PUBLISHER_EVENTS,
     NO_SUBSCRIPTION_EVENTS,
@@ -20,6 +19,7 @@ from thrust_estimator.nodes.endpoints import (
     type_name,
 )
 from thrust_estimator.nodes.estimator import EstimatorNode
+from thrust_estimator.nodes.qos import QOS_PUBLISHER, QOS_SUBSCRIBER
 from thrust_estimator.testing import next_domain_id
 from thrust_estimator.testing.passthrough import PassThroughNode
 

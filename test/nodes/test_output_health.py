@@ -15,9 +15,10 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 
-from thrust_estimator.nodes.common import diagnostic_level, ns_to_stamp
 from thrust_estimator.nodes.controller import ControllerNode
+from thrust_estimator.nodes.diagnostics import diagnostic_level
 from thrust_estimator.nodes.estimator import EstimatorNode
+from thrust_estimator.nodes.stamps import ns_to_stamp
 from thrust_estimator.testing.harness import RosHarness
 
 pytestmark = pytest.mark.ros

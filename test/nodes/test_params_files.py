@@ -129,8 +129,8 @@ def test_shipped_file_under_a_namespace_is_one_warning_and_the_node_runs(tmp_pat
 
 def test_shipped_files_start_clean(tmp_path: Path) -> None:
     """The shipped files pass the check (no unknown key): the same file replay reads."""
-    from thrust_estimator.nodes.parameters import node_parameters
-    from thrust_estimator.nodes.ros_args import check_ros_args
+    from thrust_estimator.config.parameters import node_parameters
+    from thrust_estimator.config.ros_args import check_ros_args
 
     for exe, node in NODES.items():
         copy = tmp_path / SHIPPED[exe]

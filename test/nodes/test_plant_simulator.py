@@ -14,8 +14,8 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
-from thrust_estimator.nodes.common import stamp_to_ns
 from thrust_estimator.nodes.plant_simulator import PlantSimulatorNode
+from thrust_estimator.nodes.stamps import stamp_to_ns
 
 pytestmark = pytest.mark.ros
 

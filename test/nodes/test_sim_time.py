@@ -21,7 +21,7 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
-from thrust_estimator.nodes.common import ns_to_stamp
+from thrust_estimator.nodes.stamps import ns_to_stamp
 from thrust_estimator.testing import RosHarness, make_graph, next_domain_id, stamp_seconds, start_processes
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]

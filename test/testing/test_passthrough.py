@@ -6,7 +6,7 @@ import pytest
 from geometry_msgs.msg import WrenchStamped
 from rclpy.parameter import Parameter
 
-from thrust_estimator.nodes.common import stamp_to_ns
+from thrust_estimator.nodes.stamps import stamp_to_ns
 from thrust_estimator.testing import RosHarness, next_domain_id
 from thrust_estimator.testing.passthrough import PassThroughNode
 

@@ -17,7 +17,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from thrust_estimator.demo import MODES, ModeResult, run_mode
+from thrust_estimator.runs.demo import MODES, ModeResult, run_mode
 
 __all__ = ["register", "run"]
 

@@ -27,7 +27,7 @@ that ``replay --params`` and ``ros2 run thrust_estimator estimator --ros-args
 --params-file`` accept; with ``--base FILE`` the result is merged into a copy of
 that file.  Without ``--output`` the YAML goes to stdout.  The result is
 validated as a whole estimator configuration before anything is written.
-The work is :mod:`thrust_estimator.identify`; this module parses and prints.
+The work is :mod:`thrust_estimator.runs.identify`; this module parses and prints.
 """
 
 from __future__ import annotations
@@ -39,10 +39,10 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from thrust_estimator import config
-from thrust_estimator import identify as ident
 from thrust_estimator.bag.metadata import SHAFT_JOINT as DEFAULT_JOINT
-from thrust_estimator.cli.simulate import in_file
+from thrust_estimator.cli.errors import in_file
 from thrust_estimator.core.errors import InputError, ParameterError
+from thrust_estimator.runs import identify as ident
 
 __all__ = ["register", "run"]
 

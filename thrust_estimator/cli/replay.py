@@ -2,7 +2,7 @@
 
 ``thrust-estimator replay BAG --params FILE --output OUT [--overwrite] [--no-progress]``
 
-Argument parsing and printing only; the replay itself is :func:`thrust_estimator.replay.replay_bag`
+Argument parsing and printing only; the replay itself is :func:`thrust_estimator.runs.replay.replay_bag`
 (what it reads and writes is described there).
 """
 
@@ -16,10 +16,10 @@ from typing import Any
 
 from thrust_estimator.bag.metadata import SHAFT_JOINT
 from thrust_estimator.bag.reader import one_line
-from thrust_estimator.cli.simulate import in_file
+from thrust_estimator.cli.errors import in_file
+from thrust_estimator.config.factory import load_estimator_params
 from thrust_estimator.core.errors import InputError, ParameterError, ThrustEstimatorError
-from thrust_estimator.factory import load_estimator_params
-from thrust_estimator.replay import TopicNames, format_accuracy_table, format_counts, replay_bag
+from thrust_estimator.runs.replay import TopicNames, format_accuracy_table, format_counts, replay_bag
 
 __all__ = ["register", "run"]
 

@@ -2,7 +2,7 @@
 
 ``thrust-estimator report BAG [--estimates OUT] --png FILE [--params FILE] [--title T] [--overwrite]``
 
-Argument parsing and printing only; the report is :func:`thrust_estimator.report.make_report`.
+Argument parsing and printing only; the report is :func:`thrust_estimator.runs.report.make_report`.
 """
 
 from __future__ import annotations
@@ -13,8 +13,8 @@ from pathlib import Path
 from typing import Any
 
 from thrust_estimator.bag.reader import one_line
+from thrust_estimator.config.factory import load_estimator_params
 from thrust_estimator.core.errors import InputError, ThrustEstimatorError
-from thrust_estimator.factory import load_estimator_params
 
 __all__ = ["register", "run"]
 
@@ -42,7 +42,7 @@ def register(subparsers: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Execute ``report``; 0 ok (ThrustEstimatorError propagates to the dispatcher: exit 2)."""
-    from thrust_estimator.report import make_report
+    from thrust_estimator.runs.report import make_report
 
     params = load_estimator_params(args.params)
     try:

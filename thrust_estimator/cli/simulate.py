@@ -17,7 +17,7 @@ succeeds (see :class:`thrust_estimator.bag.BagWriter`).
 
 Exit status: 0 success; 2 bad input (unknown scenario, invalid scenario or
 parameter file, existing output without ``--overwrite``, an output that would
-replace, sit in or hold an input file (:func:`thrust_estimator.paths.check_output_paths`),
+replace, sit in or hold an input file (:func:`thrust_estimator.config.paths.check_output_paths`),
 an output that cannot be written, a controller or estimator that cannot be
 built), always as one line.
 """
@@ -30,11 +30,12 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from thrust_estimator.cli.errors import in_file
+from thrust_estimator.config.factory import build_controller_for, build_estimator_for
+from thrust_estimator.config.paths import check_output_paths, output_error
 from thrust_estimator.core.errors import InputError, ParameterError
-from thrust_estimator.factory import build_controller_for, build_estimator_for
-from thrust_estimator.paths import check_output_paths, output_error
 
-__all__ = ["in_file", "register", "run"]
+__all__ = ["register", "run"]
 
 
 def register(subparsers: Any) -> None:
@@ -89,7 +90,7 @@ def register(subparsers: Any) -> None:
 
 
 def _list(out: Any) -> int:
-    from thrust_estimator.scenario import list_scenarios, load_scenario
+    from thrust_estimator.config.scenario import list_scenarios, load_scenario
 
     rows: list[tuple[str, str, str]] = []
     for item in list_scenarios():
@@ -106,15 +107,9 @@ def _list(out: Any) -> int:
     return 0
 
 
-def in_file(path: str, exc: Exception) -> InputError:
-    """``exc`` as one InputError line that names the file ``path`` (once)."""
-    text = str(exc)
-    return InputError(text if path in text else f"{path}: {text}")
-
-
 def _load(args: argparse.Namespace) -> tuple[Any, Any]:
     """The scenario and the plant parameters, or an InputError naming the file, key, value and rule."""
-    from thrust_estimator.scenario import UnknownScenarioError, load_plant_params, load_scenario
+    from thrust_estimator.config.scenario import UnknownScenarioError, load_plant_params, load_scenario
 
     try:
         scenario = load_scenario(args.scenario)
@@ -138,7 +133,7 @@ def _default_output(scenario: Any) -> Path:
 def run(args: argparse.Namespace) -> int:
     """Run ``simulate``; return the exit status (0 ok, 2 bad input)."""
     from thrust_estimator.bag import BagWriter
-    from thrust_estimator.simulation import run_simulation
+    from thrust_estimator.runs.simulation import run_simulation
 
     if args.list:
         return _list(sys.stdout)

@@ -7,7 +7,7 @@ omega_dot as a Savitzky-Golay derivative (:func:`savgol_derivative`) and
 trimming outliers; :func:`identify_open_water` forms K_T(J), K_Q(J) points
 (M1–M3) over the :func:`steady_windows` of a run and merges them into a table
 per shaft direction.  Reading the series from a bag is
-:mod:`thrust_estimator.identify`.
+:mod:`thrust_estimator.runs.identify`.
 """
 
 from __future__ import annotations

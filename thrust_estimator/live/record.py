@@ -24,10 +24,10 @@ from rclpy.context import Context
 
 from thrust_estimator.bag.metadata import Storage, absolute_topic
 from thrust_estimator.bag.writer import BagWriter, remove_stale_partials
+from thrust_estimator.config.paths import check_output_paths
 from thrust_estimator.core.errors import InputError
 from thrust_estimator.live.qos import message_class, subscription_qos, to_bag_qos
 from thrust_estimator.live.session import Session
-from thrust_estimator.paths import check_output_paths
 
 __all__ = ["DEFAULT_WAIT_S", "RecordResult", "record"]
 

@@ -37,21 +37,17 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
+from thrust_estimator.config.parameters import JointSettings, gain_condition_text, node_parameters
 from thrust_estimator.core.controller import ControlOutput, build_controller
 from thrust_estimator.core.controller_params import ControllerConfig
+from thrust_estimator.core.health import OutputHealth, template_literal
 from thrust_estimator.core.input_policy import ControllerInput
-from thrust_estimator.nodes.common import (
-    QOS_PUBLISHER,
-    QOS_SUBSCRIBER,
-    ParameterBinder,
-    diagnostic_level,
-    joint_velocity,
-    make_diagnostic_array,
-    run_node,
-    stamp_to_ns,
-)
-from thrust_estimator.nodes.health import OutputHealth, template_literal
-from thrust_estimator.nodes.parameters import JointSettings, gain_condition_text, node_parameters
+from thrust_estimator.nodes.binder import ParameterBinder
+from thrust_estimator.nodes.diagnostics import diagnostic_level, make_diagnostic_array
+from thrust_estimator.nodes.messages import joint_velocity
+from thrust_estimator.nodes.qos import QOS_PUBLISHER, QOS_SUBSCRIBER
+from thrust_estimator.nodes.run import run_node
+from thrust_estimator.nodes.stamps import stamp_to_ns
 
 __all__ = ["NODE_NAME", "ControllerNode", "main"]
 

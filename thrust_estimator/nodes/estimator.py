@@ -58,25 +58,21 @@ from thrust_estimator.bag.codec import (
     parse_joint_states,
     parse_vector_stamped,
 )
-from thrust_estimator.core.estimator import EstimatorParams
-from thrust_estimator.core.speed_aid import aid_diagnostics, build_estimator, reconfigure_estimator
-from thrust_estimator.nodes.common import (
-    QOS_PUBLISHER,
-    QOS_SUBSCRIBER,
-    ParameterBinder,
-    diagnostic_level,
-    make_diagnostic_status,
-    run_node,
-)
-from thrust_estimator.nodes.endpoints import NO_PUBLISHER_EVENTS, NO_SUBSCRIPTION_EVENTS, EndpointCheck
-from thrust_estimator.nodes.health import OK, OutputHealth, template_literal
-from thrust_estimator.nodes.parameters import (
+from thrust_estimator.config.parameters import (
     JointSettings,
     build_per_joint,
     check_joint_names,
     joint_overrides,
     node_parameters,
 )
+from thrust_estimator.core.estimator import EstimatorParams
+from thrust_estimator.core.health import OK, OutputHealth, template_literal
+from thrust_estimator.core.speed_aid import aid_diagnostics, build_estimator, reconfigure_estimator
+from thrust_estimator.nodes.binder import ParameterBinder
+from thrust_estimator.nodes.diagnostics import diagnostic_level, make_diagnostic_status
+from thrust_estimator.nodes.endpoints import NO_PUBLISHER_EVENTS, NO_SUBSCRIPTION_EVENTS, EndpointCheck
+from thrust_estimator.nodes.qos import QOS_PUBLISHER, QOS_SUBSCRIBER
+from thrust_estimator.nodes.run import run_node
 
 __all__ = ["NODE_NAME", "EstimatorNode", "main"]
 

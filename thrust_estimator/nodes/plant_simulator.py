@@ -56,19 +56,7 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
-from thrust_estimator.core.errors import ThrustEstimatorError
-from thrust_estimator.core.plant import Plant
-from thrust_estimator.nodes.common import (
-    QOS_PUBLISHER,
-    QOS_SUBSCRIBER,
-    ParameterBinder,
-    make_diagnostic_status,
-    ns_to_stamp,
-    run_node,
-    twist_stamped,
-    wrench_stamped,
-)
-from thrust_estimator.nodes.parameters import (
+from thrust_estimator.config.parameters import (
     SIMULATOR_NODE_WIDE,
     SimulatorConfig,
     build_per_joint,
@@ -77,7 +65,15 @@ from thrust_estimator.nodes.parameters import (
     node_parameters,
     plant_part,
 )
-from thrust_estimator.nodes.parameters import build_simulator_config as build_config
+from thrust_estimator.config.parameters import build_simulator_config as build_config
+from thrust_estimator.core.errors import ThrustEstimatorError
+from thrust_estimator.core.plant import Plant
+from thrust_estimator.nodes.binder import ParameterBinder
+from thrust_estimator.nodes.diagnostics import make_diagnostic_status
+from thrust_estimator.nodes.messages import twist_stamped, wrench_stamped
+from thrust_estimator.nodes.qos import QOS_PUBLISHER, QOS_SUBSCRIBER
+from thrust_estimator.nodes.run import run_node
+from thrust_estimator.nodes.stamps import ns_to_stamp
 
 __all__ = ["NODE_NAME", "PlantSimulatorNode", "SimulatorConfig", "build_config", "main"]
 

@@ -31,7 +31,8 @@ from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
-from thrust_estimator.nodes.common import QOS_PUBLISHER, QOS_SUBSCRIBER, ns_to_stamp, stamp_to_ns
+from thrust_estimator.nodes.qos import QOS_PUBLISHER, QOS_SUBSCRIBER
+from thrust_estimator.nodes.stamps import ns_to_stamp, stamp_to_ns
 from thrust_estimator.testing.env import DISCOVERY_ENV
 
 __all__ = ["DEFAULT_WALL_BOUND_S", "RosHarness", "joint_state_msg", "stamp_seconds"]

@@ -19,8 +19,9 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from thrust_estimator.bag.codec import pack_wrench_stamped
-from thrust_estimator.nodes.common import QOS_PUBLISHER, QOS_SUBSCRIBER, run_node
 from thrust_estimator.nodes.endpoints import NO_PUBLISHER_EVENTS, NO_SUBSCRIPTION_EVENTS
+from thrust_estimator.nodes.qos import QOS_PUBLISHER, QOS_SUBSCRIBER
+from thrust_estimator.nodes.run import run_node
 
 __all__ = ["NODE_NAME", "PassThroughNode", "main"]
 

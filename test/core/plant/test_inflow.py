@@ -12,9 +12,9 @@ import numpy as np
 import pytest
 from plant_helpers import column, params, run
 
+from thrust_estimator.config.scenario import load_plant_params, load_scenario
 from thrust_estimator.core.plant import Plant, ScenarioSpec
 from thrust_estimator.core.profiles import ConstantProfile, SinusoidProfile, StepsProfile
-from thrust_estimator.scenario import load_plant_params, load_scenario
 
 EXPLICIT_DEFAULTS = {
     "inflow": {

@@ -11,10 +11,10 @@ from plant_helpers import (
 )
 
 from thrust_estimator.config import config_dir, read_yaml
+from thrust_estimator.config.parameters import PLANT_SIMULATOR_ONLY, SimulatorSettings
 from thrust_estimator.core.errors import ParameterError
 from thrust_estimator.core.plant import NODE_KEYS, PlantParams
 from thrust_estimator.core.validation import describe
-from thrust_estimator.nodes.parameters import PLANT_SIMULATOR_ONLY, SimulatorSettings
 
 
 @pytest.mark.parametrize(

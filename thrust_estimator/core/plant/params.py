@@ -5,7 +5,7 @@ noise, and the run settings rate_hz, scenario, seed, max_substep); each field ca
 description and range (:func:`~thrust_estimator.core.validation.param`), so that
 ``describe(PlantParams)`` lists every plant key of the YAML file.  The node's own settings
 (``publish_clock``, ``real_time_factor``, ``publish_setpoint``) are not the model's: they live in
-:mod:`thrust_estimator.nodes.parameters`; :data:`NODE_KEYS` are the keys a plant file may hold
+:mod:`thrust_estimator.config.parameters`; :data:`NODE_KEYS` are the keys a plant file may hold
 that the model ignores.  :class:`ScenarioSpec` is one simulated experiment.
 """
 
@@ -62,7 +62,7 @@ DEFAULT_SHAFT: Mapping[str, Any] = MappingProxyType(
 
 NODE_KEYS = frozenset({"use_sim_time", "publish_clock", "real_time_factor"})
 """Keys of a plant parameter file that are not the model's (ROS's use_sim_time and the node's pacing,
-``nodes.parameters.SimulatorSettings``): :meth:`PlantParams.from_mapping` ignores them."""
+``config.parameters.SimulatorSettings``): :meth:`PlantParams.from_mapping` ignores them."""
 
 
 def param_mapping(obj: Any) -> dict[str, Any]:
@@ -247,7 +247,7 @@ class PlantParams:
 
 @dataclass(frozen=True, slots=True)
 class ScenarioSpec:
-    """One simulated experiment (core; :mod:`thrust_estimator.scenario` loads them from YAML).
+    """One simulated experiment (core; :mod:`thrust_estimator.config.scenario` loads them from YAML).
 
     ``name``; ``duration`` [s] > 0; ``description``; profiles of time t [s]:
     ``surge_speed`` U [m/s] (the towing carriage; None with ``free_running``

@@ -58,7 +58,7 @@ def config_dir() -> Path:
     """
     env = os.environ.get("THRUST_ESTIMATOR_CONFIG_DIR")
     candidates: list[Path] = [Path(env)] if env else []
-    here = Path(__file__).resolve().parent
+    here = Path(__file__).resolve().parent.parent  # the thrust_estimator package
     candidates.append(here.parent / "config")
     # <prefix>/lib/pythonX.Y/site-packages/thrust_estimator -> <prefix>/share/...
     for parent in here.parents:

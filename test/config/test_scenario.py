@@ -10,14 +10,14 @@ import numpy as np
 import pytest
 
 from thrust_estimator.config import config_dir, read_yaml
-from thrust_estimator.core.plant import Plant
-from thrust_estimator.scenario import (
+from thrust_estimator.config.scenario import (
     ParamsFileError,
     UnknownScenarioError,
     list_scenarios,
     load_plant_params,
     load_scenario,
 )
+from thrust_estimator.core.plant import Plant
 
 SHIPPED = [
     "friction_test",

@@ -1,4 +1,4 @@
-"""thrust_estimator.replay: the accuracy table and replay_bag (the library of `thrust-estimator replay`)."""
+"""runs.replay: the accuracy table and replay_bag (the library of `thrust-estimator replay`)."""
 
 from __future__ import annotations
 
@@ -10,8 +10,8 @@ import pytest
 from replay_samples import state_stamps, write_sim_bag
 
 from thrust_estimator.bag import iter_estimates
-from thrust_estimator.factory import load_estimator_params
-from thrust_estimator.replay import accuracy_table, replay_bag
+from thrust_estimator.config.factory import load_estimator_params
+from thrust_estimator.runs.replay import accuracy_table, replay_bag
 
 
 @pytest.fixture(scope="module")
@@ -85,8 +85,8 @@ def test_replay_bag_writes_what_it_estimates(sim_bag: Path, tmp_path: Path) -> N
 def trapezoid_bag(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """open_water_trapezoid at 200 Hz, seed 0 (the speed-aid benchmark's case; 48 s, four quadrants)."""
     from thrust_estimator.bag import BagWriter
-    from thrust_estimator.scenario import load_plant_params, load_scenario
-    from thrust_estimator.simulation import run_simulation
+    from thrust_estimator.config.scenario import load_plant_params, load_scenario
+    from thrust_estimator.runs.simulation import run_simulation
 
     out = tmp_path_factory.mktemp("trap") / "run"
     with BagWriter(out) as bag:
@@ -161,10 +161,10 @@ def test_speed_aid_off_is_bit_identical_to_the_001_estimator(trapezoid_bag: Path
 def test_simulate_with_the_estimator_feeds_it_the_surge_speed(tmp_path: Path) -> None:
     """`simulate --estimator --estimator-params FILE` builds through the factory; the run's logged surge
     speed reaches the estimator, so the aid lowers the thrust error and the 001 figure is unchanged."""
+    from thrust_estimator.config.factory import build_estimator_for
+    from thrust_estimator.config.scenario import load_plant_params, load_scenario
     from thrust_estimator.core.speed_aid import SpeedAidedEstimator
-    from thrust_estimator.factory import build_estimator_for
-    from thrust_estimator.scenario import load_plant_params, load_scenario
-    from thrust_estimator.simulation import run_simulation
+    from thrust_estimator.runs.simulation import run_simulation
 
     rms = {}
     for enabled in (False, True):
@@ -181,7 +181,7 @@ def test_simulate_with_the_estimator_feeds_it_the_surge_speed(tmp_path: Path) ->
 
 @pytest.mark.slow
 def test_report_replays_with_the_speed_aid(trapezoid_bag: Path, tmp_path: Path) -> None:
-    from thrust_estimator.report import load_report
+    from thrust_estimator.runs.report import load_report
 
     rep = load_report(trapezoid_bag, load_estimator_params(_aid_file(tmp_path, True)))
     row = rep.row()

@@ -1,4 +1,4 @@
-"""nodes/ros_args.py: --ros-args read before rclpy.init (rcl's section matching, unknown keys; no rclpy)."""
+"""config/ros_args.py: --ros-args read before rclpy.init (rcl's section matching, unknown keys; no rclpy)."""
 
 from __future__ import annotations
 
@@ -6,15 +6,15 @@ from pathlib import Path
 
 import pytest
 
-from thrust_estimator.core.errors import InputError, ParameterError
-from thrust_estimator.nodes.parameters import node_parameters
-from thrust_estimator.nodes.ros_args import (
+from thrust_estimator.config.parameters import node_parameters
+from thrust_estimator.config.ros_args import (
     check_ros_args,
     file_of,
     fully_qualified_name,
     parse_ros_args,
     section_applies,
 )
+from thrust_estimator.core.errors import InputError, ParameterError
 
 NODE = "thrust_estimator"
 DECLARED = [p.name for p in node_parameters(NODE)]

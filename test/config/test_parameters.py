@@ -1,4 +1,4 @@
-"""thrust_estimator.nodes.parameters without rclpy: the nodes' parameter tables and validation.
+"""thrust_estimator.config.parameters without rclpy: the nodes' parameter tables and validation.
 
 No import of rclpy or a message package here (test/conftest.py would then demand
 the ``ros`` marker); the first test checks that the module imports and works
@@ -15,16 +15,16 @@ from typing import Any
 import pytest
 
 from thrust_estimator import config
-from thrust_estimator.core.controller_params import ControllerConfig
-from thrust_estimator.core.errors import ParameterError
-from thrust_estimator.nodes.parameters import (
+from thrust_estimator.config.parameters import (
     PLANT_SIMULATOR_DEFAULTS,
     PLANT_SIMULATOR_ONLY,
     build_simulator_config,
     gain_condition_text,
     plant_part,
 )
-from thrust_estimator.scenario import list_scenarios
+from thrust_estimator.config.scenario import list_scenarios
+from thrust_estimator.core.controller_params import ControllerConfig
+from thrust_estimator.core.errors import ParameterError
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -41,7 +41,7 @@ class _Block(importlib.abc.MetaPathFinder):
 sys.meta_path.insert(0, _Block())
 from thrust_estimator import config
 from thrust_estimator.core.controller_params import ControllerConfig
-from thrust_estimator.nodes import parameters as p
+from thrust_estimator.config import parameters as p
 nested = config.deep_merge(p.PLANT_SIMULATOR_DEFAULTS, config.load_default_params("plant_simulator"))
 print(p.build_simulator_config(nested).scenario.name)
 print(p.gain_condition_text(ControllerConfig.from_mapping(config.load_default_params("shaft_speed_controller"))))

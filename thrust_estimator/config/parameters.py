@@ -367,7 +367,7 @@ class SimulatorConfig:
 
 def build_simulator_config(nested: Mapping[str, Any]) -> SimulatorConfig:
     """Validate a complete nested parameter set; ParameterError names the bad one."""
-    from thrust_estimator.scenario import load_scenario
+    from thrust_estimator.config.scenario import load_scenario
 
     params = PlantParams.from_mapping({k: v for k, v in nested.items() if k not in SIMULATOR_KEYS})
     in_range("rate_hz", params.rate_hz, *SIMULATOR_RATE_HZ)

@@ -1,4 +1,4 @@
-"""thrust_estimator.paths.check_output_paths: no path form lets an output replace, or sit in, an input."""
+"""config.paths.check_output_paths: no path form lets an output replace, or sit in, an input."""
 
 from __future__ import annotations
 
@@ -7,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
+from thrust_estimator.config.paths import check_output_paths, output_error
 from thrust_estimator.core.errors import InputError
-from thrust_estimator.paths import check_output_paths, output_error
 
 
 @pytest.fixture

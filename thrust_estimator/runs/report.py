@@ -1,7 +1,7 @@
 """Report figures of a bag (no rclpy): the 001 open-water figures or the 000 closed-loop figures.
 
 :func:`load_report` reads a bag (MCAP or sqlite3) and runs the estimator over it with
-:func:`thrust_estimator.replay.replay_bag` (for omega_hat, and for T_hat / Qp_hat / T_CT when the bag
+:func:`thrust_estimator.runs.replay.replay_bag` (for omega_hat, and for T_hat / Qp_hat / T_CT when the bag
 holds no ``thrust/estimate`` of its own); :func:`draw_report` draws, with matplotlib's Agg backend,
 
 - open loop, in the style of 001 Figs. 13-18: omega with omega_hat (M17), Qp with Qp_hat (M18),
@@ -42,9 +42,9 @@ from thrust_estimator.bag.metadata import (
     typestore,
 )
 from thrust_estimator.bag.reader import open_bag_reader
+from thrust_estimator.config.paths import check_output_paths
 from thrust_estimator.core.errors import InputError
-from thrust_estimator.paths import check_output_paths
-from thrust_estimator.replay import AccuracyRow, replay_bag
+from thrust_estimator.runs.replay import AccuracyRow, replay_bag
 
 __all__ = ["EXPECTED_TYPES", "Report", "draw_report", "load_report", "make_report", "quadrant_of"]
 

@@ -402,7 +402,7 @@ def run_simulation(
     Parameters
     ----------
     params, scenario:
-        A ``PlantParams`` and a ``ScenarioSpec`` (``thrust_estimator.scenario``).
+        A ``PlantParams`` and a ``ScenarioSpec`` (``thrust_estimator.config.scenario``).
     rate_hz:
         Output (and plant step) rate [Hz], 50 .. 1000.
     duration:

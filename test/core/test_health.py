@@ -1,10 +1,10 @@
-"""OutputHealth (nodes/health.py): an output stopped for a known reason is WARN, then ERROR (no rclpy)."""
+"""OutputHealth (core/health.py): an output stopped for a known reason is WARN, then ERROR (no rclpy)."""
 
 from __future__ import annotations
 
 import pytest
 
-from thrust_estimator.nodes.health import ERROR, OK, WARN, OutputHealth, template_literal
+from thrust_estimator.core.health import ERROR, OK, WARN, OutputHealth, template_literal
 
 
 def test_silence_after_refusals_warns_then_errors_with_the_dominant_reason() -> None:

@@ -1,4 +1,4 @@
-"""Tests of thrust_estimator.simulation with a small fake plant (and the real one when present)."""
+"""Tests of thrust_estimator.runs.simulation with a small fake plant (and the real one when present)."""
 
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ import pytest
 from thrust_estimator.bag import BagWriter, read_messages
 from thrust_estimator.core.errors import InputError, ParameterError
 from thrust_estimator.core.plant import PlantSample
-from thrust_estimator.simulation import SimulationStep, run_simulation, stamp_ns
+from thrust_estimator.runs.simulation import SimulationStep, run_simulation, stamp_ns
 
 
 @dataclass(frozen=True)

@@ -1,6 +1,6 @@
 """Each node parameter's description and range come from describe(): descriptors, YAML comments, docs.
 
-No rclpy here (``node_parameters`` is pure data); test_common.py reads the descriptors back
+No rclpy here (``node_parameters`` is pure data); test/nodes/test_binder.py reads the descriptors back
 from the three live nodes.
 """
 
@@ -16,10 +16,8 @@ from typing import Any
 import pytest
 
 from thrust_estimator.config import flatten, unflatten
-from thrust_estimator.core.errors import ParameterError
-from thrust_estimator.core.validation import ParamSpec, describe
-from thrust_estimator.nodes import parameters as node_params
-from thrust_estimator.nodes.parameters import (
+from thrust_estimator.config import parameters as node_params
+from thrust_estimator.config.parameters import (
     NODES,
     JointSettings,
     NodeParameter,
@@ -27,6 +25,8 @@ from thrust_estimator.nodes.parameters import (
     node_parameters,
     node_specs,
 )
+from thrust_estimator.core.errors import ParameterError
+from thrust_estimator.core.validation import ParamSpec, describe
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -152,9 +152,9 @@ def test_docs_tables_are_up_to_date(node: str) -> None:
 
 
 def _build(node: str) -> Any:
+    from thrust_estimator.config.parameters import build_simulator_config
     from thrust_estimator.core.controller import ControllerConfig
     from thrust_estimator.core.estimator import EstimatorParams
-    from thrust_estimator.nodes.parameters import build_simulator_config
 
     return {
         "thrust_estimator": EstimatorParams.from_mapping,

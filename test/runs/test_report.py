@@ -10,9 +10,9 @@ import pytest
 
 from thrust_estimator.bag.writer import BagWriter
 from thrust_estimator.cli import main
+from thrust_estimator.config.factory import load_estimator_params
 from thrust_estimator.core.errors import InputError
-from thrust_estimator.factory import load_estimator_params
-from thrust_estimator.report import load_report, make_report, quadrant_of
+from thrust_estimator.runs.report import load_report, make_report, quadrant_of
 
 
 @pytest.fixture(scope="module")

@@ -27,6 +27,8 @@ from thrust_estimator.bag.metadata import JOINT_STATE, TWIST_STAMPED, WRENCH_STA
 from thrust_estimator.bag.metadata import SHAFT_JOINT as DEFAULT_JOINT
 from thrust_estimator.bag.metadata import absolute_topic as _norm
 from thrust_estimator.bag.reader import check_topic_type, open_bag_reader, reading
+from thrust_estimator.config.factory import ESTIMATOR_NODE, load_node_params
+from thrust_estimator.config.paths import check_output_paths, output_error
 from thrust_estimator.core.errors import InputError
 from thrust_estimator.core.identification import (
     FrictionFit,
@@ -35,8 +37,6 @@ from thrust_estimator.core.identification import (
     identify_open_water,
     resample_uniform,
 )
-from thrust_estimator.factory import ESTIMATOR_NODE, load_node_params
-from thrust_estimator.paths import check_output_paths, output_error
 
 __all__ = [
     "FrictionRun",

@@ -1,4 +1,4 @@
-"""Tests of thrust_estimator.nodes.common in a private Context."""
+"""Tests of thrust_estimator.nodes.binder (ParameterBinder, descriptors) in a private Context."""
 
 from __future__ import annotations
 
@@ -8,31 +8,17 @@ from dataclasses import dataclass
 from typing import Any
 
 import pytest
-from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import WrenchStamped
 from harness import RosHarness
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64
 
+from thrust_estimator.config.parameters import NODES, NodeParameter, node_parameters
 from thrust_estimator.core.errors import ParameterError
 from thrust_estimator.core.validation import ParamSpec, positive
-from thrust_estimator.nodes.common import (
-    ParameterBinder,
-    descriptor,
-    diagnostic_level,
-    joint_state,
-    joint_velocity,
-    make_diagnostic_array,
-    make_diagnostic_status,
-    ns_to_stamp,
-    stamp_to_ns,
-    twist_stamped,
-    wrench_stamped,
-)
-from thrust_estimator.nodes.parameters import NODES, NodeParameter, node_parameters
+from thrust_estimator.nodes.binder import ParameterBinder, descriptor
 
 pytestmark = pytest.mark.ros
 
@@ -49,40 +35,6 @@ class _Cfg:
         if len(gains) != 2:
             raise ParameterError("gains", data["gains"], "must hold 2 values")
         return cls(d, gains)
-
-
-def test_stamp_round_trip() -> None:
-    ns = 12 * 1_000_000_000 + 345
-    stamp = ns_to_stamp(ns)
-    assert (stamp.sec, stamp.nanosec) == (12, 345)
-    assert stamp_to_ns(stamp) == ns
-
-
-def test_diagnostic_status_values() -> None:
-    st = make_diagnostic_status("est", 1, "stale", {"rate_hz": 199.9999, "n": 3})
-    assert st.level == b"\x01"
-    assert [(kv.key, kv.value) for kv in st.values] == [("rate_hz", "200"), ("n", "3")]
-
-
-def test_diagnostic_array_takes_rclpy_level_constants() -> None:
-    assert diagnostic_level(DiagnosticStatus.WARN) == 1
-    assert diagnostic_level(2) == 2
-    arr = make_diagnostic_array(ns_to_stamp(5), "est", DiagnosticStatus.STALE, "none yet", {"n": 0})
-    assert stamp_to_ns(arr.header.stamp) == 5
-    assert [(st.name, st.level, st.message) for st in arr.status] == [("est", b"\x03", "none yet")]
-
-
-def test_message_builders_and_joint_lookup() -> None:
-    stamp = ns_to_stamp(7)
-    js = joint_state(stamp, "propeller_shaft", 3.5, -0.25)
-    assert (list(js.name), list(js.velocity), list(js.effort)) == (["propeller_shaft"], [3.5], [-0.25])
-    assert joint_velocity(js, "propeller_shaft") == 3.5
-    assert joint_velocity(js, "other") is None
-    assert joint_velocity(JointState(velocity=[2.0]), "propeller_shaft") == 2.0  # no names: index 0
-    assert joint_velocity(JointState(name=["propeller_shaft"], velocity=[float("nan")]), "x") is None
-    assert twist_stamped(stamp, 0.5).twist.linear.x == 0.5
-    wr = wrench_stamped(stamp, 10.0, 1.5)
-    assert (wr.wrench.force.x, wr.wrench.torque.x, stamp_to_ns(wr.header.stamp)) == (10.0, 1.5, 7)
 
 
 _DIAMETER = ParamSpec(doc="D", unit="m", low=0.0, high=10.0, low_open=True)
@@ -142,20 +94,6 @@ def test_binder_accepts_int_for_float_and_refuses_bad_change() -> None:
         assert binder.value.diameter == 1.0
         assert seen == [_Cfg(1.0, (1.0, 2.0))]
         assert binder.nested() == {"propeller": {"diameter": 1}, "gains": [1.0, 2.0]}
-
-
-def test_harness_delivers_messages() -> None:
-    with RosHarness() as ros:
-        got = ros.collect("chatter", Float64)
-        pub = ros.publisher("chatter", Float64)
-        assert ros.wait_for_subscribers(pub)
-
-        def send_and_check() -> bool:
-            pub.publish(Float64(data=1.5))
-            return bool(got)
-
-        assert ros.spin_until(send_and_check, timeout=10.0)
-        assert got[0].data == 1.5
 
 
 # -- the live nodes ----------------------------------------------------------------------------------

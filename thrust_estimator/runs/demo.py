@@ -18,11 +18,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from thrust_estimator.config.factory import build_controller_for, build_estimator_for
 from thrust_estimator.core.errors import InputError
-from thrust_estimator.factory import build_controller_for, build_estimator_for
 
 if TYPE_CHECKING:
-    from thrust_estimator.simulation import SimulationStep
+    from thrust_estimator.runs.simulation import SimulationStep
 
 __all__ = ["MODES", "ModeResult", "StepWindow", "run_mode"]
 
@@ -106,8 +106,8 @@ def run_mode(
     """Run one closed loop and return its figures; with ``output``, also write ``output/demo_<mode>``."""
     # imported on use: the command line imports this module to build its parser
     from thrust_estimator.bag import BagWriter
-    from thrust_estimator.scenario import load_plant_params, load_scenario
-    from thrust_estimator.simulation import run_simulation
+    from thrust_estimator.config.scenario import load_plant_params, load_scenario
+    from thrust_estimator.runs.simulation import run_simulation
 
     scenario = load_scenario(scenario_name)
     profile = scenario.thrust_setpoint

@@ -17,7 +17,7 @@ A sample the core drops (``nonfinite``, ``duplicate``, ``out_of_order``, ``spike
 ``spike_torque``), a sample with a negative header stamp (``negative_stamp``) and a malformed message
 produce no output message; each is counted by reason.  Every input topic must carry its message
 type (JointState, TwistStamped, WrenchStamped; else one-line refusal), and no output path may
-replace, sit in or hold an input (:func:`thrust_estimator.paths.check_output_paths`).  A ``gap``
+replace, sit in or hold an input (:func:`thrust_estimator.config.paths.check_output_paths`).  A ``gap``
 or ``time_backwards`` re-initialises the observer and still gives an estimate.  Where the bag
 holds ``truth/thrust`` the accuracy table (:func:`accuracy_table`) is computed; with the speed aid on,
 the result counts the estimates it was in use for and the mean weight of the measured ratio.  The output is
@@ -49,9 +49,9 @@ from thrust_estimator.bag.metadata import (
 )
 from thrust_estimator.bag.reader import check_topic_type, open_bag_reader, reading
 from thrust_estimator.bag.writer import BagWriter
+from thrust_estimator.config.paths import check_output_paths, output_error
 from thrust_estimator.core.errors import InputError
 from thrust_estimator.core.speed_aid import SpeedAidedEstimator, build_estimator
-from thrust_estimator.paths import check_output_paths, output_error
 
 if TYPE_CHECKING:
     from thrust_estimator.core.estimator import Estimate, EstimatorParams

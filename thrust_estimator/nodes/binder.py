@@ -1,11 +1,7 @@
-"""Helpers shared by the three nodes: QoS, parameters, stamps, messages, diagnostics, main.
-
-The QoS follows INTERFACE.md: publishers RELIABLE depth 10, subscribers
-BEST_EFFORT depth 5, so every subscriber matches every publisher and a slow
-consumer drops old samples instead of queueing them.
+"""Node parameters declared from their single source and bound to a validated configuration.
 
 :class:`ParameterBinder` declares a node's parameters
-(:func:`thrust_estimator.nodes.parameters.node_parameters`: default, description and range
+(:func:`thrust_estimator.config.parameters.node_parameters`: default, description and range
 from the ``describe()`` of its config classes) and keeps a validated, frozen configuration
 built from them. A change at run time is validated as a whole (the candidate parameter set
 goes through the same ``build`` function); a refused change is answered with the one-line
@@ -16,132 +12,22 @@ does not declare is refused as "is not a known parameter".
 from __future__ import annotations
 
 import math
-import sys
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any, ClassVar, Generic, TypeVar
 
-from builtin_interfaces.msg import Time
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import TwistStamped, WrenchStamped
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.exceptions import ParameterException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
-from sensor_msgs.msg import JointState
 
 from thrust_estimator.config import unflatten
-from thrust_estimator.core.errors import ParameterError, ThrustEstimatorError
+from thrust_estimator.config.parameters import NodeParameter
+from thrust_estimator.core.errors import ThrustEstimatorError
 from thrust_estimator.core.validation import unknown_key
-from thrust_estimator.nodes.parameters import NodeParameter, node_parameters
-from thrust_estimator.nodes.ros_args import check_ros_args, file_of
 
-__all__ = [
-    "QOS_PUBLISHER",
-    "QOS_SUBSCRIBER",
-    "ParameterBinder",
-    "descriptor",
-    "diagnostic_level",
-    "joint_state",
-    "joint_velocity",
-    "make_diagnostic_array",
-    "make_diagnostic_status",
-    "ns_to_stamp",
-    "run_node",
-    "stamp_to_ns",
-    "twist_stamped",
-    "wrench_stamped",
-]
-
-QOS_PUBLISHER = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
-QOS_SUBSCRIBER = QoSProfile(
-    depth=5, reliability=ReliabilityPolicy.BEST_EFFORT, history=HistoryPolicy.KEEP_LAST
-)
+__all__ = ["ParameterBinder", "descriptor"]
 
 T = TypeVar("T")
-
-_NS_PER_S = 1_000_000_000
-
-
-def stamp_to_ns(stamp: Any) -> int:
-    """Return a ``builtin_interfaces/Time`` as integer nanoseconds."""
-    return int(stamp.sec) * _NS_PER_S + int(stamp.nanosec)
-
-
-def ns_to_stamp(ns: int) -> Time:
-    """Return integer nanoseconds as a ``builtin_interfaces/Time``."""
-    sec, nanosec = divmod(int(ns), _NS_PER_S)
-    return Time(sec=sec, nanosec=nanosec)
-
-
-def make_diagnostic_status(
-    name: str, level: int, message: str, values: Mapping[str, object]
-) -> DiagnosticStatus:
-    """Build a DiagnosticStatus; ``level`` is DiagnosticStatus.OK/WARN/ERROR/STALE."""
-    status = DiagnosticStatus()
-    status.name = name
-    status.level = bytes([int(level)])
-    status.message = message
-    status.hardware_id = name
-    status.values = [KeyValue(key=str(k), value=_text(v)) for k, v in values.items()]
-    return status
-
-
-def diagnostic_level(level: Any) -> int:
-    """DiagnosticStatus levels are bytes constants in rclpy; return the int (an int passes)."""
-    return level[0] if isinstance(level, bytes | bytearray) else int(level)
-
-
-def make_diagnostic_array(
-    stamp: Time, name: str, level: Any, message: str, values: Mapping[str, object]
-) -> DiagnosticArray:
-    """A DiagnosticArray stamped ``stamp`` holding the one status of :func:`make_diagnostic_status`."""
-    array = DiagnosticArray()
-    array.header.stamp = stamp
-    array.status = [make_diagnostic_status(name, diagnostic_level(level), message, values)]
-    return array
-
-
-def joint_velocity(msg: JointState, joint: str) -> float | None:
-    """``velocity`` of ``joint`` in ``msg`` (index 0 when ``name`` is empty); None if absent or not finite."""
-    names = list(msg.name)
-    idx = names.index(joint) if joint in names else (0 if not names else -1)
-    if idx < 0 or idx >= len(msg.velocity) or not math.isfinite(msg.velocity[idx]):
-        return None
-    return float(msg.velocity[idx])
-
-
-def joint_state(stamp: Time, name: str, velocity: float, effort: float) -> JointState:
-    """A JointState of the one joint ``name``: velocity [rad/s], effort [N m]; no position."""
-    msg = JointState()
-    msg.header.stamp = stamp
-    msg.name = [name]
-    msg.velocity = [float(velocity)]
-    msg.effort = [float(effort)]
-    return msg
-
-
-def twist_stamped(stamp: Time, linear_x: float) -> TwistStamped:
-    """A TwistStamped with ``twist.linear.x`` [m/s]; the rest 0."""
-    msg = TwistStamped()
-    msg.header.stamp = stamp
-    msg.twist.linear.x = float(linear_x)
-    return msg
-
-
-def wrench_stamped(stamp: Time, force_x: float, torque_x: float) -> WrenchStamped:
-    """A WrenchStamped with ``force.x`` [N] and ``torque.x`` [N m]; the rest 0."""
-    msg = WrenchStamped()
-    msg.header.stamp = stamp
-    msg.wrench.force.x = float(force_x)
-    msg.wrench.torque.x = float(torque_x)
-    return msg
-
-
-def _text(value: object) -> str:
-    if isinstance(value, float):
-        return f"{value:.6g}"
-    return str(value)
 
 
 def _ros_value(value: Any) -> Any:
@@ -288,64 +174,3 @@ class ParameterBinder(Generic[T]):
         self._pending = None
         if self._on_change is not None:
             self._on_change(self.value)
-
-
-def run_node(
-    factory: Callable[[], Node], args: Sequence[str] | None = None, *, node_name: str | None = None
-) -> int:
-    """Init rclpy, spin the node from ``factory`` until Ctrl-C or SIGTERM, shut down; return the exit status.
-
-    With ``node_name`` (the node's own name, :func:`~thrust_estimator.nodes.parameters.node_parameters`)
-    the ``--ros-args`` are checked first (:func:`~thrust_estimator.nodes.ros_args.check_ros_args`):
-    a params file that is missing, not YAML or holds a key the node does not declare, and a
-    ``-p`` of an unknown key, end the node with one ``error:`` line naming the file and key;
-    a params file with no section for the node is one ``warning:`` line. A configuration
-    error at start-up (a ParameterError, or rclpy refusing a value outside a declared range)
-    is printed as one line (naming the params file that set the key) and gives exit status 2.
-    """
-    import rclpy
-    from rclpy.executors import ExternalShutdownException
-    from rclpy.impl.implementation_singleton import rclpy_implementation
-
-    argv = list(args) if args is not None else list(sys.argv)
-    if node_name is not None:
-        try:
-            declared = [p.name for p in node_parameters(node_name)]
-            for warning in check_ros_args(argv, node_name, declared):
-                print(warning, file=sys.stderr)
-        except ThrustEstimatorError as exc:
-            print(f"error: {exc}", file=sys.stderr)
-            return 2
-    try:
-        rclpy.init(args=argv)
-    except rclpy_implementation.RCLError as exc:
-        print(f"error: invalid --ros-args: {str(exc).splitlines()[0]}", file=sys.stderr)
-        return 2
-    node: Node | None = None
-    try:
-        node = factory()
-        rclpy.spin(node)
-    except (ThrustEstimatorError, ParameterException) as exc:
-        print(f"error: {_where(exc, argv, node_name)}{exc}", file=sys.stderr)
-        return 2
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except rclpy_implementation.RCLError:
-        # SIGINT/SIGTERM shut the context down between two waits of the executor: a clean stop
-        if rclpy.ok():
-            raise
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
-
-
-def _where(exc: Exception, argv: Sequence[str], node_name: str | None) -> str:
-    """``"<file>: "`` when a params file of ``argv`` set the parameter ``exc`` is about, else ``""``."""
-    if node_name is None:
-        return ""
-    # rclpy's ParameterException text ends with ": <parameter name>"
-    name = exc.name if isinstance(exc, ParameterError) else str(exc).rpartition(": ")[2]
-    path = file_of(argv, node_name, name)
-    return f"{path}: " if path else ""
