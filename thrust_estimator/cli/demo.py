@@ -7,7 +7,8 @@ achieved thrust (mean over the last quarter of the step), the steady error,
 the standard deviation of the motor-torque command there, the RMS error of
 the axial-flow estimate û_p (000 Fig. 5) and the thrust-estimation NRMSE of
 the estimator (001 scheme, RMS error over peak |T| after the first 2 s).
-``--output DIR`` also writes one bag per mode.
+``--output DIR`` also writes one bag per mode (``DIR/demo_<mode>``, new, or replaced with
+``--overwrite`` when it holds only its bag; checked before the first run).
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from thrust_estimator.runs.demo import MODES, ModeResult, run_mode
+from thrust_estimator.runs.demo import MODES, ModeResult, check_outputs, run_mode
 
 __all__ = ["register", "run"]
 
@@ -35,6 +36,7 @@ def register(subparsers: Any) -> None:
     p.add_argument("--duration", type=float, default=None, help="simulated seconds (default: the scenario's)")
     p.add_argument("--seed", type=int, default=0, help="noise seed (default 0)")
     p.add_argument("--output", type=Path, default=None, help="folder to write one bag per mode into")
+    p.add_argument("--overwrite", action="store_true", help="replace existing DIR/demo_<mode> bags")
     p.set_defaults(func=run)
 
 
@@ -55,12 +57,18 @@ def _table(results: Sequence[ModeResult]) -> str:
 
 def run(args: argparse.Namespace) -> int:
     """Run the demo; print the table."""
+    check_outputs(args.output, args.modes, args.overwrite)
     results = []
     for mode in args.modes:
         print(f"running {args.scenario} with the {mode} controller and the thrust estimator ...", flush=True)
         results.append(
             run_mode(
-                mode, scenario_name=args.scenario, duration=args.duration, seed=args.seed, output=args.output
+                mode,
+                scenario_name=args.scenario,
+                duration=args.duration,
+                seed=args.seed,
+                output=args.output,
+                overwrite=args.overwrite,
             )
         )
     print()

@@ -32,7 +32,7 @@ def register(subparsers: Any) -> None:
         ),
     )
     p.add_argument("bag", type=Path, metavar="BAG", help="rosbag2 folder (or .mcap/.db3 file)")
-    p.add_argument("--png", type=Path, required=True, metavar="FILE", help="PNG to write (new)")
+    p.add_argument("--png", type=str, required=True, metavar="FILE", help="PNG to write (new)")
     p.add_argument("--estimates", type=Path, default=None, metavar="OUT", help="also write the replay's bag")
     p.add_argument("--params", type=Path, default=None, metavar="FILE", help="estimator parameters")
     p.add_argument("--title", default="", help="figure title (default: the bag's name)")

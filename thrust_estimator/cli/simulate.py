@@ -167,7 +167,7 @@ def run(args: argparse.Namespace) -> int:
         inputs = [args.params, args.controller_params, args.estimator_params]
         if Path(args.scenario).is_file():
             inputs.append(args.scenario)
-        check_output_paths(inputs, output, args.overwrite, make_parents=True)
+        check_output_paths(inputs, output, args.overwrite, make_parents=True, kind="bag")
         writer = BagWriter(output, storage=args.storage, overwrite=args.overwrite)  # refuses an existing path
         try:
             with writer as bag:

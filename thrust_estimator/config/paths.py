@@ -6,21 +6,32 @@ written into one of the command's inputs, or hold one, comparing resolved identi
 the input, a file inside it, a folder around it, or a symlink or hard link to either.  An input
 given as the data file of a rosbag2 folder (``run/run.mcap``) stands for its folder (``run``).  It
 also refuses an existing output without ``overwrite`` and an output whose nearest existing
-ancestor is not a writable folder.  :func:`output_error` is the one wording of a write that fails
-anyway (an ``OSError`` at write time: a read-only file system, /proc, a full disk).
+ancestor is not a writable folder (tried by creating and removing a hidden folder there, so a
+read-only file system or /proc is refused even for root).
+
+What an ``overwrite`` may replace depends on ``kind``: a ``"bag"`` output only a rosbag2 folder that
+holds nothing but its own files (``metadata.yaml`` and the data files it lists) or an empty folder,
+never a folder with other files in it (notes, videos, another bag); a ``"file"`` output only a
+regular file, never a folder.  A bag output named like a data file (``x.mcap``, ``x.db3``) is
+refused: a bag is a folder.  :func:`output_error` is the one wording of a write that fails anyway
+(an ``OSError`` at write time: a full disk).
 """
 
 from __future__ import annotations
 
 import os
+import tempfile
 from collections.abc import Iterable
 from pathlib import Path
+from typing import Literal
 
 from thrust_estimator.core.errors import InputError
 
-__all__ = ["OutputPathError", "bag_root", "check_output_paths", "output_error"]
+__all__ = ["OutputKind", "OutputPathError", "bag_root", "check_output_paths", "foreign_files", "output_error"]
 
 PathArg = str | os.PathLike[str]
+OutputKind = Literal["bag", "file", "any"]
+_DATA_SUFFIXES = (".mcap", ".db3")
 
 
 class OutputPathError(InputError):
@@ -70,6 +81,57 @@ def _collision(root: Path, out: Path) -> str | None:
     return None
 
 
+def foreign_files(folder: Path) -> list[str]:
+    """The entries of ``folder`` that are not part of the rosbag2 bag it holds (sorted; folders end in '/').
+
+    A bag's own files are ``metadata.yaml`` and the ``relative_file_paths`` it lists; every entry
+    of a folder without a readable ``metadata.yaml`` is foreign.
+    """
+    import yaml  # local: only when an output exists
+
+    own = {"metadata.yaml"}
+    try:
+        meta = yaml.safe_load((folder / "metadata.yaml").read_text(encoding="utf-8"))
+        files = meta["rosbag2_bagfile_information"]["relative_file_paths"]
+        own |= {str(f) for f in files}
+    except Exception:  # no metadata, not YAML, another layout: nothing in the folder is the bag's
+        own = set()
+    names = (p.name + ("/" if p.is_dir() and not p.is_symlink() else "") for p in folder.iterdir())
+    return sorted(n for n in names if n.rstrip("/") not in own)
+
+
+def _replaceable(given: Path, kind: OutputKind) -> str | None:
+    """Why the existing ``given`` may not be replaced by an output of ``kind``, or None."""
+    is_dir = given.is_dir() and not given.is_symlink()
+    if kind == "file" and is_dir:
+        return "is a folder; give a file name"
+    if kind != "bag":
+        return None
+    if not is_dir:
+        return "exists and is not a bag folder; refusing to replace it"
+    if not any(given.iterdir()):
+        return None
+    if not (given / "metadata.yaml").is_file():
+        return "exists and is not a rosbag2 bag; refusing to replace it"
+    others = foreign_files(given)
+    if others:
+        shown = ", ".join(others[:4]) + (", ..." if len(others) > 4 else "")
+        return f"holds files that are not part of its bag ({shown}); refusing to replace it"
+    return None
+
+
+def _writable(folder: Path) -> bool:
+    """Can a folder be created in ``folder``? (tried: a hidden folder made and removed at once)"""
+    if not os.access(folder, os.W_OK | os.X_OK):
+        return False
+    try:
+        probe = tempfile.mkdtemp(prefix=".thrust_estimator-probe-", dir=folder)
+    except OSError:
+        return False
+    os.rmdir(probe)
+    return True
+
+
 def check_output_paths(
     inputs: Iterable[PathArg | None],
     output: PathArg,
@@ -77,15 +139,20 @@ def check_output_paths(
     *,
     option: str = "--output",
     make_parents: bool = False,
+    kind: OutputKind = "any",
 ) -> None:
     """Refuse ``output`` before any work when writing it could lose data or cannot succeed.
 
     ``inputs``: every path the command reads (bags as folder or data file, params files; None
     entries are skipped).  ``make_parents``: the command creates missing parent folders (else
-    the parent must exist).  Raises :class:`OutputPathError` (one line, naming ``option`` and
-    ``output``).
+    the parent must exist).  ``kind``: what the command writes at ``output`` (``"bag"``: a
+    rosbag2 folder, ``"file"``: one file; see the module docstring for what ``overwrite`` may
+    replace).  Raises :class:`OutputPathError` (one line, naming ``option`` and ``output``).
     """
     given = Path(output)
+    text = os.fspath(output)
+    if kind == "file" and text.endswith(("/", os.sep)):
+        raise OutputPathError(f"{option} {text!r}: names a folder; give a file name")
     out = given.resolve()
     for item in inputs:
         if item is None:
@@ -95,15 +162,24 @@ def check_output_paths(
             raise OutputPathError(
                 f"{option} {str(given)!r} {why} {str(item)!r}; refusing to write over or into an input"
             )
-    if (given.exists() or given.is_symlink()) and not overwrite:
-        raise OutputPathError(f"{option} {str(given)!r}: exists already (use --overwrite)")
+    if kind == "bag" and given.suffix in _DATA_SUFFIXES:
+        raise OutputPathError(
+            f"{option} {text!r}: a bag is a folder; give its name without {given.suffix!r}"
+            f" (e.g. {str(given.with_suffix(''))!r})"
+        )
+    if given.exists() or given.is_symlink():
+        if not overwrite:
+            raise OutputPathError(f"{option} {str(given)!r}: exists already (use --overwrite)")
+        why = _replaceable(given, kind)
+        if why is not None:
+            raise OutputPathError(f"{option} {str(given)!r}: {why}")
     parent = out.parent
     if not make_parents and not parent.exists():
         raise OutputPathError(f"{option} {str(given)!r}: folder {str(parent)!r} does not exist")
     existing = next(p for p in (parent, *parent.parents) if p.exists())
     if not existing.is_dir():
         raise OutputPathError(f"{option} {str(given)!r}: cannot write: {str(existing)!r} is not a folder")
-    if not os.access(existing, os.W_OK | os.X_OK):
+    if not _writable(existing):
         raise OutputPathError(
             f"{option} {str(given)!r}: cannot write: folder {str(existing)!r} is not writable"
         )

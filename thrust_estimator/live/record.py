@@ -102,7 +102,7 @@ def record(
     if not wanted:
         raise InputError("--topics: give at least one topic")
     cleaned = remove_stale_partials(output)
-    check_output_paths([], output, False, option="OUT", make_parents=True)
+    check_output_paths([], output, False, option="OUT", make_parents=True, kind="bag")
     stop = stop if stop is not None else threading.Event()
     result = RecordResult(path=output, cleaned=cleaned)
     with Session("thrust_estimator_recorder", context, ros_args=ros_args) as session:

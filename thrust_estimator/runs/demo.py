@@ -14,17 +14,19 @@ thrust-estimation NRMSE (001 scheme, RMS error over peak |T| after the first
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from thrust_estimator.config.factory import build_controller_for, build_estimator_for
+from thrust_estimator.config.paths import check_output_paths, output_error
 from thrust_estimator.core.errors import InputError
 
 if TYPE_CHECKING:
     from thrust_estimator.runs.simulation import SimulationStep
 
-__all__ = ["MODES", "ModeResult", "StepWindow", "run_mode"]
+__all__ = ["MODES", "ModeResult", "StepWindow", "check_outputs", "mode_output", "run_mode"]
 
 MODES: tuple[str, ...] = ("nonlinear", "pi", "thrust_feedback")
 """The controller modes, in the order the demo runs them."""
@@ -100,10 +102,35 @@ def _steps(prof: Any, duration: float) -> list[tuple[float, float]]:
     return [(a, min(b, duration)) for a, b in zip(times, ends, strict=True) if min(b, duration) > a]
 
 
+def mode_output(output: Path, mode: str) -> Path:
+    """The bag of ``mode`` in the demo's ``--output`` folder."""
+    return output / f"demo_{mode}"
+
+
+def check_outputs(output: Path | None, modes: Sequence[str], overwrite: bool) -> None:
+    """Refuse, before any run, a bag of ``modes`` in ``output`` that cannot be written or may not be replaced.
+
+    Each ``output/demo_<mode>`` must be new, or (``overwrite``) a folder holding only its bag
+    (:func:`thrust_estimator.config.paths.check_output_paths`); ``output`` must be a folder (or
+    be creatable) on a writable file system.
+    """
+    if output is None:
+        return
+    for mode in modes:
+        check_output_paths([], mode_output(output, mode), overwrite, make_parents=True, kind="bag")
+
+
 def run_mode(
-    mode: str, *, scenario_name: str, duration: float | None, seed: int, output: Path | None
+    mode: str,
+    *,
+    scenario_name: str,
+    duration: float | None,
+    seed: int,
+    output: Path | None,
+    overwrite: bool = False,
 ) -> ModeResult:
-    """Run one closed loop and return its figures; with ``output``, also write ``output/demo_<mode>``."""
+    """Run one closed loop and return its figures; with ``output``, also write ``output/demo_<mode>``
+    (an existing one only with ``overwrite``, :func:`check_outputs`)."""
     # imported on use: the command line imports this module to build its parser
     from thrust_estimator.bag import BagWriter
     from thrust_estimator.config.scenario import load_plant_params, load_scenario
@@ -149,7 +176,10 @@ def run_mode(
     if output is None:
         run_simulation(params, scenario, **kwargs)
     else:
-        output.mkdir(parents=True, exist_ok=True)
-        with BagWriter(output / f"demo_{mode}", overwrite=True) as bag:
-            run_simulation(params, scenario, writer=bag, **kwargs)
+        check_outputs(output, [mode], overwrite)
+        try:
+            with BagWriter(mode_output(output, mode), overwrite=overwrite) as bag:
+                run_simulation(params, scenario, writer=bag, **kwargs)
+        except OSError as err:
+            raise output_error(mode_output(output, mode), err) from None
     return result

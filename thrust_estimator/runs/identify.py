@@ -273,7 +273,7 @@ def check_output(output: Path | None, overwrite: bool, inputs: Sequence[Path | N
     """Refuse, before any work, an ``output`` that exists (without ``overwrite``), has no folder,
     or would replace, sit in or hold one of ``inputs`` (the bag, ``--base``; any path form)."""
     if output is not None:
-        check_output_paths(inputs, output, overwrite)
+        check_output_paths(inputs, output, overwrite, kind="file")
 
 
 def params_document(base: Mapping[str, Any], identified: Mapping[str, Any], header: str) -> str:

@@ -45,7 +45,6 @@ from thrust_estimator.bag.metadata import (
     TWIST_STAMPED,
     WRENCH_STAMPED,
     absolute_topic,
-    is_bag,
 )
 from thrust_estimator.bag.reader import check_topic_type, open_bag_reader, reading
 from thrust_estimator.bag.writer import BagWriter
@@ -105,10 +104,8 @@ class TopicNames:
 
 def check_output(bag: Path, output: Path, overwrite: bool, inputs: Sequence[Path] = ()) -> None:
     """Refuse an output that collides with ``bag`` or ``inputs`` (any path form), has no parent
-    folder, exists without ``overwrite``, or is an existing folder that is not a bag."""
-    check_output_paths([bag, *inputs], output, overwrite)
-    if output.exists() and output.is_dir() and any(output.iterdir()) and not is_bag(output):
-        raise InputError(f"--output {str(output)!r}: exists and is not a rosbag2 bag; refusing to replace it")
+    folder, exists without ``overwrite``, or exists and is not a folder holding only a bag."""
+    check_output_paths([bag, *inputs], output, overwrite, kind="bag")
 
 
 def format_counts(counts: Mapping[str, int]) -> str:

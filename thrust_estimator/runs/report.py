@@ -169,7 +169,7 @@ def load_report(bag: Path, params: Any, *, estimates: Path | None = None) -> Rep
     with the bag.
     """
     if estimates is not None:
-        check_output_paths([bag], estimates, False, option="--estimates", make_parents=True)
+        check_output_paths([bag], estimates, False, option="--estimates", make_parents=True, kind="bag")
     raw, closed = _collect(bag)
     hat: list[tuple[int, float, float, float, float, float]] = []
 
@@ -350,7 +350,7 @@ def draw_report(rep: Report, png: Path, *, title: str = "", radius: float = 0.12
 
 def make_report(
     bag: Path,
-    png: Path,
+    png: str | os.PathLike[str],
     params: Any,
     *,
     estimates: Path | None = None,
@@ -360,10 +360,11 @@ def make_report(
     """Load ``bag`` (:func:`load_report`) and draw ``png`` (:func:`draw_report`); returns the report.
 
     ``png`` must be new (or ``overwrite``) and must not collide with the bag; its folder must exist.
-    Nothing is left at ``png`` or ``estimates`` when it fails.
+    Nothing is left at ``png`` or ``estimates`` when it fails.  ``png`` as given (a trailing
+    ``/`` names a folder: refused).
     """
-    replace = overwrite and png.exists() and png.is_file() and not png.is_symlink()
-    check_output_paths([bag], png, replace, option="--png", make_parents=True)
+    png_arg, png = png, Path(png)
+    check_output_paths([bag], png_arg, overwrite, option="--png", make_parents=True, kind="file")
     if estimates is not None and png.absolute() == estimates.absolute():
         raise InputError(f"--png {str(png)!r}: the same path as --estimates")
     if not png.absolute().parent.is_dir():
