@@ -83,10 +83,10 @@ def test_wrong_joint_name_rejects_every_sample(tmp_path: Path, capsys: pytest.Ca
         for k in range(10):
             w.write_joint_state("shaft/state", NS + k * 5_000_000, 20.0, 1.0, name="other_joint")
     out = tmp_path / "est"
-    assert main(["replay", str(bag), "--output", str(out), "--no-progress"]) == 0
-    text = capsys.readouterr().out
-    assert "-> 0 thrust/estimate" in text
-    assert "joint 'propeller_shaft' not in name: 10" in text
+    assert main(["replay", str(bag), "--output", str(out), "--no-progress"]) == 2
+    _err(capsys, "no estimate from 10 /shaft/state samples", "joint 'propeller_shaft' not in name: 10")
+    assert not out.exists()
+    assert main(["replay", str(bag), "--output", str(out), "--no-progress", "--joint", "other_joint"]) == 0
 
 
 def test_missing_and_empty_bags(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

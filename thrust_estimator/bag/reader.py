@@ -11,7 +11,7 @@ message has a header, else the log time; :func:`bag_topics` lists ``topic -> typ
 from __future__ import annotations
 
 import os
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any, Final
 
@@ -22,7 +22,9 @@ from thrust_estimator.bag.metadata import absolute_topic, is_bag, register_bag_t
 __all__ = [
     "bag_topics",
     "check_topic_type",
+    "connection_choice",
     "iter_estimates",
+    "one_connection_each",
     "one_line",
     "open_bag_reader",
     "read_messages",
@@ -72,6 +74,63 @@ def check_topic_type(path: str | os.PathLike[str], connection: Any, msgtypes: st
             f"bag {str(path)!r}: topic {absolute_topic(connection.topic)!r} holds {connection.msgtype}, "
             f"expected {' or '.join(allowed)}"
         )
+
+
+def connection_choice(texts: Iterable[str]) -> dict[str, int]:
+    """``{absolute topic: N}`` of ``--connection TOPIC=N`` texts (N counts a topic's connections from 1)."""
+    out: dict[str, int] = {}
+    for text in texts:
+        topic, sep, number = text.rpartition("=")
+        if not sep or not topic or not number.strip().isdigit() or int(number) < 1:
+            raise BagError(f"--connection {text!r}: expected TOPIC=N with N = 1, 2, ...")
+        out[absolute_topic(topic)] = int(number)
+    return out
+
+
+def one_connection_each(
+    path: str | os.PathLike[str],
+    connections: Iterable[Any],
+    topics: Iterable[str],
+    chosen: Mapping[str, int] | None = None,
+) -> dict[str, Any]:
+    """``{absolute topic: connection}`` for each of ``topics`` the bag holds, one connection each.
+
+    A topic recorded from several connections (two drives publishing one topic, two types on one
+    topic) holds several series that cannot be told apart by stamp: it is refused (:class:`BagError`,
+    one line listing them as ``#1``, ``#2``, ... with type and message count) unless ``chosen``
+    (:func:`connection_choice`) names one of them.
+    """
+    wanted = {absolute_topic(t) for t in topics}
+    groups: dict[str, list[Any]] = {}
+    for conn in connections:
+        topic = absolute_topic(conn.topic)
+        if topic in wanted:
+            groups.setdefault(topic, []).append(conn)
+    chosen = chosen or {}
+    out: dict[str, Any] = {}
+    for topic, conns in groups.items():
+        number = chosen.get(topic)
+        if number is not None:
+            if number > len(conns):
+                raise BagError(
+                    f"bag {str(path)!r}: --connection {topic}={number}:"
+                    f" the topic has {len(conns)} connection(s)"
+                )
+            out[topic] = conns[number - 1]
+        elif len(conns) == 1:
+            out[topic] = conns[0]
+        else:
+            listed = ", ".join(
+                f"#{i} {c.msgtype} ({int(c.msgcount)} messages)" for i, c in enumerate(conns, 1)
+            )
+            raise BagError(
+                f"bag {str(path)!r}: topic {topic!r} was recorded from {len(conns)} connections ({listed}):"
+                f" two series on one input; choose one with --connection {topic}=N"
+            )
+    missing = sorted((set(chosen) & wanted) - set(groups))
+    if missing:
+        raise BagError(f"bag {str(path)!r}: --connection {missing[0]}=...: no such topic in the bag")
+    return out
 
 
 def reading(path: str | os.PathLike[str], messages: Iterable[Any]) -> Iterator[Any]:

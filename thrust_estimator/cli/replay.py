@@ -15,13 +15,13 @@ from pathlib import Path
 from typing import Any
 
 from thrust_estimator.bag.metadata import SHAFT_JOINT
-from thrust_estimator.bag.reader import one_line
+from thrust_estimator.bag.reader import connection_choice, one_line
 from thrust_estimator.cli.errors import in_file
 from thrust_estimator.config.factory import load_estimator_params
 from thrust_estimator.core.errors import InputError, ParameterError, ThrustEstimatorError
 from thrust_estimator.runs.replay import TopicNames, format_accuracy_table, format_counts, replay_bag
 
-__all__ = ["register", "run"]
+__all__ = ["add_connection_option", "register", "run"]
 
 
 def register(subparsers: Any) -> None:
@@ -52,7 +52,19 @@ def register(subparsers: Any) -> None:
     p.add_argument("--truth-topic", default=names.truth, help="WrenchStamped true thrust/torque topic")
     p.add_argument("--inflow-topic", default=names.inflow, help="TwistStamped true advance speed topic")
     p.add_argument("--joint", default=SHAFT_JOINT, help="joint name in JointState.name (default %(default)s)")
+    add_connection_option(p)
     p.set_defaults(func=run)
+
+
+def add_connection_option(p: argparse.ArgumentParser) -> None:
+    """``--connection TOPIC=N``: the connection to read of a topic recorded from several."""
+    p.add_argument(
+        "--connection",
+        action="append",
+        default=[],
+        metavar="TOPIC=N",
+        help="read connection N (1, 2, ...) of a topic recorded from several sources (refused otherwise)",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -73,6 +85,7 @@ def run(args: argparse.Namespace) -> int:
             joint=args.joint,
             progress=progress,
             inputs=[args.params] if args.params is not None else [],
+            connections=connection_choice(args.connection),
         )
     except ThrustEstimatorError:
         raise

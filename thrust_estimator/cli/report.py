@@ -12,7 +12,8 @@ import math
 from pathlib import Path
 from typing import Any
 
-from thrust_estimator.bag.reader import one_line
+from thrust_estimator.bag.reader import connection_choice, one_line
+from thrust_estimator.cli.replay import add_connection_option
 from thrust_estimator.config.factory import load_estimator_params
 from thrust_estimator.core.errors import InputError, ThrustEstimatorError
 
@@ -37,6 +38,7 @@ def register(subparsers: Any) -> None:
     p.add_argument("--params", type=Path, default=None, metavar="FILE", help="estimator parameters")
     p.add_argument("--title", default="", help="figure title (default: the bag's name)")
     p.add_argument("--overwrite", action="store_true", help="replace an existing PNG")
+    add_connection_option(p)
     p.set_defaults(func=run)
 
 
@@ -47,7 +49,13 @@ def run(args: argparse.Namespace) -> int:
     params = load_estimator_params(args.params)
     try:
         rep = make_report(
-            args.bag, args.png, params, estimates=args.estimates, overwrite=args.overwrite, title=args.title
+            args.bag,
+            args.png,
+            params,
+            estimates=args.estimates,
+            overwrite=args.overwrite,
+            title=args.title,
+            connections=connection_choice(args.connection),
         )
     except ThrustEstimatorError:
         raise

@@ -46,7 +46,7 @@ from thrust_estimator.bag.metadata import (
     WRENCH_STAMPED,
     absolute_topic,
 )
-from thrust_estimator.bag.reader import check_topic_type, open_bag_reader, reading
+from thrust_estimator.bag.reader import check_topic_type, one_connection_each, open_bag_reader, reading
 from thrust_estimator.bag.writer import BagWriter
 from thrust_estimator.config.paths import check_output_paths, output_error
 from thrust_estimator.core.errors import InputError
@@ -284,14 +284,20 @@ class _Plan:
     connections: list[Any]
 
 
-def _plan(bag: Path, reader: Any, topics: TopicNames, params: EstimatorParams) -> _Plan:
-    """The connections to read; InputError when the bag has no state topic."""
-    by_topic = {absolute_topic(c.topic): c for c in reader.connections}
+def _plan(
+    bag: Path, reader: Any, topics: TopicNames, params: EstimatorParams, chosen: Mapping[str, int]
+) -> _Plan:
+    """The connections to read; InputError when the bag has no state topic (or no sample on it),
+    or a topic read holds several connections and ``chosen`` names none of them."""
     state, vel, truth, inflow = (
         absolute_topic(t) for t in (topics.state, topics.velocity, topics.truth, topics.inflow)
     )
+    by_topic = one_connection_each(bag, reader.connections, (state, vel, truth, inflow), chosen)
     if state not in by_topic:
-        raise InputError(f"bag {str(bag)!r}: no topic {state!r} (topics: {', '.join(sorted(by_topic))})")
+        every = sorted({absolute_topic(c.topic) for c in reader.connections})
+        raise InputError(f"bag {str(bag)!r}: no topic {state!r} (topics: {', '.join(every) or 'none'})")
+    if int(by_topic[state].msgcount) == 0:
+        raise InputError(f"bag {str(bag)!r}: topic {state!r} holds no message; nothing to replay")
     wants_speed = bool(params.baseline.enabled) or bool(params.speed_aid.enabled)
     velocity = vel if wants_speed and vel in by_topic else None
     roles = (state, velocity, truth, inflow)
@@ -422,6 +428,16 @@ class _Replay:
         )
 
 
+def _nothing_written(bag: Path, state: str, result: ReplayResult) -> str:
+    """The one line of a replay that would write no estimate."""
+    why = {**result.malformed, **result.rejected}
+    counts = f": {format_counts(why)}" if why else ""
+    return (
+        f"bag {str(bag)!r}: no estimate from {result.samples} {state} samples{counts};"
+        " nothing written (check --joint and --state-topic)"
+    )
+
+
 def replay_bag(
     bag: Path,
     params: EstimatorParams,
@@ -433,10 +449,15 @@ def replay_bag(
     progress: TextIO | None = None,
     on_estimate: Callable[[int, Any], None] | None = None,
     inputs: Sequence[Path] = (),
+    connections: Mapping[str, int] | None = None,
 ) -> ReplayResult:
     """Run the estimator over ``bag`` and write ``output`` (see the module docstring).
 
     ``inputs``: the other files the run reads (the params file), which ``output`` may not touch.
+    ``connections``: ``{topic: N}``, the connection to read of a topic recorded from several
+    (:func:`thrust_estimator.bag.reader.one_connection_each`; such a topic is refused otherwise).
+    A run that writes no estimate (no sample, every sample malformed or refused, the joint not in
+    any sample) is refused: :class:`InputError` naming the counts, nothing written.
     Raises :class:`InputError` for an unreadable, truncated or corrupt bag, a bag without the
     state topic or with a topic of the wrong type, or an unusable output path; nothing is left
     at ``output`` then.
@@ -446,7 +467,7 @@ def replay_bag(
     result = ReplayResult()
     started = time.perf_counter()
     try:
-        plan = _plan(bag, reader, topics, params)
+        plan = _plan(bag, reader, topics, params, connections or {})
         bar = Progress(sum(int(c.msgcount) for c in plan.connections), progress)
         try:
             with BagWriter(output, storage="mcap", overwrite=overwrite) as out:
@@ -459,9 +480,11 @@ def replay_bag(
                     step.message(names[conn.id], raw)
                 if progress is not None:
                     bar.close()
+                step.finish()
+                if result.written == 0:
+                    raise InputError(_nothing_written(bag, plan.state, result))
         except OSError as err:  # reading errors are BagError (reading): this is the output
             raise output_error(output, err) from None
-        step.finish()
     finally:
         reader.close()
     result.seconds = time.perf_counter() - started

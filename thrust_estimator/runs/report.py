@@ -22,7 +22,7 @@ import math
 import os
 import secrets
 import tempfile
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Final
@@ -30,7 +30,6 @@ from typing import Any, Final
 import numpy as np
 import numpy.typing as npt
 
-from thrust_estimator.bag.errors import BagError
 from thrust_estimator.bag.metadata import (
     DIAGNOSTIC_ARRAY,
     FLOAT64,
@@ -41,7 +40,7 @@ from thrust_estimator.bag.metadata import (
     absolute_topic,
     typestore,
 )
-from thrust_estimator.bag.reader import open_bag_reader
+from thrust_estimator.bag.reader import one_connection_each, open_bag_reader, reading
 from thrust_estimator.config.paths import check_output_paths
 from thrust_estimator.core.errors import InputError
 from thrust_estimator.runs.replay import AccuracyRow, replay_bag
@@ -102,30 +101,36 @@ def quadrant_of(beta_deg: FloatArray) -> npt.NDArray[np.int64]:
     return np.where(b >= 90.0, 2, np.where(b >= 0.0, 1, np.where(b >= -90.0, 4, 3))).astype(np.int64)
 
 
-def _collect(bag: Path) -> tuple[dict[str, list[tuple[float, ...]]], bool]:
-    """Raw series by key (stamp-or-log ns first), and whether the bag holds a torque command."""
+def _collect(
+    bag: Path, chosen: Mapping[str, int] | None = None
+) -> tuple[dict[str, list[tuple[float, ...]]], bool]:
+    """Raw series by key (stamp-or-log ns first), and whether the bag holds a torque command.
+
+    ``chosen``: the connection to read of a topic recorded from several (else refused).
+    """
     reader = open_bag_reader(bag)
     try:
-        by_topic = {absolute_topic(c.topic): c for c in reader.connections}
+        by_topic = one_connection_each(bag, reader.connections, EXPECTED_TYPES, chosen)
         if "/shaft/state" not in by_topic:
+            every = sorted({absolute_topic(c.topic) for c in reader.connections})
             raise InputError(
-                f"bag {str(bag)!r}: no topic '/shaft/state' (topics: {', '.join(sorted(by_topic))})"
+                f"bag {str(bag)!r}: no topic '/shaft/state' (topics: {', '.join(every) or 'none'})"
             )
         for topic, conn in by_topic.items():
             want = EXPECTED_TYPES.get(topic)
             if want is not None and conn.msgtype != want:
                 raise InputError(f"bag {str(bag)!r}: topic {topic} holds {conn.msgtype}, expected {want}")
-        conns = [c for c in reader.connections if absolute_topic(c.topic) in EXPECTED_TYPES]
+        conns = list(by_topic.values())
         ts = typestore()
         out: dict[str, list[tuple[float, ...]]] = {}
         first_log: int | None = None
         first_stamp: int | None = None
-        for conn, t_log, raw in reader.messages(connections=conns):
+        for conn, t_log, raw in reading(bag, reader.messages(connections=conns)):
             topic = absolute_topic(conn.topic)
             try:
                 msg = ts.deserialize_cdr(raw, conn.msgtype)
-            except Exception:
-                raise BagError(f"bag {str(bag)!r}: cannot decode a {conn.msgtype} on {topic}") from None
+            except Exception:  # a malformed message: left out of the figures (the replay counts it)
+                continue
             header = getattr(msg, "header", None)
             stamp = int(header.stamp.sec) * _NS + int(header.stamp.nanosec) if header is not None else None
             if topic == "/shaft/state":
@@ -161,7 +166,13 @@ def _collect(bag: Path) -> tuple[dict[str, list[tuple[float, ...]]], bool]:
         reader.close()
 
 
-def load_report(bag: Path, params: Any, *, estimates: Path | None = None) -> Report:
+def load_report(
+    bag: Path,
+    params: Any,
+    *,
+    estimates: Path | None = None,
+    connections: Mapping[str, int] | None = None,
+) -> Report:
     """Read ``bag`` and replay it (see the module docstring); ``estimates`` keeps the replay's bag.
 
     Raises :class:`InputError` for a missing, unreadable or corrupt bag, a bag without
@@ -170,7 +181,7 @@ def load_report(bag: Path, params: Any, *, estimates: Path | None = None) -> Rep
     """
     if estimates is not None:
         check_output_paths([bag], estimates, False, option="--estimates", make_parents=True, kind="bag")
-    raw, closed = _collect(bag)
+    raw, closed = _collect(bag, connections)
     hat: list[tuple[int, float, float, float, float, float]] = []
 
     def keep(stamp: int, est: Any) -> None:
@@ -178,7 +189,9 @@ def load_report(bag: Path, params: Any, *, estimates: Path | None = None) -> Rep
 
     with tempfile.TemporaryDirectory() as tmp:
         out = estimates if estimates is not None else Path(tmp) / "estimates"
-        result = replay_bag(bag, params, out, on_estimate=keep)
+        result = replay_bag(bag, params, out, on_estimate=keep, connections=connections)
+    if not raw.get("state"):
+        raise InputError(f"bag {str(bag)!r}: no usable /shaft/state sample; nothing to draw")
     t0 = raw["state"][0][0]
 
     rep = Report(bag=bag, closed_loop=closed)
@@ -356,6 +369,7 @@ def make_report(
     estimates: Path | None = None,
     overwrite: bool = False,
     title: str = "",
+    connections: Mapping[str, int] | None = None,
 ) -> Report:
     """Load ``bag`` (:func:`load_report`) and draw ``png`` (:func:`draw_report`); returns the report.
 
@@ -369,7 +383,7 @@ def make_report(
         raise InputError(f"--png {str(png)!r}: the same path as --estimates")
     if not png.absolute().parent.is_dir():
         raise InputError(f"--png {str(png)!r}: folder {str(png.absolute().parent)!r} does not exist")
-    rep = load_report(bag, params, estimates=estimates)
+    rep = load_report(bag, params, estimates=estimates, connections=connections)
     try:
         draw_report(rep, png, title=title, radius=0.5 * float(params.propeller.diameter))
     except BaseException:
