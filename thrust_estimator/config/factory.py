@@ -38,16 +38,22 @@ def load_node_params(
 ) -> tuple[dict[str, Any], dict[str, Any]]:
     """(the shipped parameters of ``node_name`` with ``path`` merged over them, ``path``'s own or {}).
 
+    A key of ``path`` the node does not declare is refused as the node refuses it
+    (:func:`~thrust_estimator.config.ros_args.refuse_unknown_keys`): one file, one verdict.
     With ``option`` (the command-line option that named the file, e.g.
     ``--params``), a missing file raises :class:`InputError` ``"<option> 'path':
     no such file"``; otherwise the file reader's error names it.
     """
+    from thrust_estimator.config.parameters import node_parameters
+    from thrust_estimator.config.ros_args import refuse_unknown_keys
+
     shipped = config.load_default_params(node_name)
     if path is None:
         return shipped, {}
     if option is not None and not Path(path).is_file():
         raise InputError(f"{option} {str(path)!r}: no such file")
     own = config.load_params_file(path, node_name)
+    refuse_unknown_keys(str(path), own, [p.name for p in node_parameters(node_name)])
     return config.deep_merge(shipped, own), own
 
 

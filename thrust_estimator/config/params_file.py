@@ -6,6 +6,14 @@ the wildcard ``/**``. The same file drives a live node (``--ros-args
 --params-file``) and the offline commands (``thrust-estimator replay
 --params``). Values stay nested here; nodes flatten them to dotted ROS
 parameter names with :func:`flatten`.
+
+Every tool reads a params file with the one loader, :func:`read_params_yaml` (on
+:func:`read_yaml`), so that one file gets one verdict whether a node or an offline command reads
+it.  It reads YAML as rcl's parser does where YAML 1.1 differs: a number in exponent form without
+a decimal point (``6e-3``, ``1E5``) is a float (rcl converts it with ``strtod``; YAML 1.1 reads a
+string); aliases (``*name``) and merge keys (``<<``) are refused (rcl refuses aliases); a file that
+is not UTF-8 text, or that is empty, is refused.  Each refusal is one :class:`InputError` line
+that names the file.
 """
 
 from __future__ import annotations
@@ -32,6 +40,7 @@ __all__ = [
     "load_default_params",
     "load_params_file",
     "node_key",
+    "read_params_yaml",
     "read_yaml",
     "render_params_file",
     "unflatten",
@@ -72,19 +81,62 @@ def config_dir() -> Path:
     raise InputError("cannot find the thrust_estimator config folder; set THRUST_ESTIMATOR_CONFIG_DIR")
 
 
+class _RosLoader(yaml.SafeLoader):
+    """PyYAML's safe loader, reading scalars as rcl's params-file parser does (module docstring)."""
+
+    def compose_node(self, parent: Any, index: Any) -> Any:
+        if self.check_event(yaml.AliasEvent):
+            event = self.peek_event()  # type: ignore[no-untyped-call]
+            raise yaml.MarkedYAMLError(
+                None, None, f"alias *{event.anchor} (aliases are not supported)", event.start_mark
+            )
+        return super().compose_node(parent, index)
+
+    def flatten_mapping(self, node: Any) -> None:
+        for key, _value in node.value:
+            if key.tag == "tag:yaml.org,2002:merge":
+                raise yaml.MarkedYAMLError(
+                    None, None, "merge key << (merges are not supported)", key.start_mark
+                )
+        super().flatten_mapping(node)
+
+
+_RosLoader.add_implicit_resolver(  # 6e-3, -1E+5: floats (YAML 1.1 needs a '.')
+    "tag:yaml.org,2002:float", re.compile(r"^[-+]?[0-9]+[eE][-+]?[0-9]+$"), list("-+0123456789")
+)
+
+
 def read_yaml(path: str | Path) -> Any:
-    """Read one YAML document; a missing or malformed file raises InputError naming it."""
+    """Read one YAML document (rcl's reading, see the module docstring); a missing, binary or
+    malformed file raises InputError naming it."""
     p = Path(path)
     try:
-        text = p.read_text(encoding="utf-8")
+        data = p.read_bytes()
     except OSError as exc:
         raise InputError(f"{p}: cannot read ({exc.strerror or exc})") from None
     try:
-        return yaml.safe_load(text)
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise InputError(f"{p}: is not a text file (byte {exc.start} is not UTF-8)") from None
+    try:
+        return yaml.load(text, Loader=_RosLoader)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" line {mark.line + 1}" if mark is not None else ""
         raise InputError(f"{p}:{where} is not valid YAML ({getattr(exc, 'problem', exc)})") from None
+    except (ValueError, TypeError, OverflowError, RecursionError) as exc:  # a scalar PyYAML cannot convert
+        raise InputError(f"{p}: is not valid YAML ({type(exc).__name__}: {exc})") from None
+
+
+def read_params_yaml(path: str | Path) -> Mapping[str, Any]:
+    """A params file's top-level mapping of node keys (:func:`read_yaml`); InputError when empty or
+    not a mapping."""
+    data = read_yaml(path)
+    if data is None:
+        raise InputError(f"{path}: is empty (no node sections, no parameters)")
+    if not isinstance(data, Mapping):
+        raise InputError(f"{path}: top level must be a mapping of node names")
+    return data
 
 
 def node_key(node_name: str) -> str:
@@ -104,9 +156,7 @@ def load_params_file(path: str | Path, node_name: str) -> dict[str, Any]:
     Several matching keys (e.g. ``/**`` and the node's own) are merged, the
     node's own key winning, as ``rclpy`` does.
     """
-    data = read_yaml(path)
-    if not isinstance(data, Mapping):
-        raise InputError(f"{path}: top level must be a mapping of node names")
+    data = read_params_yaml(path)
     merged: dict[str, Any] = {}
     found = False
     for key in reversed(list(dict.fromkeys(_node_keys(node_name)))):

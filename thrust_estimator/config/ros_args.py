@@ -16,7 +16,7 @@ import re
 from collections.abc import Collection, Mapping, Sequence
 from dataclasses import dataclass, field
 
-from thrust_estimator.config import flatten, read_yaml
+from thrust_estimator.config import flatten, read_params_yaml
 from thrust_estimator.core.errors import InputError, ParameterError
 from thrust_estimator.core.validation import unknown_key
 
@@ -27,6 +27,7 @@ __all__ = [
     "file_of",
     "fully_qualified_name",
     "parse_ros_args",
+    "refuse_unknown_keys",
     "section_applies",
 ]
 
@@ -111,11 +112,7 @@ def _known(name: str, declared: Collection[str]) -> bool:
 
 
 def _file_sections(path: str, fqn: str) -> list[tuple[str, Mapping[str, object]]]:
-    data = read_yaml(path)
-    if data is None:
-        return []
-    if not isinstance(data, Mapping):
-        raise InputError(f"{path}: top level must be a mapping of node names")
+    data = read_params_yaml(path)
     out: list[tuple[str, Mapping[str, object]]] = []
     for key, body in data.items():
         if not section_applies(str(key), fqn):
@@ -140,22 +137,31 @@ def check_ros_args(argv: Sequence[str], node_name: str, declared: Collection[str
     for path in args.params_files:
         sections = _file_sections(path, fqn)
         if not sections:
-            data = read_yaml(path)
-            keys = ", ".join(str(k) for k in data) if isinstance(data, Mapping) and data else "none"
+            keys = ", ".join(str(k) for k in read_params_yaml(path)) or "none"
             warnings.append(
                 f"warning: {path}: no section for node '{fqn}' (node keys in the file: {keys});"
                 " its parameters keep their defaults"
             )
         for _key, params in sections:
-            for name, value in flatten(params).items():
-                if not _known(name, declared):
-                    raise _in_file(path, unknown_key(name, value))
+            refuse_unknown_keys(path, params, declared)
     for prefix, name, text in args.overrides:
         if prefix and not section_applies(prefix, fqn):
             continue
         if not _known(name, declared):
             raise unknown_key(name, text)
     return warnings
+
+
+def refuse_unknown_keys(path: str, params: Mapping[str, object], declared: Collection[str]) -> None:
+    """Refuse a key of the nested ``params`` (of the file ``path``) the node does not declare.
+
+    The one check of the nodes at start-up (:func:`check_ros_args`) and of the offline commands
+    (:func:`thrust_estimator.config.factory.load_node_params`): ParameterError
+    ``"FILE: key = value: is not a known parameter"``.
+    """
+    for name, value in flatten(params).items():
+        if not _known(name, declared):
+            raise _in_file(path, unknown_key(name, value))
 
 
 class _FileParameterError(ParameterError):
