@@ -9,7 +9,13 @@ from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, Qo
 from thrust_estimator.bag import BagWriter, serialize_joint_state
 from thrust_estimator.bag.metadata import JOINT_STATE, typestore
 
-__all__ = ["write_empty_bag", "write_joint_bag", "write_two_source_bag"]
+__all__ = [
+    "retype_metadata",
+    "write_empty_bag",
+    "write_joint_bag",
+    "write_two_source_bag",
+    "write_two_type_bag",
+]
 
 _NS = 1_000_000_000
 
@@ -64,3 +70,40 @@ def write_empty_bag(path: Path) -> Path:
     with BagWriter(path) as bag:
         bag.declare("/shaft/state", JOINT_STATE)
     return path
+
+
+def write_two_type_bag(path: Path, n: int = 20) -> Path:
+    """``/shaft/state`` recorded with two types (JointState and TwistStamped connections)."""
+    from rosbags.rosbag2 import Writer
+
+    from thrust_estimator.bag import pack_twist_stamped
+    from thrust_estimator.bag.metadata import TWIST_STAMPED
+
+    ts = typestore()
+    writer = Writer(path, version=9)
+    writer.open()
+    try:
+        a = writer.add_connection("/shaft/state", JOINT_STATE, typestore=ts)
+        b = writer.add_connection("/shaft/state", TWIST_STAMPED, typestore=ts)
+        for i in range(n):
+            t = _NS + i * 5_000_000
+            writer.write(a, t, serialize_joint_state(t, 10.0, 20.0))
+            writer.write(b, t + 1, pack_twist_stamped(t + 1, 1.0))
+    finally:
+        writer.close()
+    return path
+
+
+def retype_metadata(bag: Path, topic: str, msgtype: str) -> Path:
+    """Change the type ``metadata.yaml`` lists for ``topic`` (its data keeps the recorded type)."""
+    meta = bag / "metadata.yaml"
+    lines = meta.read_text().splitlines()
+    out, in_topic = [], False
+    for line in lines:
+        if line.strip().startswith("name:"):
+            in_topic = line.split(":", 1)[1].strip() == topic
+        if in_topic and line.strip().startswith("type:"):
+            line = line.split("type:")[0] + f"type: {msgtype}"
+        out.append(line)
+    meta.write_text("\n".join(out) + "\n")
+    return bag

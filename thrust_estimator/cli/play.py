@@ -15,7 +15,10 @@ import threading
 from pathlib import Path
 from typing import Any
 
-__all__ = ["register", "run"]
+__all__ = ["DEFAULT_SETTLE_S", "register", "run"]
+
+DEFAULT_SETTLE_S = 1.0
+"""Seconds ``play`` waits after creating its publishers: discovery between processes on one host."""
 
 
 def register(subparsers: Any) -> None:
@@ -40,6 +43,14 @@ def register(subparsers: Any) -> None:
         metavar="S",
         help="first wait up to S s until every topic has a subscriber",
     )
+    p.add_argument(
+        "--settle",
+        type=float,
+        default=DEFAULT_SETTLE_S,
+        metavar="S",
+        help="then wait S s before the first message, so that the subscribers' readers have matched"
+        " the new publishers (a best-effort reader drops what it gets before; default %(default)s)",
+    )
     p.set_defaults(func=run)
 
 
@@ -58,6 +69,7 @@ def run(args: argparse.Namespace) -> int:
             loop=args.loop,
             stop=stop,
             wait_subscribers=args.wait_subscribers,
+            settle=args.settle,
         )
     finally:
         for s, handler in previous.items():

@@ -6,6 +6,17 @@ holding each message's log time, for nodes under ``use_sim_time``), optionally i
 topic's publisher offers the QoS recorded in the bag (:func:`~thrust_estimator.live.qos.from_bag_qos`).
 The bytes are published as they are stored (``Publisher.publish(bytes)``: rclpy publishes a
 serialized message raw), never decoded.
+
+A subscriber's reader matches a new publisher some time after the publisher sees the match (DDS
+discovery is not symmetric), and a best-effort reader drops what it is sent before that: ``settle``
+[s] waits after the publishers are created (and after ``wait_subscribers``) so that the first
+messages reach the subscribers too (the command's default, 1 s, covers discovery on one host).
+
+Refused (:class:`InputError`, one line): a topic the bag holds with two types, a topic the graph
+holds with another type (checked at the start, after the settle and at the end: discovery may show
+another node's publisher late), and a bag whose data does not hold the messages its metadata
+counts (a pass that publishes fewer messages of a connection than the metadata says, e.g. data of
+another type than the metadata's).
 """
 
 from __future__ import annotations
@@ -21,7 +32,7 @@ from rclpy.context import Context
 
 from thrust_estimator.bag.codec import serialize_clock
 from thrust_estimator.bag.metadata import CLOCK, absolute_topic
-from thrust_estimator.bag.reader import open_bag_reader
+from thrust_estimator.bag.reader import open_bag_reader, reading
 from thrust_estimator.core.errors import InputError
 from thrust_estimator.live.qos import from_bag_qos, message_class
 from thrust_estimator.live.session import Session
@@ -57,12 +68,42 @@ def select_connections(bag: Path, reader: Any, topics: Sequence[str] | None) -> 
     return [c for c in conns if absolute_topic(c.topic) in wanted]
 
 
+def _one_type_each(bag: Path, conns: Sequence[Any]) -> dict[str, str]:
+    """``{topic: message type}``; InputError for a topic the bag holds with several types."""
+    types: dict[str, list[str]] = {}
+    for c in conns:
+        listed = types.setdefault(absolute_topic(c.topic), [])
+        if c.msgtype not in listed:
+            listed.append(c.msgtype)
+    for topic, found in types.items():
+        if len(found) > 1:
+            raise InputError(
+                f"bag {str(bag)!r}: topic {topic} holds {len(found)} types ({', '.join(found)}); a topic has"
+                f" one type: leave it out with --topics"
+            )
+    return {t: found[0] for t, found in types.items()}
+
+
+def _check_counts(bag: Path, conns: Sequence[Any], played: dict[int, int]) -> None:
+    """InputError when a pass published fewer messages of a connection than the metadata counts."""
+    for c in conns:
+        expected = int(getattr(c, "msgcount", 0) or 0)
+        if played.get(c.id, 0) < expected:
+            raise InputError(
+                f"bag {str(bag)!r}: played {played.get(c.id, 0)} of the {expected} {c.msgtype} messages of"
+                f" {absolute_topic(c.topic)} its metadata lists: its data does not match its metadata"
+            )
+
+
 def _check_graph_types(session: Session, types: dict[str, str]) -> None:
     graph = dict(session.node.get_topic_names_and_types())
     for topic, msgtype in types.items():
         other = [t for t in graph.get(topic, []) if t != msgtype]
         if other:
-            raise InputError(f"topic {topic}: the graph has it as {', '.join(other)}, the bag as {msgtype}")
+            raise InputError(
+                f"topic {topic}: the graph has it as {', '.join(other)}, the bag as {msgtype}; not played"
+                " (a publisher of another type cannot reach its subscribers)"
+            )
 
 
 def play(
@@ -74,17 +115,23 @@ def play(
     loop: bool = False,
     stop: threading.Event | None = None,
     wait_subscribers: float = 0.0,
+    settle: float = 0.0,
     context: Context | None = None,
     on_ready: Callable[[dict[str, str]], None] | None = None,
 ) -> PlayResult:
     """Publish the messages of ``bag`` (see the module docstring) until the end (or ``stop``).
 
     ``wait_subscribers`` [s]: first wait (at most that long) until every publisher has a matched
-    subscription.  Raises :class:`InputError` (BagError) for a missing or unreadable bag, a topic
-    the bag lacks, a message type not installed here or a topic the graph has with another type.
+    subscription; ``settle`` [s]: then wait that long before the first message.  Raises
+    :class:`InputError` (BagError) for a missing, unreadable or corrupt bag, a topic the bag lacks
+    or holds with two types, a message type not installed here, a topic the graph has with another
+    type, or data that does not match the metadata (module docstring).
     """
     if not rate > 0 or rate != rate or rate == float("inf"):
         raise InputError(f"--rate = {rate!r}: must be a finite number > 0")
+    for option, value in (("--wait-subscribers", wait_subscribers), ("--settle", settle)):
+        if not 0 <= value < float("inf"):
+            raise InputError(f"{option} = {value!r}: must be a finite number >= 0 s")
     stop = stop if stop is not None else threading.Event()
     reader = open_bag_reader(bag)
     result = PlayResult()
@@ -92,7 +139,7 @@ def play(
         conns = select_connections(bag, reader, topics)
         if not conns:
             raise InputError(f"bag {str(bag)!r} holds no messages to play")
-        types = {absolute_topic(c.topic): c.msgtype for c in conns}
+        types = _one_type_each(bag, conns)
         classes = {t: message_class(m) for t, m in types.items()}
         with Session("thrust_estimator_player", context) as session:
             _check_graph_types(session, types)
@@ -119,6 +166,9 @@ def play(
                 if all(p.get_subscription_count() > 0 for p in by_topic.values()):
                     break
                 stop.wait(0.02)
+            if settle > 0:
+                stop.wait(settle)
+            _check_graph_types(session, types)
             if on_ready is not None:
                 on_ready(dict(types))
             names = {c.id: absolute_topic(c.topic) for c in conns}
@@ -128,7 +178,8 @@ def play(
                 t_first: int | None = None
                 wall0 = time.monotonic()
                 last_clock = -1
-                for conn, t_log, raw in reader.messages(connections=conns):
+                played: dict[int, int] = {}
+                for conn, t_log, raw in reading(bag, reader.messages(connections=conns)):
                     if t_first is None:
                         t_first = t_log
                     wait = wall0 + (t_log - t_first) * 1e-9 / rate - time.monotonic()
@@ -142,12 +193,15 @@ def play(
                         result.clock_messages += 1
                     pubs[conn.id].publish(bytes(raw))
                     counts[names[conn.id]] += 1
+                    played[conn.id] = played.get(conn.id, 0) + 1
                 else:
+                    _check_counts(bag, conns, played)
                     result.loops += 1
                     if loop:
                         continue
                     break
             result.stopped = stop.is_set()
+            _check_graph_types(session, types)
             result.counts = counts
             result.seconds = time.monotonic() - started
     finally:
