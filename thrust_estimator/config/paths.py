@@ -13,21 +13,31 @@ What an ``overwrite`` may replace depends on ``kind``: a ``"bag"`` output only a
 holds nothing but its own files (``metadata.yaml`` and the data files it lists) or an empty folder,
 never a folder with other files in it (notes, videos, another bag); a ``"file"`` output only a
 regular file, never a folder.  A bag output named like a data file (``x.mcap``, ``x.db3``) is
-refused: a bag is a folder.  :func:`output_error` is the one wording of a write that fails anyway
-(an ``OSError`` at write time: a full disk).
+refused: a bag is a folder.  :func:`output_lock` holds an output for one writer at a time (a
+command that writes for long, like ``record``).  :func:`output_error` is the one wording of a
+write that fails anyway (an ``OSError`` at write time: a full disk).
 """
 
 from __future__ import annotations
 
+import contextlib
 import os
 import tempfile
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
 from pathlib import Path
 from typing import Literal
 
 from thrust_estimator.core.errors import InputError
 
-__all__ = ["OutputKind", "OutputPathError", "bag_root", "check_output_paths", "foreign_files", "output_error"]
+__all__ = [
+    "OutputKind",
+    "OutputPathError",
+    "bag_root",
+    "check_output_paths",
+    "foreign_files",
+    "output_error",
+    "output_lock",
+]
 
 PathArg = str | os.PathLike[str]
 OutputKind = Literal["bag", "file", "any"]
@@ -140,6 +150,7 @@ def check_output_paths(
     option: str = "--output",
     make_parents: bool = False,
     kind: OutputKind = "any",
+    overwrite_option: str | None = "--overwrite",
 ) -> None:
     """Refuse ``output`` before any work when writing it could lose data or cannot succeed.
 
@@ -147,7 +158,8 @@ def check_output_paths(
     entries are skipped).  ``make_parents``: the command creates missing parent folders (else
     the parent must exist).  ``kind``: what the command writes at ``output`` (``"bag"``: a
     rosbag2 folder, ``"file"``: one file; see the module docstring for what ``overwrite`` may
-    replace).  Raises :class:`OutputPathError` (one line, naming ``option`` and ``output``).
+    replace; ``overwrite_option``: the option that allows it, None for a command that never
+    replaces).  Raises :class:`OutputPathError` (one line, naming ``option`` and ``output``).
     """
     given = Path(output)
     text = os.fspath(output)
@@ -169,7 +181,8 @@ def check_output_paths(
         )
     if given.exists() or given.is_symlink():
         if not overwrite:
-            raise OutputPathError(f"{option} {str(given)!r}: exists already (use --overwrite)")
+            hint = f"use {overwrite_option}" if overwrite_option else "give a new path"
+            raise OutputPathError(f"{option} {str(given)!r}: exists already ({hint})")
         why = _replaceable(given, kind)
         if why is not None:
             raise OutputPathError(f"{option} {str(given)!r}: {why}")
@@ -183,6 +196,44 @@ def check_output_paths(
         raise OutputPathError(
             f"{option} {str(given)!r}: cannot write: folder {str(existing)!r} is not writable"
         )
+
+
+@contextlib.contextmanager
+def output_lock(output: PathArg, option: str = "--output") -> Iterator[Path]:
+    """Hold ``output`` for this process: an exclusive lock on ``.<name>.lock`` beside it.
+
+    A second writer of the same output (another process, or this one) is refused at once
+    (:class:`OutputPathError`), instead of one of them losing its work at the end.  The lock is the
+    kernel's (``flock``): a killed holder releases it; the file is removed on release.  The parent
+    folder is created when missing.  Yields the lock file's path.
+    """
+    import fcntl
+
+    given = Path(output)
+    parent = given.absolute().parent
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+        lock = parent / f".{given.name}.lock"
+        fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
+    except OSError as err:
+        raise output_error(output, err, option) from None
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            holder = os.pread(fd, 32, 0).decode(errors="replace").strip() or "another process"
+            raise OutputPathError(
+                f"{option} {str(given)!r}: being written by {holder} (lock {str(lock)!r}); give another path"
+            ) from None
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f"pid {os.getpid()}".encode(), 0)
+        try:
+            yield lock
+        finally:
+            with contextlib.suppress(OSError):
+                lock.unlink()
+    finally:
+        os.close(fd)
 
 
 def output_error(output: PathArg, err: OSError, option: str = "--output") -> OutputPathError:

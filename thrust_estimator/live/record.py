@@ -24,7 +24,7 @@ from rclpy.context import Context
 
 from thrust_estimator.bag.metadata import Storage, absolute_topic
 from thrust_estimator.bag.writer import BagWriter, remove_stale_partials
-from thrust_estimator.config.paths import check_output_paths
+from thrust_estimator.config.paths import check_output_paths, output_lock
 from thrust_estimator.core.errors import InputError
 from thrust_estimator.live.qos import message_class, subscription_qos, to_bag_qos
 from thrust_estimator.live.session import Session
@@ -92,7 +92,7 @@ def record(
     ``duration`` counts seconds of the node's clock from the moment every subscription exists
     (wall-clock time; simulated time under ``ros_args=["-p", "use_sim_time:=true"]``, where the
     log times are the ``/clock`` time too); ``on_ready(types)`` is called then.
-    Raises :class:`InputError` when ``output`` exists,
+    Raises :class:`InputError` when ``output`` exists or another record is writing it,
     a topic does not appear within ``wait_s`` or has several types; nothing is left at
     ``output`` then.
     """
@@ -101,8 +101,25 @@ def record(
     wanted = list(dict.fromkeys(absolute_topic(t) for t in topics))
     if not wanted:
         raise InputError("--topics: give at least one topic")
+    check_output_paths([], output, False, option="OUT", make_parents=True, kind="bag", overwrite_option=None)
+    with output_lock(output, option="OUT"):  # a second record into OUT is refused now, not at its end
+        check_output_paths([], output, False, option="OUT", kind="bag", overwrite_option=None)
+        return _record(output, wanted, storage, compress, duration, stop, wait_s, context, ros_args, on_ready)
+
+
+def _record(
+    output: Path,
+    wanted: list[str],
+    storage: Storage,
+    compress: bool,
+    duration: float | None,
+    stop: threading.Event | None,
+    wait_s: float,
+    context: Context | None,
+    ros_args: list[str] | None,
+    on_ready: Callable[[dict[str, str]], None] | None,
+) -> RecordResult:
     cleaned = remove_stale_partials(output)
-    check_output_paths([], output, False, option="OUT", make_parents=True, kind="bag")
     stop = stop if stop is not None else threading.Event()
     result = RecordResult(path=output, cleaned=cleaned)
     with Session("thrust_estimator_recorder", context, ros_args=ros_args) as session:
