@@ -82,8 +82,11 @@ def test_a_killed_run_leaves_only_its_temporary_folder_which_the_next_run_remove
     time.sleep(1.0)
     rec.kill()
     rec.communicate(timeout=30)
-    (partial,) = tmp_path.iterdir()
+    partial, lock = sorted(tmp_path.iterdir(), key=lambda p: p.name.endswith(".lock"))
     assert partial.name.startswith(".rec.partial-")
+    assert (
+        lock.name == ".rec.lock"
+    )  # a killed holder's lock is free (flock): the next run takes and removes it
     again = _record(str(out), "--topics", "shaft/state", "truth/thrust", "--wait", "60", "--duration", "0.5")
     _stdout, stderr = again.communicate(timeout=60)
     assert again.returncode == 0, stderr
