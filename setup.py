@@ -29,9 +29,9 @@ setup(
     tests_require=["pytest"],
     entry_points={
         "console_scripts": [
-            "plant_simulator = thrust_estimator.nodes.plant_simulator:main",
-            "estimator = thrust_estimator.nodes.estimator:main",
-            "controller = thrust_estimator.nodes.controller:main",
+            "plant_simulator = thrust_estimator.nodes.entry:plant_simulator",
+            "estimator = thrust_estimator.nodes.entry:estimator",
+            "controller = thrust_estimator.nodes.entry:controller",
             "thrust-estimator = thrust_estimator.cli:main",
         ],
         "pytest11": ["thrust_estimator = thrust_estimator.testing.plugin"],
