@@ -55,8 +55,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(exc.code) if isinstance(exc.code, int) else 2
     try:
         status: int = args.func(args)
-    except ThrustEstimatorError as exc:
-        print(f"{PROG}: error: {exc}", file=sys.stderr)
+    except ThrustEstimatorError as exc:  # one line, whatever the message holds
+        text = " ".join(line.strip() for line in str(exc).splitlines() if line.strip())
+        print(f"{PROG}: error: {text or type(exc).__name__}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"{PROG}: interrupted", file=sys.stderr)

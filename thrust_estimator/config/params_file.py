@@ -123,7 +123,8 @@ def read_yaml(path: str | Path) -> Any:
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" line {mark.line + 1}" if mark is not None else ""
-        raise InputError(f"{p}:{where} is not valid YAML ({getattr(exc, 'problem', exc)})") from None
+        problem = str(getattr(exc, "problem", None) or exc).strip().splitlines() or [type(exc).__name__]
+        raise InputError(f"{p}:{where} is not valid YAML ({problem[0]})") from None
     except (ValueError, TypeError, OverflowError, RecursionError) as exc:  # a scalar PyYAML cannot convert
         raise InputError(f"{p}: is not valid YAML ({type(exc).__name__}: {exc})") from None
 
