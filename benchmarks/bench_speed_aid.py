@@ -20,7 +20,7 @@ for U < 0), told a constant 0.  open_water_trapezoid~inflow and ~wakevar are tho
 files exactly.  The plant does it natively (``inflow.disc_lag``, ``inflow.turbulence``,
 ``inflow.wake_variation``, docs/plant.md); the estimators read the carriage speed U it logs.
 
-Targets (issue 12): NRMSE <= 3 %, never above 001, never > min(001, C_T) + 1 point; waves with
+Objectives (docs/benchmarks.md): NRMSE <= 3 %, never above 001, never > min(001, C_T) + 1 point; waves with
 ventilation <= 0.2 x C_T; with a wake told wrong by 0.2 <= 3 %.
 """
 
