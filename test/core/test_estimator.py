@@ -10,6 +10,9 @@ import bisect
 import copy
 import functools
 import math
+import random
+import sys
+import time
 from collections.abc import Callable
 from typing import Any
 
@@ -525,9 +528,34 @@ def test_reconfigure_keeps_the_state() -> None:
         est.reconfigure(copy.copy("not params"))  # type: ignore[arg-type]
 
 
-def test_update_is_independent_of_the_wall_clock() -> None:
-    """Same stamps, same estimates: nothing but the stamps enters (replay at any speed)."""
+_CLOCKS = ("time", "time_ns", "monotonic", "monotonic_ns", "perf_counter", "perf_counter_ns",
+           "process_time", "process_time_ns", "thread_time", "thread_time_ns")  # fmt: skip
+
+
+def _patch_clocks(monkeypatch: pytest.MonkeyPatch, read: Callable[[], float]) -> None:
+    """Every clock of ``time`` (and any copy of one in a core module's namespace) reads ``read()``."""
+    originals = {getattr(time, name): name for name in _CLOCKS}
+    fakes: dict[str, Callable[[], float | int]] = {}
+    for name in _CLOCKS:
+        fakes[name] = (lambda: int(read() * 1e9)) if name.endswith("_ns") else read
+        monkeypatch.setattr(time, name, fakes[name])
+    for mod_name, module in list(sys.modules.items()):
+        if mod_name.startswith("thrust_estimator.core") and module is not None:
+            for attr, value in list(vars(module).items()):
+                if callable(value) and value in originals:
+                    monkeypatch.setattr(module, attr, fakes[originals[value]])
+
+
+@pytest.mark.parametrize("clock", ["frozen", "jumping"])
+def test_update_is_independent_of_the_wall_clock(monkeypatch: pytest.MonkeyPatch, clock: str) -> None:
+    """Same stamps, same estimates, whatever the clocks read: frozen, or jumping back and forth by days."""
     sim, clean = _clean()
+    rng = random.Random(7)
+    if clock == "frozen":
+        _patch_clocks(monkeypatch, lambda: 1000.0)
+    else:
+        _patch_clocks(monkeypatch, lambda: rng.uniform(-1.0e6, 1.0e6))
+    assert time.monotonic() != time.monotonic() or clock == "frozen"  # the patch is in force
     again = _feed(ThrustEstimator(PARAMS), sim)
     assert [e for _, e in again] == [e for _, e in clean]
 

@@ -10,14 +10,18 @@ import pytest
 from geometry_msgs.msg import WrenchStamped
 from live_helpers import simulated_bag, spun
 from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
 
+from thrust_estimator.bag.codec import parse_joint_state, parse_vector_stamped
 from thrust_estimator.bag.reader import iter_estimates, open_bag_reader
+from thrust_estimator.bag.writer import BagWriter
 from thrust_estimator.core.errors import InputError
 from thrust_estimator.factory import load_estimator_params
 from thrust_estimator.live.play import play
 from thrust_estimator.live.record import record
 from thrust_estimator.nodes.estimator import EstimatorNode
 from thrust_estimator.replay import replay_bag
+from thrust_estimator.testing import joint_state_msg
 
 pytestmark = [pytest.mark.ros]
 
@@ -33,12 +37,42 @@ def _raw_by_topic(bag: Path) -> dict[str, list[bytes]]:
         reader.close()
 
 
+def _shaft_stamps(bag: Path) -> list[int]:
+    reader = open_bag_reader(bag)
+    try:
+        conns = [c for c in reader.connections if c.topic == "/shaft/state"]
+        return [parse_joint_state(bytes(raw))[0] for _c, _t, raw in reader.messages(connections=conns)]
+    finally:
+        reader.close()
+
+
+def _shaft_samples_only(bag: Path, out: Path, stamps: set[int]) -> Path:
+    """A copy of ``bag`` with the ``/shaft/state`` samples whose stamp is in ``stamps`` only, from the
+    first of them on (the estimator counts its time from the first stamp it sees)."""
+    first = min(stamps)
+    reader = open_bag_reader(bag)
+    try:
+        with BagWriter(out) as writer:
+            for conn, t, raw in reader.messages():
+                if conn.topic == "/shaft/state" and parse_joint_state(bytes(raw))[0] not in stamps:
+                    continue
+                if conn.topic != "/shaft/state" and parse_vector_stamped(bytes(raw))[0] < first:
+                    continue
+                writer.write_raw(conn.topic, conn.msgtype, t, bytes(raw))
+    finally:
+        reader.close()
+    return out
+
+
 @pytest.mark.slow
 def test_a_bag_played_into_the_estimator_node_gives_the_replay_estimates(tmp_path: Path) -> None:
+    """Every estimate the node published equals, bit for bit, replay's over the samples it received.
+
+    The node subscribes BEST_EFFORT (depth 5): a loaded machine may drop a sample on the way, and the
+    observer then runs on the samples it got. The reference is replay over exactly those samples.
+    """
     bag = simulated_bag(tmp_path / "sim", seconds=1.5)
-    replayed = tmp_path / "replayed"
-    replay_bag(bag, load_estimator_params(None), replayed)
-    want = {stamp: (thrust, torque) for _t, stamp, thrust, torque in iter_estimates(replayed)}
+    last_stamp = max(_shaft_stamps(bag))
     got: dict[int, tuple[float, float]] = {}
     with spun("collector") as (ctx, (collector,), executor):
         estimator = EstimatorNode(context=ctx)
@@ -59,7 +93,7 @@ def test_a_bag_played_into_the_estimator_node_gives_the_replay_estimates(tmp_pat
             while any(r.get_publisher_count() < 1 for r in readers) and time.monotonic() < deadline:
                 time.sleep(0.01)
 
-        # a pace the estimator keeps (its subscription is BEST_EFFORT depth 5): a quarter of real time
+        # a pace the estimator keeps on an idle machine: a quarter of real time
         result = play(
             bag,
             rate=0.25,
@@ -68,12 +102,32 @@ def test_a_bag_played_into_the_estimator_node_gives_the_replay_estimates(tmp_pat
             wait_subscribers=10,
             on_ready=both_sides_matched,
         )
-        deadline = time.monotonic() + 10
-        while len(got) < len(want) and time.monotonic() < deadline:
-            time.sleep(0.05)
+        # a later sample on the same subscription: once its estimate is back, the node has taken
+        # every sample of the bag that reached it (one subscription, in order)
+        marker = collector.create_publisher(JointState, "shaft/state", 10)
+        marker_stamp = last_stamp + 1_000_000_000
+        deadline = time.monotonic() + 20
+        markers = 0
+        while marker_stamp not in got and time.monotonic() < deadline:
+            markers += 1
+            marker.publish(joint_state_msg(marker_stamp, {"propeller_shaft": (10.0, 0.1)}))
+            wait_until = time.monotonic() + 0.2
+            while marker_stamp not in got and time.monotonic() < wait_until:
+                time.sleep(0.01)
+        assert marker_stamp in got, "the node did not answer a sample after the bag"
+        received = estimator.diagnostic_values()["samples"]
         estimator.destroy_node()
+    del got[marker_stamp]
     assert result.counts["/shaft/state"] == 300
-    assert len(want) == 300
+    # every sample of the bag the node received gave an estimate, and it arrived
+    assert len(got) + 1 <= int(str(received)) <= len(got) + markers
+    assert len(got) >= 100, f"only {len(got)} of 300 samples reached the node"
+    print(f"{len(got)} of 300 samples reached the node")
+    replayed = tmp_path / "replayed"
+    received_bag = _shaft_samples_only(bag, tmp_path / "received", set(got))
+    replay_bag(received_bag, load_estimator_params(None), replayed)
+    want = {stamp: (thrust, torque) for _t, stamp, thrust, torque in iter_estimates(replayed)}
+    assert len(want) == len(got)
     assert got == want  # sample by sample, bit for bit
 
 

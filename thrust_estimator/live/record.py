@@ -25,7 +25,7 @@ from rclpy.context import Context
 from thrust_estimator.bag.metadata import Storage, absolute_topic
 from thrust_estimator.bag.writer import BagWriter, remove_stale_partials
 from thrust_estimator.core.errors import InputError
-from thrust_estimator.live.qos import message_class, subscription_qos, to_bag_qos
+from thrust_estimator.live.qos import RECORD_DEPTH, message_class, subscription_qos, to_bag_qos
 from thrust_estimator.live.session import Session
 from thrust_estimator.paths import check_output_paths
 
@@ -138,10 +138,15 @@ def record(
                 session.executor.spin_once(timeout_sec=0.05)
             else:
                 result.stopped_by = "stop"
-            for _ in range(50):  # take what has arrived already (bounded: the publishers may still run)
+            # take what has arrived already, bounded by what the queues hold (the publishers may still
+            # run); each batch of ready messages ends in one call that takes nothing, so two in a row
+            # mean that a fresh wait found nothing
+            idle = 0
+            for _ in range((RECORD_DEPTH + 1) * (len(wanted) + 1)):
                 before = sum(bag.message_counts.values())
                 session.executor.spin_once(timeout_sec=0.0)
-                if sum(bag.message_counts.values()) == before:
+                idle = idle + 1 if sum(bag.message_counts.values()) == before else 0
+                if idle == 2:
                     break
             result.counts = bag.message_counts
             result.seconds = time.monotonic() - started
