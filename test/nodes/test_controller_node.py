@@ -55,9 +55,17 @@ class Rig:
         self.stamp = T0
 
     def inputs(self, thrust: float = 40.0, u: float = 1.0) -> None:
+        """Publish a set-point and a surge speed; return once the node has taken both."""
+        accepted = self.node.diagnostic_values()["setpoint_accepted"]
         self.setpoint.publish(Float64(data=thrust))
         self.velocity.publish(_velocity(u))
-        self.ros.spin_for(0.05)
+
+        def taken() -> bool:
+            values = self.node.diagnostic_values()
+            fresh = "vessel/velocity" not in str(values["stale_inputs"])
+            return fresh and values["setpoint_accepted"] == accepted + 1  # type: ignore[operator]
+
+        assert self.ros.spin_until(taken, timeout=5.0)
 
     def samples(self, n: int, omega: float = 45.0) -> list[float]:
         """Publish n samples at 200 Hz (by stamp), one at a time; return the commands they gave."""
@@ -96,10 +104,10 @@ def test_one_command_per_sample_then_zero_torque_when_stale() -> None:
         assert ros.spin_until(lambda: rig.node.stale, timeout=5.0)
         assert ros.spin_until(lambda: rig.commands[-1].data == 0.0, timeout=5.0)
         n_cmd = len(rig.commands)
-        ros.spin_for(0.3)
-        assert len(rig.commands) == n_cmd  # one zero command, not a stream
         n_diag = len(rig.diagnostics)
-        assert ros.spin_until(lambda: len(rig.diagnostics) > n_diag, timeout=5.0)
+        # two more diagnostics (1 s apart on the node's clock): the node's timers ran meanwhile
+        assert ros.spin_until(lambda: len(rig.diagnostics) >= n_diag + 2, timeout=10.0)
+        assert len(rig.commands) == n_cmd  # one zero command, not a stream
         status = rig.last_status()
         assert status.level == b"\x02"
         assert "shaft/state" in _values(status)["stale_inputs"]
@@ -156,14 +164,19 @@ def test_mode_switch_at_run_time() -> None:
 
 
 def test_refuses_a_nonfinite_or_absurd_setpoint_counts_it_and_keeps_the_last_good_one() -> None:
-    """Issue 9 case 2: NaN was dropped silently and -1e12 accepted; now both are refused and counted."""
+    """A NaN, an infinite and an absurd set-point are refused and counted; the last good one holds."""
     with RosHarness() as ros:
         rig = Rig(ros)
         rig.inputs(thrust=40.0)
         rig.samples(3)
         for bad in (math.nan, -1.0e12, math.inf):
             rig.setpoint.publish(Float64(data=bad))
-        ros.spin_for(0.1)
+
+        def refused() -> bool:
+            values = rig.node.diagnostic_values()
+            return values["setpoint_nonfinite"] == 2 and values["setpoint_out_of_range"] == 1
+
+        assert ros.spin_until(refused, timeout=5.0)
         assert rig.node.diagnostic_values()["thrust_setpoint"] == 40.0
         cmds = rig.samples(3)
         assert all(

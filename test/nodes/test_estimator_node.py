@@ -12,7 +12,7 @@ from harness import RosHarness
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 
-from thrust_estimator.nodes.estimator import MARK_PERIOD_S, EstimatorNode
+from thrust_estimator.nodes.estimator import EstimatorNode
 
 pytestmark = pytest.mark.ros
 
@@ -62,7 +62,8 @@ def test_estimates_carry_the_input_stamps_and_a_bad_parameter_is_refused() -> No
         assert ros.spin_until(lambda: node.count_publishers("thrust/estimate") == 1)
         assert ros.spin_until(lambda: node.count_subscribers("thrust/estimate") >= 1)
         assert ros.spin_until(lambda: node.count_subscribers("inflow/estimate") >= 1)
-        ros.spin_for(2 * MARK_PERIOD_S)  # inflow/estimate is published once a mark saw its subscriber
+        # inflow/estimate is published once a mark of the node (every 0.1 s) saw its subscriber
+        assert ros.spin_until(lambda: all(ch.inflow_wanted for ch in node._channels))
         stamps = _publish_run(ros, pub, got, 1_700_000_000 * SEC, 20)
         assert [_stamp(m) for m in got] == stamps
         assert all(math.isfinite(m.wrench.force.x) and m.wrench.force.x > 0 for m in got)
@@ -142,7 +143,7 @@ def test_ct_baseline_follows_its_parameter() -> None:
         speed.header.stamp.sec = 7
         speed.twist.linear.x = 0.5
         vel.publish(speed)
-        ros.spin_for(0.2)
+        assert ros.spin_until(lambda: node._channels[0].estimator.counters["velocity_accepted"] == 1)
         stamps = _publish_run(ros, pub, got, t0 + 5_000_000, 5)
         assert ros.spin_until(lambda: len(ct) >= 5)
         assert [_stamp(m) for m in ct] == stamps

@@ -72,7 +72,14 @@ def test_several_thrusters_in_one_joint_state(tmp_path: Path) -> None:
                 bool(shaft) and shaft[-1].velocity[0] > 5.0 and bool(port) and port[-1].wrench.force.x > 1.0
             )
 
+        def every_topic_arrived() -> bool:  # each topic asserted on below, for both joints
+            return all(truth.values()) and all(setpoints.values())
+
         assert ros.spin_until(spun_up, timeout=20.0)
+        assert ros.spin_until(every_topic_arrived, timeout=20.0), {
+            **{f"{j}/truth/thrust": len(m) for j, m in truth.items()},
+            **{f"{j}/thrust/setpoint": len(m) for j, m in setpoints.items()},
+        }
         last = shaft[-1]
         assert list(last.name) == ["port", "stbd"]
         assert abs(last.velocity[1]) < 1.0, "stbd has no command: port's does not reach it"

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import time
 from collections.abc import Callable
 from pathlib import Path
 
@@ -12,7 +13,7 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
-from thrust_estimator.nodes.common import ns_to_stamp
+from thrust_estimator.nodes.common import ns_to_stamp, stamp_to_ns
 from thrust_estimator.testing import (
     EXECUTABLES,
     NodeGraph,
@@ -21,6 +22,8 @@ from thrust_estimator.testing import (
     RosHarness,
     find_executable,
     joint_state_msg,
+    make_graph,
+    next_domain_id,
     ros_args,
     stamp_seconds,
 )
@@ -114,8 +117,13 @@ def test_in_process_graphs_of_two_tests_do_not_meet(te_harness: RosHarness) -> N
     """Discovery OFF: a graph in another Context (as in another test) stays invisible."""
     with RosHarness(discovery="OFF", domain_id=te_harness_domain(te_harness)) as other:
         other.publisher("/leak", Float64)
-        other.spin_for(0.3)
-        te_harness.spin_for(0.3)
+        assert other.spin_until(lambda: other.helper_node.count_publishers("/leak") == 1)
+        # the control: two Contexts that may meet (LOCALHOST, a domain of their own) see each other,
+        # so discovery between Contexts of this process has had its time
+        domain = next_domain_id()
+        with RosHarness(domain, discovery="LOCALHOST") as a, RosHarness(domain, discovery="LOCALHOST") as b:
+            a.publisher("/probe", Float64)
+            assert b.spin_until(lambda: b.helper_node.count_publishers("/probe") >= 1, timeout=20.0)
         assert te_harness.helper_node.count_publishers("/leak") == 0
 
 
@@ -145,7 +153,7 @@ def test_processes_start_from_their_executables_and_stop(
         nodes.check_running()
 
 
-def test_sim_time_runs_the_plant_on_its_clock_in_lockstep_with_a_controller() -> None:
+def test_node_overrides_under_sim_time_give_the_plant_its_clock_and_lockstep() -> None:
     from thrust_estimator.testing.graph import node_overrides
 
     given = {"plant_simulator": {"real_time_factor": 5.0}}
@@ -163,3 +171,44 @@ def test_sim_time_runs_the_plant_on_its_clock_in_lockstep_with_a_controller() ->
     }
     assert node_overrides("plant_simulator", EXECUTABLES, given, False) == {"real_time_factor": 5.0}
     assert node_overrides("estimator", EXECUTABLES, given, True) == {}
+
+
+def test_sim_time_runs_the_plant_on_its_clock_in_lockstep_with_a_controller() -> None:
+    """make_graph(use_sim_time=True): the nodes read /clock, shaft/state is stamped with it, and the
+    plant takes one step per torque command (here the test's own, once the controller is gone)."""
+    params = {"plant_simulator": {"real_time_factor": 5.0, "lockstep_timeout": 60.0}}
+    with make_graph(
+        executables=("plant_simulator", "controller"),
+        use_sim_time=True,
+        parameters=params,
+        domain_id=next_domain_id(),
+    ) as graph:
+        ros = graph.ros
+        clocks = ros.collect("/clock", ClockMsg)
+        states = ros.collect("/shaft/state", JointState)
+        assert ros.spin_until(lambda: len(states) >= 20 and len(clocks) >= 20, timeout=20.0)
+        sim_ns = {stamp_to_ns(m.clock) for m in clocks}
+        stamps = [stamp_to_ns(m.header.stamp) for m in states]
+        assert max(stamps) < 1_000 * 10**9, "shaft/state is stamped in simulated time (from 0 s)"
+        assert len(sim_ns.intersection(stamps)) >= len(stamps) // 2, "shaft/state carries /clock's time"
+        wall_ns = time.time_ns()
+        for node in (graph.controller, ros.helper_node):
+            assert node.get_parameter("use_sim_time").value is True
+            now = node.get_clock().now().nanoseconds
+            assert min(sim_ns) <= now < wall_ns // 2, f"{node.get_name()} reads /clock, not the wall clock"
+        settings = graph.plant.config.settings
+        assert (settings.publish_clock, settings.lockstep) == (True, True)
+        # lockstep: without the controller the plant waits; each command of the test is one more step
+        ros.remove(graph.controller)
+        command = ros.publisher("/motor/torque_command", Float64)
+        assert ros.wait_for_subscribers(command)
+        n0 = len(states)
+        for k in range(1, 11):
+            command.publish(Float64(data=0.5))
+            assert ros.spin_until(lambda k=k: len(states) >= n0 + k, timeout=10.0), f"no step for command {k}"
+        last = stamp_to_ns(states[-1].header.stamp)
+        step_ns = round(1e9 / graph.plant.config.plant.rate_hz)
+        assert len(states) <= n0 + 11, f"{len(states) - n0} steps for 10 commands: the plant did not wait"
+        assert [stamp_to_ns(m.header.stamp) for m in states[n0:]] == [
+            last - step_ns * (len(states) - n0 - 1 - i) for i in range(len(states) - n0)
+        ], "one step per command, on the 1 / rate_hz grid"

@@ -22,11 +22,23 @@ def test_each_sample_comes_back_with_its_stamp_on_every_estimate_topic(joints: l
         got = {t: ros.collect(t, WrenchStamped) for t in topics}
         assert ros.spin_until(lambda: all(ros.helper_node.count_publishers(t) == 1 for t in topics))
         assert ros.spin_until(lambda: ros.helper_node.count_subscribers("shaft/state") == 1)
-        ros.spin_for(0.2)  # both sides matched
         stamps = [1_700_000_000_000_000_000 + k * 5_000_000 for k in range(5)]
+        warm = stamps[0] - 1_000_000_000  # a BEST_EFFORT reader drops what comes before it matched
+
+        def ours(msgs: list[WrenchStamped]) -> list[int]:
+            return [stamp_to_ns(m.header.stamp) for m in msgs if stamp_to_ns(m.header.stamp) != warm]
+
+        def warmed_up() -> bool:
+            return all(any(stamp_to_ns(m.header.stamp) == warm for m in v) for v in got.values())
+
+        for _ in range(50):  # until a sample has come back on every topic: both sides matched
+            ros.publish_joint_state(warm, {"propeller_shaft": (40.0, 2.0)})
+            if ros.spin_until(warmed_up, timeout=0.2):
+                break
+        assert warmed_up()
         for k, stamp in enumerate(stamps, start=1):  # one at a time: the collectors are BEST_EFFORT
             ros.publish_joint_state(stamp, {"propeller_shaft": (40.0, 2.0)})
-            assert ros.spin_until(lambda k=k: all(len(v) == k for v in got.values()))
+            assert ros.spin_until(lambda k=k: all(len(ours(v)) == k for v in got.values()))
         for topic in topics:
-            assert [stamp_to_ns(m.header.stamp) for m in got[topic]] == stamps
+            assert ours(got[topic]) == stamps
             assert all(m.wrench.force.x == 0.0 for m in got[topic])
