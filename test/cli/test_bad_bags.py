@@ -156,7 +156,7 @@ def _spiked_copy(src: Path, dst: Path, spikes: dict[int, tuple[float, float]]) -
 def test_replay_rejects_spikes_and_keeps_the_estimate_physical(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    """Issue 9: one sample of 1e6 rad/s or 1e6 N m gave T_hat ~ -2e9 N and spoiled half a second."""
+    """A sample of 1e6 rad/s or 1e6 N m is rejected (unfiltered: T_hat ~ -2e9 N for half a second)."""
     src = REPO / "bags" / "waves_10s"
     clean_out, spiked, spiked_out = tmp_path / "clean_est", tmp_path / "spiked", tmp_path / "spiked_est"
     _spiked_copy(src, spiked, {700: (1.0e6, 5.0), 1300: (38.0, 1.0e6), 1500: (-1.0e6, -1.0e6)})

@@ -638,7 +638,7 @@ def test_the_bounds_default_to_off_and_the_shipped_file_sets_them() -> None:
 @pytest.mark.parametrize(
     ("field", "value", "key"),
     [
-        (0, 1.0e6, "spike_omega"),  # a bit flip in omega (issue 9: T_hat ~ -2e9 N)
+        (0, 1.0e6, "spike_omega"),  # a bit flip in omega (unfiltered: T_hat ~ -2e9 N)
         (0, -1.0e6, "spike_omega"),
         (0, 45.0, "spike_omega"),  # in range, but 20 rad/s in 5 ms is more than the shaft can do
         (1, 1.0e6, "spike_torque"),

@@ -106,7 +106,7 @@ def test_controller_input_estimate_freshness_and_reconfigure() -> None:
 
 
 def test_controller_input_refuses_and_counts_bad_setpoints() -> None:
-    """Issue 9: NaN was dropped silently and -1e12 accepted; both are refused and counted."""
+    """A NaN and an absurd set-point (-1e12) are both refused and counted."""
     from thrust_estimator.core.input_policy import SETPOINT_COUNTER_KEYS
 
     inp = ControllerInput(0.2, 0.5, 0, max_thrust=1711.0)

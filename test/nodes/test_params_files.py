@@ -1,9 +1,8 @@
 """The node executables with bad params files and -p overrides: one line naming file and key, exit 2.
 
-Case 6 of issue 9: a misspelt key (``observer.l3``) was silently ignored, a params file that does not
-parse or exist ended each node with an RCLError traceback. Also the type and range of a file's value
-(refused by the node, the line naming the file) and a file with no section for the node (one warning,
-the node runs).
+A misspelt key (``observer.l3``), a params file that does not parse or does not exist: one line, not
+an RCLError traceback. Also the type and range of a file's value (refused by the node, the line naming
+the file) and a file with no section for the node (one warning, the node runs).
 """
 
 from __future__ import annotations
