@@ -15,12 +15,12 @@ from sensor_msgs.msg import JointState
 from thrust_estimator.bag.codec import parse_joint_state, parse_vector_stamped
 from thrust_estimator.bag.reader import iter_estimates, open_bag_reader
 from thrust_estimator.bag.writer import BagWriter
+from thrust_estimator.config.factory import load_estimator_params
 from thrust_estimator.core.errors import InputError
-from thrust_estimator.factory import load_estimator_params
 from thrust_estimator.live.play import play
 from thrust_estimator.live.record import record
 from thrust_estimator.nodes.estimator import EstimatorNode
-from thrust_estimator.replay import replay_bag
+from thrust_estimator.runs.replay import replay_bag
 from thrust_estimator.testing import joint_state_msg
 
 pytestmark = [pytest.mark.ros]

@@ -16,9 +16,10 @@ from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
-from thrust_estimator.nodes.common import diagnostic_level, ns_to_stamp, stamp_to_ns
 from thrust_estimator.nodes.controller import ControllerNode
+from thrust_estimator.nodes.diagnostics import diagnostic_level
 from thrust_estimator.nodes.estimator import EstimatorNode
+from thrust_estimator.nodes.stamps import ns_to_stamp, stamp_to_ns
 from thrust_estimator.testing.harness import RosHarness
 
 pytestmark = pytest.mark.ros
