@@ -143,7 +143,7 @@ def test_live_descriptors_equal_the_specs(node_name: str) -> None:
         assert result.reason == "no_such.parameter = 1.0: is not a known parameter"
 
 
-# -- case 8 of issue 9: one set_parameters request is one candidate set ------------------------------
+# -- one set_parameters request is one candidate set ----------------------------------------------------
 def _table(node: Node, step: int) -> list[Parameter]:
     names = ("propeller.forward.j", "propeller.forward.kt", "propeller.forward.kq")
     return [Parameter(n, value=list(node.get_parameter(n).value)[::step]) for n in names]
