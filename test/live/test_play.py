@@ -18,6 +18,7 @@ from thrust_estimator.bag.writer import BagWriter
 from thrust_estimator.config.factory import load_estimator_params
 from thrust_estimator.core.errors import InputError
 from thrust_estimator.live.play import play
+from thrust_estimator.live.qos import message_class
 from thrust_estimator.live.record import record
 from thrust_estimator.nodes.estimator import EstimatorNode
 from thrust_estimator.runs.replay import replay_bag
@@ -135,7 +136,14 @@ def test_a_bag_played_into_the_estimator_node_gives_the_replay_estimates(tmp_pat
 def test_record_play_record_gives_the_same_messages(tmp_path: Path) -> None:
     bag = simulated_bag(tmp_path / "sim", seconds=1.0)
     topics = ["/shaft/state", "/truth/thrust", "/vessel/velocity", "/truth/inflow"]
-    with spun("idle") as (ctx, _nodes, _ex):
+    first = _raw_by_topic(bag)
+    reader = open_bag_reader(bag)
+    try:  # the topic of the bag's last message, and its type
+        *_, (last_conn, _t, _raw) = reader.messages([c for c in reader.connections if c.topic in topics])
+        last_topic, last_type = last_conn.topic, last_conn.msgtype
+    finally:
+        reader.close()
+    with spun("idle") as (ctx, (idle,), _ex):
         stop, ready, box = threading.Event(), threading.Event(), {}
 
         def rec() -> None:
@@ -161,13 +169,23 @@ def test_record_play_record_gives_the_same_messages(tmp_path: Path) -> None:
         )
         player.start()
         thread.start()
+        # a probe on the topic of the bag's last message, subscribed once the recorder is (the player
+        # starts when every topic has a subscriber, and that must be the recorder): the stop waits
+        # until the bag's last message has arrived
+        assert ready.wait(30)
+        probe: list[bytes] = []
+        probe_qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.BEST_EFFORT)
+        idle.create_subscription(message_class(last_type), last_topic, probe.append, probe_qos, raw=True)
         player.join(60)
-        time.sleep(1.0)
+        deadline = time.monotonic() + 30
+        while probe[-1:] != first[last_topic][-1:] and time.monotonic() < deadline:
+            time.sleep(0.02)
+        assert probe[-1:] == first[last_topic][-1:], "the bag's last message did not arrive"
         stop.set()
         thread.join(30)
     assert ready.is_set()
     assert player_ready.is_set()
-    first, second = _raw_by_topic(bag), _raw_by_topic(tmp_path / "rec")
+    second = _raw_by_topic(tmp_path / "rec")
     assert {t: len(v) for t, v in second.items()} == {t: len(first[t]) for t in topics}
     for topic in topics:
         assert second[topic] == first[topic], topic
