@@ -119,12 +119,13 @@ def test_lockstep_waits_for_the_command_of_each_step(tmp_path: Path) -> None:
         )  # free-running until a command
         command.publish(Float64(data=1.0))
         assert ros.spin_until(lambda: node.torque_commands == 1, timeout=10.0)
+        # at 50x a step is due every 0.1 ms: the plant waits for the command instead of taking it
         held = node.stamp_ns
-        ros.spin_for(0.5)  # at 50x 5000 steps would be due: lockstep holds the plant
-        assert node.stamp_ns <= held + 5_000_000, "no step without a command"
+        assert ros.spin_until(lambda: node._waiting_since is not None, timeout=10.0)
+        assert node.stamp_ns <= held + 5_000_000, "no step without a command (but the one commanded)"
         for k in range(5):
             before = node.stamp_ns
             command.publish(Float64(data=1.0))
             assert ros.spin_until(lambda before=before: node.stamp_ns > before, timeout=10.0)
-            ros.spin_for(0.05)
+            assert ros.spin_until(lambda: node._waiting_since is not None, timeout=10.0)  # the next is due
             assert node.stamp_ns == before + 5_000_000, f"one step per command (command {k})"

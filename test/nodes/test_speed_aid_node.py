@@ -82,10 +82,11 @@ def test_speed_aided_node_publishes_and_reports_the_weight() -> None:
         assert ros.wait_for_subscribers(pub)
         assert ros.wait_for_subscribers(vel)  # subscribed for the aid although the baseline is off
         t0 = 9 * SEC
+        estimator = node._channels[0].estimator  # each speed is taken before its sample
         for i in range(60):  # 0.3 s at 200 Hz (by stamp)
             stamp = t0 + i * 5_000_000
             vel.publish(_speed(stamp))
-            ros.spin_for(0.002)
+            assert ros.spin_until(lambda i=i: estimator.counters["velocity_accepted"] == i + 1, timeout=5.0)
             before = len(got)
             pub.publish(_state(stamp, q_m))
             assert ros.spin_until(lambda b=before: len(got) > b, timeout=5.0)
