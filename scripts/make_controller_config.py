@@ -3,9 +3,12 @@
 
     .venv/bin/python scripts/make_controller_config.py config/propellers/b4_70.yaml config/controller.yaml
 
-The linear propeller model M16 (000 eq. 103-104) is a least-squares fit of the
-forward open-water curves of the propeller file (K_T, K_Q from the four-quadrant
-series by MODEL.md M10 on a J grid of step 0.05) over J in [0.3, 0.7]: the
+The propeller file gives ``diameter``, ``water_density`` and one of: ``four_quadrant``
+coefficients, open-water tables ``forward`` and ``reverse`` (as in config/estimator.yaml's
+``propeller``), or ``series`` and ``pitch_ratio`` (docs/propellers.md).  The linear propeller
+model M16 (000 eq. 103-104) is a least-squares fit of the forward open-water curve of the
+propeller file (K_T, K_Q from the four-quadrant series by MODEL.md M10 on a J grid of step
+0.05, the table itself, or the series' curve) over J in [0.3, 0.7]: the
 steady operating range of the thrust_step UUV (J = 0.42 at 20 N .. 0.56 at
 60 N, with margin for the transients after the steps), where the fit is within
 1.2 % of K_T and 0.5 % of K_Q.  (Over the whole table, J in [-1.5, 1.1], a
@@ -31,12 +34,21 @@ import numpy as np
 import yaml
 
 from thrust_estimator.config import node_key, render_params_file, yaml_float
+from thrust_estimator.core.errors import ThrustEstimatorError
 from thrust_estimator.core.four_quadrant import FourQuadrantPropeller
-from thrust_estimator.core.propeller import LinearFit, OpenWaterCurve, fit_linear
+from thrust_estimator.core.propeller import LinearFit, OpenWaterCurve, OpenWaterPropeller, fit_linear
+from thrust_estimator.core.series import (
+    FIT_J,
+    FORWARD_J,
+    check_own_propeller,
+    has_four_quadrant,
+    j_grid,
+    series_tables,
+)
+from thrust_estimator.core.series import polynomial_curve as series_polynomial_curve
+from thrust_estimator.core.validation import positive, prefixed
 from thrust_estimator.nodes.parameters import node_comments, section_docs
 
-FIT_J = (0.3, 0.7)
-STEP = 0.05
 N_MAX = 25.0  # reference.max_speed [rev/s]
 MARGIN = 1.5
 
@@ -55,12 +67,45 @@ and axial-flow model of the thrust_step UUV (000 eq. 31-34); shaft 001 Table II.
 Comments: each parameter's description [unit], rule (docs/controller.md lists them too)."""
 
 
-def max_thrust(prop: FourQuadrantPropeller, fit: LinearFit) -> float:
+class Prop:
+    """D [m] and rho [kg/m^3] of the propeller file."""
+
+    def __init__(self, diameter: float, water_density: float) -> None:
+        self.diameter = diameter
+        self.water_density = water_density
+
+
+def forward_curve(data: Any) -> tuple[Prop, OpenWaterCurve]:
+    """D, rho and the forward curve of a propeller file: four-quadrant (M10), tables, or a series."""
+    if not isinstance(data, dict):
+        raise ThrustEstimatorError("the propeller file must hold a mapping")
+    check_own_propeller(data, "propeller")
+    if data.get("series"):
+        with prefixed("propeller"):
+            prop = Prop(
+                positive("diameter", data.get("diameter")),
+                positive("water_density", data.get("water_density")),
+            )
+        series, pitch = data["series"], data.get("pitch_ratio", 1.0)
+        if has_four_quadrant(series, pitch):
+            return prop, series_tables(series, pitch, prop.diameter, prop.water_density).forward
+        return prop, series_polynomial_curve(series, pitch)
+    if "forward" in data:
+        tables = OpenWaterPropeller.from_mapping(data)
+        return Prop(tables.diameter, tables.water_density), tables.forward
+    fq = FourQuadrantPropeller.from_mapping(data)
+    j = j_grid(*FORWARD_J)
+    kt, kq = fq.kt_kq(j, reverse=False)
+    curve = OpenWaterCurve(j, np.asarray(kt, dtype=np.float64), np.asarray(kq, dtype=np.float64))
+    return Prop(fq.diameter, fq.water_density), curve
+
+
+def max_thrust(prop: Prop, fit: LinearFit) -> float:
     """1.5 x the M16 bollard thrust rho D^4 alpha1 n_max^2 at the speed limit [N], rounded."""
     return float(round(MARGIN * prop.water_density * prop.diameter**4 * fit.alpha1 * N_MAX**2))
 
 
-def values(prop: FourQuadrantPropeller, fit: LinearFit) -> dict[str, Any]:
+def values(prop: Prop, fit: LinearFit) -> dict[str, Any]:
     """The nested parameters (the vehicle: m = 200 kg, X_udot = -0.05 m, X_u = -(m - X_udot) / 10 s,
     X_|u|u = -rho C_d A / 2 with C_d = 0.2, A = 0.126 m^2; the axial flow: m_f = rho A_p L gamma
     with A_p = 0.049 m^2, L = 0.25 m, gamma = 0.5, d_f0 = m_f / 0.5 s, d_f = 2 rho A_p)."""
@@ -138,7 +183,7 @@ def values(prop: FourQuadrantPropeller, fit: LinearFit) -> dict[str, Any]:
     }
 
 
-def render(source: Path, prop: FourQuadrantPropeller, fit: LinearFit) -> str:
+def render(source: Path, prop: Prop, fit: LinearFit) -> str:
     """The parameter file as text."""
     header = HEADER.format(source=source.as_posix(), j0=fmt(FIT_J[0]), j1=fmt(FIT_J[1]))
     return render_params_file(
@@ -153,14 +198,18 @@ def render(source: Path, prop: FourQuadrantPropeller, fit: LinearFit) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("propeller", type=Path, help="four-quadrant propeller file (config/propellers/*.yaml)")
+    ap.add_argument(
+        "propeller",
+        type=Path,
+        help="propeller file: four-quadrant coefficients (config/propellers/*.yaml), tables, or a series",
+    )
     ap.add_argument("output", type=Path, help="controller parameter file to write")
     args = ap.parse_args(argv)
-    data = yaml.safe_load(args.propeller.read_text())
-    prop = FourQuadrantPropeller.from_mapping(data)
-    j = np.round(np.arange(-1.5, 1.1 + 1e-9, STEP), 10)
-    kt, kq = prop.kt_kq(j, reverse=False)
-    curve = OpenWaterCurve(j, np.asarray(kt, dtype=np.float64), np.asarray(kq, dtype=np.float64))
+    try:
+        prop, curve = forward_curve(yaml.safe_load(args.propeller.read_text()))
+    except (ThrustEstimatorError, OSError, yaml.YAMLError) as exc:
+        print(f"error: {args.propeller}: {exc}", file=sys.stderr)
+        return 2
     fit = fit_linear(curve, *FIT_J)
     text = render(args.propeller, prop, fit)
     yaml.safe_load(text)  # must parse

@@ -10,7 +10,7 @@ ranges of the 001 rig); shaft and observer values are those of 001 Table II and
 §V.  The input-fault bounds (``input.*``, docs/estimator.md "Input faults") come from the shipped
 plant (config/plant_simulator.yaml: drive torque limit 20 N m; the controller's speed limit
 25 rev/s = 157 rad/s), each with a margin of 1.5, and the acceleration bound from them by M11.
-The layout is the one of shared/design/INTERFACE.md.  Every number is
+The layout is the one of docs/INTERFACE.md.  Every number is
 written with a decimal point, so YAML loaders read it as a float.  The comments
 are the parameters' descriptions (``describe()`` of the node's config classes,
 ``thrust_estimator.nodes.parameters.node_comments``).

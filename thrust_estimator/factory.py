@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Any
 
 from thrust_estimator import config
 from thrust_estimator.core.errors import InputError, ParameterError
+from thrust_estimator.core.series import merge_propeller
 
 if TYPE_CHECKING:
     from thrust_estimator.core.controller import Controller
@@ -40,7 +41,9 @@ def load_node_params(
 
     With ``option`` (the command-line option that named the file, e.g.
     ``--params``), a missing file raises :class:`InputError` ``"<option> 'path':
-    no such file"``; otherwise the file reader's error names it.
+    no such file"``; otherwise the file reader's error names it.  A file whose ``propeller``
+    names a series or gives tables replaces the shipped propeller's characteristics
+    (:func:`~thrust_estimator.core.series.merge_propeller`).
     """
     shipped = config.load_default_params(node_name)
     if path is None:
@@ -48,7 +51,11 @@ def load_node_params(
     if option is not None and not Path(path).is_file():
         raise InputError(f"{option} {str(path)!r}: no such file")
     own = config.load_params_file(path, node_name)
-    return config.deep_merge(shipped, own), own
+    try:
+        base = merge_propeller(shipped, own)
+    except ParameterError as exc:
+        raise InputError(f"{path}: {exc}") from None
+    return config.deep_merge(base, own), own
 
 
 def _where(node_name: str, path: str | Path | None) -> str:

@@ -32,6 +32,7 @@ from thrust_estimator.core.errors import InputError, ParameterError, ThrustEstim
 from thrust_estimator.core.losses import LossParams, NoiseParams
 from thrust_estimator.core.plant import PlantParams, ScenarioSpec
 from thrust_estimator.core.profiles import profile_from_mapping
+from thrust_estimator.core.series import merge_propeller
 from thrust_estimator.core.validation import deep_merge, unknown_key
 
 __all__ = [
@@ -237,7 +238,11 @@ def load_plant_params(
     p = Path(path) if path is not None else default
     nested = load_params_file(p, PLANT_NODE)
     if p != default:
-        nested = deep_merge(load_params_file(default, PLANT_NODE), nested)
+        try:
+            base = merge_propeller(load_params_file(default, PLANT_NODE), nested)
+        except ParameterError as err:
+            raise ParamsFileError(p, err.name, err.value, err.rule) from None
+        nested = deep_merge(base, nested)
     if overrides:
         nested = deep_merge(nested, overrides)
     try:

@@ -19,6 +19,7 @@ from typing import Any
 
 from thrust_estimator.core.errors import InputError, ParameterError
 from thrust_estimator.core.propeller import LinearFit, LinearThrustModel, quadratic_model
+from thrust_estimator.core.series import expand_propeller
 from thrust_estimator.core.validation import (
     build_section,
     check_fields,
@@ -198,8 +199,10 @@ class PropellerModel:
     def from_mapping(cls, data: Mapping[str, Any] | None, prefix: str = "propeller") -> PropellerModel:
         """Build from diameter, water_density, alpha1, alpha2, beta1, beta2, or from t_nn, t_nu, q_nn, q_nu.
 
-        ``inflow`` is optional in both forms.
+        ``inflow`` is optional in both forms; ``series`` and ``pitch_ratio`` name a B-series screw
+        whose fit replaces alpha1..beta2 (:func:`~thrust_estimator.core.series.expand_propeller`).
         """
+        data = expand_propeller(data, prefix, "fit")
         if not isinstance(data, Mapping) or not any(k in data for k in _DIRECT):
             return build_section(cls, data, prefix)
         fitted = [f.name for f in fields(cls) if f.init and f.name != "inflow"]

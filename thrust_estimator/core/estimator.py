@@ -33,6 +33,7 @@ from thrust_estimator.core.observer import (
     check_gains,
 )
 from thrust_estimator.core.propeller import OpenWaterPropeller
+from thrust_estimator.core.series import expand_propeller
 from thrust_estimator.core.shaft import Shaft
 from thrust_estimator.core.speed_aid_params import SpeedAidParams
 from thrust_estimator.core.thrust_map import CurveMap, ThrustMap, ThrustMapParams
@@ -180,7 +181,7 @@ class EstimatorParams:
                 raise ParameterError(key, None, "is required")
         own = {f.name for f in fields(cls)} - {"four_quadrant"}
         sections = {k: v for k, v in data.items() if k in own}
-        prop = data["propeller"]
+        prop = sections["propeller"] = expand_propeller(data["propeller"], "propeller", "tables")
         if isinstance(prop, Mapping) and "four_quadrant" in prop:
             sections["propeller"] = {k: v for k, v in prop.items() if k != "four_quadrant"}
             if prop["four_quadrant"] is not None:

@@ -284,12 +284,14 @@ class FourQuadrantPropeller:
         }
 
 
-def fit_fourier(beta: FloatArray, values: FloatArray, harmonics: int) -> tuple[FloatArray, FloatArray]:
+def fit_fourier(
+    beta: FloatArray, values: FloatArray, harmonics: int, weights: FloatArray | None = None
+) -> tuple[FloatArray, FloatArray]:
     """Least-squares Fourier series of ``values`` over ``beta`` [rad] (the form of M9).
 
     Returns ``(a, b)``, each of length ``harmonics + 1``, with b[0] = 0, minimising
-    sum_i |values_i - sum_k (a_k cos k beta_i + b_k sin k beta_i)|^2.  Needs at
-    least 2 N + 1 finite samples of equal length; refuses others with InputError.
+    sum_i w_i^2 |values_i - sum_k (a_k cos k beta_i + b_k sin k beta_i)|^2 (``weights`` w_i > 0,
+    default 1).  Needs at least 2 N + 1 finite samples of equal length; refuses others with InputError.
     """
     if isinstance(harmonics, bool) or not isinstance(harmonics, (int, np.integer)) or harmonics < 0:
         raise ParameterError("harmonics", harmonics, "must be a whole number >= 0")
@@ -303,6 +305,11 @@ def fit_fourier(beta: FloatArray, values: FloatArray, harmonics: int) -> tuple[F
     k = np.arange(n + 1, dtype=np.float64)
     kb = np.multiply.outer(bb, k)
     design = np.concatenate((np.cos(kb), np.sin(kb[:, 1:])), axis=1)
+    if weights is not None:
+        ww = finite_series("weights", weights)
+        if ww.shape != bb.shape or not bool(np.all(ww > 0.0)):
+            raise InputError(f"weights: must be {bb.shape[0]} values > 0")
+        design, vv = design * ww[:, None], vv * ww
     coef, _, rank, _ = np.linalg.lstsq(design, vv, rcond=None)
     if rank < design.shape[1]:
         raise InputError(

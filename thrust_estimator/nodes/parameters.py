@@ -26,6 +26,7 @@ from thrust_estimator.core.errors import ParameterError, ThrustEstimatorError
 from thrust_estimator.core.estimator import EstimatorParams
 from thrust_estimator.core.four_quadrant import FourQuadrantPropeller
 from thrust_estimator.core.plant import Plant, PlantParams, ScenarioSpec
+from thrust_estimator.core.series import SeriesChoice
 from thrust_estimator.core.validation import (
     PARAM_SPEC,
     ParamSpec,
@@ -197,19 +198,27 @@ class _Node:
     sections: tuple[tuple[str, type], ...] = ()  # (key, dataclass) of sections the classes do not describe
 
 
+def _with_series(defaults: dict[str, Any]) -> dict[str, Any]:
+    """``defaults`` with ``propeller.series`` and ``propeller.pitch_ratio`` (empty: the given tables)."""
+    return deep_merge({"propeller": _dataclass_defaults(SeriesChoice)}, defaults)
+
+
 def _estimator_defaults() -> dict[str, Any]:
     shipped = config.load_default_params("thrust_estimator")
     # every key of config/estimator.yaml, plus the core's optional sections at their defaults
-    core = deep_merge(EstimatorParams.from_mapping(shipped).to_mapping(), shipped)
+    core = _with_series(deep_merge(EstimatorParams.from_mapping(shipped).to_mapping(), shipped))
     return {**_dataclass_defaults(JointSettings), **_dataclass_defaults(MultiJointSettings), **core}
 
 
 def _controller_defaults() -> dict[str, Any]:
-    return {**_dataclass_defaults(JointSettings), **config.load_default_params("shaft_speed_controller")}
+    shipped = _with_series(config.load_default_params("shaft_speed_controller"))
+    return {**_dataclass_defaults(JointSettings), **shipped}
 
 
 def _plant_simulator_defaults() -> dict[str, Any]:
-    defaults = deep_merge(PLANT_SIMULATOR_DEFAULTS, config.load_default_params("plant_simulator"))
+    defaults = deep_merge(
+        PLANT_SIMULATOR_DEFAULTS, _with_series(config.load_default_params("plant_simulator"))
+    )
     own = {**_dataclass_defaults(SimulatorSettings), **_dataclass_defaults(MultiJointSettings)}
     for key in PLANT_SIMULATOR_ONLY:
         defaults.setdefault(key, own[key])
@@ -395,15 +404,19 @@ NODES: dict[str, _Node] = {
         (JointSettings, MultiJointSettings, EstimatorParams),
         (JointSettings, MultiJointSettings),
         _estimator_defaults,
+        (("propeller", SeriesChoice),),
     ),
     "shaft_speed_controller": _Node(
-        (JointSettings, ControllerConfig), (JointSettings,), _controller_defaults
+        (JointSettings, ControllerConfig),
+        (JointSettings,),
+        _controller_defaults,
+        (("propeller", SeriesChoice),),
     ),
     "plant_simulator": _Node(
         (SimulatorSettings, MultiJointSettings, PlantParams),
         (MultiJointSettings,),
         _plant_simulator_defaults,
-        (("propeller", FourQuadrantPropeller),),
+        (("propeller", FourQuadrantPropeller), ("propeller", SeriesChoice)),
     ),
 }
 """The three nodes by node name: their parameter classes and defaults."""

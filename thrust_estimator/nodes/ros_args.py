@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 
 from thrust_estimator.config import flatten, read_yaml
 from thrust_estimator.core.errors import InputError, ParameterError
+from thrust_estimator.core.series import check_own_propeller
 from thrust_estimator.core.validation import unknown_key
 
 __all__ = [
@@ -150,6 +151,10 @@ def check_ros_args(argv: Sequence[str], node_name: str, declared: Collection[str
             for name, value in flatten(params).items():
                 if not _known(name, declared):
                     raise _in_file(path, unknown_key(name, value))
+            try:
+                check_own_propeller(params.get("propeller") if isinstance(params, Mapping) else None)
+            except ParameterError as exc:
+                raise _in_file(path, exc) from None
     for prefix, name, text in args.overrides:
         if prefix and not section_applies(prefix, fqn):
             continue

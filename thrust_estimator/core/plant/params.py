@@ -21,6 +21,7 @@ from thrust_estimator.core.four_quadrant import FourQuadrantPropeller
 from thrust_estimator.core.losses import LossParams, NoiseParams
 from thrust_estimator.core.motor import SpeedLoopDrive, TorqueDrive
 from thrust_estimator.core.profiles import Profile
+from thrust_estimator.core.series import plant_propeller
 from thrust_estimator.core.shaft import Shaft
 from thrust_estimator.core.validation import (
     PARAM_SPEC,
@@ -217,13 +218,15 @@ class PlantParams:
                     raise unknown_key(str(key), data[key])
         prop = data.get("propeller")
         if prop is None:
-            raise ParameterError("propeller", None, "is required (diameter, water_density, four_quadrant)")
+            raise ParameterError(
+                "propeller", None, "is required (diameter, water_density, four_quadrant, tables or series)"
+            )
         kwargs: dict[str, Any] = {k: v for k, v in data.items() if k in known}
         for key in ("propeller", "shaft", "drive", "vessel", "inflow", "losses", "noise"):
             value = data.get(key)
             if value is not None and not isinstance(value, Mapping):
                 raise ParameterError(key, value, "must be a mapping")
-        kwargs["propeller"] = FourQuadrantPropeller.from_mapping(prop, "propeller")
+        kwargs["propeller"] = plant_propeller(prop)
         kwargs["shaft"] = Shaft.from_mapping(deep_merge(DEFAULT_SHAFT, data.get("shaft") or {}), "shaft")
         kwargs["drive"] = DriveParams.from_mapping(data.get("drive"))
         kwargs["vessel"] = VesselParams.from_mapping(data.get("vessel"))

@@ -1,0 +1,51 @@
+"""The three nodes take a propeller by name (``propeller.series``) and switch to it at run time."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import pytest
+from harness import RosHarness
+from rclpy.parameter import Parameter as _Parameter
+
+from thrust_estimator.core.series import four_quadrant_set, series_fit
+from thrust_estimator.nodes.controller import ControllerNode
+from thrust_estimator.nodes.estimator import EstimatorNode
+from thrust_estimator.nodes.plant_simulator import PlantSimulatorNode
+
+Parameter: Any = _Parameter  # rclpy's constructor is untyped
+
+pytestmark = pytest.mark.ros
+
+B4_55 = {"propeller.series": "B4-55", "propeller.pitch_ratio": 1.0, "propeller.diameter": 0.3}
+
+
+def _overrides(values: dict[str, Any]) -> list[Any]:
+    return [Parameter(k, value=v) for k, v in values.items()]
+
+
+def test_estimator_controller_and_plant_start_with_a_b4_55() -> None:
+    with RosHarness() as ros:
+        est = ros.add(EstimatorNode(context=ros.context, parameter_overrides=_overrides(B4_55)))
+        ctrl = ros.add(ControllerNode(context=ros.context, parameter_overrides=_overrides(B4_55)))
+        plant = ros.add(PlantSimulatorNode(context=ros.context, parameter_overrides=_overrides(B4_55)))
+        assert est.params.propeller.diameter == 0.3
+        assert est.params.propeller.forward.kt_at(0.0) == pytest.approx(0.4179, abs=1e-4)
+        assert ctrl.params.propeller.alpha1 == pytest.approx(series_fit("B4-55", 1.0).alpha1)
+        assert plant.config.plant.propeller == four_quadrant_set("B4-55", 1.0, 0.3, 1000.0)
+
+
+def test_a_series_set_at_run_time_replaces_the_tables_and_a_bad_one_is_refused() -> None:
+    with RosHarness() as ros:
+        est = ros.add(EstimatorNode(context=ros.context))
+        before = est.params.propeller
+        result = est.set_parameters([Parameter("propeller.series", value="B4-70X")])[0]
+        assert not result.successful
+        assert "propeller.series" in result.reason
+        assert est.params.propeller == before
+        result = est.set_parameters([Parameter("propeller.series", value="B5-75")])[0]
+        assert result.successful, result.reason
+        assert est.params.propeller.forward.kt_at(0.0) == pytest.approx(0.4762, abs=1e-4)
+        result = est.set_parameters([Parameter("propeller.pitch_ratio", value=0.8)])[0]
+        assert not result.successful
+        assert "no four-quadrant set of B5-75" in result.reason
