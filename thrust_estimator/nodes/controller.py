@@ -11,7 +11,11 @@ Publishes (RELIABLE, depth 10): ``motor/torque_command`` (std_msgs/Float64, Q_md
 sample, a stamp gap longer than ``input_timeout`` or a stamp going back restarts the controller from
 that sample's measurements); ``motor/drive_command`` (Float64, extension: I_d [A] or V_a [V]) when
 ``motor.mode`` is current or voltage; ``/diagnostics`` every ``diagnostics_period`` (mode, n_d,
-u_p_hat, saturation, anti-windup, stale inputs, observer damping margin).
+u_p_hat, saturation, anti-windup, stale inputs, observer damping margin, enabled, resets).
+
+Services: ``~/reset`` (std_srvs/Trigger) restarts the controller from the next sample (as after a
+stamp gap); ``~/enable`` (std_srvs/SetBool): false commands zero torque at once and for every
+sample until true (the diagnostics say "disabled", WARN), true restarts from the next sample.
 
 A timer checks every ``input_timeout / 4``: with no shaft/state for ``input_timeout`` (node clock,
 ``/clock`` under ``use_sim_time``: a paused clock never times out; also right after start) the
@@ -36,6 +40,7 @@ from geometry_msgs.msg import TwistStamped, WrenchStamped
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
+from std_srvs.srv import SetBool, Trigger
 
 from thrust_estimator.core.controller import ControlOutput, build_controller
 from thrust_estimator.core.controller_params import ControllerConfig
@@ -98,6 +103,10 @@ class ControllerNode(Node):
         self.create_subscription(WrenchStamped, "thrust/estimate", self._on_estimate, QOS_SUBSCRIBER)
         self._timers: list[Any] = []
         self._make_timers()
+        self._enabled = True
+        self._resets = 0
+        self.create_service(Trigger, "~/reset", self._on_reset)
+        self.create_service(SetBool, "~/enable", self._on_enable)
 
     @property
     def params(self) -> ControllerConfig:
@@ -147,6 +156,49 @@ class ControllerNode(Node):
         self._last_warn = None
         self.get_logger().info("node clock jumped back: controller restarted")
 
+    # -- services ------------------------------------------------------------------------------
+    @property
+    def enabled(self) -> bool:
+        """False after ``~/enable`` false: every shaft/state sample gives a zero torque command."""
+        return self._enabled
+
+    def _restart(self) -> None:
+        """Forget the controller's state; the next sample starts it from its measurements."""
+        self._controller.reset()
+        self._last_out = None
+
+    def _on_reset(self, _request: Any, response: Any) -> Any:
+        """``~/reset`` (std_srvs/Trigger): restart the controller from the next sample."""
+        self._restart()
+        self._resets += 1
+        response.success = True
+        response.message = "controller reset: it restarts from the next shaft/state sample"
+        self.get_logger().info(response.message)
+        return response
+
+    def _on_enable(self, request: Any, response: Any) -> Any:
+        """``~/enable`` (std_srvs/SetBool): false commands zero torque until true; true restarts."""
+        enable = bool(request.data)
+        if enable != self._enabled:
+            self._restart()
+            if not enable:
+                self._publish_zero()
+        self._enabled = enable
+        response.success = True
+        response.message = (
+            "controller enabled: it restarts from the next shaft/state sample"
+            if enable
+            else "controller disabled: commanding zero torque"
+        )
+        self.get_logger().info(response.message)
+        return response
+
+    def _publish_zero(self) -> None:
+        """One zero torque command (and the drive's zero)."""
+        self._pub_cmd.publish(Float64(data=0.0))
+        if self.params.motor.mode != "torque":
+            self._pub_drive.publish(Float64(data=self.params.motor.command_for(0.0, 0.0)))
+
     # -- inputs --------------------------------------------------------------------------------
     def _on_setpoint(self, msg: Float64) -> None:
         # refused (non-finite, |T_d| > input.max_thrust) set-points are counted; the last good one holds
@@ -177,6 +229,10 @@ class ControllerNode(Node):
         self._samples += 1
         now = self._now()  # first: a clock gone back replaces self._input
         action, dt = self._input.state(stamp, now, self._last_out is not None)
+        if not self._enabled:  # disarmed: zero torque for every sample, restart when enabled
+            self._health.output(now * 1e-9)
+            self._publish_zero()
+            return
         if action == "repeat" and self._last_out is not None:
             self._publish(self._last_out)  # a duplicate: the same command again
             return
@@ -201,9 +257,7 @@ class ControllerNode(Node):
             return
         if not was_stale:  # going stale: one zero command (and the drive's zero), then silence
             self._last_out = None
-            self._pub_cmd.publish(Float64(data=0.0))
-            if self.params.motor.mode != "torque":
-                self._pub_drive.publish(Float64(data=self.params.motor.command_for(0.0, 0.0)))
+            self._publish_zero()
         if self._last_warn is None or not 0 <= now - self._last_warn < WARN_PERIOD_S * 1e9:
             self._last_warn = now
             self._stale_warnings += 1
@@ -229,6 +283,8 @@ class ControllerNode(Node):
         stale = self.stale_inputs()
         values: dict[str, object] = {
             "mode": self.params.mode,
+            "enabled": self._enabled,
+            "resets": self._resets,
             "samples": self._samples,
             "malformed": self._malformed,
             "other_joints": self._other_joints,
@@ -240,7 +296,7 @@ class ControllerNode(Node):
             **self._input.counters,
             **self._controller.counters,
         }
-        if out is not None and not self._input.stale:
+        if out is not None and not self._input.stale and self._enabled:
             obs = self._controller.observer
             values.update({key: getattr(out, key) for key in DIAGNOSED_OUTPUTS})
             values["observer_damping_margin"] = obs.damping_margin(out.n, out.U_hat)
@@ -250,14 +306,16 @@ class ControllerNode(Node):
         values = self.diagnostic_values()
         stale = values["stale_inputs"]
         health = self._health.status(self._now() * 1e-9)
-        if self._input.stale:
+        if not self._enabled:
+            level, message = DiagnosticStatus.WARN, "disabled (~/enable false): commanding zero torque"
+        elif self._input.stale:
             cause = health.message if health.level else "no shaft/state"
             level, message = DiagnosticStatus.ERROR, f"{cause}: commanding zero torque"
         elif stale != "none" or values.get("saturated"):
             level, message = DiagnosticStatus.WARN, f"stale: {stale}; saturated: {values.get('saturated')}"
         else:
             level, message = DiagnosticStatus.OK, f"{self.params.mode} control"
-        if not self._input.stale and health.level > diagnostic_level(level):
+        if self._enabled and not self._input.stale and health.level > diagnostic_level(level):
             level, message = health.level, health.message  # shaft/state arrives, every sample refused
         stamp = self.get_clock().now().to_msg()
         self._pub_diag.publish(make_diagnostic_array(stamp, f"{NODE_NAME}: control", level, message, values))

@@ -16,10 +16,14 @@ Publishes (RELIABLE, depth 10), one message per accepted ``shaft/state`` sample,
 - ``thrust/estimate_ct`` (WrenchStamped, extension): force.x = the C_T baseline thrust [N] (001),
   torque.x = NaN, while the baseline is enabled and a surge speed has been received;
 - ``/diagnostics`` (DiagnosticArray) at 1 Hz: input rate, staleness, rejected and malformed
-  samples by reason, observer residual, thrust-map zone, gain-condition check, speed aid in use and
-  the weight of the measured ratio (``speed_aid.*``, MODEL.md S7-S9), and the endpoints on the
-  node's topics that cannot talk to it (``endpoints``: the graph checked once per period, so no
-  QoS-event waitables slow the per-sample executor; :mod:`thrust_estimator.nodes.endpoints`).
+  samples by reason, ``resets`` (calls of ``~/reset``), observer residual, thrust-map zone,
+  gain-condition check, speed aid in use and the weight of the measured ratio (``speed_aid.*``,
+  MODEL.md S7-S9), and the endpoints on the node's topics that cannot talk to it (``endpoints``:
+  the graph checked once per period, so no QoS-event waitables slow the per-sample executor;
+  :mod:`thrust_estimator.nodes.endpoints`).
+
+Service ``~/reset`` (std_srvs/Trigger): every joint's estimator forgets its state (observer,
+last stamp, surge speed; counters kept) and restarts from the next sample.
 
 Several joints (``joint_names: [port, stbd]``): one estimator per joint, configured by the
 top-level parameters deep-merged with its own ``joints.<joint>.*`` (e.g.
@@ -50,6 +54,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import TwistStamped, WrenchStamped
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
+from std_srvs.srv import Trigger
 
 from thrust_estimator.bag.codec import (
     pack_twist_stamped,
@@ -195,6 +200,18 @@ class EstimatorNode(Node):
         self._sync_velocity_subscription()
         self._diag_at = now  # node clock of the last diagnostics
         self._timer = self.create_timer(MARK_PERIOD_S, self._mark)  # one timer: marks and diagnostics
+        self._resets = 0
+        self.create_service(Trigger, "~/reset", self._on_reset)
+
+    def _on_reset(self, _request: Any, response: Any) -> Any:
+        """``~/reset`` (std_srvs/Trigger): every joint's estimator forgets its state; counters stay."""
+        for ch in self._channels:
+            ch.estimator.reset()
+        self._resets += 1
+        response.success = True
+        response.message = "estimator reset: the observer restarts from the next shaft/state sample"
+        self.get_logger().info(response.message)
+        return response
 
     # -- configuration -------------------------------------------------------------------------
     @property
@@ -367,6 +384,7 @@ class EstimatorNode(Node):
             "estimates": ch.accepted,
             "other_joints": self._other_joints,
             "clock_jumps_back": self._clock_jumps,
+            "resets": self._resets,
             "residual_rad_s": float(estimator.residual),
             "zone": ch.last_zone,
             "gain_check": "ok" if report.stable and report.prop1_holds else "stable only",

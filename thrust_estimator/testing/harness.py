@@ -168,6 +168,20 @@ class RosHarness:
         """Spin for ``seconds`` (of ``clock`` when given, bounded as in :meth:`spin_until`)."""
         self.spin_until(lambda: False, seconds, clock=clock)
 
+    # -- services ------------------------------------------------------------------------------
+    def call(self, service: str, srv_type: Any, request: Any, timeout: float = 10.0) -> Any:
+        """Call ``service`` from the helper node and spin until the response; None after ``timeout`` s."""
+        client = self.helper_node.create_client(srv_type, service)
+        try:
+            if not self.spin_until(client.service_is_ready, timeout):
+                return None
+            future = client.call_async(request)
+            if not self.spin_until(future.done, timeout):
+                return None
+            return cast(Any, future).result()
+        finally:
+            self.helper_node.destroy_client(client)
+
     # -- topics --------------------------------------------------------------------------------
     def collect(self, topic: str, msg_type: Any, *, raw: bool = False) -> list[Any]:
         """Subscribe (BEST_EFFORT) on the helper node; return the list the messages land in."""
