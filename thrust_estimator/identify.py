@@ -1,8 +1,9 @@
 """Estimator parameters from a recorded run: bag series in, identified params file out.
 
 :func:`read_series` reads the topics of a rosbag2 bag into arrays;
-:func:`friction_from_bag` and :func:`open_water_from_bag` run the numerics of
-:mod:`thrust_estimator.core.identification` (M13; M1–M3) on them;
+:func:`friction_from_bag`, :func:`open_water_from_bag` and :func:`bollard_from_bags` run the
+numerics of :mod:`thrust_estimator.core.identification` and :mod:`~thrust_estimator.core.bollard`
+(M13; M1–M3) on them;
 :func:`validate` checks a result as a whole estimator configuration and
 :func:`params_document` / :func:`write_result` give the ROS params file (node key
 ``thrust_estimator``, INTERFACE.md layout) that ``replay --params`` and the
@@ -11,6 +12,7 @@ estimator node accept.  ``thrust-estimator identify`` is the command line over i
 
 from __future__ import annotations
 
+import math
 import struct
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -26,7 +28,14 @@ from thrust_estimator.bag.codec import parse_joint_state, parse_vector_stamped
 from thrust_estimator.bag.metadata import JOINT_STATE, TWIST_STAMPED, WRENCH_STAMPED
 from thrust_estimator.bag.metadata import SHAFT_JOINT as DEFAULT_JOINT
 from thrust_estimator.bag.metadata import absolute_topic as _norm
-from thrust_estimator.bag.reader import check_topic_type, open_bag_reader, reading
+from thrust_estimator.bag.reader import bag_topics, check_topic_type, open_bag_reader, reading
+from thrust_estimator.core.bollard import (
+    BollardFit,
+    BollardPoint,
+    fit_direction,
+    identify_bollard,
+    scale_tables,
+)
 from thrust_estimator.core.errors import InputError
 from thrust_estimator.core.identification import (
     FrictionFit,
@@ -35,12 +44,17 @@ from thrust_estimator.core.identification import (
     identify_open_water,
     resample_uniform,
 )
+from thrust_estimator.core.propeller import OpenWaterPropeller, advance_ratio
+from thrust_estimator.core.series import series_tables
+from thrust_estimator.core.shaft import Shaft
 from thrust_estimator.factory import ESTIMATOR_NODE, load_node_params
 from thrust_estimator.paths import check_output_paths, output_error
 
 __all__ = [
+    "BollardRun",
     "FrictionRun",
     "base_params",
+    "bollard_from_bags",
     "check_output",
     "friction_from_bag",
     "lookup",
@@ -244,6 +258,114 @@ def open_water_params(res: OpenWaterResult, diameter: float, water_density: floa
                 "kq": [float(v) for v in kq],
             }
     return {"propeller": prop}
+
+
+@dataclass(frozen=True, slots=True)
+class BollardRun:
+    """Bollard-pull identification over one or more bags: the windows of each bag and the fits."""
+
+    points: tuple[tuple[Path, tuple[BollardPoint, ...]], ...]
+    forward: BollardFit | None
+    reverse: BollardFit | None
+    tables: OpenWaterPropeller
+    moving: int
+    """Steady windows dropped because the vessel moved (|J| above ``max_j`` by ``speed_topic``)."""
+    unchecked: tuple[Path, ...]
+    """Bags without ``speed_topic``: their windows are taken as bollard points unchecked."""
+
+    def params(self) -> dict[str, Any]:
+        """The ``propeller.*`` parameters: D, rho and both tables (the series scaled to the fits)."""
+        return {"propeller": self.tables.to_mapping()}
+
+
+def bollard_from_bags(
+    bags: Sequence[Path],
+    *,
+    series: str,
+    pitch_ratio: float,
+    diameter: float,
+    water_density: float,
+    state_topic: str,
+    truth_topic: str,
+    torque_topic: str | None,
+    shaft: Shaft | None,
+    joint: str,
+    window_s: float,
+    min_duration_s: float,
+    speed_topic: str = "/vessel/velocity",
+    max_j: float = 0.05,
+) -> BollardRun:
+    """K_T0, K_Q0 per direction from bollard runs (:func:`~thrust_estimator.core.bollard.identify_bollard`)
+    and the tables of ``series`` at ``pitch_ratio`` scaled to them.
+
+    T is ``force.x`` of ``truth_topic``; Q is ``torque.x`` of ``torque_topic`` (a transducer) or,
+    with ``torque_topic`` None, the drive's: Q_p = R_gb Q_m - Q_f(omega) of ``shaft`` (M11 at steady
+    omega, Q_m the effort of ``state_topic``).  Where a bag has ``speed_topic`` (TwistStamped U), a
+    window whose J = 2 pi U / (omega D) (M1) exceeds ``max_j`` in size is not a bollard point and is
+    dropped (counted in :attr:`BollardRun.moving`).  Raises :class:`InputError` when no bag has a steady
+    window, :class:`ParameterError` (named ``series``/``pitch_ratio``) when the series has no
+    tables at that P/D.
+    """
+    tables = series_tables(series, pitch_ratio, diameter, water_density)
+    per_bag: list[tuple[Path, tuple[BollardPoint, ...]]] = []
+    moving = 0
+    unchecked: list[Path] = []
+    for bag in bags:
+        topics = {"state": state_topic, "truth": truth_topic}
+        has_speed = _norm(speed_topic) in {_norm(k) for k in bag_topics(bag)}
+        if has_speed:
+            topics["speed"] = speed_topic
+        else:
+            unchecked.append(bag)
+        torque_role = (
+            "truth" if torque_topic is not None and _norm(torque_topic) == _norm(truth_topic) else "torque"
+        )
+        if torque_topic is not None and torque_role == "torque":
+            topics["torque"] = torque_topic
+        data = read_series(bag, topics, joint)
+        t = data["state.t"]
+        keep = (t >= data["truth.t"][0]) & (t <= data["truth.t"][-1])
+        t = t[keep]
+        if t.size < 10:
+            raise InputError(
+                f"bag {str(bag)!r}: shaft/state and {truth_topic} overlap in fewer than 10 samples"
+            )
+        omega = data["state.omega"][keep]
+        thrust = np.interp(t, data["truth.t"], data["truth.x"])
+        if torque_topic is not None:
+            torque = np.interp(t, data[f"{torque_role}.t"], data[f"{torque_role}.tx"])
+        else:
+            assert shaft is not None
+            torque = shaft.gear_ratio * data["state.effort"][keep] - shaft.friction.torque(omega)
+        pts = identify_bollard(
+            t, omega, thrust, torque, diameter=diameter, water_density=water_density,
+            window_s=window_s, min_duration_s=min_duration_s,
+        )  # fmt: skip
+        if has_speed:
+            kept = []
+            for p in pts:
+                inside = (data["speed.t"] >= p.t_start) & (data["speed.t"] <= p.t_end)
+                u = float(np.mean(data["speed.x"][inside])) if inside.any() else math.nan
+                if math.isfinite(u) and abs(advance_ratio(u, p.omega, diameter)) <= max_j:
+                    kept.append(p)
+            moving += len(pts) - len(kept)
+            pts = kept
+        per_bag.append((bag, tuple(pts)))
+    every = [p for _, pts in per_bag for p in pts]
+    if not every:
+        moved = f" ({moving} steady windows with the vessel moving, |J| > {max_j:g})" if moving else ""
+        raise InputError(
+            "no steady window at the bollard in " + ", ".join(str(b) for b in bags) + moved
+            + ": a bollard run holds the shaft speed steady for at least --min-duration at zero vessel"
+            " speed (for example scenario bollard_test)"
+        )  # fmt: skip
+    fwd = [p for p in every if p.omega >= 0.0]
+    rev = [p for p in every if p.omega < 0.0]
+    f_fit = fit_direction(fwd, diameter, water_density) if fwd else None
+    r_fit = fit_direction(rev, diameter, water_density) if rev else None
+    return BollardRun(
+        tuple(per_bag), f_fit, r_fit, scale_tables(tables, f_fit, r_fit), moving, tuple(unchecked)
+    )
 
 
 # ---------------------------------------------------------------------------

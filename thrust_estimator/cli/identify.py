@@ -43,6 +43,7 @@ from thrust_estimator import identify as ident
 from thrust_estimator.bag.metadata import SHAFT_JOINT as DEFAULT_JOINT
 from thrust_estimator.cli.simulate import in_file
 from thrust_estimator.core.errors import InputError, ParameterError
+from thrust_estimator.core.shaft import Shaft
 
 __all__ = ["register", "run"]
 
@@ -175,8 +176,102 @@ def _run_open_water(args: argparse.Namespace) -> int:
     return 0
 
 
-def _common(p: argparse.ArgumentParser) -> None:
-    p.add_argument("bag", type=Path, metavar="BAG", help="input rosbag2 folder (MCAP or sqlite3)")
+def _run_bollard(args: argparse.Namespace) -> int:
+    ident.check_output(args.output, args.overwrite, [*args.bag, args.base])
+    full, base = _base(args)
+    _positive_option("--diameter", args.diameter)
+    _positive_option("--water-density", args.water_density)
+    _positive_option("--pitch-ratio", args.pitch_ratio)
+    shaft = None
+    if args.torque_topic is None:
+        shaft = Shaft.from_mapping(full["shaft"])
+    try:
+        res = ident.bollard_from_bags(
+            args.bag,
+            series=args.series,
+            pitch_ratio=args.pitch_ratio,
+            diameter=args.diameter,
+            water_density=args.water_density,
+            state_topic=args.state_topic,
+            truth_topic=args.truth_topic,
+            torque_topic=args.torque_topic,
+            shaft=shaft,
+            joint=args.joint,
+            window_s=args.window,
+            min_duration_s=args.min_duration,
+            speed_topic=args.velocity_topic,
+        )
+    except ParameterError as exc:
+        option = "--" + exc.name.replace("_", "-")
+        raise InputError(f"{option} {exc.value!r}: {exc.rule}") from None
+    out = _report_stream(args)
+    torque = args.torque_topic or "the drive (R_gb Q_m - Q_f(omega), shaft.* of --base/defaults)"
+    print(
+        f"bollard identification (M2-M3 at J = 0) from {len(args.bag)} bag(s): thrust {args.truth_topic},"
+        f" torque {torque}; D = {args.diameter:g} m, rho = {args.water_density:g} kg/m^3",
+        file=out,
+    )
+    print(
+        f"  {'bag':<28} {'omega [rad/s]':>13} {'T [N]':>10} {'Q [N m]':>10} {'K_T':>8} {'K_Q':>9}", file=out
+    )
+    for bag, pts in res.points:
+        for p in pts:
+            name = bag.name[-28:]
+            row = f"{p.omega:>13.2f} {p.thrust:>10.3f} {p.torque:>10.4f} {p.kt:>8.4f} {p.kq:>9.5f}"
+            print(f"  {name:<28} {row}", file=out)
+        if not pts:
+            print(f"  {bag.name[-28:]:<28} no steady window", file=out)
+    if res.moving:
+        print(
+            f"{res.moving} steady windows dropped: the vessel moved ({args.velocity_topic}, |J| > 0.05)",
+            file=out,
+        )
+    for bag in res.unchecked:
+        print(f"warning: {bag}: no {args.velocity_topic}; its windows are taken as at the bollard", file=out)
+    for key, fit in (("forward", res.forward), ("reverse", res.reverse)):
+        if fit is None:
+            print(
+                f"{key}: no steady window; the {args.series} table is written unscaled"
+                f" (run the bollard test {'ahead' if key == 'forward' else 'astern'} to fit it)",
+                file=out,
+            )
+            continue
+        print(
+            f"{key}: K_T0 = {fit.kt0:.4f} (spread {fit.kt0_std:.2g}), K_Q0 = {fit.kq0:.5f}"
+            f" (spread {fit.kq0_std:.2g}) from {fit.points} windows at |omega| {fit.omega_min:.3g}"
+            f"..{fit.omega_max:.3g} rad/s; residual RMS T {fit.thrust_rms:.3g} N, Q {fit.torque_rms:.3g} N m",
+            file=out,
+        )
+        if fit.points < 3 or fit.omega_max < 1.5 * fit.omega_min:
+            print(
+                f"warning: {key}: {fit.points} windows over |omega| {fit.omega_min:.3g}..{fit.omega_max:.3g}"
+                " rad/s: run at least 3 shaft speeds over a range of 1.5:1 or more to check the fit",
+                file=out,
+            )
+    identified = res.params()
+    own = {
+        **base,
+        "propeller": {
+            k: v for k, v in (base.get("propeller") or {}).items() if k not in ("series", "pitch_ratio")
+        },
+    }
+    ident.validate(config.deep_merge(full, identified))
+    header = (
+        f"thrust-estimator identify bollard {' '.join(str(b) for b in args.bag)} --series {args.series}"
+        f" --pitch-ratio {args.pitch_ratio:g}\n{args.series} P/D {args.pitch_ratio:g} tables scaled to the"
+        " bollard K_T0, K_Q0 of each direction identified"
+    )
+    _emit(args, own, identified, header)
+    return 0
+
+
+def _common(p: argparse.ArgumentParser, bags: bool = False) -> None:
+    if bags:
+        p.add_argument(
+            "bag", type=Path, nargs="+", metavar="BAG", help="input rosbag2 folders (MCAP or sqlite3)"
+        )
+    else:
+        p.add_argument("bag", type=Path, metavar="BAG", help="input rosbag2 folder (MCAP or sqlite3)")
     p.add_argument("--output", "-o", type=Path, metavar="FILE", default=None, help="params file to write")
     p.add_argument("--overwrite", action="store_true", help="replace FILE if it exists")
     p.add_argument(
@@ -226,10 +321,37 @@ def register(subparsers: Any) -> None:
     ow.add_argument("--window", type=float, default=0.5, help="steadiness window [s] (default %(default)s)")
     ow.add_argument("--min-duration", type=float, default=1.0, help="shortest steady window [s]")
     ow.add_argument("--j-resolution", type=float, default=0.01, help="merge points closer in J than this")
+    bo = sub.add_parser(
+        "bollard",
+        help="K_T0, K_Q0 per direction from bollard runs; a named series' tables scaled to them",
+        description="M2-M3 at J = 0 over the steady windows of bollard runs (zero vessel speed, several"
+        " shaft speeds, ahead and astern); the tables of --series scaled to the fitted K_T0, K_Q0.",
+    )
+    _common(bo, bags=True)
+    bo.add_argument("--series", required=True, help="Wageningen B-series of the propeller, e.g. B4-55")
+    bo.add_argument("--pitch-ratio", type=float, required=True, help="P/D of the propeller")
+    bo.add_argument("--diameter", type=float, required=True, help="D [m]")
+    bo.add_argument("--water-density", type=float, required=True, help="rho [kg/m^3]")
+    bo.add_argument(
+        "--truth-topic", default="/truth/thrust", help="WrenchStamped with T in force.x (load cell)"
+    )
+    bo.add_argument(
+        "--torque-topic",
+        default=None,
+        help="WrenchStamped with the propeller torque in torque.x (a transducer; e.g. /truth/thrust);"
+        " default: the drive's, R_gb Q_m - Q_f(omega) with shaft.* of --base/defaults",
+    )
+    bo.add_argument(
+        "--velocity-topic",
+        default="/vessel/velocity",
+        help="TwistStamped U: windows with |J| > 0.05 are dropped (default %(default)s; not needed)",
+    )
+    bo.add_argument("--window", type=float, default=0.5, help="steadiness window [s] (default %(default)s)")
+    bo.add_argument("--min-duration", type=float, default=1.0, help="shortest steady window [s]")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run ``identify friction`` or ``identify open-water``; 0 ok (bad input raises InputError -> exit 2)."""
-    handlers = {"friction": _run_friction, "open-water": _run_open_water}
+    """Run ``identify friction``, ``open-water`` or ``bollard``; 0 ok (bad input: InputError, exit 2)."""
+    handlers = {"friction": _run_friction, "open-water": _run_open_water, "bollard": _run_bollard}
     return handlers[args.what](args)
