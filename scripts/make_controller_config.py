@@ -19,7 +19,7 @@ shaft inertia and friction 001 Table II.  The input-fault bounds (``input.*``, d
 max_thrust = 1.5 rho D^4 alpha1 n_max^2, 1.5 times the M16 bollard thrust at the speed limit
 n_max = reference.max_speed.  Every number has a decimal point.  The
 comments are the parameters' descriptions (``describe()`` of the node's config
-classes, ``thrust_estimator.nodes.parameters.node_comments``).
+classes, ``thrust_estimator.config.parameters.node_comments``).
 """
 
 from __future__ import annotations
@@ -34,6 +34,7 @@ import numpy as np
 import yaml
 
 from thrust_estimator.config import node_key, render_params_file, yaml_float
+from thrust_estimator.config.parameters import node_comments, section_docs
 from thrust_estimator.core.errors import ThrustEstimatorError
 from thrust_estimator.core.four_quadrant import FourQuadrantPropeller
 from thrust_estimator.core.propeller import LinearFit, OpenWaterCurve, OpenWaterPropeller, fit_linear
@@ -47,7 +48,6 @@ from thrust_estimator.core.series import (
 )
 from thrust_estimator.core.series import polynomial_curve as series_polynomial_curve
 from thrust_estimator.core.validation import positive, prefixed
-from thrust_estimator.nodes.parameters import node_comments, section_docs
 
 N_MAX = 25.0  # reference.max_speed [rev/s]
 MARGIN = 1.5

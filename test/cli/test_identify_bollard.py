@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 import yaml
 
-from thrust_estimator import factory
 from thrust_estimator.cli import main
+from thrust_estimator.config import factory
 from thrust_estimator.core.series import four_quadrant_set
-from thrust_estimator.identify import read_series
+from thrust_estimator.runs.identify import read_series
 
 KT_FACTOR, KQ_FACTOR = 0.9, 1.05  # the plant is a B4-55 with 10 % less thrust and 5 % more torque
 D, RHO = 0.3, 1025.0

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from thrust_estimator import factory, scenario
+from thrust_estimator.config import factory, scenario
 from thrust_estimator.core.errors import InputError, ParameterError
 from thrust_estimator.core.propeller import wageningen
 from thrust_estimator.core.series import (
