@@ -136,3 +136,34 @@ def test_bad_input_is_one_line_and_nothing_written(
     assert "no steady window" in err
     assert "bollard_test" in err
     assert not out.exists()
+
+
+STEP_BAG = Path(__file__).resolve().parents[2] / "bags" / "thrust_step"
+
+
+def test_open_water_refuses_to_replace_a_wide_table_by_a_narrow_one(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "ow.yaml"
+    assert main(["identify", "open-water", str(STEP_BAG), "-o", str(out)]) == 2
+    captured = capsys.readouterr()
+    assert "warning: forward: 3 points over J 0.431..0.55 only" in captured.out
+    assert "narrower than those of the shipped config/estimator.yaml" in captured.err
+    assert "--force" in captured.err
+    assert not out.exists()
+    assert main(["identify", "open-water", str(STEP_BAG), "-o", str(out), "--force"]) == 0
+    report = capsys.readouterr().out
+    assert "reverse: fewer than 2 points; the reverse table of the shipped config/estimator.yaml" in report
+    written = factory.load_estimator_params(out).propeller  # both directions, loadable
+    shipped = factory.load_estimator_params(None).propeller
+    assert written.reverse == shipped.reverse
+    assert written.forward.j_max == pytest.approx(0.55, abs=1e-3)
+
+
+def test_open_water_on_a_bollard_run_says_which_run_it_needs(
+    bags: tuple[Path, Path], capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["identify", "open-water", str(bags[0])]) == 2
+    err = capsys.readouterr().err
+    assert "need at least 2 in one direction: an open-water run holds omega and the advance speed" in err
+    assert "identify bollard" in err

@@ -42,6 +42,7 @@ from thrust_estimator import config
 from thrust_estimator.bag.metadata import SHAFT_JOINT as DEFAULT_JOINT
 from thrust_estimator.cli.errors import in_file
 from thrust_estimator.core.errors import InputError, ParameterError
+from thrust_estimator.core.series import expand_propeller
 from thrust_estimator.core.shaft import Shaft
 from thrust_estimator.runs import identify as ident
 
@@ -122,6 +123,15 @@ def _positive_option(option: str, value: float) -> float:
     return value
 
 
+MIN_POINTS = 5
+"""Fewer points in an identified table than this: a coverage warning."""
+MIN_SPAN = 0.5
+"""An identified table over a J range narrower than this: a coverage warning."""
+NARROWER = 0.5
+"""An identified table covering less than this fraction of the replaced one's J range needs --force
+(when D is the replaced table's: the same propeller)."""
+
+
 def _run_open_water(args: argparse.Namespace) -> int:
     ident.check_output(args.output, args.overwrite, [args.bag, args.base])
     full, base = _base(args)
@@ -156,20 +166,43 @@ def _run_open_water(args: argparse.Namespace) -> int:
         f"rho = {rho:g} kg/m^3 ({'--water-density' if args.water_density is not None else source})",
         file=out,
     )
+    replaced = expand_propeller(full["propeller"], "propeller", "tables")
+    identified = ident.open_water_params(res, diameter, rho)
+    narrow: list[str] = []
     for key, table in (("forward", res.forward), ("reverse", res.reverse)):
+        old = replaced[key]["j"]
         if table is None:
-            print(f"{key}: fewer than 2 points, table not written (kept from --base/defaults)", file=out)
+            identified["propeller"][key] = {k: replaced[key][k] for k in ("j", "kt", "kq")}
+            print(
+                f"{key}: fewer than 2 points; the {key} table of {source} (J {old[0]:g}..{old[-1]:g})"
+                " is written unchanged",
+                file=out,
+            )
             continue
         j, kt, kq = table
         print(f"{key} (omega {'>=' if key == 'forward' else '<'} 0): {j.size} points", file=out)
         print(f"  {'J':>8} {'K_T':>10} {'K_Q':>10}", file=out)
         for row in zip(j, kt, kq, strict=True):
             print(f"  {row[0]:>8.4f} {row[1]:>10.5f} {row[2]:>10.5f}", file=out)
+        span, old_span = float(j[-1] - j[0]), float(old[-1] - old[0])
+        if j.size < MIN_POINTS or span < MIN_SPAN:
+            print(
+                f"warning: {key}: {j.size} points over J {j[0]:.3g}..{j[-1]:.3g} only; outside it the"
+                " estimator holds K_T, K_Q at the table ends: record the operating range (scenario"
+                " open_water_test: a staircase of advance speeds at constant omega, J -1.5..1.1)",
+                file=out,
+            )
+        if span < NARROWER * old_span and diameter == float(replaced["diameter"]):  # the same propeller
+            narrow.append(f"{key} J {j[0]:.3g}..{j[-1]:.3g} for J {old[0]:g}..{old[-1]:g}")
     print(
         f"residual (RMS spread within merged J bins): K_T {res.residual_kt:.3g}, K_Q {res.residual_kq:.3g}",
         file=out,
     )
-    identified = ident.open_water_params(res, diameter, rho)
+    if narrow and not args.force:
+        raise InputError(
+            f"the identified tables are narrower than those of {source} they would replace"
+            f" ({'; '.join(narrow)}): nothing written; --force to write them anyway"
+        )
     ident.validate(config.deep_merge(full, identified))
     header = f"thrust-estimator identify open-water {args.bag}\n{len(res.points)} steady windows (M1-M3)"
     _emit(args, base, identified, header)
@@ -321,6 +354,11 @@ def register(subparsers: Any) -> None:
     ow.add_argument("--window", type=float, default=0.5, help="steadiness window [s] (default %(default)s)")
     ow.add_argument("--min-duration", type=float, default=1.0, help="shortest steady window [s]")
     ow.add_argument("--j-resolution", type=float, default=0.01, help="merge points closer in J than this")
+    ow.add_argument(
+        "--force",
+        action="store_true",
+        help="write a table that covers less than half the J range of the one it replaces",
+    )
     bo = sub.add_parser(
         "bollard",
         help="K_T0, K_Q0 per direction from bollard runs; a named series' tables scaled to them",

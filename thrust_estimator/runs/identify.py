@@ -241,7 +241,9 @@ def open_water_from_bag(
     )
     if res.forward is None and res.reverse is None:
         raise InputError(
-            f"bag {str(bag)!r}: found {len(res.points)} steady points, need at least 2 in one direction"
+            f"bag {str(bag)!r}: found {len(res.points)} steady points, need at least 2 in one direction:"
+            " an open-water run holds omega and the advance speed steady at several advance speeds"
+            " (scenario open_water_test); for runs at zero speed use identify bollard"
         )
     return res
 
