@@ -26,3 +26,25 @@ def test_nonlinear_tracks_and_pi_leaves_an_offset(tmp_path: Path) -> None:
     assert abs(pi.windows[0].error_pct) > 5.0 * abs(nl.windows[0].error_pct)
     assert nl.estimate_nrmse_pct < 20.0
     assert (tmp_path / "demo_nonlinear" / "metadata.yaml").is_file()
+
+
+@pytest.mark.parametrize(
+    "command",
+    [
+        ["demo"],
+        ["simulate"],
+        ["replay"],
+        ["report"],
+        ["identify"],
+        ["identify", "bollard"],
+        ["identify", "open-water"],
+    ],
+)
+def test_help_is_plain_text(command: list[str], capsys: pytest.CaptureFixture[str]) -> None:
+    """--help shows no reStructuredText markup (double back-quotes, roles)."""
+    assert main([*command, "--help"]) == 0
+    text = capsys.readouterr().out
+    assert "usage: thrust-estimator" in text
+    assert "``" not in text
+    assert ":func:" not in text
+    assert ":data:" not in text

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import struct
 from pathlib import Path
 
 import numpy as np
@@ -54,6 +55,8 @@ def test_open_loop_report_draws_a_small_png_with_the_replay_numbers(sim_bag: Pat
     rep = make_report(sim_bag, png, load_estimator_params(None), estimates=est)
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert png.stat().st_size < 250_000
+    width, height = struct.unpack(">II", png.read_bytes()[16:24])  # IHDR: readable at a glance
+    assert (width, height) == (1300, 1200)
     assert not rep.closed_loop
     assert not rep.estimates_from_bag
     assert (est / "metadata.yaml").is_file()

@@ -1,14 +1,4 @@
-"""``thrust-estimator demo``: the full closed loop on the 000 case study, with figures.
-
-Runs the plant (free-running UUV of ``config/scenarios/thrust_step.yaml``), the
-shaft-speed controller and the thrust estimator together, with no ROS graph,
-once per controller mode, and prints for each thrust step the demanded and
-achieved thrust (mean over the last quarter of the step), the steady error,
-the standard deviation of the motor-torque command there, the RMS error of
-the axial-flow estimate û_p (000 Fig. 5) and the thrust-estimation NRMSE of
-the estimator (001 scheme, RMS error over peak |T| after the first 2 s).
-``--output DIR`` also writes one bag per mode.
-"""
+"""``thrust-estimator demo``: the full closed loop on the 000 case study (:data:`DESCRIPTION`)."""
 
 from __future__ import annotations
 
@@ -19,7 +9,16 @@ from typing import Any
 
 from thrust_estimator.runs.demo import MODES, ModeResult, run_mode
 
-__all__ = ["register", "run"]
+__all__ = ["DESCRIPTION", "register", "run"]
+
+DESCRIPTION = """\
+The full closed loop on the 000 case study. Runs the plant (the free-running UUV of
+config/scenarios/thrust_step.yaml), the shaft-speed controller and the thrust estimator together,
+with no ROS graph, once per controller mode, and prints for each thrust step the demanded and
+achieved thrust (mean over the last quarter of the step), the steady error, the standard
+deviation of the motor-torque command there, the RMS error of the axial-flow estimate u_p_hat
+(000 Fig. 5) and the thrust-estimation NRMSE of the estimator (001 scheme, RMS error over peak
+|T| after the first 2 s). --output DIR also writes one bag per mode."""
 
 
 def register(subparsers: Any) -> None:
@@ -27,8 +26,7 @@ def register(subparsers: Any) -> None:
     p = subparsers.add_parser(
         "demo",
         help="closed loop on the thrust_step case study: plant + controller + estimator, with figures",
-        description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        description=DESCRIPTION,
     )
     p.add_argument("--scenario", default="thrust_step", help="scenario name or file (default thrust_step)")
     p.add_argument("--modes", nargs="+", choices=MODES, default=list(MODES), help="controller modes to run")

@@ -224,7 +224,11 @@ def _beta_deg(rep: Report, radius: float) -> tuple[FloatArray, FloatArray]:
 _QUADRANT_COLOURS: Final = {1: "#dce9f8", 2: "#fadede", 3: "#e0f0da", 4: "#f8ecd4"}
 
 
-def draw_report(rep: Report, png: Path, *, title: str = "", radius: float = 0.125, dpi: int = 80) -> None:
+_OUTSIDE: dict[str, Any] = {"loc": "upper left", "fontsize": 9, "frameon": False, "borderaxespad": 0.0}
+"""Legends right of the axes, never over the curves."""
+
+
+def draw_report(rep: Report, png: Path, *, title: str = "", radius: float = 0.125, dpi: int = 100) -> None:
     """Draw the report figure of ``rep`` into ``png`` (see the module docstring)."""
     import matplotlib
 
@@ -242,9 +246,9 @@ def draw_report(rep: Report, png: Path, *, title: str = "", radius: float = 0.12
     src = "live estimator node" if rep.estimates_from_bag else "replay"
     if not rep.estimates_from_bag and math.isfinite(rep.aid_weight_mean):
         src += f", speed-aided: mean weight {rep.aid_weight_mean:.2f}"
-    plt.rcParams.update({"font.size": 8})
+    plt.rcParams.update({"font.size": 10})
     if rep.closed_loop:
-        fig, axes = plt.subplots(4, 1, figsize=(8.0, 8.0), sharex=True)
+        fig, axes = plt.subplots(4, 1, figsize=(13.0, 10.0), sharex=True)
         ax = axes[0]
         t_e, e = rep.get("thrust_hat")
         ax.plot(t_e, e, color="tab:blue", lw=0.5, alpha=0.45, label=f"estimate T̂_p ({src})")
@@ -269,7 +273,7 @@ def draw_report(rep: Report, png: Path, *, title: str = "", radius: float = 0.12
         ax.set_ylabel("motor torque [N·m]")
         ax.set_title("torque command (000 Fig. 8c)")
     else:
-        fig, axes = plt.subplots(5, 1, figsize=(8.0, 9.0), sharex=True)
+        fig, axes = plt.subplots(5, 1, figsize=(13.0, 12.0), sharex=True)
         ax = axes[0]
         ax.plot(*rep.get("omega"), color="tab:purple", lw=1.4, alpha=0.6, label="measured ω")
         ax.plot(*rep.get("omega_hat"), color="k", lw=0.7, label="observer ω̂")
@@ -314,15 +318,13 @@ def draw_report(rep: Report, png: Path, *, title: str = "", radius: float = 0.12
             )
             ax.legend(
                 handles=[Patch(color=c, label=f"quadrant {k}") for k, c in _QUADRANT_COLOURS.items()],
-                loc="upper left",
-                fontsize=7,
-                ncol=4,
-                framealpha=0.8,
+                **_OUTSIDE,
+                bbox_to_anchor=(1.035, 1.0),
             )
             for y in (-90, 0, 90):
                 ax.axhline(y, color="0.5", lw=0.5)
             for y, k in ((45, 1), (135, 2), (-135, 3), (-45, 4)):
-                ax.text(1.005, (y + 180) / 360, f"Q{k}", transform=ax.transAxes, va="center", fontsize=7)
+                ax.text(1.005, (y + 180) / 360, f"Q{k}", transform=ax.transAxes, va="center", fontsize=9)
             ax.set_ylim(-180, 180)
             ax.set_yticks([-180, -90, 0, 90, 180])
         ax.set_ylabel("β [deg]")
@@ -334,9 +336,9 @@ def draw_report(rep: Report, png: Path, *, title: str = "", radius: float = 0.12
     for ax in axes:
         ax.grid(alpha=0.3)
         if ax.get_legend() is None and ax.get_legend_handles_labels()[0]:
-            ax.legend(loc="upper right", fontsize=7, framealpha=0.8)
+            ax.legend(**_OUTSIDE, bbox_to_anchor=(1.01, 1.0))
     axes[-1].set_xlabel("time [s]")
-    fig.suptitle(f"{name}" + (f"\n{numbers}" if numbers else ""), fontsize=9)
+    fig.suptitle(f"{name}" + (f"\n{numbers}" if numbers else ""), fontsize=11)
     fig.tight_layout(rect=(0.0, 0.0, 1.0, 0.985))
     tmp = png.absolute().parent / f".{png.name}.partial-{secrets.token_hex(4)}.png"
     try:
