@@ -49,3 +49,31 @@ def test_a_series_set_at_run_time_replaces_the_tables_and_a_bad_one_is_refused()
         result = est.set_parameters([Parameter("propeller.pitch_ratio", value=0.8)])[0]
         assert not result.successful
         assert "no four-quadrant set of B5-75" in result.reason
+
+
+def test_a_params_file_with_a_series_and_tables_or_one_direction_stops_the_node(tmp_path: Any) -> None:
+    import yaml
+
+    from thrust_estimator.config.parameters import node_parameters
+    from thrust_estimator.config.ros_args import check_ros_args
+    from thrust_estimator.core.errors import ParameterError
+
+    declared = [p.name for p in node_parameters("thrust_estimator")]
+    table = {"j": [0.0, 1.0], "kt": [0.4, 0.0], "kq": [0.06, 0.02]}
+    for name, prop, text in (
+        ("both", {"series": "B4-55", "forward": table, "reverse": table}, "names a series"),
+        ("one", {"forward": table}, "propeller.reverse = None: is required with propeller.forward"),
+    ):
+        path = tmp_path / f"{name}.yaml"
+        path.write_text(yaml.safe_dump({"/**": {"ros__parameters": {"propeller": prop}}}))
+        argv = ["estimator", "--ros-args", "--params-file", str(path)]
+        with pytest.raises(ParameterError) as err:
+            check_ros_args(argv, "thrust_estimator", declared)
+        assert str(err.value).startswith(f"{path}: propeller.")
+        assert text in str(err.value)
+    ok = tmp_path / "ok.yaml"
+    ok.write_text(yaml.safe_dump({"/**": {"ros__parameters": {"propeller": {"series": "B4-55"}}}}))
+    assert (
+        check_ros_args(["estimator", "--ros-args", "--params-file", str(ok)], "thrust_estimator", declared)
+        == []
+    )
