@@ -77,3 +77,18 @@ def test_a_params_file_with_a_series_and_tables_or_one_direction_stops_the_node(
         check_ros_args(["estimator", "--ros-args", "--params-file", str(ok)], "thrust_estimator", declared)
         == []
     )
+
+
+def test_one_joint_of_several_can_name_its_own_series() -> None:
+    from thrust_estimator.config import deep_merge
+    from thrust_estimator.config.parameters import build_per_joint, node_defaults
+    from thrust_estimator.core.estimator import EstimatorParams
+
+    nested = deep_merge(
+        node_defaults("thrust_estimator"), {"joints": {"stbd": {"propeller": {"series": "B4-55"}}}}
+    )
+    built = build_per_joint(EstimatorParams.from_mapping, nested, ["port", "stbd"])
+    assert built["stbd"].propeller.forward.kt_at(0.0) == pytest.approx(0.4179, abs=1e-4)
+    assert (
+        built["port"].propeller == EstimatorParams.from_mapping(node_defaults("thrust_estimator")).propeller
+    )
