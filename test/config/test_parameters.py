@@ -19,8 +19,11 @@ from thrust_estimator.config.parameters import (
     PLANT_SIMULATOR_DEFAULTS,
     PLANT_SIMULATOR_ONLY,
     build_simulator_config,
+    check_series_edit,
     gain_condition_text,
+    node_parameters,
     plant_part,
+    with_own_propeller,
 )
 from thrust_estimator.config.scenario import list_scenarios
 from thrust_estimator.core.controller_params import ControllerConfig
@@ -157,3 +160,70 @@ def test_plant_part_leaves_out_only_the_pace_and_the_clock() -> None:
     assert faster == part  # a change of pace does not restart the scenario
     assert plant_part({**source, "seed": 7}) != part
     assert plant_part({**source, "shaft": {**source["shaft"], "inertia": 0.02}}) != part
+
+
+@pytest.mark.parametrize(
+    ("names", "nested", "refused"),
+    [
+        (["propeller.forward.j"], {"propeller": {"series": "B4-55"}}, "propeller.series is set ('B4-55')"),
+        (["propeller.forward.j"], {"propeller": {"series": ""}}, None),
+        (["propeller.alpha1"], {"propeller": {"series": "B4-55"}}, "propeller.series is set"),
+        (["propeller.diameter", "propeller.series"], {"propeller": {"series": "B4-55"}}, None),
+        (["shaft.inertia"], {"propeller": {"series": "B4-55"}}, None),
+        # a joint's key: its own series, else the top-level one
+        (
+            ["joints.stbd.propeller.forward.kt"],
+            {"propeller": {"series": "B4-55"}, "joints": {"stbd": {"propeller": {"series": ""}}}},
+            None,
+        ),
+        (
+            ["joints.stbd.propeller.forward.kt"],
+            {"propeller": {"series": ""}, "joints": {"stbd": {"propeller": {"series": "B4-70"}}}},
+            "joints.stbd.propeller.series is set ('B4-70')",
+        ),
+        (
+            ["joints.port.propeller.forward.kt"],
+            {"propeller": {"series": "B4-55"}, "joints": {"port": {"shaft": {}}}},
+            "joints.port.propeller.series is set ('B4-55')",
+        ),
+        # a top-level key is refused only when no joint uses it
+        (
+            ["propeller.forward.kt"],
+            {"propeller": {"series": "B4-55"}, "joints": {"stbd": {"propeller": {"series": ""}}}},
+            None,
+        ),
+        (
+            ["propeller.forward.kt"],
+            {"propeller": {"series": "B4-55"}, "joints": {"stbd": {"propeller": {"diameter": 0.3}}}},
+            "propeller.series is set",
+        ),
+    ],
+)
+def test_check_series_edit(names: list[str], nested: dict[str, Any], refused: str | None) -> None:
+    if refused is None:
+        check_series_edit(names, nested)
+        return
+    with pytest.raises(ParameterError) as err:
+        check_series_edit(names, nested)
+    assert err.value.name == names[0]
+    assert refused in err.value.rule
+
+
+def test_the_plant_declares_the_form_a_file_does_not_give_as_empty() -> None:
+    params = node_parameters("plant_simulator")
+    defaults = {p.name: p.default for p in params}
+    assert defaults["propeller.forward.j"] == []
+    assert len(defaults["propeller.four_quadrant.a_t"]) == 21
+    tables = {"propeller.forward.j": [0.0, 1.0], "propeller.reverse.j": [0.0, 1.0]}
+    for own, empty in (
+        ({}, False),
+        ({"propeller.diameter": 0.3}, False),
+        (tables, True),
+        ({"propeller.series": "B4-55"}, True),
+        ({"propeller.series": ""}, False),
+    ):
+        got = {p.name: p.default for p in with_own_propeller(params, own)}
+        assert (got["propeller.four_quadrant.a_t"] == []) is empty, own
+        assert got["propeller.series"] == ""
+        assert got["propeller.diameter"] == defaults["propeller.diameter"]
+        assert got["shaft.inertia"] == defaults["shaft.inertia"]

@@ -92,3 +92,40 @@ def test_one_joint_of_several_can_name_its_own_series() -> None:
     assert (
         built["port"].propeller == EstimatorParams.from_mapping(node_defaults("thrust_estimator")).propeller
     )
+
+
+@pytest.mark.parametrize(
+    ("node_class", "name", "value"),
+    [
+        (EstimatorNode, "propeller.forward.kt", [0.5, 0.0]),
+        (ControllerNode, "propeller.alpha1", 0.3),
+        (PlantSimulatorNode, "propeller.four_quadrant.a_t", [0.1, 0.2]),
+        (PlantSimulatorNode, "propeller.reverse.j", [0.0, 1.0]),
+    ],
+)
+def test_a_table_edit_while_a_series_is_set_is_refused(node_class: Any, name: str, value: Any) -> None:
+    with RosHarness() as ros:
+        node = ros.add(node_class(context=ros.context, parameter_overrides=_overrides(B4_55)))
+        before = node.get_parameter(name).value
+        config = node._binder.value
+        (result,) = node.set_parameters([Parameter(name, value=value)])
+        assert not result.successful
+        assert result.reason.startswith(f"{name} = "), result.reason
+        assert "propeller.series is set ('B4-55')" in result.reason
+        assert "\n" not in result.reason
+        assert node.get_parameter(name).value == before
+        assert node._binder.value is config  # the node keeps running on its last good configuration
+        (ok,) = node.set_parameters([Parameter("propeller.diameter", value=0.31)])
+        assert ok.successful, ok.reason  # another key is still accepted
+
+
+def test_a_table_edit_with_the_series_cleared_in_the_same_request_is_accepted() -> None:
+    with RosHarness() as ros:
+        est = ros.add(EstimatorNode(context=ros.context, parameter_overrides=_overrides(B4_55)))
+        kt = list(est.get_parameter("propeller.forward.kt").value)
+        kt[0] += 0.01
+        result = est.set_parameters_atomically(
+            [Parameter("propeller.series", value=""), Parameter("propeller.forward.kt", value=kt)]
+        )
+        assert result.successful, result.reason
+        assert est.params.propeller.forward.kt[0] == pytest.approx(kt[0])

@@ -15,8 +15,9 @@
 
 from __future__ import annotations
 
+import dataclasses
 import re
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Collection, Mapping, Sequence
 from dataclasses import dataclass, fields
 from typing import Any, TypeVar
 
@@ -26,7 +27,8 @@ from thrust_estimator.core.errors import ParameterError, ThrustEstimatorError
 from thrust_estimator.core.estimator import EstimatorParams
 from thrust_estimator.core.four_quadrant import FourQuadrantPropeller
 from thrust_estimator.core.plant import Plant, PlantParams, ScenarioSpec
-from thrust_estimator.core.series import SeriesChoice
+from thrust_estimator.core.propeller import OpenWaterPropeller
+from thrust_estimator.core.series import SOURCE_KEYS, SeriesChoice, merge_propeller
 from thrust_estimator.core.validation import (
     PARAM_SPEC,
     ParamSpec,
@@ -54,6 +56,7 @@ __all__ = [
     "build_per_joint",
     "build_simulator_config",
     "check_joint_names",
+    "check_series_edit",
     "gain_condition_text",
     "joint_overrides",
     "node_comments",
@@ -62,6 +65,7 @@ __all__ = [
     "node_specs",
     "plant_part",
     "section_docs",
+    "with_own_propeller",
 ]
 
 T = TypeVar("T")
@@ -140,6 +144,67 @@ def joint_overrides(
     return out
 
 
+def with_own_propeller(parameters: Sequence[NodeParameter], own: Mapping[str, Any]) -> list[NodeParameter]:
+    """``parameters`` with the defaults that ``own`` (a node's overrides, dotted) replaces declared empty.
+
+    The rule of a parameter file over the shipped one
+    (:func:`~thrust_estimator.core.series.merge_propeller`): where ``own`` names a series or gives
+    tables or coefficients, the shipped propeller's characteristics are not used; here they are
+    declared as ``[]`` ("not given", :func:`~thrust_estimator.core.series.drop_unset`), so that
+    the node's parameters show the propeller it simulates.
+    """
+    defaults = config.unflatten({p.name: p.default for p in parameters})
+    kept = config.flatten(merge_propeller(defaults, config.unflatten(dict(own))))
+    return [
+        dataclasses.replace(p, default=[]) if p.name not in kept and _characteristic(p.name) else p
+        for p in parameters
+    ]
+
+
+def _characteristic(name: str) -> bool:
+    """Is ``name`` a key of the propeller's tables or coefficients (``propeller.forward.j``...)?"""
+    head, _, tail = name.partition(".")
+    return head == "propeller" and tail.partition(".")[0] in SOURCE_KEYS
+
+
+def check_series_edit(names: Collection[str], nested: Mapping[str, Any]) -> None:
+    """Refuse a change of tables or coefficients (``names``, dotted) that a named series would ignore.
+
+    ``nested`` is the candidate parameter set.  ``propeller.forward.j`` (or ``four_quadrant``,
+    ``alpha1``...) is refused while ``propeller.series`` is set in it; ``joints.<joint>.propeller...``
+    while that joint's series (its own, else the top-level one) is set; a top-level key of a
+    multi-joint node only when no joint sets its own ``series: ""``.
+    """
+    joints = nested.get(JOINTS_KEY) or {}
+
+    def own_series(section: Any) -> str | None:
+        prop = section.get("propeller") if isinstance(section, Mapping) else None
+        value = prop.get("series") if isinstance(prop, Mapping) else None
+        return None if value is None else str(value)
+
+    top = own_series(nested) or ""
+    for name in names:
+        scope, rest = "", name
+        if name.startswith(JOINTS_KEY + "."):
+            joint, _, rest = name[len(JOINTS_KEY) + 1 :].partition(".")
+            scope = f"{JOINTS_KEY}.{joint}."
+        if not _characteristic(rest):
+            continue
+        if scope:
+            mine = own_series(joints.get(scope.split(".")[1]))
+            series = top if mine is None else mine
+        else:
+            used = not top or any(own_series(j) == "" for j in joints.values())
+            series = "" if used else top
+        if series:
+            raise ParameterError(
+                name,
+                config.flatten(nested).get(name),
+                f"{scope}propeller.series is set ({series!r}): the node uses that series, not this value;"
+                f' set {scope}propeller.series to "" in the same request to give it',
+            )
+
+
 def build_per_joint(
     build: Callable[[Mapping[str, Any]], T], nested: Mapping[str, Any], joints: Sequence[str]
 ) -> dict[str, T]:
@@ -150,7 +215,11 @@ def build_per_joint(
     for joint in joints:
         mine = own.get(joint) or {}
         try:
-            out[joint] = build(deep_merge(top, mine))
+            base = merge_propeller(top, mine)  # the joint's own propeller replaces the top-level one
+        except ParameterError as err:
+            raise ParameterError(f"{JOINTS_KEY}.{joint}.{err.name}", err.value, err.rule) from None
+        try:
+            out[joint] = build(deep_merge(base, mine))
         except ParameterError as err:
             if err.name in config.flatten(mine):
                 raise ParameterError(f"{JOINTS_KEY}.{joint}.{err.name}", err.value, err.rule) from None
@@ -215,9 +284,14 @@ def _controller_defaults() -> dict[str, Any]:
     return {**_dataclass_defaults(JointSettings), **shipped}
 
 
+_NO_TABLES: dict[str, Any] = {"propeller": {d: {"j": [], "kt": [], "kq": []} for d in ("forward", "reverse")}}
+"""The plant's open-water tables, not given: the plant takes its four-quadrant coefficients."""
+
+
 def _plant_simulator_defaults() -> dict[str, Any]:
     defaults = deep_merge(
-        PLANT_SIMULATOR_DEFAULTS, _with_series(config.load_default_params("plant_simulator"))
+        PLANT_SIMULATOR_DEFAULTS,
+        deep_merge(_with_series(config.load_default_params("plant_simulator")), _NO_TABLES),
     )
     own = {**_dataclass_defaults(SimulatorSettings), **_dataclass_defaults(MultiJointSettings)}
     for key in PLANT_SIMULATOR_ONLY:
@@ -416,7 +490,11 @@ NODES: dict[str, _Node] = {
         (SimulatorSettings, MultiJointSettings, PlantParams),
         (MultiJointSettings,),
         _plant_simulator_defaults,
-        (("propeller", FourQuadrantPropeller), ("propeller", SeriesChoice)),
+        (
+            ("propeller", OpenWaterPropeller),
+            ("propeller", FourQuadrantPropeller),
+            ("propeller", SeriesChoice),
+        ),
     ),
 }
 """The three nodes by node name: their parameter classes and defaults."""

@@ -182,7 +182,8 @@ def _in_file(path: str, exc: ParameterError) -> ParameterError:
 
 
 def file_of(argv: Sequence[str], node_name: str, name: str) -> str | None:
-    """The last params file of ``argv`` that sets ``name`` for the node (rclpy: the last one wins), if any."""
+    """The last params file of ``argv`` that sets ``name`` (or a key under it) for the node (rclpy: the
+    last one wins), if any."""
     args = parse_ros_args(argv)
     fqn = fully_qualified_name(node_name, args)
     found = None
@@ -191,7 +192,7 @@ def file_of(argv: Sequence[str], node_name: str, name: str) -> str | None:
             sections = _file_sections(path, fqn)
         except InputError:
             continue
-        if any(name in flatten(params) for _key, params in sections):
+        if any(k == name or k.startswith(name + ".") for _key, params in sections for k in flatten(params)):
             found = path
     if any(n == name and (not p or section_applies(p, fqn)) for p, n, _t in args.overrides):
         return None  # a -p wins over every file

@@ -55,6 +55,7 @@ __all__ = [
     "SeriesChoice",
     "available_sets",
     "check_own_propeller",
+    "drop_unset",
     "expand_propeller",
     "four_quadrant_set",
     "has_four_quadrant",
@@ -83,6 +84,9 @@ SERIES_KEYS = ("series", "pitch_ratio")
 """The keys of ``propeller`` that name a B-series screw."""
 SOURCE_KEYS = ("forward", "reverse", "four_quadrant", "alpha1", "alpha2", "beta1", "beta2")
 """The keys of ``propeller`` that give the characteristics themselves (not together with a series)."""
+_TABLE_KEYS = ("forward", "reverse", "four_quadrant")
+_FIT_CACHE: dict[tuple[Any, ...], FourQuadrantPropeller] = {}
+_FIT_CACHE_SIZE = 8
 
 _TABLE_WEIGHT = 10.0  # a table point against an interpolated arc sample (the arcs are a guess)
 _NAME = re.compile(r"B([2-7])-(\d{2,3})")
@@ -292,11 +296,33 @@ def expand_propeller(prop: Any, prefix: str, form: Form) -> Any:
     return {**keep, "forward": tables["forward"], "reverse": tables["reverse"], "four_quadrant": coeffs}
 
 
+def drop_unset(prop: Any) -> Any:
+    """The ``propeller`` mapping less the tables or coefficients given as empty lists only.
+
+    ``forward: {j: [], kt: [], kq: []}`` (or ``four_quadrant`` with every array empty) means
+    "not given": the plant node declares the form it does not use that way.  A section that is
+    empty only in part is kept (its own check names the key).
+    """
+    if not isinstance(prop, Mapping):
+        return prop
+
+    def unset(value: Any) -> bool:
+        return (
+            isinstance(value, Mapping)
+            and bool(value)
+            and all(isinstance(v, list | tuple) and len(v) == 0 for v in value.values())
+        )
+
+    return {k: v for k, v in prop.items() if not (k in _TABLE_KEYS and unset(v))}
+
+
 def check_own_propeller(prop: Any, prefix: str = "propeller") -> None:
     """Refuse a user's ``propeller`` section that names a series and also gives characteristics,
-    or gives one direction's table without the other (it would keep another propeller's)."""
+    or gives one direction's table without the other (it would keep another propeller's).
+    Tables or coefficients given as empty lists are not given (:func:`drop_unset`)."""
     if not isinstance(prop, Mapping):
         return
+    prop = drop_unset(prop)
     given = [k for k in SOURCE_KEYS if k in prop]
     if prop.get("series") not in (None, "") and given:
         raise ParameterError(
@@ -315,12 +341,15 @@ def check_own_propeller(prop: Any, prefix: str = "propeller") -> None:
 
 def merge_propeller(base: Mapping[str, Any], own: Mapping[str, Any]) -> dict[str, Any]:
     """``own``'s ``propeller`` section over ``base``'s: checked (:func:`check_own_propeller`); where
-    ``own`` names a series or gives characteristics, ``base``'s characteristics are dropped (only its
-    ``diameter``, ``water_density``, ``inflow`` may remain).  The other sections are left to the caller."""
-    prop = own.get("propeller")
+    ``own`` names a series (not ``""``) or gives characteristics (not as empty lists), ``base``'s
+    characteristics are dropped (only its ``diameter``, ``water_density``, ``inflow`` may remain).
+    The other sections are left to the caller."""
+    prop = drop_unset(own.get("propeller"))
     check_own_propeller(prop)
-    if not isinstance(prop, Mapping) or not any(k in prop for k in (*SERIES_KEYS, *SOURCE_KEYS)):
+    if not isinstance(prop, Mapping):
         return dict(base)
+    if prop.get("series") in (None, "") and not any(k in prop for k in SOURCE_KEYS):
+        return dict(base)  # neither a series (``series: ""`` is none) nor tables or coefficients
     kept = {k: v for k, v in (base.get("propeller") or {}).items() if k not in (*SERIES_KEYS, *SOURCE_KEYS)}
     return {**base, "propeller": kept}
 
@@ -329,14 +358,33 @@ def plant_propeller(prop: Any, prefix: str = "propeller") -> FourQuadrantPropell
     """The plant's four-quadrant propeller (M6-M9) from a ``propeller`` section.
 
     The section gives ``four_quadrant`` coefficients, a named ``series``, or the open-water
-    tables ``forward`` and ``reverse`` (fitted by :func:`tables_to_four_quadrant`).
+    tables ``forward`` and ``reverse`` (fitted by :func:`tables_to_four_quadrant`; the fit of the
+    last few tables is kept, so that rebuilding a configuration does not fit again).  Tables or
+    coefficients given as empty lists are not given (:func:`drop_unset`).
     """
-    data = expand_propeller(prop, prefix, "four_quadrant")
+    data = expand_propeller(drop_unset(prop), prefix, "four_quadrant")
     if isinstance(data, Mapping) and ("forward" in data or "reverse" in data):
         if "four_quadrant" in data:
             raise ParameterError(
                 f"{prefix}.forward", "...", f"give either {prefix}.four_quadrant or the tables, not both"
             )
         check_own_propeller(data, prefix)
-        return tables_to_four_quadrant(OpenWaterPropeller.from_mapping(data, prefix))
+        return _fit_tables(OpenWaterPropeller.from_mapping(data, prefix))
     return FourQuadrantPropeller.from_mapping(data, prefix)
+
+
+def _fit_tables(propeller: OpenWaterPropeller) -> FourQuadrantPropeller:
+    """:func:`tables_to_four_quadrant` of ``propeller``, kept for the last few tables."""
+    curves = (propeller.forward, propeller.reverse)
+    key = (
+        propeller.diameter,
+        propeller.water_density,
+        *(tuple(a.tolist()) for c in curves for a in (c.j, c.kt, c.kq)),
+    )
+    fitted = _FIT_CACHE.get(key)
+    if fitted is None:
+        fitted = tables_to_four_quadrant(propeller)
+        if len(_FIT_CACHE) >= _FIT_CACHE_SIZE:
+            _FIT_CACHE.pop(next(iter(_FIT_CACHE)))
+        _FIT_CACHE[key] = fitted
+    return fitted

@@ -6,7 +6,9 @@ from the ``describe()`` of its config classes) and keeps a validated, frozen con
 built from them. A change at run time is validated as a whole (the candidate parameter set
 goes through the same ``build`` function); a refused change is answered with the one-line
 ParameterError text and the node keeps its last good configuration; a parameter the node
-does not declare is refused as "is not a known parameter".
+does not declare is refused as "is not a known parameter", and a table or coefficient that a
+named ``propeller.series`` would ignore as "propeller.series is set"
+(:func:`~thrust_estimator.config.parameters.check_series_edit`).
 """
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from thrust_estimator.config import unflatten
-from thrust_estimator.config.parameters import NodeParameter
+from thrust_estimator.config.parameters import NodeParameter, check_series_edit
 from thrust_estimator.core.errors import ThrustEstimatorError
 from thrust_estimator.core.validation import unknown_key
 
@@ -156,7 +158,9 @@ class ParameterBinder(Generic[T]):
                 return SetParametersResult(successful=False, reason=f"{p.name}: cannot be undeclared")
             candidate[p.name] = p.value
         try:
-            built = self._build(unflatten(candidate))
+            nested = unflatten(candidate)
+            check_series_edit([p.name for p in params if p.name in self._values], nested)
+            built = self._build(nested)
         except (ThrustEstimatorError, ValueError, TypeError) as exc:
             return SetParametersResult(successful=False, reason=str(exc))
         self._pending = built

@@ -64,6 +64,7 @@ from thrust_estimator.config.parameters import (
     joint_overrides,
     node_parameters,
     plant_part,
+    with_own_propeller,
 )
 from thrust_estimator.config.parameters import build_simulator_config as build_config
 from thrust_estimator.core.errors import ThrustEstimatorError
@@ -114,7 +115,8 @@ class PlantSimulatorNode(Node):
         joints = check_joint_names("joint_names", list(overrides.get("joint_names") or []))
         self._multi = bool(joints)
         exclude = (*SIMULATOR_NODE_WIDE, "joint_name")
-        params = node_parameters(NODE_NAME) + joint_overrides(NODE_NAME, joints, overrides, exclude=exclude)
+        params = with_own_propeller(node_parameters(NODE_NAME), overrides)
+        params += joint_overrides(NODE_NAME, joints, overrides, exclude=exclude)
         build: Any = (
             (lambda nested: build_per_joint(build_config, nested, joints)) if joints else build_config
         )
