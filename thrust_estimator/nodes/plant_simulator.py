@@ -33,7 +33,12 @@ seconds the step goes on and counts a ``lockstep_timeouts``.
 Parameters: those of ``config/plant_simulator.yaml`` (propeller, shaft,
 drive, vessel, inflow, losses, noise, scenario, seed, rate_hz, publish_clock,
 real_time_factor, max_substep) plus the node-only ``publish_setpoint``,
-``joint_name``, ``joint_names``, ``lockstep``, ``lockstep_timeout``.  A change
+``joint_name``, ``joint_names``, ``lockstep``, ``lockstep_timeout``.  The
+propeller is four-quadrant coefficients (the shipped ones), open-water tables
+``propeller.forward.*``/``propeller.reverse.*`` or a ``propeller.series``; a
+params file giving tables or a series replaces the shipped coefficients, which
+are then declared ``[]`` (:func:`~thrust_estimator.config.parameters.with_own_propeller`,
+docs/plant.md).  A change
 at run time is validated as a whole (the plant is rebuilt from the candidate
 set); a bad one is refused with the one-line ParameterError text and the node
 keeps running unchanged.  An accepted change of the plant, scenario or seed
