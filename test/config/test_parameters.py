@@ -227,3 +227,22 @@ def test_the_plant_declares_the_form_a_file_does_not_give_as_empty() -> None:
         assert got["propeller.series"] == ""
         assert got["propeller.diameter"] == defaults["propeller.diameter"]
         assert got["shaft.inertia"] == defaults["shaft.inertia"]
+
+
+def test_a_joint_of_the_plant_takes_its_own_tables() -> None:
+    from thrust_estimator.config.parameters import build_per_joint, node_defaults
+    from thrust_estimator.core.series import series_tables, tables_to_four_quadrant
+
+    tables = series_tables("B4-55", 1.0, 0.25, 1000.0).to_mapping()
+    own = {"propeller": {"forward": tables["forward"], "reverse": tables["reverse"]}}
+    nested = config.deep_merge(node_defaults("plant_simulator"), {"joints": {"stbd": own}})
+    built = build_per_joint(build_simulator_config, nested, ["port", "stbd"])
+    assert built["stbd"].plant.propeller == tables_to_four_quadrant(series_tables("B4-55", 1.0, 0.25, 1000.0))
+    assert (
+        built["port"].plant.propeller
+        == build_simulator_config(node_defaults("plant_simulator")).plant.propeller
+    )
+    own["propeller"].pop("reverse")
+    nested = config.deep_merge(node_defaults("plant_simulator"), {"joints": {"stbd": own}})
+    with pytest.raises(ParameterError, match=r"^joints\.stbd\.propeller\.reverse = None: is required"):
+        build_per_joint(build_simulator_config, nested, ["port", "stbd"])

@@ -11,6 +11,7 @@ from typing import Any
 import pytest
 import yaml
 from geometry_msgs.msg import WrenchStamped
+from rcl_interfaces.srv import SetParameters
 from rclpy.parameter import Parameter as _Parameter
 
 import thrust_estimator
@@ -122,11 +123,22 @@ def test_a_table_set_at_run_time_is_refitted_and_applied_as_one(tmp_path: Path) 
                 context=ros.context, parameter_overrides=overrides + _table_params(_tables("B4-55"))
             )
         )
+        truth = ros.collect("truth/thrust", WrenchStamped)
+        assert ros.spin_until(lambda: len(truth) >= 3)
         before = plant.config.plant.propeller
-        result = plant.set_parameters_atomically(_table_params(_tables("B4-70", 0.8)))
-        assert result.successful, result.reason
+        request = SetParameters.Request(
+            parameters=[p.to_parameter_msg() for p in _table_params(_tables("B4-70", 0.8))]
+        )  # one service request, as a client without rclpy's node API sends it
+        response = ros.call("/plant_simulator/set_parameters", SetParameters, request)
+        assert response is not None
+        assert all(r.successful for r in response.results), [r.reason for r in response.results]
         assert plant.config.plant.propeller == tables_to_four_quadrant(series_tables("B4-70", 0.8, D, RHO))
         assert plant.config.plant.propeller != before
+        n = len(truth)
+        assert ros.spin_until(lambda: len(truth) >= n + 3)  # running on the new propeller
+        result = plant.set_parameters_atomically(_table_params(_tables("B4-55")))
+        assert result.successful, result.reason
+        assert plant.config.plant.propeller == before
         now = plant.config.plant.propeller
         (short,) = plant.set_parameters([Parameter("propeller.forward.j", value=[0.0, 0.5, 1.0])])
         assert not short.successful  # one key of a table alone: the lengths disagree
