@@ -46,6 +46,7 @@ def _params_file(path: Path, propeller: dict[str, Any], **params: Any) -> Path:
     return path
 
 
+@pytest.mark.slow
 def test_a_plant_node_given_b4_55_tables_runs_as_batch_simulate(tmp_path: Path) -> None:
     path = _params_file(tmp_path / "b4_55.yaml", _tables("B4-55"), scenario=SCENARIO, seed=SEED)
     declared = [p.name for p in node_parameters("plant_simulator")]
@@ -112,6 +113,7 @@ def _table_params(tables: dict[str, Any]) -> list[Any]:
     ]
 
 
+@pytest.mark.slow
 def test_a_table_set_at_run_time_is_refitted_and_applied_as_one(tmp_path: Path) -> None:
     with RosHarness() as ros:
         overrides = [
