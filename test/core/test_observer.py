@@ -16,6 +16,7 @@ import pytest
 
 from thrust_estimator.core.errors import ParameterError
 from thrust_estimator.core.observer import (
+    CACHE_SIZE,
     GainReport,
     Observer,
     ShaftObserverGains,
@@ -420,10 +421,74 @@ def test_reconfigure_keeps_the_state_and_refuses_unstable_gains() -> None:
 
 @pytest.mark.parametrize("shaft", [PAPER_SHAFT, OTHER_SHAFT])
 def test_inline_friction_matches_m12(shaft: Shaft) -> None:
-    """The hot loop's inline N(omega) + kf2 omega is the one M12 of shaft.Friction.torque."""
+    """The N(omega) that step evaluates (inside _solve_friction) is M12 of Friction.torque less kf2 omega.
+
+    _solve_friction returns the root w of w + c N(w) = a0 and N(w) in the hot loop's own form;
+    both are held against the reference M12 over omega through 0 and c from 0 to stiff.
+    """
     obs = Observer(shaft, PAPER_GAINS if shaft is PAPER_SHAFT else OTHER_GAINS)
-    for w in np.concatenate((np.linspace(-80.0, 80.0, 801), [-1e-4, -1e-6, 0.0, 1e-6, 1e-4])):
-        ref = float(shaft.friction.torque(float(w)))
-        inline = obs.nonlinear_friction(float(w)) + shaft.friction.kf2 * float(w)
-        assert inline == pytest.approx(ref, rel=1e-12, abs=1e-15)
-        assert obs.friction(float(w)) == ref
+    kf2 = shaft.friction.kf2
+    targets = np.concatenate((np.linspace(-80.0, 80.0, 401), [-1e-4, -1e-6, 0.0, 1e-6, 1e-4]))
+    for c in (0.0, 1e-3, 0.1, 5.0):
+        for a0 in targets:
+            w, n_w = obs._solve_friction(float(a0), c, float(a0))
+            ref = float(shaft.friction.torque(w)) - kf2 * w
+            assert n_w == pytest.approx(ref, rel=1e-12, abs=1e-15)
+            assert w + c * ref == pytest.approx(float(a0), rel=1e-9, abs=1e-9 * shaft.friction.epsilon)
+    for w in (-50.0, -0.01, 0.0, 1e-4, 3.0, 80.0):
+        assert obs.nonlinear_friction(w) == float(shaft.friction.torque(w)) - kf2 * w
+        assert obs.friction(w) == float(shaft.friction.torque(w))
+
+
+def _reference_step(obs: Observer, ref: Observer, dt_ns: int, omega: float, qm: float) -> None:
+    """Step ``ref`` with the matrices of linear_step_matrices, for the same sub-steps as ``obs``."""
+    n, *_ = obs.step_matrices(dt_ns)
+    e, p, k = linear_step_matrices(ref._a, dt_ns * 1e-9 / n)
+    ref._cache[dt_ns] = (n, e, p, k)
+    ref.step_ns(dt_ns, omega, qm)
+
+
+@pytest.mark.parametrize("jitter_ns", [0, 1_000, 50_000, 2_000_000])
+def test_jittered_steps_match_the_reference_matrices(jitter_ns: int) -> None:
+    """Stamps 5 ms apart +- jitter: closed-form matrices (cached by the ns step) as the reference."""
+    rng = np.random.default_rng(7)
+    obs = Observer(PAPER_SHAFT, PAPER_GAINS)
+    ref = Observer(PAPER_SHAFT, PAPER_GAINS)
+    obs.initialise(20.0, 1.0)
+    ref.initialise(20.0, 1.0)
+    for i in range(400):
+        dt_ns = 5_000_000 + int(rng.integers(-jitter_ns, jitter_ns + 1))
+        w = 20.0 + 25.0 * math.sin(0.02 * i)  # through 0 and back
+        q = 0.5 * math.sin(0.02 * i + 0.3)
+        obs.step_ns(dt_ns, w, q)
+        _reference_step(obs, ref, dt_ns, w, q)
+        assert obs.omega_hat == pytest.approx(ref.omega_hat, rel=1e-10, abs=1e-10)
+        assert obs.torque_hat == pytest.approx(ref.torque_hat, rel=1e-10, abs=1e-10)
+
+
+def test_the_matrix_cache_is_bounded_and_does_not_change_results() -> None:
+    """Thousands of distinct steps: the cache keeps CACHE_SIZE, and a cold observer agrees bit for bit."""
+    rng = np.random.default_rng(3)
+    steps = [5_000_000 + int(x) for x in rng.integers(-50_000, 50_001, 3000)]
+    hot = Observer(PAPER_SHAFT, PAPER_GAINS)
+    hot.initialise(10.0, 0.5)
+    for i, dt_ns in enumerate(steps):
+        hot.step_ns(dt_ns, 10.0 + math.sin(0.01 * i), 0.5)
+    assert len(hot._cache) == CACHE_SIZE
+    for i, dt_ns in enumerate(steps[-10:]):
+        cold = Observer(PAPER_SHAFT, PAPER_GAINS)
+        assert cold.step_matrices(dt_ns) == hot.step_matrices(dt_ns)
+        assert steps[-10 + i] in hot._cache
+
+
+def test_step_in_seconds_is_the_step_to_the_nanosecond() -> None:
+    a = Observer(PAPER_SHAFT, PAPER_GAINS)
+    b = Observer(PAPER_SHAFT, PAPER_GAINS)
+    for obs in (a, b):
+        obs.initialise(15.0, 0.8)
+    t0 = 1000.0  # stamps in float seconds: each dt carries a different rounding
+    for i in range(1, 50):
+        dt = (t0 + i * 0.005) - (t0 + (i - 1) * 0.005)
+        a.step(dt, 15.0 + 0.1 * i, 0.8)
+        b.step_ns(5_000_000, 15.0 + 0.1 * i, 0.8)
+    assert (a.omega_hat, a.torque_hat) == (b.omega_hat, b.torque_hat)

@@ -2,7 +2,7 @@
 
 :class:`Observer` integrates M17–M18 with the friction Q_f of M12 split as kf2 omega + N(omega):
 the linear part exactly over each sub-step for inputs linear between samples (first-order hold,
-:func:`linear_step_matrices`), the stiff nonlinear friction N implicitly at the end of the step
+:mod:`~thrust_estimator.core.step_matrices`), the stiff nonlinear friction N implicitly at the end of the step
 (safeguarded Newton), so no chatter when omega_hat crosses zero.  :func:`check_gains` refuses
 gains whose linearised error dynamics are not stable ((S1) l1 > -kf2 - J_m/tau1, (S2) l2 >
 -(kf2 + l1)/tau1, l2 > 0) and reports the poles and the Proposition 1 (A4–A5) certificate.  Units
@@ -20,9 +20,11 @@ from typing import Any
 
 from thrust_estimator.core.errors import ParameterError
 from thrust_estimator.core.shaft import Shaft
+from thrust_estimator.core.step_matrices import Mat2, linear_step_matrices, step_matrices
 from thrust_estimator.core.validation import build_section, check_fields, param, positive
 
 __all__ = [
+    "CACHE_SIZE",
     "DEFAULT_MAX_SUBSTEP",
     "GainReport",
     "Observer",
@@ -34,7 +36,10 @@ __all__ = [
 DEFAULT_MAX_SUBSTEP = 5.0e-3
 """Default longest integration sub-step of :class:`Observer` [s]."""
 
-_Mat = tuple[float, float, float, float]  # row-major 2x2 (m00, m01, m10, m11)
+CACHE_SIZE = 64
+"""Steps whose matrices an :class:`Observer` keeps (the oldest goes first; a miss costs a few us)."""
+
+_Mat = Mat2
 
 
 @dataclass(frozen=True, slots=True)
@@ -227,63 +232,6 @@ def check_gains(
 
 
 # ---------------------------------------------------------------------------
-# exact step matrices of the linear part
-# ---------------------------------------------------------------------------
-
-
-def _mul(x: _Mat, y: _Mat) -> _Mat:
-    return (
-        x[0] * y[0] + x[1] * y[2],
-        x[0] * y[1] + x[1] * y[3],
-        x[2] * y[0] + x[3] * y[2],
-        x[2] * y[1] + x[3] * y[3],
-    )
-
-
-def _add(x: _Mat, y: _Mat, cx: float = 1.0, cy: float = 1.0) -> _Mat:
-    return (cx * x[0] + cy * y[0], cx * x[1] + cy * y[1], cx * x[2] + cy * y[2], cx * x[3] + cy * y[3])
-
-
-def linear_step_matrices(a: _Mat, h: float) -> tuple[_Mat, _Mat, _Mat]:
-    """E = exp(hA), P = h phi1(hA), K = h phi2(hA) of a 2x2 matrix ``a`` (row-major), ``h`` [s].
-
-    x(h) = E x(0) + P v(0) + K (v(h) - v(0)) solves x' = A x + v(t) exactly for
-    v linear in t.  Computed by scaling and squaring, which has no
-    cancellation for any spectrum (stiff, complex, repeated eigenvalues):
-    M = hA / 2^s with |M| <= 1/4, Taylor series of exp, phi1, phi2 to order 12,
-    then s times exp(2M) = exp(M)^2, phi1(2M) = (exp(M) + I) phi1(M) / 2,
-    phi2(2M) = (phi1(M)^2 + 2 phi2(M)) / 4.
-    """
-    a00, a01, a10, a11 = a
-    norm = max(abs(a00) + abs(a01), abs(a10) + abs(a11)) * h
-    s = 0
-    while norm > 0.25:
-        norm *= 0.5
-        s += 1
-    sc = h / 2.0**s
-    m: _Mat = (a00 * sc, a01 * sc, a10 * sc, a11 * sc)
-    eye: _Mat = (1.0, 0.0, 0.0, 1.0)
-    # Horner-free accumulation of sum M^n c_n for the three series
-    e = eye
-    p1 = eye
-    p2: _Mat = (0.5, 0.0, 0.0, 0.5)
-    power = eye
-    fact = 1.0
-    for n in range(1, 13):
-        power = _mul(power, m)
-        fact *= n
-        e = _add(e, power, 1.0, 1.0 / fact)
-        p1 = _add(p1, power, 1.0, 1.0 / (fact * (n + 1)))
-        p2 = _add(p2, power, 1.0, 1.0 / (fact * (n + 1) * (n + 2)))
-    for _ in range(s):
-        p2 = _add(_mul(p1, p1), p2, 0.25, 0.5)
-        p1 = _mul(_add(e, eye), p1)
-        p1 = (0.5 * p1[0], 0.5 * p1[1], 0.5 * p1[2], 0.5 * p1[3])
-        e = _mul(e, e)
-    return e, (h * p1[0], h * p1[1], h * p1[2], h * p1[3]), (h * p2[0], h * p2[1], h * p2[2], h * p2[3])
-
-
-# ---------------------------------------------------------------------------
 # the observer
 # ---------------------------------------------------------------------------
 
@@ -313,6 +261,7 @@ class Observer:
         "_l1",
         "_l2",
         "_max_substep",
+        "_n_hat",
         "_nmax",
         "_omega_in",
         "_qm_in",
@@ -330,6 +279,7 @@ class Observer:
         self.residual = 0.0
         self._omega_in = 0.0
         self._qm_in = 0.0
+        self._n_hat = 0.0
         self._init = False
         self._configure(shaft, gains, max_substep)
 
@@ -355,7 +305,9 @@ class Observer:
         self._l1 = gains.l1
         self._l2 = gains.l2
         self._a: _Mat = (-(fr.kf2 + gains.l1) / self._jm, -1.0 / self._jm, gains.l2, -1.0 / gains.tau1)
-        self._cache: dict[float, tuple[_Mat, _Mat, _Mat]] = {}
+        self._cache: dict[int, tuple[int, _Mat, _Mat, _Mat]] = {}
+        if self._init:
+            self._n_hat = self.nonlinear_friction(self.omega_hat)
 
     @property
     def shaft(self) -> Shaft:
@@ -401,8 +353,9 @@ class Observer:
         return float(self._shaft.friction.torque(float(omega)))
 
     def nonlinear_friction(self, omega: float) -> float:
-        """N(omega) = Q_f(omega) - kf2 omega [N m], the form :meth:`step` inlines (M12)."""
-        return self._kf1c * math.atan(omega / self._eps) + self._kf3 * math.atan(self._kf4 * omega)
+        """N(omega) = Q_f(omega) - kf2 omega [N m] (M12), the part :meth:`step` takes implicitly."""
+        w = float(omega)
+        return self.friction(w) - self._kf2 * w
 
     def initialise(self, omega: float, motor_torque: float, torque_hat: float | None = None) -> None:
         """Start from a sample: omega_hat = omega, Qp_hat = R_gb Q_m - Q_f(omega) unless given.
@@ -417,19 +370,40 @@ class Observer:
         self.residual = 0.0
         self._omega_in = float(omega)
         self._qm_in = float(motor_torque)
+        self._n_hat = self.nonlinear_friction(self.omega_hat)
         self._init = True
 
-    def _matrices(self, h: float) -> tuple[_Mat, _Mat, _Mat]:
-        mats = self._cache.get(h)
-        if mats is None:
-            mats = linear_step_matrices(self._a, h)
-            if len(self._cache) > 32:
-                self._cache.clear()
-            self._cache[h] = mats
-        return mats
+    def step_matrices(self, dt_ns: int) -> tuple[int, _Mat, _Mat, _Mat]:
+        """(n, E, P, K) of a step of ``dt_ns`` [ns] > 0 taken as n equal sub-steps h = dt/n.
 
-    def _solve_friction(self, a0: float, c: float, guess: float) -> float:
-        """Root of w + c N(w) = a0 (strictly increasing in w), safeguarded Newton."""
+        E, P, K are the exact step matrices of the linear part at h
+        (:func:`~thrust_estimator.core.step_matrices.step_matrices`); n is the least number of
+        sub-steps no longer than ``max_substep`` (doubled until P[0][0] > 0).  Kept for the last
+        :data:`CACHE_SIZE` distinct steps, keyed by the integer nanoseconds, so periodic stamps
+        always hit and a jittered step costs one closed-form evaluation.
+        """
+        entry = self._cache.get(dt_ns)
+        if entry is None:
+            dt = dt_ns * 1e-9
+            n = max(1, math.ceil(dt / self._max_substep - 1e-9))
+            while True:
+                e, p, k = step_matrices(self._a, dt / n)
+                if p[0] > 0.0 or n > 1 << 20:
+                    break
+                n *= 2
+            entry = (n, e, p, k)
+            cache = self._cache
+            if len(cache) >= CACHE_SIZE:
+                del cache[next(iter(cache))]
+            cache[dt_ns] = entry
+        return entry
+
+    def _solve_friction(self, a0: float, c: float, guess: float) -> tuple[float, float]:
+        """Root w of w + c N(w) = a0 (strictly increasing in w) by safeguarded Newton, and N(w).
+
+        The one form of N(omega) (M12 less kf2 omega) and its slope that :meth:`step` evaluates;
+        test/core/test_observer.py holds it against :meth:`Friction.torque`.
+        """
         kf1c, kf3, kf4, eps = self._kf1c, self._kf3, self._kf4, self._eps
         lo = a0 - c * self._nmax
         hi = a0 + c * self._nmax
@@ -437,45 +411,56 @@ class Observer:
         tol = 1e-9 * eps + 1e-14 * abs(a0)
         for _ in range(100):
             x = w / eps
-            g = w + c * (kf1c * math.atan(x) + kf3 * math.atan(kf4 * w)) - a0
+            nw = kf1c * math.atan(x) + kf3 * math.atan(kf4 * w)
+            g = w + c * nw - a0
             if g > 0.0:
                 hi = w
             elif g < 0.0:
                 lo = w
             else:
-                return w
+                return w, nw
             dg = 1.0 + c * (kf1c / (eps * (1.0 + x * x)) + kf3 * kf4 / (1.0 + (kf4 * w) ** 2))
             w_new = w - g / dg
             if not lo < w_new < hi:
                 w_new = 0.5 * (lo + hi)
             if abs(w_new - w) <= tol or hi - lo <= tol:
-                return w_new
+                w = w_new
+                break
             w = w_new
-        return w
+        return w, kf1c * math.atan(w / eps) + kf3 * math.atan(kf4 * w)
 
     def step(self, dt: float, omega: float, motor_torque: float) -> tuple[float, float]:
         """Advance by ``dt`` [s] > 0 to a new sample (``omega`` [rad/s], ``motor_torque`` [N m]).
 
-        The inputs are interpolated linearly from the previous sample.  Returns
-        (omega_hat, Qp_hat).  Not initialised: initialises from this sample.
+        ``dt`` is taken to the nanosecond (stamps are integer nanoseconds; at least 1 ns), see
+        :meth:`step_ns`.  Returns (omega_hat, Qp_hat).  Not initialised: initialises from this
+        sample.
+        """
+        if not dt > 0.0:
+            if not self._init:
+                self.initialise(omega, motor_torque)
+                return self.omega_hat, self.torque_hat
+            raise ValueError(f"dt = {dt!r}: must be > 0")
+        return self.step_ns(max(1, round(dt * 1e9)), omega, motor_torque)
+
+    def step_ns(self, dt_ns: int, omega: float, motor_torque: float) -> tuple[float, float]:
+        """Advance by ``dt_ns`` [ns] > 0 to a new sample (``omega`` [rad/s], ``motor_torque`` [N m]).
+
+        The inputs are interpolated linearly from the previous sample (first-order hold) over
+        the sub-steps of :meth:`step_matrices`.  Returns (omega_hat, Qp_hat).  Not initialised:
+        initialises from this sample.
         """
         if not self._init:
             self.initialise(omega, motor_torque)
             return self.omega_hat, self.torque_hat
-        if not dt > 0.0:
-            raise ValueError(f"dt = {dt!r}: must be > 0")
-        n = max(1, math.ceil(dt / self._max_substep - 1e-9))
+        if not dt_ns > 0:
+            raise ValueError(f"dt_ns = {dt_ns!r}: must be > 0")
+        n, (e00, e01, e10, e11), (p00, p01, p10, p11), (k00, k01, k10, k11) = self.step_matrices(dt_ns)
         jm, rgb, l1, l2 = self._jm, self._rgb, self._l1, self._l2
-        kf1c, kf3, kf4, eps = self._kf1c, self._kf3, self._kf4, self._eps
-        w0, q0 = self.omega_hat, self.torque_hat
+        w0, q0, n0 = self.omega_hat, self.torque_hat, self._n_hat
         om_a, qm_a = self._omega_in, self._qm_in
-        while True:
-            h = dt / n
-            (e00, e01, e10, e11), (p00, p01, p10, p11), (k00, k01, k10, k11) = self._matrices(h)
-            if p00 > 0.0 or n > 1 << 20:
-                break
-            n *= 2
         c = p00 / jm
+        p10j = p10 / jm
         d_om = (omega - om_a) / n
         d_qm = (motor_torque - qm_a) / n
         for i in range(n):
@@ -489,13 +474,11 @@ class Observer:
             dv1 = -l2 * (ob - oa)
             a0 = e00 * w0 + e01 * q0 + p00 * v0a + p01 * v1a + k00 * dv0 + k01 * dv1
             a1 = e10 * w0 + e11 * q0 + p10 * v0a + p11 * v1a + k10 * dv0 + k11 * dv1
-            guess = a0 - c * (kf1c * math.atan(w0 / eps) + kf3 * math.atan(kf4 * w0))
-            w1 = self._solve_friction(a0, c, guess)
-            n1 = kf1c * math.atan(w1 / eps) + kf3 * math.atan(kf4 * w1)
-            q0 = a1 - (p10 / jm) * n1
-            w0 = w1
+            w0, n0 = self._solve_friction(a0, c, a0 - c * n0)
+            q0 = a1 - p10j * n0
         self.omega_hat = w0
         self.torque_hat = q0
+        self._n_hat = n0
         self.residual = omega - w0
         self._omega_in = float(omega)
         self._qm_in = float(motor_torque)
