@@ -12,7 +12,9 @@ and, for reference, the estimator core alone (``ThrustEstimator.update``):
   memory, so that it finds the caches as a sample at 200 Hz finds them on a shared machine;
 - spin_once: a sample published in the same Context, 0.5 ms to arrive, then one
   ``SingleThreadedExecutor.spin_once`` that takes and handles it (rclpy rebuilds the wait set,
-  as for every sample live), ``--cold`` times.
+  as for every sample live), ``--cold`` times;
+- the estimator node's callback and the core again with stamps jittered by +-1 us and +-50 us
+  (uniform, seeded), as real drives stamp.
 
 The nodes' outputs have no subscriber here. Wall-clock figures: informative, never asserted.
 """
@@ -44,19 +46,31 @@ from thrust_estimator.nodes.estimator import EstimatorNode
 from thrust_estimator.testing.passthrough import PassThroughNode
 
 PERIOD_NS = 5_000_000
+JITTERS_NS = (1_000, 50_000)
+"""Stamp jitter of the jittered rows [ns] (uniform +-jitter around the periodic stamp, seeded)."""
 T0_NS = 1_700_000_000_000_000_000
 _SWEEP = np.ones(64 * 2**20 // 8)  # 64 MiB
 
 
 class _Samples:
-    """Samples (stamp [ns], omega [rad/s], Q_m [N m]) with ever later stamps and a moving omega."""
+    """Samples (stamp [ns], omega [rad/s], Q_m [N m]) with ever later stamps and a moving omega.
 
-    def __init__(self) -> None:
+    ``jitter_ns``: each stamp moved by a uniform +-jitter from its periodic place (seeded).
+    """
+
+    def __init__(self, jitter_ns: int = 0, seed: int = 0) -> None:
         self.k = 0
+        self.jitter_ns = jitter_ns
+        self.rng = np.random.default_rng(seed)
 
     def take(self, n: int) -> list[tuple[int, float, float]]:
+        j = self.jitter_ns
         out = [
-            (T0_NS + k * PERIOD_NS, 40.0 + 0.5 * math.sin(0.01 * k), 2.0 + 0.05 * math.cos(0.01 * k))
+            (
+                T0_NS + k * PERIOD_NS + (int(self.rng.integers(-j, j + 1)) if j else 0),
+                40.0 + 0.5 * math.sin(0.01 * k),
+                2.0 + 0.05 * math.cos(0.01 * k),
+            )
             for k in range(self.k + 1, self.k + n + 1)
         ]
         self.k += n
@@ -79,13 +93,14 @@ def _median_us(call: Callable[[Any], object], inputs: Sequence[Any], *, cold: bo
     return statistics.median(times) / 1e3
 
 
-def _node_rows(ctx: Context, make: Any, samples: int, cold: int) -> dict[str, float]:
+def _node_rows(ctx: Context, make: Any, samples: int, cold: int, jitter_ns: int = 0) -> dict[str, float]:
+    """hot, cold and (without jitter) spin_once figures of one node's shaft/state callback."""
     node = make(context=ctx)
     helper = Node("bench_callback_helper", context=ctx)
     executor = SingleThreadedExecutor(context=ctx)
     executor.add_node(node)
     try:
-        src = _Samples()
+        src = _Samples(jitter_ns)
         callback = node._on_state  # the node's shaft/state callback (one joint)
         for raw in src.raw(200):
             callback(raw)
@@ -93,6 +108,8 @@ def _node_rows(ctx: Context, make: Any, samples: int, cold: int) -> dict[str, fl
             "hot": _median_us(callback, src.raw(samples), cold=False),
             "cold": _median_us(callback, src.raw(cold), cold=True),
         }
+        if jitter_ns:
+            return out
         pub = helper.create_publisher(JointState, "shaft/state", QOS_PUBLISHER)
         deadline = time.monotonic() + 10.0
         while pub.get_subscription_count() < 1 and time.monotonic() < deadline:
@@ -113,9 +130,9 @@ def _node_rows(ctx: Context, make: Any, samples: int, cold: int) -> dict[str, fl
         node.destroy_node()
 
 
-def _core_rows(samples: int, cold: int) -> dict[str, float]:
+def _core_rows(samples: int, cold: int, jitter_ns: int = 0) -> dict[str, float]:
     est = build_estimator_for(None)
-    src = _Samples()
+    src = _Samples(jitter_ns)
 
     def update(sample: tuple[int, float, float]) -> None:
         est.update((sample[0] - T0_NS) * 1e-9, sample[1], sample[2])
@@ -149,10 +166,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         ):
             r = _node_rows(ctx, make, args.samples, args.cold)
             print(f"| {label} | {r['hot']:.1f} | {r['cold']:.1f} | {r['spin_once']:.1f} |", flush=True)
+        for jit in JITTERS_NS:
+            r = _node_rows(ctx, EstimatorNode, args.samples, args.cold, jit)
+            what = f"estimator node, callback, stamps +-{jit / 1e3:g} us"
+            print(f"| {what} | {r['hot']:.1f} | {r['cold']:.1f} | |", flush=True)
     finally:
         ctx.try_shutdown()
-    r = _core_rows(args.samples, args.cold)
-    print(f"| estimator core, ThrustEstimator.update | {r['hot']:.1f} | {r['cold']:.1f} | |")
+    for jit in (0, *JITTERS_NS):
+        r = _core_rows(args.samples, args.cold, jit)
+        what = f", stamps +-{jit / 1e3:g} us" if jit else ""
+        print(f"| estimator core, ThrustEstimator.update{what} | {r['hot']:.1f} | {r['cold']:.1f} | |")
     print(f"\n# load average at end {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     return 0
 

@@ -1,7 +1,7 @@
 """Accuracy and cost of the thrust estimator core on every scenario; prints tables.
 
     .venv/bin/python benchmarks/bench_estimator.py [--scenarios a,b,...] [--rate 200] [--seed 0]
-                                                  [--no-tau] [--estimator-params FILE]
+                                                  [--no-tau] [--cost-only] [--estimator-params FILE]
 
 For every scenario of ``config/scenarios/`` the plant (``core.plant.Plant`` via
 ``simulation.run_simulation``; thrust_step in closed loop with the shipped
@@ -21,6 +21,9 @@ would: noise, friction drift, losses are the plant's and unknown to it).
 2. G_QT approximation error per direction of the default propeller (001: 8 %, 13 %).
 3. Sensitivity to tau1 from 0.01 s to 100 s (001 Fig. 12) over the open-water scenarios.
 4. Cost of ``ThrustEstimator.update`` per sample [us] (wall clock; informative only).
+5. The same with stamps jittered by +-1 us and +-50 us (uniform, seeded, integer nanoseconds),
+   split into the observer (``Observer.step_ns``, step matrices included), the closed-form step
+   matrices alone, the thrust map and the rest of ``update``.
 
 Targets: NRMSE <= 5 % in open water and with the wake screen, <= 8 % in waves
 and at least 2x better than the CT baseline there.
@@ -29,6 +32,7 @@ and at least 2x better than the CT baseline there.
 from __future__ import annotations
 
 import argparse
+import itertools
 import math
 import platform
 import sys
@@ -281,6 +285,83 @@ def table_cost(base: EstimatorParams, recorded: Mapping[str, Mapping[str, FloatA
     )
 
 
+JITTERS_US = (0.0, 1.0, 50.0)
+"""Stamp jitter of table 5 [us]: uniform in +-jitter around the periodic stamp."""
+
+
+def jittered(t: FloatArray, jitter_us: float, seed: int) -> list[float]:
+    """Stamps ``t`` [s] moved by uniform +-``jitter_us`` [us] (seeded), rounded to the nanosecond."""
+    rng = np.random.default_rng(seed)
+    ns = np.round(t * 1e9).astype(np.int64)
+    if jitter_us:
+        j = round(jitter_us * 1e3)
+        ns = ns + rng.integers(-j, j + 1, ns.size)
+    return [float(x) * 1e-9 for x in ns]
+
+
+def _best_us(run: Any, n: int, repeat: int = 5) -> float:
+    best = math.inf
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        run()
+        best = min(best, (time.perf_counter() - t0) / n * 1e6)
+    return best
+
+
+def table_cost_jitter(
+    base: EstimatorParams, recorded: Mapping[str, Mapping[str, FloatArray]], seed: int
+) -> None:
+    """Cost of update with jittered stamps, and where it goes, on the first recorded scenario."""
+    from thrust_estimator.core.observer import Observer
+    from thrust_estimator.core.step_matrices import step_matrices
+
+    name, data = next(iter(recorded.items()))
+    ws = list(map(float, data["omega_meas"]))
+    qs = list(map(float, data["motor_torque_meas"]))
+    n = len(ws)
+    print(f"\n5. Cost per sample with stamp jitter [us] (wall clock, best of 5; {name}, {n} samples)\n")
+    print(f"{'jitter':>10}{'update':>9}{'observer':>10}{'matrices':>10}{'map':>7}{'rest':>7}")
+    for jit in JITTERS_US:
+        ts = jittered(data["t"], jit, seed)
+        dts = [max(1, round((b - a) * 1e9)) for a, b in itertools.pairwise(ts)]
+
+        def run_update(ts: list[float] = ts) -> None:
+            est = ThrustEstimator(base)
+            for i in range(n):
+                est.update(ts[i], ws[i], qs[i])
+
+        def run_observer(dts: list[int] = dts) -> None:
+            obs = Observer(base.shaft, base.observer, base.max_substep)
+            obs.initialise(ws[0], qs[0])
+            for i in range(1, n):
+                obs.step_ns(dts[i - 1], ws[i], qs[i])
+
+        est = ThrustEstimator(base)
+        distinct = list({d: None for d in dts})
+        m = len(distinct)
+
+        def run_matrices(distinct: list[int] = distinct, a: Any = est._observer._a) -> None:
+            for d in distinct:
+                step_matrices(a, d * 1e-9)
+
+        def run_map(tmap: Any = est.thrust_map) -> None:
+            for i in range(n):
+                tmap.evaluate(ws[i], qs[i])
+
+        t_up = _best_us(run_update, n)
+        t_obs = _best_us(run_observer, n)
+        t_mat = _best_us(run_matrices, m) * m / n
+        t_map = _best_us(run_map, n)
+        rest = t_up - t_obs - t_map
+        label = f"+-{jit:g} us"
+        print(f"{label:>10}{t_up:9.1f}{t_obs:10.1f}{t_mat:10.1f}{t_map:7.1f}{rest:7.1f}")
+    print(
+        "(observer: Observer.step_ns alone, matrices included; matrices: the closed form on every "
+        "distinct step, per sample; map: ThrustMap.evaluate; rest: update less both, i.e. input "
+        "checks, counters, baselines and the Estimate)"
+    )
+
+
 def main(argv: list[str] | None = None) -> int:
     from thrust_estimator.factory import load_estimator_params
     from thrust_estimator.scenario import list_scenarios
@@ -290,6 +371,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--rate", type=float, default=200.0, help="sample rate [Hz] (default 200, as 001)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--no-tau", action="store_true", help="skip the tau1 sweep")
+    ap.add_argument("--cost-only", action="store_true", help="tables 4 and 5 only, on the scenarios given")
     ap.add_argument("--estimator-params", default=None, help="estimator YAML (default: shipped)")
     args = ap.parse_args(argv)
     base = load_estimator_params(Path(args.estimator_params) if args.estimator_params else None)
@@ -304,11 +386,15 @@ def main(argv: list[str] | None = None) -> int:
     print(f"estimator: {args.estimator_params or 'config/estimator.yaml'}; {base.observer}; {args.rate:g} Hz")
     rep = ThrustEstimator(base).gain_report
     print(f"gains: {rep.summary()}")
-    recorded = table_accuracy(base, names, args.rate, args.seed)
-    table_gqt(base)
-    if not args.no_tau:
-        table_tau(base, recorded)
+    if args.cost_only:
+        recorded = {name: record(name, args.rate, args.seed)[0] for name in names}
+    else:
+        recorded = table_accuracy(base, names, args.rate, args.seed)
+        table_gqt(base)
+        if not args.no_tau:
+            table_tau(base, recorded)
     table_cost(base, recorded, args.rate)
+    table_cost_jitter(base, recorded, args.seed)
     return 0
 
 

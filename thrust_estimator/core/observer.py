@@ -26,6 +26,7 @@ from thrust_estimator.core.validation import build_section, check_fields, param,
 __all__ = [
     "CACHE_SIZE",
     "DEFAULT_MAX_SUBSTEP",
+    "SUBSTEP_SLACK",
     "GainReport",
     "Observer",
     "ShaftObserverGains",
@@ -38,6 +39,9 @@ DEFAULT_MAX_SUBSTEP = 5.0e-3
 
 CACHE_SIZE = 64
 """Steps whose matrices an :class:`Observer` keeps (the oldest goes first; a miss costs a few us)."""
+
+SUBSTEP_SLACK = 1.02
+"""A sub-step may be this much longer than ``max_substep``: a jittered nominal step stays one."""
 
 _Mat = Mat2
 
@@ -266,6 +270,8 @@ class Observer:
         "_omega_in",
         "_qm_in",
         "_rgb",
+        "_ring",
+        "_ring_at",
         "_shaft",
         "omega_hat",
         "report",
@@ -306,6 +312,8 @@ class Observer:
         self._l2 = gains.l2
         self._a: _Mat = (-(fr.kf2 + gains.l1) / self._jm, -1.0 / self._jm, gains.l2, -1.0 / gains.tau1)
         self._cache: dict[int, tuple[int, _Mat, _Mat, _Mat]] = {}
+        self._ring = [-1] * CACHE_SIZE  # the cached steps in the order they came; -1 free
+        self._ring_at = 0
         if self._init:
             self._n_hat = self.nonlinear_friction(self.omega_hat)
 
@@ -378,24 +386,27 @@ class Observer:
 
         E, P, K are the exact step matrices of the linear part at h
         (:func:`~thrust_estimator.core.step_matrices.step_matrices`); n is the least number of
-        sub-steps no longer than ``max_substep`` (doubled until P[0][0] > 0).  Kept for the last
+        sub-steps no longer than :data:`SUBSTEP_SLACK` ``max_substep`` (doubled until P[0][0] > 0).  Kept for the last
         :data:`CACHE_SIZE` distinct steps, keyed by the integer nanoseconds, so periodic stamps
         always hit and a jittered step costs one closed-form evaluation.
         """
         entry = self._cache.get(dt_ns)
         if entry is None:
             dt = dt_ns * 1e-9
-            n = max(1, math.ceil(dt / self._max_substep - 1e-9))
+            n = max(1, math.ceil(dt / (SUBSTEP_SLACK * self._max_substep) - 1e-9))
             while True:
                 e, p, k = step_matrices(self._a, dt / n)
                 if p[0] > 0.0 or n > 1 << 20:
                     break
                 n *= 2
             entry = (n, e, p, k)
-            cache = self._cache
-            if len(cache) >= CACHE_SIZE:
-                del cache[next(iter(cache))]
-            cache[dt_ns] = entry
+            ring, i = self._ring, self._ring_at
+            old = ring[i]
+            if old >= 0:
+                del self._cache[old]
+            ring[i] = dt_ns
+            self._ring_at = (i + 1) % CACHE_SIZE
+            self._cache[dt_ns] = entry
         return entry
 
     def _solve_friction(self, a0: float, c: float, guess: float) -> tuple[float, float]:
