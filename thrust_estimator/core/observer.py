@@ -386,9 +386,10 @@ class Observer:
 
         E, P, K are the exact step matrices of the linear part at h
         (:func:`~thrust_estimator.core.step_matrices.step_matrices`); n is the least number of
-        sub-steps no longer than :data:`SUBSTEP_SLACK` ``max_substep`` (doubled until P[0][0] > 0).  Kept for the last
-        :data:`CACHE_SIZE` distinct steps, keyed by the integer nanoseconds, so periodic stamps
-        always hit and a jittered step costs one closed-form evaluation.
+        sub-steps no longer than :data:`SUBSTEP_SLACK` ``max_substep`` (doubled until
+        P[0][0] > 0).  Kept for the last :data:`CACHE_SIZE` distinct steps, keyed by the integer
+        nanoseconds, so periodic stamps always hit and a jittered step costs one closed-form
+        evaluation.
         """
         entry = self._cache.get(dt_ns)
         if entry is None:
