@@ -1,6 +1,8 @@
-""":class:`BagWriter`: stream messages into a new rosbag2 bag, atomically, through ``rosbags``' public Writer.
+""":class:`BagWriter`: stream messages into a new rosbag2 bag, atomically.
 
-A bag (metadata version 9, ROS 2 Jazzy message definitions) in MCAP (default) or sqlite3 storage::
+A bag (metadata version 9, ROS 2 Jazzy message definitions) in MCAP (default; written by
+:class:`~thrust_estimator.bag.mcap_storage.McapStorage`) or sqlite3 storage (through ``rosbags``'
+public Writer)::
 
     with BagWriter("run1", storage="mcap") as bag:
         bag.write_joint_state("shaft/state", stamp_ns, omega, q_m)
@@ -18,11 +20,11 @@ A bag (metadata version 9, ROS 2 Jazzy message definitions) in MCAP (default) or
 * Topic names are stored absolute: ``"shaft/state"`` is written as ``"/shaft/state"``.
 * The log time of each message equals its ``header.stamp`` (``stamp_ns``, integer nanoseconds);
   messages without a header use ``stamp_ns`` as log time.
-* Messages are streamed (rosbags keeps only a small per-chunk index).
+* Messages are streamed (only the index of the open chunk of about 1 MiB is held).
 
-The fixed-layout messages are serialised by :mod:`thrust_estimator.bag.codec` and handed to
-``rosbags.rosbag2.Writer.write`` as bytes; anything given to :meth:`BagWriter.write_message` goes
-through ``rosbags``' typestore.
+The fixed-layout messages are serialised by :mod:`thrust_estimator.bag.codec` and handed to the
+storage as bytes; anything given to :meth:`BagWriter.write_message` goes through ``rosbags``'
+typestore.
 """
 
 from __future__ import annotations
@@ -38,6 +40,7 @@ from pathlib import Path
 from types import TracebackType
 from typing import Any, Final
 
+from thrust_estimator import __version__
 from thrust_estimator.bag.codec import (
     DiagnosticEntry,
     pack_twist_stamped,
@@ -48,6 +51,7 @@ from thrust_estimator.bag.codec import (
     serialize_joint_state,
 )
 from thrust_estimator.bag.errors import BagError
+from thrust_estimator.bag.mcap_storage import McapStorage
 from thrust_estimator.bag.metadata import (
     CLOCK,
     DIAGNOSTIC_ARRAY,
@@ -61,6 +65,7 @@ from thrust_estimator.bag.metadata import (
     is_bag,
     typestore,
 )
+from thrust_estimator.bag.msgdefs import MSGDEFS
 from thrust_estimator.core.errors import InputError
 
 __all__ = ["GROUP_FIELDS", "BagWriter", "partial_name", "remove_stale_partials", "stale_partials"]
@@ -167,7 +172,7 @@ class BagWriter:
     frame_id:
         ``header.frame_id`` of every stamped message (default ``""``).
     compress:
-        MCAP only: zstd-compressed chunks (rosbags' public storage compression,
+        MCAP only: zstd-compressed chunks (as rosbags' storage compression,
         ``CompressionMode.STORAGE``: the metadata says no rosbag2 compression and
         every MCAP reader decompresses the chunks itself).  Ignored for sqlite3.
 
@@ -197,7 +202,7 @@ class BagWriter:
         self._check_target()
         self._tmpdir: Path | None = None
         self._guarded = False  # holds the SIGTERM guard (open)
-        self._writer: Any = None  # rosbags.rosbag2.Writer while open
+        self._writer: Any = None  # McapStorage or rosbags.rosbag2.Writer (sqlite3) while open
         self._connections: dict[str, Any] = {}  # absolute topic -> rosbags connection
         self._alias: dict[tuple[str, str], Any] = {}  # (topic as given, msgtype) -> connection
 
@@ -215,8 +220,6 @@ class BagWriter:
 
     def open(self) -> BagWriter:
         """Open the bag for writing (``with`` does this); returns ``self``."""
-        from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
-
         if self._writer is not None:
             raise BagError(f"bag {str(self.path)!r} is open already")
         self._check_target()
@@ -227,13 +230,22 @@ class BagWriter:
         self._tmpdir.mkdir()
         _guard_sigterm(True)
         self._guarded = True
-        plugin = StoragePlugin.MCAP if self.storage == "mcap" else StoragePlugin.SQLITE3
         try:
-            typestore()  # created once per process (~0.1 s), before the first message
-            writer = Writer(self._tmpdir / self.path.name, version=9, storage_plugin=plugin)
-            if self.compress:
-                writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
-            writer.open()
+            writer: Any
+            if self.storage == "mcap":
+                writer = McapStorage(
+                    self._tmpdir / self.path.name,
+                    compress=self.compress,
+                    library=f"thrust_estimator-{__version__}",
+                )
+            else:
+                from rosbags.rosbag2 import StoragePlugin, Writer
+
+                typestore()  # created once per process (~0.1 s), before the first message
+                writer = Writer(
+                    self._tmpdir / self.path.name, version=9, storage_plugin=StoragePlugin.SQLITE3
+                )
+                writer.open()
         except BaseException:
             self.abort()
             raise
@@ -317,7 +329,7 @@ class BagWriter:
         name = absolute_topic(topic)
         conn = self._connections.get(name)
         if conn is None:
-            conn = self._connections[name] = self._writer.add_connection(name, msgtype, typestore=typestore())
+            conn = self._connections[name] = self._add_connection(name, msgtype, ())
         elif conn.msgtype != msgtype:
             raise BagError(f"topic {name!r} holds {conn.msgtype}; cannot write a {msgtype} to it")
         self._alias[(topic, msgtype)] = conn
@@ -332,12 +344,31 @@ class BagWriter:
         name = absolute_topic(topic)
         if name in self._connections:
             raise BagError(f"topic {name!r} is declared already")
-        conn = self._writer.add_connection(
-            name, msgtype, typestore=typestore(), offered_qos_profiles=list(offered_qos)
-        )
+        conn = self._add_connection(name, msgtype, offered_qos)
         self._connections[name] = conn
         self._alias[(topic, msgtype)] = conn
         self._alias[(name, msgtype)] = conn
+
+    def _add_connection(self, name: str, msgtype: str, offered_qos: Sequence[Any]) -> Any:
+        """A new connection of the open storage.
+
+        MCAP: the Jazzy definition and RIHS01 hash of :data:`~thrust_estimator.bag.msgdefs.MSGDEFS`
+        (the typestore is built only for another type, or to write QoS profiles).
+        """
+        if isinstance(self._writer, McapStorage):
+            known = MSGDEFS.get(msgtype)
+            if known is None:
+                store = typestore()
+                known = (store.generate_msgdef(msgtype, ros_version=2)[0], store.hash_rihs01(msgtype))
+            qos: Any = []
+            if offered_qos:
+                from rosbags.rosbag2.metadata import dump_qos_v9
+
+                qos = dump_qos_v9(list(offered_qos))
+            return self._writer.add_connection(name, msgtype, known[0], known[1], qos)
+        return self._writer.add_connection(
+            name, msgtype, typestore=typestore(), offered_qos_profiles=list(offered_qos)
+        )
 
     def _write(self, conn: Any, ts: int, data: bytes) -> None:
         writer = self._writer
