@@ -12,6 +12,13 @@
    and with the EventsExecutor (publisher thread and node share one GIL), and with the
    node in its own process started through ``main()`` as ``ros2 run`` does.
 
+Whole processes (replay against the hand-written loop, as a user runs them)::
+
+    .venv/bin/python benchmarks/bench_replay.py make-bag /tmp/r300 300 200 50   # 300 s, 200 Hz, +-50 us
+    farm-bench -n 5 --timeout 600 \\
+        --vs ".venv/bin/python benchmarks/bench_replay.py plain-loop /tmp/r300 /tmp/r300_plain" \\
+        -- .venv/bin/python -m thrust_estimator replay /tmp/r300 -o /tmp/r300_out --overwrite --no-progress
+
 Not run by ``make test``; it measures wall-clock speed, which tests never assert.
 """
 
@@ -22,6 +29,7 @@ import math
 import os
 import platform
 import shutil
+import sys
 import tempfile
 import threading
 import time
@@ -41,18 +49,24 @@ from thrust_estimator.replay import replay_bag
 RATE_HZ = 1000
 
 
-def make_bag(path: Path, seconds: float, seed: int = 1) -> int:
-    """A 1 kHz run with shaft/state, vessel/velocity, truth/thrust, truth/inflow; returns messages."""
+def make_bag(path: Path, seconds: float, seed: int = 1, rate: float = RATE_HZ, jitter_us: float = 0.0) -> int:
+    """A run with shaft/state, vessel/velocity, truth/thrust, truth/inflow; returns messages.
+
+    ``rate`` [Hz]; each stamp moved by a uniform +-``jitter_us`` [us] (seeded), as real drives stamp.
+    """
     rng = np.random.default_rng(seed)
-    n = int(seconds * RATE_HZ)
-    t = np.arange(n) / RATE_HZ
+    n = int(seconds * rate)
+    t = np.arange(n) / rate
+    period_ns = round(1e9 / rate)
+    j = round(jitter_us * 1e3)
+    jitter = rng.integers(-j, j + 1, n) if j else np.zeros(n, dtype=np.int64)
     omega = 35.0 * np.sin(2 * np.pi * 0.05 * t) + rng.normal(0.0, 0.05, n)
     qm = 1.6e-3 * np.abs(omega) * omega + 0.4 * np.sign(omega) + rng.normal(0.0, 0.01, n)
     u = 0.5 + 0.3 * np.sin(2 * np.pi * 0.02 * t)
     thrust = 0.09 * np.abs(omega) * omega
     with BagWriter(path) as bag:
         for i in range(n):
-            stamp = 1_000_000_000 + i * 1_000_000
+            stamp = 1_000_000_000 + i * period_ns + int(jitter[i])
             bag.write_joint_state("shaft/state", stamp, float(omega[i]), float(qm[i]))
             bag.write_twist("vessel/velocity", stamp, float(u[i]))
             bag.write_wrench("truth/thrust", stamp, float(thrust[i]), float(qm[i]) - 0.4)
@@ -297,8 +311,26 @@ def bench_live_process(seconds: float) -> tuple[int, int, int]:
         proc.wait(timeout=10)
 
 
+def whole_process(argv: list[str]) -> int:
+    """``make-bag PATH SECONDS RATE JITTER_US`` or ``plain-loop BAG OUT``: one step, for farm-bench."""
+    if argv[0] == "make-bag":
+        path, seconds, rate, jitter = Path(argv[1]), float(argv[2]), float(argv[3]), float(argv[4])
+        shutil.rmtree(path, ignore_errors=True)
+        print(make_bag(path, seconds, rate=rate, jitter_us=jitter), "messages")
+        return 0
+    if argv[0] == "plain-loop":
+        out = Path(argv[2])
+        shutil.rmtree(out, ignore_errors=True)
+        n, written, sec = bench_plain_loop(Path(argv[1]), out)
+        print(n, "messages,", written, "estimates,", f"{sec:.3f} s")
+        return 0
+    raise SystemExit(f"unknown step {argv[0]!r}")
+
+
 def main() -> int:
-    """Run the three benchmarks and print the table."""
+    """Run the three benchmarks and print the table (or one step of the whole-process comparison)."""
+    if len(sys.argv) > 1 and sys.argv[1] in ("make-bag", "plain-loop"):
+        return whole_process(sys.argv[1:])
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=30.0, help="length of the 1 kHz test bag [s]")
     ap.add_argument("--live-seconds", type=float, default=3.0, help="length of the live 1 kHz run [s]")

@@ -42,6 +42,9 @@ def one_line(err: BaseException) -> str:
 def open_bag_reader(path: str | os.PathLike[str]) -> Any:
     """Open a bag for raw reading; returns an open ``rosbags.rosbag2.Reader`` (close it).
 
+    The reader's ``messages(connections=...)`` reads an indexed MCAP file chunk by chunk
+    (:mod:`~thrust_estimator.bag.mcap_index`); the rest is rosbags'.
+
     Raises :class:`BagError` with a one-line reason when ``path`` is not a readable bag.
     """
     from rosbags.rosbag2 import Reader  # local import: keeps `--help` fast
@@ -58,7 +61,61 @@ def open_bag_reader(path: str | os.PathLike[str]) -> Any:
         reader.open()
     except Exception as err:  # rosbags raises several unrelated types
         raise BagError(f"cannot read bag {str(p)!r}: {one_line(err)}") from None
-    return reader
+    return _IndexedReader(reader, p)
+
+
+class _IndexedReader:
+    """A ``rosbags`` Reader whose :meth:`messages` reads an indexed MCAP file chunk by chunk.
+
+    Everything else is the wrapped Reader's.  ``messages(connections=...)`` takes the fast path
+    of :mod:`~thrust_estimator.bag.mcap_index` (same messages, same order) when the bag is one
+    uncompressed-file MCAP whose chunks are in time order and whose channels map one to one onto
+    the Reader's connections; otherwise the Reader's own.
+    """
+
+    def __init__(self, reader: Any, path: Path) -> None:
+        self._reader = reader
+        self._path = path
+        self._plan: tuple[Path, Any, dict[int, Any]] | bool | None = False  # False: not looked yet
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._reader, name)
+
+    def __enter__(self) -> _IndexedReader:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._reader.close()
+
+    def _fast_plan(self) -> tuple[Path, Any, dict[int, Any]] | None:
+        if self._plan is False:
+            self._plan = None
+            from thrust_estimator.bag.mcap_index import read_index
+
+            p = self._path
+            files = [p] if p.is_file() else sorted(p.glob("*.mcap"))
+            if len(files) == 1 and files[0].suffix == ".mcap" and not self._reader.compression_mode:
+                index = read_index(files[0])
+                conns = list(self._reader.connections)
+                if index is not None and index.sequential and len(index.channels) == len(conns):
+                    by_name = {(c.topic, c.msgtype): c for c in conns}
+                    mapping = {cid: by_name.get(key) for cid, key in index.channels.items()}
+                    if len(by_name) == len(conns) and all(c is not None for c in mapping.values()):
+                        self._plan = (files[0], index, mapping)
+        return self._plan if isinstance(self._plan, tuple) else None
+
+    def messages(self, connections: Iterable[Any] = (), **kwargs: Any) -> Iterator[tuple[Any, int, bytes]]:
+        """(connection, log time [ns], raw CDR) of ``connections`` (all when empty), in time order."""
+        conns = list(connections)
+        plan = None if kwargs else self._fast_plan()
+        if plan is None:
+            return iter(self._reader.messages(connections=conns, **kwargs))
+        from thrust_estimator.bag.mcap_index import iter_messages
+
+        path, index, mapping = plan
+        wanted_ids = {id(c) for c in conns}
+        wanted = {cid for cid, c in mapping.items() if not conns or id(c) in wanted_ids}
+        return ((mapping[cid], t, data) for cid, t, data in iter_messages(path, index, wanted))
 
 
 def check_topic_type(path: str | os.PathLike[str], connection: Any, msgtypes: str | Sequence[str]) -> None:
