@@ -174,3 +174,63 @@ def test_pack_matches_rosbags(frame: str) -> None:
     assert parse_vector_stamped(raw) == (12_000_000_345, (1.25, 0.0, 0.0, -3.5, 0.0, 0.0))
     tw = TS.deserialize_cdr(pack_twist_stamped(5, 0.75, frame_id=frame), "geometry_msgs/msg/TwistStamped")
     assert (tw.header.stamp.nanosec, tw.twist.linear.x) == (5, 0.75)
+
+
+# ----------------------------------------------------------------------------- JointState fast path
+
+
+def _random_joint_state(draw: Any, layouts: list[tuple[Any, ...]]) -> bytes:
+    """A JointState through rosbags' serialiser: a layout seen before (new stamp and values) or a new one."""
+    from hypothesis import strategies as st
+
+    from thrust_estimator.bag.metadata import typestore
+
+    store = typestore()
+    types = store.types
+    if layouts and draw(st.booleans()):
+        frame, names, n_pos, n_vel, n_eff, little = draw(st.sampled_from(layouts))
+    else:
+        frame = draw(st.sampled_from(["", "base", "drive_7"]))
+        pool = ["propeller_shaft", "port", "stbd", "x"]
+        names = draw(st.lists(st.sampled_from(pool), max_size=3, unique=True))
+        n_pos, n_vel, n_eff = (draw(st.integers(0, 4)) for _ in range(3))
+        little = draw(st.booleans())
+        layouts.append((frame, names, n_pos, n_vel, n_eff, little))
+    value = st.floats(allow_nan=False, width=64)
+    stamp = types["builtin_interfaces/msg/Time"](
+        sec=draw(st.integers(0, 2**31 - 1)), nanosec=draw(st.integers(0, 999_999_999))
+    )
+    msg = types[bagpkg.JOINT_STATE](
+        header=types["std_msgs/msg/Header"](stamp=stamp, frame_id=frame),
+        name=names,
+        position=np.array([draw(value) for _ in range(n_pos)], dtype=np.float64),
+        velocity=np.array([draw(value) for _ in range(n_vel)], dtype=np.float64),
+        effort=np.array([draw(value) for _ in range(n_eff)], dtype=np.float64),
+    )
+    return bytes(store.serialize_cdr(msg, bagpkg.JOINT_STATE, little_endian=little))
+
+
+def _outcome(parse: Any, raw: bytes, joint: str) -> Any:
+    try:
+        return parse(raw, joint)
+    except InputError as err:
+        return f"{type(err).__name__}: {err}"
+
+
+def test_joint_state_fast_path_matches_the_scanner() -> None:
+    """A run of random messages, most laid out like an earlier one: parse_joint_state as the scanner."""
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
+
+    from thrust_estimator.bag.codec import parse_joint_state_scan
+
+    @settings(max_examples=200, deadline=None, derandomize=True)
+    @given(st.data())
+    def check(data: st.DataObject) -> None:
+        layouts: list[tuple[Any, ...]] = []
+        for _ in range(20):
+            raw = _random_joint_state(data.draw, layouts)
+            joint = data.draw(st.sampled_from(["propeller_shaft", "port"]))
+            assert _outcome(parse_joint_state, raw, joint) == _outcome(parse_joint_state_scan, raw, joint)
+
+    check()

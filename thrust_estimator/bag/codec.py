@@ -17,7 +17,7 @@ import struct
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import lru_cache
-from typing import Final
+from typing import Any, Final
 
 from thrust_estimator.bag.errors import MalformedMessageError
 from thrust_estimator.bag.metadata import DIAGNOSTIC_LEVELS, SHAFT_JOINT
@@ -29,6 +29,7 @@ __all__ = [
     "pack_twist_stamped",
     "pack_wrench_stamped",
     "parse_joint_state",
+    "parse_joint_state_scan",
     "parse_joint_states",
     "parse_vector_stamped",
     "serialize_clock",
@@ -206,6 +207,7 @@ _U32S: Final = {"<": struct.Struct("<I"), ">": struct.Struct(">I")}
 _F64S: Final = {"<": struct.Struct("<d"), ">": struct.Struct(">d")}
 _HDRS: Final = {"<": struct.Struct("<iII"), ">": struct.Struct(">iII")}
 _SIX: Final = {"<": struct.Struct("<6d"), ">": struct.Struct(">6d")}
+_STAMPS: Final = {"<": struct.Struct("<iI"), ">": struct.Struct(">iI")}
 
 
 def _endian(raw: bytes | memoryview) -> str:
@@ -232,8 +234,34 @@ def parse_joint_state(raw: bytes | memoryview, joint: str = SHAFT_JOINT) -> tupl
     The joint is looked up by name when ``name`` is non-empty, else index 0 is used.
     Raises :class:`MalformedMessageError` with a short reason for a malformed message.
     """
+    lay = _last_layout
+    if (
+        lay is not None
+        and len(raw) == lay[0]
+        and joint == lay[1]
+        and raw[12 : lay[2]] == lay[3]
+        and raw[:4] == lay[4]
+        and raw[lay[5] : lay[5] + 4] == lay[6]
+    ):  # laid out like the last message: same header, names, counts (only stamp and values differ)
+        sec, nsec = lay[7](raw, 4)
+        return sec * _NS + nsec, lay[8](raw, lay[9])[0], lay[8](raw, lay[10])[0]
     try:
         return _parse_joint_state(raw, joint)
+    except struct.error:
+        raise MalformedMessageError("truncated message") from None
+
+
+_last_layout: tuple[Any, ...] | None = None
+"""The layout of the last JointState :func:`parse_joint_state` decoded through the scanner:
+(length, joint, start of the velocity data, bytes 12 up to it (frame_id, names, position, velocity
+count), encapsulation, offset and bytes of the effort count, stamp and double unpackers, offsets of the
+joint's velocity and effort).  A message equal in all of these has the same offsets."""
+
+
+def parse_joint_state_scan(raw: bytes | memoryview, joint: str = SHAFT_JOINT) -> tuple[int, float, float]:
+    """:func:`parse_joint_state` through the generic scanner only (the reference of its fast path)."""
+    try:
+        return _parse_joint_state(raw, joint, remember=False)
     except struct.error:
         raise MalformedMessageError("truncated message") from None
 
@@ -272,7 +300,10 @@ def _scan_joint_state(raw: bytes | memoryview) -> tuple[str, int, list[bytes], l
     return e, sec * _NS + nsec, names, starts, counts
 
 
-def _parse_joint_state(raw: bytes | memoryview, joint: str) -> tuple[int, float, float]:
+def _parse_joint_state(
+    raw: bytes | memoryview, joint: str, remember: bool = True
+) -> tuple[int, float, float]:
+    global _last_layout
     e, stamp, names, starts, counts = _scan_joint_state(raw)
     index = 0
     if names:
@@ -285,8 +316,26 @@ def _parse_joint_state(raw: bytes | memoryview, joint: str) -> tuple[int, float,
     if counts[2] <= index:
         raise MalformedMessageError("no effort for the joint")
     f64 = _F64S[e].unpack_from
-    (omega,) = f64(raw, starts[1] + 4 + 8 * index)
-    (torque,) = f64(raw, starts[2] + 4 + 8 * index)
+    v_at, e_at = starts[1] + 4 + 8 * index, starts[2] + 4 + 8 * index
+    (omega,) = f64(raw, v_at)
+    (torque,) = f64(raw, e_at)
+    if remember:
+        # raw offsets: data of velocity (its count and all before it are the layout), effort's count
+        v_data = starts[1] + 4
+        e_count = ((starts[1] + 8 * counts[1] + 3) & ~3) + 4
+        _last_layout = (
+            len(raw),
+            joint,
+            v_data,
+            bytes(raw[12:v_data]),
+            bytes(raw[:4]),
+            e_count,
+            bytes(raw[e_count : e_count + 4]),
+            _STAMPS[e].unpack_from,
+            f64,
+            v_at,
+            e_at,
+        )
     return stamp, omega, torque
 
 
