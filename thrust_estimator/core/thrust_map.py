@@ -16,7 +16,7 @@ import itertools
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 import numpy.typing as npt
@@ -113,9 +113,11 @@ class ThrustMapParams:
         }
 
 
-@dataclass(frozen=True, slots=True)
-class MapResult:
-    """Output of :meth:`ThrustMap.evaluate`: thrust [N], J_hat [-], u_a_hat [m/s], zone, K_Q_hat [-]."""
+class MapResult(NamedTuple):
+    """Output of :meth:`ThrustMap.evaluate`: thrust [N], J_hat [-], u_a_hat [m/s], zone, K_Q_hat [-].
+
+    A NamedTuple: built once per sample, it costs a fraction of a frozen dataclass.
+    """
 
     thrust: float
     j_hat: float
@@ -162,6 +164,8 @@ class CurveMap:
         "_blend",
         "_bw1",
         "_bw3",
+        "_d4",
+        "_d5",
         "_diameter",
         "_excess",
         "_floor",
@@ -199,6 +203,10 @@ class CurveMap:
         self._bw3 = 0.0
         self.zone2: tuple[float, float] | None = None
         self._diameter = float(diameter)
+        self._d4 = self._diameter**4 / (4.0 * math.pi**2)  # D^4/(4 pi^2): c = rho D^4 |w| w/(4 pi^2) (M23)
+        self._d5 = self._diameter**5 / (
+            4.0 * math.pi**2
+        )  # D^5/(4 pi^2): K_Q_hat = Q/(rho D^5 |w| w/(4 pi^2)) (M19)
         self._blend = float(blend)
         j = [float(x) for x in curve.j]
         kq = [float(x) for x in curve.kq]
@@ -305,8 +313,8 @@ class CurveMap:
         At omega_hat = 0 the ratio is +-inf (the clamp's limit) or, with Qp_hat = 0
         too, undefined: then the K_Q of J = j_rep is returned.
         """
-        num = torque_hat * 4.0 * math.pi**2
-        den = density * abs(omega_hat) * omega_hat * self._diameter**5
+        num = torque_hat
+        den = density * abs(omega_hat) * omega_hat * self._d5
         if den == 0.0:  # omega_hat = 0, or |omega_hat| omega_hat underflowed (its sign still counts)
             if num == 0.0:
                 return self.kq_at(self.j_rep)
@@ -367,7 +375,7 @@ class CurveMap:
         kq = self.kq_hat(omega_hat, torque_hat, density)
         j_hat, zone, j_b, w = self._locate(kq)
         d = self._diameter
-        c = density * d**4 * abs(omega_hat) * omega_hat / (4.0 * math.pi**2)
+        c = density * self._d4 * abs(omega_hat) * omega_hat
         # zones 1 and 3: j_b is the exact inverse, K_Q(j_b) = K_Q_hat, so Qp_hat G_QT(j_b) = c K_T(j_b)
         if w == 1.0:
             thrust = c * self.kt_at(j_b)
