@@ -5,7 +5,7 @@ noise, and the run settings rate_hz, scenario, seed, max_substep); each field ca
 description and range (:func:`~thrust_estimator.core.validation.param`), so that
 ``describe(PlantParams)`` lists every plant key of the YAML file.  The node's own settings
 (``publish_clock``, ``real_time_factor``, ``publish_setpoint``) are not the model's: they live in
-:mod:`thrust_estimator.nodes.parameters`; :data:`NODE_KEYS` are the keys a plant file may hold
+:mod:`thrust_estimator.config.parameters`; :data:`NODE_KEYS` are the keys a plant file may hold
 that the model ignores.  :class:`ScenarioSpec` is one simulated experiment.
 """
 
@@ -21,6 +21,7 @@ from thrust_estimator.core.four_quadrant import FourQuadrantPropeller
 from thrust_estimator.core.losses import LossParams, NoiseParams
 from thrust_estimator.core.motor import SpeedLoopDrive, TorqueDrive
 from thrust_estimator.core.profiles import Profile
+from thrust_estimator.core.series import plant_propeller
 from thrust_estimator.core.shaft import Shaft
 from thrust_estimator.core.validation import (
     PARAM_SPEC,
@@ -62,7 +63,7 @@ DEFAULT_SHAFT: Mapping[str, Any] = MappingProxyType(
 
 NODE_KEYS = frozenset({"use_sim_time", "publish_clock", "real_time_factor"})
 """Keys of a plant parameter file that are not the model's (ROS's use_sim_time and the node's pacing,
-``nodes.parameters.SimulatorSettings``): :meth:`PlantParams.from_mapping` ignores them."""
+``config.parameters.SimulatorSettings``): :meth:`PlantParams.from_mapping` ignores them."""
 
 
 def param_mapping(obj: Any) -> dict[str, Any]:
@@ -217,13 +218,15 @@ class PlantParams:
                     raise unknown_key(str(key), data[key])
         prop = data.get("propeller")
         if prop is None:
-            raise ParameterError("propeller", None, "is required (diameter, water_density, four_quadrant)")
+            raise ParameterError(
+                "propeller", None, "is required (diameter, water_density, four_quadrant, tables or series)"
+            )
         kwargs: dict[str, Any] = {k: v for k, v in data.items() if k in known}
         for key in ("propeller", "shaft", "drive", "vessel", "inflow", "losses", "noise"):
             value = data.get(key)
             if value is not None and not isinstance(value, Mapping):
                 raise ParameterError(key, value, "must be a mapping")
-        kwargs["propeller"] = FourQuadrantPropeller.from_mapping(prop, "propeller")
+        kwargs["propeller"] = plant_propeller(prop)
         kwargs["shaft"] = Shaft.from_mapping(deep_merge(DEFAULT_SHAFT, data.get("shaft") or {}), "shaft")
         kwargs["drive"] = DriveParams.from_mapping(data.get("drive"))
         kwargs["vessel"] = VesselParams.from_mapping(data.get("vessel"))
@@ -247,7 +250,7 @@ class PlantParams:
 
 @dataclass(frozen=True, slots=True)
 class ScenarioSpec:
-    """One simulated experiment (core; :mod:`thrust_estimator.scenario` loads them from YAML).
+    """One simulated experiment (core; :mod:`thrust_estimator.config.scenario` loads them from YAML).
 
     ``name``; ``duration`` [s] > 0; ``description``; profiles of time t [s]:
     ``surge_speed`` U [m/s] (the towing carriage; None with ``free_running``

@@ -1,0 +1,176 @@
+"""Node parameters declared from their single source and bound to a validated configuration.
+
+:class:`ParameterBinder` declares a node's parameters
+(:func:`thrust_estimator.config.parameters.node_parameters`: default, description and range
+from the ``describe()`` of its config classes) and keeps a validated, frozen configuration
+built from them. A change at run time is validated as a whole (the candidate parameter set
+goes through the same ``build`` function); a refused change is answered with the one-line
+ParameterError text and the node keeps its last good configuration; a parameter the node
+does not declare is refused as "is not a known parameter".
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any, ClassVar, Generic, TypeVar
+
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
+from rclpy.exceptions import ParameterException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+from thrust_estimator.config import unflatten
+from thrust_estimator.config.parameters import NodeParameter
+from thrust_estimator.core.errors import ThrustEstimatorError
+from thrust_estimator.core.validation import unknown_key
+
+__all__ = ["ParameterBinder", "descriptor"]
+
+T = TypeVar("T")
+
+
+def _ros_value(value: Any) -> Any:
+    """Parameter values as rclpy accepts them (lists of floats stay lists)."""
+    if isinstance(value, tuple):
+        return list(value)
+    if hasattr(value, "tolist"):
+        return value.tolist()
+    return value
+
+
+_INT64 = (-(2**63), 2**63 - 1)
+
+
+def descriptor(p: NodeParameter) -> ParameterDescriptor:
+    """The ROS descriptor of ``p``: its description, range (doubles or integers) and read-only flag.
+
+    Dynamically typed, so a YAML ``7`` is accepted for a double; rclpy enforces the range, the
+    node's ``build`` the exact rule (e.g. a strict ``> 0``).
+    """
+    d = ParameterDescriptor(
+        name=p.name, description=p.description, read_only=p.read_only, dynamic_typing=True
+    )
+    if p.bounds is not None:
+        low, high = p.bounds
+        if p.integer:
+            d.integer_range = [
+                IntegerRange(
+                    from_value=int(low) if math.isfinite(low) else _INT64[0],
+                    to_value=int(high) if math.isfinite(high) else _INT64[1],
+                    step=0,
+                )
+            ]
+        else:
+            d.floating_point_range = [FloatingPointRange(from_value=low, to_value=high, step=0.0)]
+    return d
+
+
+class ParameterBinder(Generic[T]):
+    """Declare a node's parameters and keep the configuration built from them.
+
+    ``parameters`` are the node's :class:`NodeParameter` (``node_parameters(NODE_NAME)``: the
+    node's own name, not a remapped one).  ``build(nested) -> T`` validates the complete nested
+    mapping of the parameters that are not read-only and returns the frozen configuration
+    (raising ParameterError on a bad value); the read-only ones are in :attr:`fixed`.
+    ``on_change(new)`` runs after a change was accepted and applied.  Create the node with
+    :attr:`NODE_OPTIONS` so that setting an unknown name reaches the binder and is refused with
+    "is not a known parameter" (rclpy's own refusal names no rule).
+    """
+
+    NODE_OPTIONS: ClassVar[dict[str, Any]] = {"allow_undeclared_parameters": True}
+    """``rclpy.node.Node`` keyword arguments of a node that binds its parameters."""
+
+    def __init__(
+        self,
+        node: Node,
+        parameters: Sequence[NodeParameter],
+        build: Callable[[Mapping[str, Any]], T],
+        *,
+        on_change: Callable[[T], None] | None = None,
+    ) -> None:
+        self._node = node
+        self._build = build
+        self._on_change = on_change
+        self._names: list[str] = []
+        self._pending: T | None = None
+        self.fixed: dict[str, Any] = {}
+        """Values of the read-only parameters (fixed at start-up)."""
+        for p in parameters:
+            value = node.declare_parameter(p.name, _ros_value(p.default), descriptor(p)).value
+            if p.read_only:
+                self.fixed[p.name] = value
+            else:
+                self._names.append(p.name)
+        self._values: dict[str, Any] = {n: node.get_parameter(n).value for n in self._names}
+        self.value: T = build(unflatten(self._values))
+        node.add_on_set_parameters_callback(self._validate)
+        node.add_post_set_parameters_callback(self._apply)
+        self._batch_set_parameters_service()
+
+    @property
+    def names(self) -> list[str]:
+        """Dotted names of every declared parameter."""
+        return list(self._names)
+
+    def nested(self) -> dict[str, Any]:
+        """The current parameter values as a nested mapping."""
+        return unflatten(self._values)
+
+    def _batch_set_parameters_service(self) -> None:
+        """Make ``/<node>/set_parameters`` validate the parameters of one request as one candidate set.
+
+        rclpy's service sets them one by one (``set_parameters_atomically([p])`` each), so a
+        consistent change of a table (``propeller.forward.{j,kt,kq}``) is refused key by key.
+        Here a request of several parameters is first tried as one atomic change; only if
+        that is refused are they set one by one as rclpy does (each result its own reason).
+        """
+        name = f"{self._node.get_name()}/set_parameters"  # as rclpy's ParameterService names it
+        for service in self._node.services:
+            if service.srv_name == name:
+                original = service.callback
+
+                def batch(request: Any, response: Any, original: Any = original) -> Any:
+                    params = [Parameter.from_parameter_msg(p) for p in request.parameters]
+                    if len(params) > 1:
+                        try:
+                            result = self._node.set_parameters_atomically(params)
+                        except ParameterException:
+                            result = SetParametersResult(successful=False)
+                        if result.successful:
+                            response.results = [SetParametersResult(successful=True) for _ in params]
+                            return response
+                    return original(request, response)
+
+                service.callback = batch
+                return
+
+    def _validate(self, params: Sequence[Parameter]) -> SetParametersResult:
+        candidate = dict(self._values)
+        for p in params:
+            if p.name not in candidate:
+                if p.name in self.fixed or self._node.has_parameter(p.name):
+                    continue  # read-only (rclpy refuses it) or e.g. use_sim_time: not ours to judge
+                return SetParametersResult(successful=False, reason=str(unknown_key(p.name, p.value)))
+            if p.type_ == Parameter.Type.NOT_SET:
+                return SetParametersResult(successful=False, reason=f"{p.name}: cannot be undeclared")
+            candidate[p.name] = p.value
+        try:
+            built = self._build(unflatten(candidate))
+        except (ThrustEstimatorError, ValueError, TypeError) as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
+        self._pending = built
+        return SetParametersResult(successful=True)
+
+    def _apply(self, params: Sequence[Parameter]) -> None:
+        changed = False
+        for p in params:
+            if p.name in self._values:
+                self._values[p.name] = p.value
+                changed = True
+        if not changed or self._pending is None:
+            return
+        self.value = self._pending
+        self._pending = None
+        if self._on_change is not None:
+            self._on_change(self.value)
