@@ -7,6 +7,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from thrust_estimator.cli import SUMMARIES
 from thrust_estimator.runs.demo import MODES, ModeResult, run_mode
 
 __all__ = ["DESCRIPTION", "register", "run"]
@@ -25,7 +26,7 @@ def register(subparsers: Any) -> None:
     """Add the ``demo`` subcommand."""
     p = subparsers.add_parser(
         "demo",
-        help="closed loop on the thrust_step case study: plant + controller + estimator, with figures",
+        help=SUMMARIES["demo"],
         description=DESCRIPTION,
     )
     p.add_argument("--scenario", default="thrust_step", help="scenario name or file (default thrust_step)")

@@ -40,6 +40,7 @@ from typing import Any, TextIO
 
 from thrust_estimator import config
 from thrust_estimator.bag.metadata import SHAFT_JOINT as DEFAULT_JOINT
+from thrust_estimator.cli import SUMMARIES
 from thrust_estimator.cli.errors import in_file
 from thrust_estimator.core.errors import InputError, ParameterError
 from thrust_estimator.core.series import expand_propeller
@@ -320,7 +321,7 @@ def register(subparsers: Any) -> None:
     """Add ``identify friction`` and ``identify open-water`` to the dispatcher."""
     p: argparse.ArgumentParser = subparsers.add_parser(
         "identify",
-        help="identify shaft friction (M13) or open-water K_T/K_Q tables from a bag",
+        help=SUMMARIES["identify"],
         description="Identify estimator parameters from a recorded run and write a params file.",
     )
     sub = p.add_subparsers(dest="what", metavar="WHAT", required=True)

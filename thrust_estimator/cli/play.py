@@ -15,6 +15,8 @@ import threading
 from pathlib import Path
 from typing import Any
 
+from thrust_estimator.cli import SUMMARIES
+
 __all__ = ["register", "run"]
 
 
@@ -22,7 +24,7 @@ def register(subparsers: Any) -> None:
     """Add the ``play`` subcommand to the dispatcher's subparsers."""
     p: argparse.ArgumentParser = subparsers.add_parser(
         "play",
-        help="publish a rosbag2 bag's messages on their topics, with the recorded timing",
+        help=SUMMARIES["play"],
         description=(
             "Publish the messages of BAG (MCAP or sqlite3) on their topics, paced by the recorded log "
             "times scaled by --rate; --clock also publishes /clock for nodes under use_sim_time."

@@ -15,6 +15,7 @@ import threading
 from pathlib import Path
 from typing import Any
 
+from thrust_estimator.cli import SUMMARIES
 from thrust_estimator.live.record import DEFAULT_WAIT_S
 
 __all__ = ["register", "run"]
@@ -24,7 +25,7 @@ def register(subparsers: Any) -> None:
     """Add the ``record`` subcommand to the dispatcher's subparsers."""
     p: argparse.ArgumentParser = subparsers.add_parser(
         "record",
-        help="record live ROS 2 topics into a rosbag2 bag (MCAP or sqlite3)",
+        help=SUMMARIES["record"],
         description=(
             "Record TOPICS from the running graph into the new bag OUT, the messages' bytes as they "
             "arrived and the publishers' QoS in the metadata. Ctrl-C, SIGTERM or --duration ends it."

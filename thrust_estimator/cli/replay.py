@@ -16,6 +16,7 @@ from typing import Any
 
 from thrust_estimator.bag.metadata import SHAFT_JOINT
 from thrust_estimator.bag.reader import one_line
+from thrust_estimator.cli import SUMMARIES
 from thrust_estimator.cli.errors import in_file
 from thrust_estimator.config.factory import load_estimator_params
 from thrust_estimator.core.errors import InputError, ParameterError, ThrustEstimatorError
@@ -28,7 +29,7 @@ def register(subparsers: Any) -> None:
     """Add the ``replay`` subcommand to the dispatcher's subparsers."""
     p: argparse.ArgumentParser = subparsers.add_parser(
         "replay",
-        help="run the thrust estimator over a rosbag2 bag, write the estimates as an MCAP bag",
+        help=SUMMARIES["replay"],
         description=(
             "Run the estimator over every shaft/state sample of BAG (MCAP or sqlite3) and write OUT "
             "(MCAP) with thrust/estimate (+ inflow/estimate, + thrust/estimate_ct with the CT baseline). "

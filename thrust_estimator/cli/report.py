@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from thrust_estimator.bag.reader import one_line
+from thrust_estimator.cli import SUMMARIES
 from thrust_estimator.config.factory import load_estimator_params
 from thrust_estimator.core.errors import InputError, ThrustEstimatorError
 
@@ -23,7 +24,7 @@ def register(subparsers: Any) -> None:
     """Add the ``report`` subcommand to the dispatcher's subparsers."""
     p: argparse.ArgumentParser = subparsers.add_parser(
         "report",
-        help="draw a bag's estimator (or closed-loop) figures as a PNG",
+        help=SUMMARIES["report"],
         description=(
             "Draw the figures of BAG: open loop as 001 Figs. 13-18 (omega, Qp, Tp with T_hat and the C_T "
             "baseline, their errors, the advance angle beta), closed loop as 000 Figs. 5-9 (thrust against "

@@ -30,6 +30,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from thrust_estimator.cli import SUMMARIES
 from thrust_estimator.cli.errors import in_file
 from thrust_estimator.config.factory import build_controller_for, build_estimator_for
 from thrust_estimator.config.paths import check_output_paths, output_error
@@ -42,7 +43,7 @@ def register(subparsers: Any) -> None:
     """Add the ``simulate`` parser to the dispatcher's ``subparsers``."""
     p: argparse.ArgumentParser = subparsers.add_parser(
         "simulate",
-        help="run a plant scenario and write a rosbag2 bag",
+        help=SUMMARIES["simulate"],
         description="Run a named plant scenario (optionally closed-loop with the controller and the "
         "estimator) as fast as the CPU allows and write a rosbag2 bag of the INTERFACE.md topics.",
     )
