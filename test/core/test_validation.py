@@ -300,3 +300,26 @@ def test_build_section_required_keys_and_declared_sections() -> None:
         with pytest.raises(ParameterError) as info:
             build_section(_Tree, data, prefix)
         assert (info.value.name, info.value.rule) == (name, rule)
+
+
+def test_param_mapping_is_the_inverse_of_build_section() -> None:
+    """Round trips through the generic inverse, keys in the YAML order (the params files written)."""
+    from thrust_estimator.core.shaft import Friction, Shaft
+    from thrust_estimator.core.speed_aid_params import SpeedAidParams
+    from thrust_estimator.core.validation import param_mapping
+
+    friction = Friction(kf1=0.4, kf2=0.02, kf3=0.1, kf4=0.3, epsilon=2e-3)
+    assert list(friction.to_mapping().items()) == [
+        ("kf1", 0.4), ("kf2", 0.02), ("kf3", 0.1), ("kf4", 0.3), ("epsilon", 2e-3)
+    ]  # fmt: skip
+    shaft = Shaft(inertia=0.05, gear_ratio=2.0, friction=friction)
+    assert shaft.to_mapping() == {"inertia": 0.05, "gear_ratio": 2.0, "friction": friction.to_mapping()}
+    assert list(shaft.to_mapping()) == ["inertia", "gear_ratio", "friction"]
+    aid = SpeedAidParams(enabled=True, sigma_wake=0.2)
+    assert list(aid.to_mapping()) == [
+        "enabled", "sigma_torque", "sigma_wake", "sigma_inflow", "inflow_learning_time",
+        "fall_time", "rise_time", "fade_time", "speed_filter",
+    ]  # fmt: skip
+    for value in (friction, shaft, aid):
+        assert type(value).from_mapping(value.to_mapping()) == value
+        assert param_mapping(value) == value.to_mapping()

@@ -6,7 +6,7 @@ parameter (or input field), the offending value and the rule it broke.
 
 from __future__ import annotations
 
-__all__ = ["InputError", "ParameterError", "ThrustEstimatorError"]
+__all__ = ["InputError", "ParameterError", "ThrustEstimatorError", "in_file"]
 
 
 class ThrustEstimatorError(Exception):
@@ -32,6 +32,11 @@ class ParameterError(ThrustEstimatorError, ValueError):
 
 class InputError(ThrustEstimatorError, ValueError):
     """Input data (a time series, a message field, a file) is unusable."""
+
+
+def in_file(path: str, text: str) -> str:
+    """``text`` (an error's one line) naming the file ``path`` it is about: ``"<path>: <text>"``, once."""
+    return text if path in text else f"{path}: {text}"
 
 
 def _short(value: object, limit: int = 80) -> str:

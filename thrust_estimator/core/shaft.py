@@ -17,7 +17,7 @@ import numpy as np
 import numpy.typing as npt
 
 from thrust_estimator.core.propeller import _is_scalar, _out
-from thrust_estimator.core.validation import build_section, check_fields, param, section
+from thrust_estimator.core.validation import build_section, check_fields, param, param_mapping, section
 
 __all__ = ["Friction", "Shaft"]
 
@@ -77,7 +77,7 @@ class Friction:
 
     def to_mapping(self) -> dict[str, float]:
         """The inverse of :meth:`from_mapping`."""
-        return {"kf1": self.kf1, "kf2": self.kf2, "kf3": self.kf3, "kf4": self.kf4, "epsilon": self.epsilon}
+        return param_mapping(self)
 
 
 @dataclass(frozen=True, slots=True)
@@ -125,8 +125,4 @@ class Shaft:
 
     def to_mapping(self) -> dict[str, Any]:
         """The inverse of :meth:`from_mapping`."""
-        return {
-            "inertia": self.inertia,
-            "gear_ratio": self.gear_ratio,
-            "friction": self.friction.to_mapping(),
-        }
+        return param_mapping(self)

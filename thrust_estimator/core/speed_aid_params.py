@@ -9,7 +9,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from thrust_estimator.core.validation import build_section, check_fields, param
+from thrust_estimator.core.validation import build_section, check_fields, param, param_mapping
 
 __all__ = ["SpeedAidParams"]
 
@@ -73,17 +73,4 @@ class SpeedAidParams:
 
     def to_mapping(self) -> dict[str, Any]:
         """The inverse of :meth:`from_mapping`."""
-        return {f: getattr(self, f) for f in _FIELDS}
-
-
-_FIELDS = (
-    "enabled",
-    "sigma_torque",
-    "sigma_wake",
-    "sigma_inflow",
-    "inflow_learning_time",
-    "fall_time",
-    "rise_time",
-    "fade_time",
-    "speed_filter",
-)
+        return param_mapping(self)

@@ -38,6 +38,7 @@ __all__ = [
     "nonnegative",
     "one_of",
     "param",
+    "param_mapping",
     "plain_mapping",
     "positive",
     "prefixed",
@@ -190,6 +191,25 @@ def require(data: Mapping[str, Any], key: str, prefix: str) -> Any:
     if key not in data:
         raise ParameterError(f"{prefix}.{key}", None, "is required")
     return data[key]
+
+
+def param_mapping(obj: Any) -> dict[str, Any]:
+    """The inverse of :func:`build_section`: the parameter fields of ``obj`` as a nested mapping.
+
+    Fields in declaration order, values as held; a section by its own ``to_mapping`` if it has
+    one, else walked the same way.
+    """
+    out: dict[str, Any] = {}
+    for f in fields(obj):
+        spec = f.metadata.get(PARAM_SPEC)
+        if spec is None:
+            continue
+        value = getattr(obj, f.name)
+        if spec.kind == "section":
+            out[f.name] = value.to_mapping() if hasattr(value, "to_mapping") else param_mapping(value)
+        else:
+            out[f.name] = value
+    return out
 
 
 def build_section(

@@ -23,12 +23,12 @@ from thrust_estimator.core.motor import SpeedLoopDrive, TorqueDrive
 from thrust_estimator.core.profiles import Profile
 from thrust_estimator.core.shaft import Shaft
 from thrust_estimator.core.validation import (
-    PARAM_SPEC,
     build_section,
     check_fields,
     deep_merge,
     finite,
     param,
+    param_mapping,
     plain_mapping,
     positive,
     section,
@@ -63,21 +63,6 @@ DEFAULT_SHAFT: Mapping[str, Any] = MappingProxyType(
 NODE_KEYS = frozenset({"use_sim_time", "publish_clock", "real_time_factor"})
 """Keys of a plant parameter file that are not the model's (ROS's use_sim_time and the node's pacing,
 ``config.parameters.SimulatorSettings``): :meth:`PlantParams.from_mapping` ignores them."""
-
-
-def param_mapping(obj: Any) -> dict[str, Any]:
-    """The parameter fields of a parameter dataclass as a nested mapping (sections walked)."""
-    out: dict[str, Any] = {}
-    for f in fields(obj):
-        spec = f.metadata.get(PARAM_SPEC)
-        if spec is None:
-            continue
-        value = getattr(obj, f.name)
-        if spec.kind == "section":
-            out[f.name] = value.to_mapping() if hasattr(value, "to_mapping") else param_mapping(value)
-        else:
-            out[f.name] = value
-    return out
 
 
 @dataclass(frozen=True, slots=True)
