@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import math
 import struct
 from typing import Any
 
 import numpy as np
 import pytest
 from bag_samples import TS, T, header, vec
+from hypothesis import given
+from hypothesis import strategies as st
 
 from thrust_estimator import bag as bagpkg
 from thrust_estimator.bag import (
@@ -17,6 +20,8 @@ from thrust_estimator.bag import (
     parse_joint_state,
     parse_vector_stamped,
 )
+from thrust_estimator.bag.codec import joint_values, parse_joint_states
+from thrust_estimator.bag.errors import JointNotInMessageError, MalformedMessageError
 from thrust_estimator.core.errors import InputError
 
 # ----------------------------------------------------------------------------- fast CDR
@@ -163,6 +168,56 @@ def test_parse_joint_state_refuses_malformed(msg: Any, reason: str) -> None:
         parse_joint_state(raw)
     with pytest.raises((ValueError, struct.error)):
         parse_joint_state(raw[:20])
+
+
+_NAMES = st.lists(st.sampled_from(["propeller_shaft", "port", "stbd"]), max_size=3)
+_VALUES = st.lists(
+    st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.sampled_from([math.nan, math.inf])),
+    max_size=3,
+)
+
+
+def _same(a: object, b: object) -> bool:
+    """Equal, NaN equal to NaN."""
+    if isinstance(a, tuple) and isinstance(b, tuple):
+        pairs = zip(a, b, strict=True)
+        return len(a) == len(b) and all(x == y or (math.isnan(x) and math.isnan(y)) for x, y in pairs)
+    return a == b
+
+
+@given(names=_NAMES, vel=_VALUES, eff=_VALUES, little_endian=st.booleans())
+def test_the_cdr_readers_follow_the_plain_joint_state_rule(
+    names: list[str], vel: list[float], eff: list[float], little_endian: bool
+) -> None:
+    """parse_joint_state and parse_joint_states give what joint_values gives on the same message."""
+    raw = bytes(
+        TS.serialize_cdr(_joint_state(names, vel, eff), JointState.__msgtype__, little_endian=little_endian)
+    )
+    joints = ["propeller_shaft", "stbd"]
+    stamp, many = parse_joint_states(raw, [j.encode() for j in joints])
+    assert stamp == 12_000_000_345
+    for joint, got in zip(joints, many, strict=True):
+        want = joint_values(names, vel, eff, joint)
+        # of several joints, a message without names is no joint's (index 0 would be every joint's)
+        assert _same(got, want if names else None), (joint, got, want)
+        if want is None:
+            with pytest.raises(JointNotInMessageError):
+                parse_joint_state(raw, joint)
+        elif isinstance(want, str):
+            with pytest.raises(MalformedMessageError, match=want):
+                parse_joint_state(raw, joint)
+        else:
+            assert _same(parse_joint_state(raw, joint)[1:], want)
+
+
+def test_joint_values_rule() -> None:
+    nan = math.nan
+    assert joint_values([], [1.0], [2.0], "x") == (1.0, 2.0)  # no names: index 0
+    assert joint_values(["a", "x", "x"], [1.0, 2.0, 3.0], [4.0, 5.0, 6.0], "x") == (2.0, 5.0)  # the first
+    assert joint_values(["a"], [1.0], [2.0], "x") is None  # another driver's
+    assert joint_values(["x"], [], [2.0], "x") == "no velocity for the joint"
+    assert joint_values(["x"], [1.0], [], "x") == "no effort for the joint"
+    assert _same(joint_values(["x"], [nan], [2.0], "x"), (nan, 2.0))  # passed on: the consumer refuses it
 
 
 @pytest.mark.parametrize("frame", ["", "a", "abcd", "abcdefgh"])

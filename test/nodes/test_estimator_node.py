@@ -120,6 +120,25 @@ def test_malformed_and_rejected_samples_are_counted_in_diagnostics() -> None:
         assert len(got) == 3
 
 
+def test_reading_the_diagnostic_values_leaves_the_rate_window_alone() -> None:
+    """diagnostic_values() is a reading: a second reading sees the same arrivals in its rate window."""
+    with RosHarness() as ros:
+        node = ros.add(EstimatorNode(context=ros.context))
+        got = ros.collect("thrust/estimate", WrenchStamped)
+        pub = ros.publisher("shaft/state", JointState)
+        assert ros.wait_for_subscribers(pub)
+        first: dict[str, object] = {}
+        for i in range(200):  # until a reading sees arrivals in its window (a diagnostics may restart it)
+            _publish_run(ros, pub, got, 80 * SEC + i * 5_000_000, 1)
+            first = node.diagnostic_values()
+            if float(str(first["input_rate_hz"])) > 0.0:
+                break
+        second = node.diagnostic_values()  # no spin between: no arrival, no diagnostics published
+        assert float(str(first["input_rate_hz"])) > 0.0
+        assert second["samples"] == first["samples"]
+        assert float(str(second["input_rate_hz"])) > 0.0
+
+
 def test_ct_baseline_follows_its_parameter() -> None:
     """baseline.enabled = false at start-up (override): no CT; switched on at run time: CT published."""
     with RosHarness() as ros:

@@ -2,11 +2,16 @@
 
 from __future__ import annotations
 
+import math
+
 import pytest
 from harness import RosHarness
+from hypothesis import given
+from hypothesis import strategies as st
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
+from thrust_estimator.bag.codec import NO_VELOCITY, joint_index, joint_values
 from thrust_estimator.nodes.messages import joint_state, joint_velocity, twist_stamped, wrench_stamped
 from thrust_estimator.nodes.stamps import ns_to_stamp, stamp_to_ns
 
@@ -38,3 +43,20 @@ def test_harness_delivers_messages() -> None:
 
         assert ros.spin_until(send_and_check, timeout=10.0)
         assert got[0].data == 1.5
+
+
+@given(
+    names=st.lists(st.sampled_from(["propeller_shaft", "port"]), max_size=3),
+    vel=st.lists(st.sampled_from([1.5, -2.0, math.nan, math.inf]), max_size=3),
+    eff=st.lists(st.sampled_from([0.5, math.nan]), max_size=3),
+)
+def test_joint_velocity_follows_the_rule(names: list[str], vel: list[float], eff: list[float]) -> None:
+    """The controller's reader and the estimator's (the CDR codec) take a sample by one rule."""
+    got = joint_velocity(JointState(name=names, velocity=vel, effort=eff), "propeller_shaft")
+    want = joint_values(names, vel, eff, "propeller_shaft")
+    if want is None or want == NO_VELOCITY:
+        assert got is None
+    else:
+        expected = vel[joint_index(names, "propeller_shaft") or 0]
+        assert got is not None
+        assert got == expected or (math.isnan(got) and math.isnan(expected))  # non-finite passed on

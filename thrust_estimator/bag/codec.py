@@ -19,13 +19,15 @@ from dataclasses import dataclass, field
 from functools import lru_cache
 from typing import Final
 
-from thrust_estimator.bag.errors import MalformedMessageError
+from thrust_estimator.bag.errors import JointNotInMessageError, MalformedMessageError
 from thrust_estimator.bag.metadata import DIAGNOSTIC_LEVELS, SHAFT_JOINT
 from thrust_estimator.core.errors import InputError
 
 __all__ = [
     "DiagnosticEntry",
     "JointValues",
+    "joint_index",
+    "joint_values",
     "pack_twist_stamped",
     "pack_wrench_stamped",
     "parse_joint_state",
@@ -230,7 +232,8 @@ def parse_joint_state(raw: bytes | memoryview, joint: str = SHAFT_JOINT) -> tupl
     """Decode a CDR ``sensor_msgs/msg/JointState``: return (stamp [ns], omega [rad/s], Q_m [N m]).
 
     The joint is looked up by name when ``name`` is non-empty, else index 0 is used.
-    Raises :class:`MalformedMessageError` with a short reason for a malformed message.
+    Raises :class:`MalformedMessageError` with a short reason for a malformed message, its subclass
+    :class:`JointNotInMessageError` when ``name`` does not hold ``joint``.
     """
     try:
         return _parse_joint_state(raw, joint)
@@ -277,13 +280,13 @@ def _parse_joint_state(raw: bytes | memoryview, joint: str) -> tuple[int, float,
     index = 0
     if names:
         try:
-            index = names.index(joint.encode("utf-8"))
+            index = names.index(joint.encode("utf-8"))  # the first place, as joint_index
         except ValueError:
-            raise MalformedMessageError(f"joint {joint!r} not in name") from None
+            raise JointNotInMessageError(f"joint {joint!r} not in name") from None
     if counts[1] <= index:
-        raise MalformedMessageError("no velocity for the joint")
+        raise MalformedMessageError(NO_VELOCITY)
     if counts[2] <= index:
-        raise MalformedMessageError("no effort for the joint")
+        raise MalformedMessageError(NO_EFFORT)
     f64 = _F64S[e].unpack_from
     (omega,) = f64(raw, starts[1] + 4 + 8 * index)
     (torque,) = f64(raw, starts[2] + 4 + 8 * index)
@@ -293,29 +296,67 @@ def _parse_joint_state(raw: bytes | memoryview, joint: str) -> tuple[int, float,
 JointValues = tuple[float, float] | str | None
 """Of one joint: (omega, Q_m), a reason why the message holds no usable values for it, or None if absent."""
 
+NO_VELOCITY: Final = "no velocity for the joint"
+NO_EFFORT: Final = "no effort for the joint"
+
+
+def joint_index(names: Sequence[str] | Sequence[bytes], joint: str | bytes) -> int | None:
+    """Where ``joint``'s values sit in a JointState: its first place in ``name``; 0 when ``name`` is
+    empty (a driver of one joint); None when ``name`` holds other joints only (another driver's)."""
+    if not names:
+        return 0
+    for i, name in enumerate(names):
+        if name == joint:
+            return i
+    return None
+
+
+def joint_values(
+    names: Sequence[str], velocity: Sequence[float], effort: Sequence[float], joint: str
+) -> JointValues:
+    """The JointState rule, plain form: ``(omega, Q_m)`` of ``joint``, None, or why there are none.
+
+    None when ``name`` holds other joints only; :data:`NO_VELOCITY` / :data:`NO_EFFORT` when the
+    array is too short for the joint's index (:func:`joint_index`). Values are passed on as the
+    message holds them, a non-finite one too: the estimator or controller that receives it counts
+    and refuses it. The CDR readers :func:`parse_joint_state` and :func:`parse_joint_states` are
+    the fast forms of this rule (a test holds them against it).
+    """
+    i = joint_index(names, joint)
+    if i is None:
+        return None
+    if len(velocity) <= i:
+        return NO_VELOCITY
+    if len(effort) <= i:
+        return NO_EFFORT
+    return float(velocity[i]), float(effort[i])
+
 
 def parse_joint_states(raw: bytes | memoryview, joints: Sequence[bytes]) -> tuple[int, list[JointValues]]:
     """Decode a CDR JointState for several joints (names as UTF-8 bytes): (stamp [ns], one entry per joint).
 
-    An entry is ``(omega, Q_m)``, None when the joint is not in ``name`` (another driver's message),
-    or a short reason (``"no velocity for the joint"``).  A malformed message as a whole raises
-    :class:`MalformedMessageError`.
+    An entry is ``(omega, Q_m)``, None when the joint is not in ``name`` (another driver's message;
+    also every joint of a message with an empty ``name``, which names none of several), or a short
+    reason (``"no velocity for the joint"``): the rule of :func:`joint_values`.  A malformed message
+    as a whole raises :class:`MalformedMessageError`.
     """
     try:
         e, stamp, names, starts, counts = _scan_joint_state(raw)
     except struct.error:
         raise MalformedMessageError("truncated message") from None
     f64 = _F64S[e].unpack_from
-    index = {name: i for i, name in enumerate(names)}
+    index: dict[bytes, int] = {}
+    for k, name in enumerate(names):
+        index.setdefault(name, k)  # the first place, as joint_index
     out: list[JointValues] = []
     for joint in joints:
         i = index.get(joint)
         if i is None:
             out.append(None)
         elif counts[1] <= i:
-            out.append("no velocity for the joint")
+            out.append(NO_VELOCITY)
         elif counts[2] <= i:
-            out.append("no effort for the joint")
+            out.append(NO_EFFORT)
         else:
             out.append((f64(raw, starts[1] + 4 + 8 * i)[0], f64(raw, starts[2] + 4 + 8 * i)[0]))
     return stamp, out

@@ -13,11 +13,12 @@ from __future__ import annotations
 import os
 from collections.abc import Iterable, Iterator, Sequence
 from pathlib import Path
-from typing import Any, Final
+from typing import Any
 
 from thrust_estimator.bag.codec import parse_vector_stamped
 from thrust_estimator.bag.errors import BagError
 from thrust_estimator.bag.metadata import absolute_topic, is_bag, register_bag_types, typestore
+from thrust_estimator.core.timestamps import ns_of
 
 __all__ = [
     "bag_topics",
@@ -29,8 +30,6 @@ __all__ = [
     "read_topics",
     "reading",
 ]
-
-_NS: Final = 1_000_000_000
 
 
 def one_line(err: BaseException) -> str:
@@ -140,7 +139,7 @@ def _iter_messages(path: str | os.PathLike[str], wanted: set[str] | None) -> Ite
             header = getattr(msg, "header", None)
             stamp = getattr(header, "stamp", None)
             if stamp is not None:
-                yield conn.topic, int(stamp.sec) * _NS + int(stamp.nanosec), msg
+                yield conn.topic, ns_of(stamp.sec, stamp.nanosec), msg
             else:
                 yield conn.topic, int(log_ns), msg
     finally:

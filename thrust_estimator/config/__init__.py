@@ -16,7 +16,10 @@ Imports the core, the stdlib and PyYAML; never rclpy, message packages or rosbag
 from __future__ import annotations
 
 from thrust_estimator.config.params_file import (
+    CONTROLLER_NODE,
     DEFAULT_FILES,
+    ESTIMATOR_NODE,
+    PLANT_NODE,
     config_dir,
     deep_merge,
     flatten,
@@ -31,7 +34,10 @@ from thrust_estimator.config.params_file import (
 )
 
 __all__ = [
+    "CONTROLLER_NODE",
     "DEFAULT_FILES",
+    "ESTIMATOR_NODE",
+    "PLANT_NODE",
     "config_dir",
     "deep_merge",
     "flatten",

@@ -13,7 +13,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from thrust_estimator import config
-from thrust_estimator.core.errors import InputError, ParameterError
+from thrust_estimator.config.params_file import CONTROLLER_NODE, ESTIMATOR_NODE
+from thrust_estimator.core.errors import InputError, ParameterError, in_file
 
 if TYPE_CHECKING:
     from thrust_estimator.core.controller import Controller
@@ -28,9 +29,6 @@ __all__ = [
     "load_estimator_params",
     "load_node_params",
 ]
-
-ESTIMATOR_NODE = "thrust_estimator"
-CONTROLLER_NODE = "shaft_speed_controller"
 
 
 def load_node_params(
@@ -84,7 +82,7 @@ def build_estimator_for(params_file: str | Path | None = None) -> AnyEstimator:
     try:
         return build_estimator(EstimatorParams.from_mapping(nested))
     except ParameterError as exc:
-        raise InputError(f"{_where(ESTIMATOR_NODE, params_file)}: {exc}") from None
+        raise InputError(in_file(_where(ESTIMATOR_NODE, params_file), str(exc))) from None
 
 
 def load_estimator_params(path: Path | None) -> EstimatorParams:

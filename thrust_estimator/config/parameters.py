@@ -198,18 +198,18 @@ class _Node:
 
 
 def _estimator_defaults() -> dict[str, Any]:
-    shipped = config.load_default_params("thrust_estimator")
+    shipped = config.load_default_params(config.ESTIMATOR_NODE)
     # every key of config/estimator.yaml, plus the core's optional sections at their defaults
     core = deep_merge(EstimatorParams.from_mapping(shipped).to_mapping(), shipped)
     return {**_dataclass_defaults(JointSettings), **_dataclass_defaults(MultiJointSettings), **core}
 
 
 def _controller_defaults() -> dict[str, Any]:
-    return {**_dataclass_defaults(JointSettings), **config.load_default_params("shaft_speed_controller")}
+    return {**_dataclass_defaults(JointSettings), **config.load_default_params(config.CONTROLLER_NODE)}
 
 
 def _plant_simulator_defaults() -> dict[str, Any]:
-    defaults = deep_merge(PLANT_SIMULATOR_DEFAULTS, config.load_default_params("plant_simulator"))
+    defaults = deep_merge(PLANT_SIMULATOR_DEFAULTS, config.load_default_params(config.PLANT_NODE))
     own = {**_dataclass_defaults(SimulatorSettings), **_dataclass_defaults(MultiJointSettings)}
     for key in PLANT_SIMULATOR_ONLY:
         defaults.setdefault(key, own[key])
@@ -391,15 +391,13 @@ def plant_part(source: Mapping[str, Any]) -> dict[str, Any]:
 
 # -- the three nodes ---------------------------------------------------------------------------------
 NODES: dict[str, _Node] = {
-    "thrust_estimator": _Node(
+    config.ESTIMATOR_NODE: _Node(
         (JointSettings, MultiJointSettings, EstimatorParams),
         (JointSettings, MultiJointSettings),
         _estimator_defaults,
     ),
-    "shaft_speed_controller": _Node(
-        (JointSettings, ControllerConfig), (JointSettings,), _controller_defaults
-    ),
-    "plant_simulator": _Node(
+    config.CONTROLLER_NODE: _Node((JointSettings, ControllerConfig), (JointSettings,), _controller_defaults),
+    config.PLANT_NODE: _Node(
         (SimulatorSettings, MultiJointSettings, PlantParams),
         (MultiJointSettings,),
         _plant_simulator_defaults,

@@ -25,7 +25,10 @@ from thrust_estimator.core.errors import InputError
 from thrust_estimator.core.validation import deep_merge
 
 __all__ = [
+    "CONTROLLER_NODE",
     "DEFAULT_FILES",
+    "ESTIMATOR_NODE",
+    "PLANT_NODE",
     "config_dir",
     "deep_merge",
     "flatten",
@@ -39,11 +42,18 @@ __all__ = [
     "yaml_float",
 ]
 
+ESTIMATOR_NODE = "thrust_estimator"
+"""The node name of the estimator (executable ``estimator``): the key of its params-file section."""
+CONTROLLER_NODE = "shaft_speed_controller"
+"""The node name of the shaft-speed controller (executable ``controller``)."""
+PLANT_NODE = "plant_simulator"
+"""The node name of the plant simulator (executable ``plant_simulator``)."""
+
 #: Node name -> shipped parameter file in :func:`config_dir`.
 DEFAULT_FILES: dict[str, str] = {
-    "plant_simulator": "plant_simulator.yaml",
-    "thrust_estimator": "estimator.yaml",
-    "shaft_speed_controller": "controller.yaml",
+    PLANT_NODE: "plant_simulator.yaml",
+    ESTIMATOR_NODE: "estimator.yaml",
+    CONTROLLER_NODE: "controller.yaml",
 }
 
 _PACKAGE = "thrust_estimator"

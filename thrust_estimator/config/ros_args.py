@@ -17,7 +17,7 @@ from collections.abc import Collection, Mapping, Sequence
 from dataclasses import dataclass, field
 
 from thrust_estimator.config import flatten, read_yaml
-from thrust_estimator.core.errors import InputError, ParameterError
+from thrust_estimator.core.errors import InputError, ParameterError, in_file
 from thrust_estimator.core.validation import unknown_key
 
 __all__ = [
@@ -166,7 +166,7 @@ class _FileParameterError(ParameterError):
         self.path = path
 
     def __str__(self) -> str:
-        return f"{self.path}: {super().__str__()}"
+        return in_file(self.path, super().__str__())
 
     def __reduce__(self) -> tuple[type, tuple[str, str, object, str]]:  # type: ignore[override]
         return (type(self), (self.path, self.name, self.value, self.rule))

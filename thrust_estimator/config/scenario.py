@@ -27,7 +27,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from thrust_estimator.config import config_dir, load_params_file, read_yaml
+from thrust_estimator.config.params_file import PLANT_NODE, config_dir, load_params_file, read_yaml
 from thrust_estimator.core.errors import InputError, ParameterError, ThrustEstimatorError
 from thrust_estimator.core.losses import LossParams, NoiseParams
 from thrust_estimator.core.plant import PlantParams, ScenarioSpec
@@ -45,7 +45,6 @@ __all__ = [
     "scenarios_dir",
 ]
 
-PLANT_NODE = "plant_simulator"
 
 _PROFILE_KEYS = ("surge_speed", "shaft_speed", "motor_torque", "thrust_setpoint")
 _KEYS = {

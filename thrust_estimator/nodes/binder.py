@@ -25,7 +25,7 @@ from thrust_estimator.config.parameters import NodeParameter
 from thrust_estimator.core.errors import ThrustEstimatorError
 from thrust_estimator.core.validation import unknown_key
 
-__all__ = ["ParameterBinder", "descriptor"]
+__all__ = ["ParameterBinder", "descriptor", "parameter_overrides"]
 
 T = TypeVar("T")
 
@@ -40,6 +40,16 @@ def _ros_value(value: Any) -> Any:
 
 
 _INT64 = (-(2**63), 2**63 - 1)
+
+
+def parameter_overrides(node: Node) -> dict[str, Any]:
+    """The values that the node's ``--ros-args`` (params files, ``-p``) and ``parameter_overrides`` set.
+
+    What decides the parameters a node declares (its ``joint_names`` and ``joints.<joint>.*``
+    keys), read before they are declared. rclpy keeps them in ``Node._parameter_overrides`` and
+    offers no public accessor that does not declare them; this is the one place that reads it.
+    """
+    return {name: p.value for name, p in getattr(node, "_parameter_overrides", {}).items()}
 
 
 def descriptor(p: NodeParameter) -> ParameterDescriptor:

@@ -37,12 +37,15 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
+from thrust_estimator.config import CONTROLLER_NODE
 from thrust_estimator.config.parameters import JointSettings, gain_condition_text, node_parameters
 from thrust_estimator.core.controller import ControlOutput, build_controller
 from thrust_estimator.core.controller_params import ControllerConfig
 from thrust_estimator.core.health import OutputHealth, template_literal
 from thrust_estimator.core.input_policy import ControllerInput
+from thrust_estimator.core.timestamps import seconds
 from thrust_estimator.nodes.binder import ParameterBinder
+from thrust_estimator.nodes.clock import NodeClock
 from thrust_estimator.nodes.diagnostics import diagnostic_level, make_diagnostic_array
 from thrust_estimator.nodes.messages import joint_velocity
 from thrust_estimator.nodes.qos import QOS_PUBLISHER, QOS_SUBSCRIBER
@@ -51,7 +54,7 @@ from thrust_estimator.nodes.stamps import stamp_to_ns
 
 __all__ = ["NODE_NAME", "ControllerNode", "main"]
 
-NODE_NAME = "shaft_speed_controller"
+NODE_NAME = CONTROLLER_NODE
 WARN_PERIOD_S = 5.0
 DIAGNOSED_OUTPUTS = ("n_ref", "n", "u_p_hat", "U_hat", "thrust_demand", "thrust_correction", "torque_command",
                      "saturated", "anti_windup_active", "rate_limited")  # fmt: skip
@@ -73,7 +76,7 @@ class ControllerNode(Node):
         self._surge_arrival: int | None = None
         cfg = self._binder.value
         # the start counts as an arrival: stale after input_timeout
-        self._last_now = -1
+        self._node_clock = NodeClock(self, self._on_clock_back)
         self._input = ControllerInput(
             cfg.input_timeout, cfg.estimate_timeout, self._now(), max_thrust=cfg.input.max_thrust
         )
@@ -81,7 +84,6 @@ class ControllerNode(Node):
         self._samples = 0
         self._malformed = 0
         self._other_joints = 0
-        self._clock_jumps = 0
         self._stale_warnings = 0
         self._last_warn: int | None = None
         self._health = OutputHealth("motor/torque_command")
@@ -124,16 +126,11 @@ class ControllerNode(Node):
 
     def _now(self) -> int:
         """The node clock [ns]; a clock gone back (sim time restarted) restarts the inputs first."""
-        now = int(self.get_clock().now().nanoseconds)
-        if now < self._last_now:
-            self._on_clock_back(now)
-        self._last_now = now
-        return now
+        return self._node_clock.now_ns()
 
     def _on_clock_back(self, now: int) -> None:
         """The node clock jumped back: forget arrivals, the estimate and the warning time; restart."""
         cfg = self.params
-        self._clock_jumps += 1
         self._input = ControllerInput(
             cfg.input_timeout, cfg.estimate_timeout, now, max_thrust=cfg.input.max_thrust
         )
@@ -162,12 +159,12 @@ class ControllerNode(Node):
         if msg.name and self._joint not in msg.name:
             self._other_joints += 1  # another driver's joints on a shared topic: not malformed
             joint = template_literal(repr(self._joint))
-            self._health.reject(f"no sample for joint {joint} in {{n}} messages", self._now() * 1e-9)
+            self._health.reject(f"no sample for joint {joint} in {{n}} messages", seconds(self._now()))
             return
         omega = joint_velocity(msg, self._joint)
-        if omega is None:
+        if omega is None or not math.isfinite(omega):
             self._malformed += 1
-            self._health.reject("{n} non-finite shaft speeds", self._now() * 1e-9)
+            self._health.reject("{n} non-finite shaft speeds", seconds(self._now()))
             return
         stamp = stamp_to_ns(msg.header.stamp)
         self._samples += 1
@@ -184,7 +181,7 @@ class ControllerNode(Node):
         self._publish(out)
 
     def _publish(self, out: ControlOutput) -> None:
-        self._health.output(self._now() * 1e-9)
+        self._health.output(seconds(self._now()))
         self._pub_cmd.publish(Float64(data=float(out.torque_command)))
         if self.params.motor.mode != "torque":
             self._pub_drive.publish(Float64(data=float(out.drive_command)))
@@ -228,7 +225,7 @@ class ControllerNode(Node):
             "samples": self._samples,
             "malformed": self._malformed,
             "other_joints": self._other_joints,
-            "clock_jumps_back": self._clock_jumps,
+            "clock_jumps_back": self._node_clock.jumps_back,
             "stale_warnings": self._stale_warnings,
             "stale_inputs": ",".join(stale) or "none",
             "thrust_setpoint": self._setpoint,
@@ -245,7 +242,7 @@ class ControllerNode(Node):
     def _publish_diagnostics(self) -> None:
         values = self.diagnostic_values()
         stale = values["stale_inputs"]
-        health = self._health.status(self._now() * 1e-9)
+        health = self._health.status(seconds(self._now()))
         if self._input.stale:
             cause = health.message if health.level else "no shaft/state"
             level, message = DiagnosticStatus.ERROR, f"{cause}: commanding zero torque"

@@ -41,7 +41,6 @@ For 1 kHz input the node takes and publishes serialized messages (the small CDR 
 from __future__ import annotations
 
 import math
-import struct
 from collections import Counter
 from collections.abc import Mapping, Sequence
 from typing import Any
@@ -58,6 +57,8 @@ from thrust_estimator.bag.codec import (
     parse_joint_states,
     parse_vector_stamped,
 )
+from thrust_estimator.bag.errors import JointNotInMessageError, MalformedMessageError
+from thrust_estimator.config import ESTIMATOR_NODE
 from thrust_estimator.config.parameters import (
     JointSettings,
     build_per_joint,
@@ -68,7 +69,9 @@ from thrust_estimator.config.parameters import (
 from thrust_estimator.core.estimator import EstimatorParams
 from thrust_estimator.core.health import OK, OutputHealth, template_literal
 from thrust_estimator.core.speed_aid import aid_diagnostics, build_estimator, reconfigure_estimator
-from thrust_estimator.nodes.binder import ParameterBinder
+from thrust_estimator.core.timestamps import StampSeconds, seconds
+from thrust_estimator.nodes.binder import ParameterBinder, parameter_overrides
+from thrust_estimator.nodes.clock import NodeClock
 from thrust_estimator.nodes.diagnostics import diagnostic_level, make_diagnostic_status
 from thrust_estimator.nodes.endpoints import NO_PUBLISHER_EVENTS, NO_SUBSCRIPTION_EVENTS, EndpointCheck
 from thrust_estimator.nodes.qos import QOS_PUBLISHER, QOS_SUBSCRIBER
@@ -76,7 +79,7 @@ from thrust_estimator.nodes.run import run_node
 
 __all__ = ["NODE_NAME", "EstimatorNode", "main"]
 
-NODE_NAME = "thrust_estimator"
+NODE_NAME = ESTIMATOR_NODE
 DROP_REASONS = ("nonfinite", "duplicate", "out_of_order")  # counted and dropped: no estimate
 REINIT_REASONS = ("gap", "time_backwards")  # observer re-initialised, estimate published
 DIAGNOSTIC_PERIOD_S = 1.0
@@ -86,7 +89,6 @@ REJECTION_TEXT = {"nonfinite": "{n} non-finite samples", "duplicate": "{n} dupli
 """How the diagnostics name a dominant rejection (templates; others '{n} samples rejected (key)')."""
 MARK_PERIOD_S = 0.1
 """Period [s, node clock] of the arrival mark: staleness to this resolution, no clock read per sample."""
-_NOT_IN_NAME = "not in name"
 _QUIET = (diagnostic_level(DiagnosticStatus.OK), diagnostic_level(DiagnosticStatus.STALE))
 
 
@@ -150,7 +152,7 @@ class EstimatorNode(Node):
 
     def __init__(self, **node_kwargs: Any) -> None:
         super().__init__(NODE_NAME, **{**ParameterBinder.NODE_OPTIONS, **node_kwargs})
-        overrides = {k: p.value for k, p in getattr(self, "_parameter_overrides", {}).items()}
+        overrides = parameter_overrides(self)
         joints = check_joint_names("joint_names", list(overrides.get("joint_names") or []))
         params = node_parameters(NODE_NAME) + joint_overrides(NODE_NAME, joints, overrides)
         build: Any = (
@@ -163,10 +165,9 @@ class EstimatorNode(Node):
         names = joints or (JointSettings(joint_name=self._binder.fixed["joint_name"]).joint_name,)
         self._joint = names[0]
         self._joint_bytes = [name.encode("utf-8") for name in names]
-        self._t0: int | None = None
+        self._seconds = StampSeconds()  # stamps [ns] as seconds since the first one
         self._other_joints = 0
-        self._clock_jumps = 0
-        self._last_clock = -math.inf
+        self._node_clock = NodeClock(self, self._on_clock_back)
         self._now_s = now = self._clock_s()  # the last clock read (marks): the time of OutputHealth
         self._endpoints = EndpointCheck(self)
         self._endpoint_problems: list[str] = []
@@ -237,23 +238,20 @@ class EstimatorNode(Node):
 
     def _clock_s(self) -> float:
         """The node clock [s]; when it went back (sim time restarted) rate and staleness restart."""
-        now = float(self.get_clock().now().nanoseconds) * 1e-9
-        if now < self._last_clock:
-            self._clock_jumps += 1
-            for ch in getattr(self, "_channels", ()):
-                ch.diag_time, ch.arrivals_at_diag = now, ch.arrivals
-                if ch.last_arrival is not None:
-                    ch.last_arrival = now
-        self._last_clock = self._now_s = now
+        self._now_s = now = seconds(self._node_clock.now_ns())
         return now
 
-    # -- input ---------------------------------------------------------------------------------
-    def _seconds(self, stamp: int) -> float:
-        """Stamp [ns] as seconds since the first stamp seen (keeps float64 resolution)."""
-        if self._t0 is None:
-            self._t0 = stamp
-        return (stamp - self._t0) * 1e-9
+    def _on_clock_back(self, now_ns: int) -> None:
+        """The node clock went back: the rate window, staleness and diagnostics period restart."""
+        now = seconds(now_ns)
+        for ch in getattr(self, "_channels", ()):
+            self._restart_rate_window(ch, now)
+            if ch.last_arrival is not None:
+                ch.last_arrival = now
+        if now < getattr(self, "_diag_at", now):
+            self._diag_at = now
 
+    # -- input ---------------------------------------------------------------------------------
     def _mark(self) -> None:
         """On the node clock: note whether samples arrived since the last mark (staleness), inflow wanted."""
         now = self._clock_s()
@@ -261,8 +259,6 @@ class EstimatorNode(Node):
             ch.inflow_wanted = ch.pub_inflow.get_subscription_count() > 0
             if ch.arrivals != ch.arrivals_at_mark:
                 ch.arrivals_at_mark, ch.last_arrival = ch.arrivals, now
-        if now < self._diag_at:  # the clock went back
-            self._diag_at = now
         if now - self._diag_at >= DIAGNOSTIC_PERIOD_S - 0.5 * MARK_PERIOD_S:  # 1 s of the node clock
             self._diag_at = now
             self._publish_diagnostics()
@@ -272,19 +268,14 @@ class EstimatorNode(Node):
         ch = self._channels[0]
         try:
             stamp, omega, torque = parse_joint_state(raw, self._joint)
-        except ValueError as err:
-            if _NOT_IN_NAME in str(err):
-                self._other_joints += 1  # another driver's joints on a shared topic
-                ch.health.reject(self._no_sample_text(ch), self._now_s)
-                return
+        except JointNotInMessageError:
+            self._other_joints += 1  # another driver's joints on a shared topic
+            ch.health.reject(self._no_sample_text(ch), self._now_s)
+            return
+        except MalformedMessageError as err:
             ch.arrivals += 1
             ch.malformed[str(err)] += 1
             ch.health.reject(_malformed_text(str(err)), self._now_s)
-            return
-        except struct.error:
-            ch.arrivals += 1
-            ch.malformed["truncated message"] += 1
-            ch.health.reject("{n} truncated messages", self._now_s)
             return
         ch.arrivals += 1
         self._estimate(ch, stamp, omega, torque)
@@ -293,7 +284,7 @@ class EstimatorNode(Node):
         """One serialized JointState for several joints: decoded once, one estimate per joint in it."""
         try:
             stamp, values = parse_joint_states(raw, self._joint_bytes)
-        except ValueError as err:
+        except MalformedMessageError as err:
             for ch in self._channels:
                 ch.malformed[str(err)] += 1
                 ch.health.reject(_malformed_text(str(err)), self._now_s)
@@ -334,7 +325,7 @@ class EstimatorNode(Node):
     def _on_velocity(self, raw: bytes) -> None:
         try:
             stamp, values = parse_vector_stamped(raw)
-        except (ValueError, struct.error):
+        except MalformedMessageError:
             self._channels[0].malformed["vessel/velocity: malformed"] += 1
             return
         t = self._seconds(stamp)
@@ -343,26 +334,24 @@ class EstimatorNode(Node):
 
     # -- diagnostics ---------------------------------------------------------------------------
     def diagnostic_values(self, joint: str | None = None) -> dict[str, object]:
-        """The key/value pairs of the diagnostic status of ``joint`` (default: the first; also for tests)."""
+        """The key/value pairs of the diagnostic status of ``joint`` (default: the first; also for tests).
+
+        A reading only: the input rate is over the window since the last published diagnostics.
+        """
         ch = self._channel(joint)
         now = self._clock_s()  # the node's clock: /clock under use_sim_time
         period = now - ch.diag_time
         rate = (ch.arrivals - ch.arrivals_at_diag) / period if period > 0 else 0.0
-        ch.diag_time, ch.arrivals_at_diag = now, ch.arrivals
-        if ch.arrivals != ch.arrivals_at_mark:  # arrived since the last mark
-            stale = 0.0
-        else:
-            stale = math.inf if ch.last_arrival is None else max(now - ch.last_arrival, 0.0)
         estimator = ch.estimator
         report = estimator.gain_report
         values: dict[str, object] = {
             "joint": ch.joint,
             "input_rate_hz": rate,
-            "staleness_s": stale,
+            "staleness_s": self._staleness(ch, now),
             "samples": ch.arrivals,
             "estimates": ch.accepted,
             "other_joints": self._other_joints,
-            "clock_jumps_back": self._clock_jumps,
+            "clock_jumps_back": self._node_clock.jumps_back,
             "residual_rad_s": float(estimator.residual),
             "zone": ch.last_zone,
             "gain_check": "ok" if report.stable and report.prop1_holds else "stable only",
@@ -381,6 +370,24 @@ class EstimatorNode(Node):
             values[f"malformed.{reason}"] = int(count)
         return values
 
+    @staticmethod
+    def _staleness(ch: _Channel, now: float) -> float:
+        """Seconds of the node clock since ``ch``'s last sample, to the mark (inf before the first)."""
+        if ch.arrivals != ch.arrivals_at_mark:  # arrived since the last mark
+            return 0.0
+        return math.inf if ch.last_arrival is None else max(now - ch.last_arrival, 0.0)
+
+    @staticmethod
+    def _refused(ch: _Channel) -> int:
+        """Samples of ``ch`` rejected or malformed so far (the sum of ``rejected.*`` and ``malformed.*``)."""
+        counters = ch.estimator.counters
+        return sum(int(counters.get(r, 0)) for r in DROP_REASONS) + sum(ch.malformed.values())
+
+    @staticmethod
+    def _restart_rate_window(ch: _Channel, now: float) -> None:
+        """The input rate of the next diagnostics counts from ``now``."""
+        ch.diag_time, ch.arrivals_at_diag = now, ch.arrivals
+
     def _channel(self, joint: str | None) -> _Channel:
         if joint is None:
             return self._channels[0]
@@ -398,8 +405,9 @@ class EstimatorNode(Node):
 
     def _status(self, ch: _Channel) -> DiagnosticStatus:
         values = self.diagnostic_values(ch.joint)
-        stale = float(str(values["staleness_s"]))
-        rejected = sum(int(str(v)) for k, v in values.items() if k.startswith(("rejected.", "malformed.")))
+        self._restart_rate_window(ch, self._now_s)
+        stale = self._staleness(ch, self._now_s)
+        rejected = self._refused(ch)
         what = f"shaft/state ({ch.joint})" if self._multi else "shaft/state"
         if ch.last_arrival is None and ch.arrivals == 0:
             level, text = DiagnosticStatus.STALE, f"no {what} received yet"

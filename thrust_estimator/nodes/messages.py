@@ -2,20 +2,20 @@
 
 from __future__ import annotations
 
-import math
-
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import TwistStamped, WrenchStamped
 from sensor_msgs.msg import JointState
+
+from thrust_estimator.bag.codec import joint_index
 
 __all__ = ["joint_state", "joint_velocity", "twist_stamped", "wrench_stamped"]
 
 
 def joint_velocity(msg: JointState, joint: str) -> float | None:
-    """``velocity`` of ``joint`` in ``msg`` (index 0 when ``name`` is empty); None if absent or not finite."""
-    names = list(msg.name)
-    idx = names.index(joint) if joint in names else (0 if not names else -1)
-    if idx < 0 or idx >= len(msg.velocity) or not math.isfinite(msg.velocity[idx]):
+    """``velocity`` of ``joint`` in ``msg`` (:func:`~thrust_estimator.bag.codec.joint_index`), as it is
+    (a non-finite value too); None when ``name`` holds other joints only or ``velocity`` is too short."""
+    idx = joint_index(list(msg.name), joint)
+    if idx is None or idx >= len(msg.velocity):
         return None
     return float(msg.velocity[idx])
 

@@ -56,6 +56,7 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
+from thrust_estimator.config import PLANT_NODE
 from thrust_estimator.config.parameters import (
     SIMULATOR_NODE_WIDE,
     SimulatorConfig,
@@ -68,7 +69,7 @@ from thrust_estimator.config.parameters import (
 from thrust_estimator.config.parameters import build_simulator_config as build_config
 from thrust_estimator.core.errors import ThrustEstimatorError
 from thrust_estimator.core.plant import Plant
-from thrust_estimator.nodes.binder import ParameterBinder
+from thrust_estimator.nodes.binder import ParameterBinder, parameter_overrides
 from thrust_estimator.nodes.diagnostics import make_diagnostic_status
 from thrust_estimator.nodes.messages import twist_stamped, wrench_stamped
 from thrust_estimator.nodes.qos import QOS_PUBLISHER, QOS_SUBSCRIBER
@@ -77,7 +78,7 @@ from thrust_estimator.nodes.stamps import ns_to_stamp
 
 __all__ = ["NODE_NAME", "PlantSimulatorNode", "SimulatorConfig", "build_config", "main"]
 
-NODE_NAME = "plant_simulator"
+NODE_NAME = PLANT_NODE
 _MAX_BURST = 200  # plant steps per timer tick at most
 _NS = 1_000_000_000
 
@@ -110,7 +111,7 @@ class PlantSimulatorNode(Node):
 
     def __init__(self, **node_kwargs: Any) -> None:
         super().__init__(NODE_NAME, **{**ParameterBinder.NODE_OPTIONS, **node_kwargs})
-        overrides = {k: p.value for k, p in getattr(self, "_parameter_overrides", {}).items()}
+        overrides = parameter_overrides(self)
         joints = check_joint_names("joint_names", list(overrides.get("joint_names") or []))
         self._multi = bool(joints)
         exclude = (*SIMULATOR_NODE_WIDE, "joint_name")

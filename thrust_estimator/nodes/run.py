@@ -10,7 +10,7 @@ from rclpy.node import Node
 
 from thrust_estimator.config.parameters import node_parameters
 from thrust_estimator.config.ros_args import check_ros_args, file_of
-from thrust_estimator.core.errors import ParameterError, ThrustEstimatorError
+from thrust_estimator.core.errors import ParameterError, ThrustEstimatorError, in_file
 
 __all__ = ["run_node"]
 
@@ -51,7 +51,8 @@ def run_node(
         node = factory()
         rclpy.spin(node)
     except (ThrustEstimatorError, ParameterException) as exc:
-        print(f"error: {_where(exc, argv, node_name)}{exc}", file=sys.stderr)
+        path = _params_file_of(exc, argv, node_name)
+        print(f"error: {in_file(path, str(exc)) if path else exc}", file=sys.stderr)
         return 2
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
@@ -66,11 +67,10 @@ def run_node(
     return 0
 
 
-def _where(exc: Exception, argv: Sequence[str], node_name: str | None) -> str:
-    """``"<file>: "`` when a params file of ``argv`` set the parameter ``exc`` is about, else ``""``."""
+def _params_file_of(exc: Exception, argv: Sequence[str], node_name: str | None) -> str | None:
+    """The params file of ``argv`` that set the parameter ``exc`` is about, if one did."""
     if node_name is None:
-        return ""
+        return None
     # rclpy's ParameterException text ends with ": <parameter name>"
     name = exc.name if isinstance(exc, ParameterError) else str(exc).rpartition(": ")[2]
-    path = file_of(argv, node_name, name)
-    return f"{path}: " if path else ""
+    return file_of(argv, node_name, name)

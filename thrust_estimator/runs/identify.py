@@ -37,6 +37,7 @@ from thrust_estimator.core.identification import (
     identify_open_water,
     resample_uniform,
 )
+from thrust_estimator.core.timestamps import seconds_since
 
 __all__ = [
     "FrictionRun",
@@ -107,7 +108,7 @@ def read_series(bag: Path, topics: Mapping[str, str], joint: str = DEFAULT_JOINT
     for role in topics:
         ns = np.asarray(stamps[role], dtype=np.int64)
         order = np.argsort(ns, kind="stable")
-        t = np.asarray((ns - t0) * 1e-9, dtype=np.float64)[order]
+        t = seconds_since(ns, t0)[order]
         xa = np.asarray(a[role], dtype=np.float64)[order]
         xb = np.asarray(b[role], dtype=np.float64)[order]
         ok = np.isfinite(xa) & np.isfinite(xb)

@@ -52,6 +52,7 @@ from thrust_estimator.bag.writer import BagWriter
 from thrust_estimator.config.paths import check_output_paths, output_error
 from thrust_estimator.core.errors import InputError
 from thrust_estimator.core.speed_aid import SpeedAidedEstimator, build_estimator
+from thrust_estimator.core.timestamps import StampSeconds, seconds_since
 
 if TYPE_CHECKING:
     from thrust_estimator.core.estimator import Estimate, EstimatorParams
@@ -166,8 +167,8 @@ def accuracy_table(
     if stamps_ns.size == 0 or truth_stamps_ns.size == 0:
         return []
     t0 = int(stamps_ns[0])
-    ts = (stamps_ns - t0) * 1e-9
-    tt = (truth_stamps_ns - t0) * 1e-9
+    ts = seconds_since(stamps_ns, t0)
+    tt = seconds_since(truth_stamps_ns, t0)
     order = np.argsort(tt, kind="stable")
     tt, tT, tQ = tt[order], truth_thrust[order], truth_torque[order]
     keep = (ts >= warmup_s) & (ts >= tt[0]) & (ts <= tt[-1])
@@ -180,7 +181,7 @@ def accuracy_table(
     peak = float(np.max(np.abs(T_true)))
     groups: list[tuple[str, npt.NDArray[np.bool_]]] = [("all", np.ones(t_eval.size, dtype=bool))]
     if inflow_stamps_ns is not None and inflow is not None and inflow_stamps_ns.size:
-        ti = (inflow_stamps_ns - t0) * 1e-9
+        ti = seconds_since(inflow_stamps_ns, t0)
         o = np.argsort(ti, kind="stable")
         ua = np.interp(t_eval, ti[o], inflow[o])
         groups += [
@@ -331,7 +332,7 @@ class _Replay:
         self.joint = joint
         self.result = result
         self.on_estimate = on_estimate
-        self.t0: int | None = None
+        self.seconds = StampSeconds()  # input stamps [ns] as seconds since the first one
         self.series: list[tuple[int, float, float, float, float, float]] = []  # stamp, w, T, Q, T_CT, T_st
         self.truth: list[tuple[int, float, float]] = []
         self.inflow: list[tuple[int, float]] = []
@@ -339,11 +340,6 @@ class _Replay:
     def _malformed(self, key: str) -> None:
         m = self.result.malformed
         m[key] = m.get(key, 0) + 1
-
-    def _seconds(self, stamp: int) -> float:
-        if self.t0 is None:
-            self.t0 = stamp
-        return (stamp - self.t0) * 1e-9
 
     def message(self, topic: str, raw: bytes) -> None:
         """Handle one raw input message of ``topic`` (absolute)."""
@@ -356,7 +352,7 @@ class _Replay:
             self._malformed(f"{topic}: malformed")
             return
         if topic == self.plan.velocity:
-            self.estimator.update_velocity(self._seconds(stamp), values[0])
+            self.estimator.update_velocity(self.seconds(stamp), values[0])
         elif topic == self.plan.truth:
             self.truth.append((stamp, values[0], values[3]))
         elif topic == self.plan.inflow:
@@ -374,7 +370,7 @@ class _Replay:
             rejected = self.result.rejected
             rejected["negative_stamp"] = rejected.get("negative_stamp", 0) + 1
             return
-        est = self.estimator.update(self._seconds(stamp), omega, qm)
+        est = self.estimator.update(self.seconds(stamp), omega, qm)
         if est is not None:
             self._write(stamp, omega, est)
 

@@ -30,6 +30,7 @@ from typing import Any, Final
 import numpy as np
 import numpy.typing as npt
 
+from thrust_estimator.bag.codec import joint_values
 from thrust_estimator.bag.errors import BagError
 from thrust_estimator.bag.metadata import (
     DIAGNOSTIC_ARRAY,
@@ -44,12 +45,12 @@ from thrust_estimator.bag.metadata import (
 from thrust_estimator.bag.reader import open_bag_reader
 from thrust_estimator.config.paths import check_output_paths
 from thrust_estimator.core.errors import InputError
+from thrust_estimator.core.timestamps import ns_of
 from thrust_estimator.runs.replay import AccuracyRow, replay_bag
 
 __all__ = ["EXPECTED_TYPES", "Report", "draw_report", "load_report", "make_report", "quadrant_of"]
 
 FloatArray = npt.NDArray[np.float64]
-_NS: Final = 1_000_000_000
 
 EXPECTED_TYPES: Final = {
     "/shaft/state": JOINT_STATE,
@@ -127,15 +128,14 @@ def _collect(bag: Path) -> tuple[dict[str, list[tuple[float, ...]]], bool]:
             except Exception:
                 raise BagError(f"bag {str(bag)!r}: cannot decode a {conn.msgtype} on {topic}") from None
             header = getattr(msg, "header", None)
-            stamp = int(header.stamp.sec) * _NS + int(header.stamp.nanosec) if header is not None else None
+            stamp = ns_of(header.stamp.sec, header.stamp.nanosec) if header is not None else None
             if topic == "/shaft/state":
-                names = list(msg.name)
-                i = names.index(SHAFT_JOINT) if SHAFT_JOINT in names else 0
-                if len(msg.velocity) <= i or len(msg.effort) <= i:
+                joint = joint_values(list(msg.name), msg.velocity, msg.effort, SHAFT_JOINT)
+                if not isinstance(joint, tuple):
                     continue
                 if first_log is None:
                     first_log, first_stamp = int(t_log), stamp
-                out.setdefault("state", []).append((stamp or 0, float(msg.velocity[i]), float(msg.effort[i])))
+                out.setdefault("state", []).append((stamp or 0, *joint))
             elif conn.msgtype == WRENCH_STAMPED:
                 w = msg.wrench
                 out.setdefault(topic, []).append((stamp or 0, float(w.force.x), float(w.torque.x)))

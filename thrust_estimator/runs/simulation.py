@@ -53,6 +53,7 @@ from thrust_estimator.bag import (
     BagWriter,
     DiagnosticEntry,
 )
+from thrust_estimator.config import PLANT_NODE
 from thrust_estimator.core.errors import InputError, ParameterError
 from thrust_estimator.core.validation import in_range, positive
 
@@ -233,8 +234,8 @@ def _diagnostics(
         **extra,
     }
     if not finite:
-        return DiagnosticEntry(DIAGNOSTIC_NAME, "plant state is not finite", 2, "plant_simulator", values)
-    return DiagnosticEntry(DIAGNOSTIC_NAME, "running", 0, "plant_simulator", values)
+        return DiagnosticEntry(DIAGNOSTIC_NAME, "plant state is not finite", 2, PLANT_NODE, values)
+    return DiagnosticEntry(DIAGNOSTIC_NAME, "running", 0, PLANT_NODE, values)
 
 
 def _control(

@@ -31,6 +31,7 @@ from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
+from thrust_estimator.core.timestamps import seconds
 from thrust_estimator.nodes.qos import QOS_PUBLISHER, QOS_SUBSCRIBER
 from thrust_estimator.nodes.stamps import ns_to_stamp, stamp_to_ns
 from thrust_estimator.testing.env import DISCOVERY_ENV
@@ -43,7 +44,7 @@ DEFAULT_WALL_BOUND_S = 120.0
 
 def stamp_seconds(msg: Any) -> float:
     """``msg.header.stamp`` in seconds."""
-    return stamp_to_ns(msg.header.stamp) * 1e-9
+    return seconds(stamp_to_ns(msg.header.stamp))
 
 
 def joint_state_msg(stamp_ns: int, joints: Mapping[str, tuple[float, float]]) -> JointState:
