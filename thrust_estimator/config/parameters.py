@@ -273,14 +273,14 @@ def _with_series(defaults: dict[str, Any]) -> dict[str, Any]:
 
 
 def _estimator_defaults() -> dict[str, Any]:
-    shipped = config.load_default_params("thrust_estimator")
+    shipped = config.load_default_params(config.ESTIMATOR_NODE)
     # every key of config/estimator.yaml, plus the core's optional sections at their defaults
     core = _with_series(deep_merge(EstimatorParams.from_mapping(shipped).to_mapping(), shipped))
     return {**_dataclass_defaults(JointSettings), **_dataclass_defaults(MultiJointSettings), **core}
 
 
 def _controller_defaults() -> dict[str, Any]:
-    shipped = _with_series(config.load_default_params("shaft_speed_controller"))
+    shipped = _with_series(config.load_default_params(config.CONTROLLER_NODE))
     return {**_dataclass_defaults(JointSettings), **shipped}
 
 
@@ -291,7 +291,7 @@ _NO_TABLES: dict[str, Any] = {"propeller": {d: {"j": [], "kt": [], "kq": []} for
 def _plant_simulator_defaults() -> dict[str, Any]:
     defaults = deep_merge(
         PLANT_SIMULATOR_DEFAULTS,
-        deep_merge(_with_series(config.load_default_params("plant_simulator")), _NO_TABLES),
+        deep_merge(_with_series(config.load_default_params(config.PLANT_NODE)), _NO_TABLES),
     )
     own = {**_dataclass_defaults(SimulatorSettings), **_dataclass_defaults(MultiJointSettings)}
     for key in PLANT_SIMULATOR_ONLY:
@@ -474,19 +474,19 @@ def plant_part(source: Mapping[str, Any]) -> dict[str, Any]:
 
 # -- the three nodes ---------------------------------------------------------------------------------
 NODES: dict[str, _Node] = {
-    "thrust_estimator": _Node(
+    config.ESTIMATOR_NODE: _Node(
         (JointSettings, MultiJointSettings, EstimatorParams),
         (JointSettings, MultiJointSettings),
         _estimator_defaults,
         (("propeller", SeriesChoice),),
     ),
-    "shaft_speed_controller": _Node(
+    config.CONTROLLER_NODE: _Node(
         (JointSettings, ControllerConfig),
         (JointSettings,),
         _controller_defaults,
         (("propeller", SeriesChoice),),
     ),
-    "plant_simulator": _Node(
+    config.PLANT_NODE: _Node(
         (SimulatorSettings, MultiJointSettings, PlantParams),
         (MultiJointSettings,),
         _plant_simulator_defaults,

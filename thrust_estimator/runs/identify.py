@@ -49,6 +49,7 @@ from thrust_estimator.core.identification import (
 from thrust_estimator.core.propeller import OpenWaterPropeller, advance_ratio
 from thrust_estimator.core.series import series_tables
 from thrust_estimator.core.shaft import Shaft
+from thrust_estimator.core.timestamps import seconds_since
 
 __all__ = [
     "BollardRun",
@@ -121,7 +122,7 @@ def read_series(bag: Path, topics: Mapping[str, str], joint: str = DEFAULT_JOINT
     for role in topics:
         ns = np.asarray(stamps[role], dtype=np.int64)
         order = np.argsort(ns, kind="stable")
-        t = np.asarray((ns - t0) * 1e-9, dtype=np.float64)[order]
+        t = seconds_since(ns, t0)[order]
         xa = np.asarray(a[role], dtype=np.float64)[order]
         xb = np.asarray(b[role], dtype=np.float64)[order]
         ok = np.isfinite(xa) & np.isfinite(xb)
