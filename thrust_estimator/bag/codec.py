@@ -17,18 +17,21 @@ import struct
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import lru_cache
-from typing import Final
+from typing import Any, Final
 
-from thrust_estimator.bag.errors import MalformedMessageError
+from thrust_estimator.bag.errors import JointNotInMessageError, MalformedMessageError
 from thrust_estimator.bag.metadata import DIAGNOSTIC_LEVELS, SHAFT_JOINT
 from thrust_estimator.core.errors import InputError
 
 __all__ = [
     "DiagnosticEntry",
     "JointValues",
+    "joint_index",
+    "joint_values",
     "pack_twist_stamped",
     "pack_wrench_stamped",
     "parse_joint_state",
+    "parse_joint_state_scan",
     "parse_joint_states",
     "parse_vector_stamped",
     "serialize_clock",
@@ -206,6 +209,7 @@ _U32S: Final = {"<": struct.Struct("<I"), ">": struct.Struct(">I")}
 _F64S: Final = {"<": struct.Struct("<d"), ">": struct.Struct(">d")}
 _HDRS: Final = {"<": struct.Struct("<iII"), ">": struct.Struct(">iII")}
 _SIX: Final = {"<": struct.Struct("<6d"), ">": struct.Struct(">6d")}
+_STAMPS: Final = {"<": struct.Struct("<iI"), ">": struct.Struct(">iI")}
 
 
 def _endian(raw: bytes | memoryview) -> str:
@@ -230,10 +234,37 @@ def parse_joint_state(raw: bytes | memoryview, joint: str = SHAFT_JOINT) -> tupl
     """Decode a CDR ``sensor_msgs/msg/JointState``: return (stamp [ns], omega [rad/s], Q_m [N m]).
 
     The joint is looked up by name when ``name`` is non-empty, else index 0 is used.
-    Raises :class:`MalformedMessageError` with a short reason for a malformed message.
+    Raises :class:`MalformedMessageError` with a short reason for a malformed message, its subclass
+    :class:`JointNotInMessageError` when ``name`` does not hold ``joint``.
     """
+    lay = _last_layout
+    if (
+        lay is not None
+        and len(raw) == lay[0]
+        and joint == lay[1]
+        and raw[12 : lay[2]] == lay[3]
+        and raw[:4] == lay[4]
+        and raw[lay[5] : lay[5] + 4] == lay[6]
+    ):  # laid out like the last message: same header, names, counts (only stamp and values differ)
+        sec, nsec = lay[7](raw, 4)
+        return sec * _NS + nsec, lay[8](raw, lay[9])[0], lay[8](raw, lay[10])[0]
     try:
         return _parse_joint_state(raw, joint)
+    except struct.error:
+        raise MalformedMessageError("truncated message") from None
+
+
+_last_layout: tuple[Any, ...] | None = None
+"""The layout of the last JointState :func:`parse_joint_state` decoded through the scanner:
+(length, joint, start of the velocity data, bytes 12 up to it (frame_id, names, position, velocity
+count), encapsulation, offset and bytes of the effort count, stamp and double unpackers, offsets of the
+joint's velocity and effort).  A message equal in all of these has the same offsets."""
+
+
+def parse_joint_state_scan(raw: bytes | memoryview, joint: str = SHAFT_JOINT) -> tuple[int, float, float]:
+    """:func:`parse_joint_state` through the generic scanner only (the reference of its fast path)."""
+    try:
+        return _parse_joint_state(raw, joint, remember=False)
     except struct.error:
         raise MalformedMessageError("truncated message") from None
 
@@ -272,50 +303,109 @@ def _scan_joint_state(raw: bytes | memoryview) -> tuple[str, int, list[bytes], l
     return e, sec * _NS + nsec, names, starts, counts
 
 
-def _parse_joint_state(raw: bytes | memoryview, joint: str) -> tuple[int, float, float]:
+def _parse_joint_state(
+    raw: bytes | memoryview, joint: str, remember: bool = True
+) -> tuple[int, float, float]:
+    global _last_layout
     e, stamp, names, starts, counts = _scan_joint_state(raw)
     index = 0
     if names:
         try:
-            index = names.index(joint.encode("utf-8"))
+            index = names.index(joint.encode("utf-8"))  # the first place, as joint_index
         except ValueError:
-            raise MalformedMessageError(f"joint {joint!r} not in name") from None
+            raise JointNotInMessageError(f"joint {joint!r} not in name") from None
     if counts[1] <= index:
-        raise MalformedMessageError("no velocity for the joint")
+        raise MalformedMessageError(NO_VELOCITY)
     if counts[2] <= index:
-        raise MalformedMessageError("no effort for the joint")
+        raise MalformedMessageError(NO_EFFORT)
     f64 = _F64S[e].unpack_from
-    (omega,) = f64(raw, starts[1] + 4 + 8 * index)
-    (torque,) = f64(raw, starts[2] + 4 + 8 * index)
+    v_at, e_at = starts[1] + 4 + 8 * index, starts[2] + 4 + 8 * index
+    (omega,) = f64(raw, v_at)
+    (torque,) = f64(raw, e_at)
+    if remember:
+        # raw offsets: data of velocity (its count and all before it are the layout), effort's count
+        v_data = starts[1] + 4
+        e_count = ((starts[1] + 8 * counts[1] + 3) & ~3) + 4
+        _last_layout = (
+            len(raw),
+            joint,
+            v_data,
+            bytes(raw[12:v_data]),
+            bytes(raw[:4]),
+            e_count,
+            bytes(raw[e_count : e_count + 4]),
+            _STAMPS[e].unpack_from,
+            f64,
+            v_at,
+            e_at,
+        )
     return stamp, omega, torque
 
 
 JointValues = tuple[float, float] | str | None
 """Of one joint: (omega, Q_m), a reason why the message holds no usable values for it, or None if absent."""
 
+NO_VELOCITY: Final = "no velocity for the joint"
+NO_EFFORT: Final = "no effort for the joint"
+
+
+def joint_index(names: Sequence[str] | Sequence[bytes], joint: str | bytes) -> int | None:
+    """Where ``joint``'s values sit in a JointState: its first place in ``name``; 0 when ``name`` is
+    empty (a driver of one joint); None when ``name`` holds other joints only (another driver's)."""
+    if not names:
+        return 0
+    for i, name in enumerate(names):
+        if name == joint:
+            return i
+    return None
+
+
+def joint_values(
+    names: Sequence[str], velocity: Sequence[float], effort: Sequence[float], joint: str
+) -> JointValues:
+    """The JointState rule, plain form: ``(omega, Q_m)`` of ``joint``, None, or why there are none.
+
+    None when ``name`` holds other joints only; :data:`NO_VELOCITY` / :data:`NO_EFFORT` when the
+    array is too short for the joint's index (:func:`joint_index`). Values are passed on as the
+    message holds them, a non-finite one too: the estimator or controller that receives it counts
+    and refuses it. The CDR readers :func:`parse_joint_state` and :func:`parse_joint_states` are
+    the fast forms of this rule (a test holds them against it).
+    """
+    i = joint_index(names, joint)
+    if i is None:
+        return None
+    if len(velocity) <= i:
+        return NO_VELOCITY
+    if len(effort) <= i:
+        return NO_EFFORT
+    return float(velocity[i]), float(effort[i])
+
 
 def parse_joint_states(raw: bytes | memoryview, joints: Sequence[bytes]) -> tuple[int, list[JointValues]]:
     """Decode a CDR JointState for several joints (names as UTF-8 bytes): (stamp [ns], one entry per joint).
 
-    An entry is ``(omega, Q_m)``, None when the joint is not in ``name`` (another driver's message),
-    or a short reason (``"no velocity for the joint"``).  A malformed message as a whole raises
-    :class:`MalformedMessageError`.
+    An entry is ``(omega, Q_m)``, None when the joint is not in ``name`` (another driver's message;
+    also every joint of a message with an empty ``name``, which names none of several), or a short
+    reason (``"no velocity for the joint"``): the rule of :func:`joint_values`.  A malformed message
+    as a whole raises :class:`MalformedMessageError`.
     """
     try:
         e, stamp, names, starts, counts = _scan_joint_state(raw)
     except struct.error:
         raise MalformedMessageError("truncated message") from None
     f64 = _F64S[e].unpack_from
-    index = {name: i for i, name in enumerate(names)}
+    index: dict[bytes, int] = {}
+    for k, name in enumerate(names):
+        index.setdefault(name, k)  # the first place, as joint_index
     out: list[JointValues] = []
     for joint in joints:
         i = index.get(joint)
         if i is None:
             out.append(None)
         elif counts[1] <= i:
-            out.append("no velocity for the joint")
+            out.append(NO_VELOCITY)
         elif counts[2] <= i:
-            out.append("no effort for the joint")
+            out.append(NO_EFFORT)
         else:
             out.append((f64(raw, starts[1] + 4 + 8 * i)[0], f64(raw, starts[2] + 4 + 8 * i)[0]))
     return stamp, out

@@ -30,6 +30,7 @@ from typing import Any, Final
 import numpy as np
 import numpy.typing as npt
 
+from thrust_estimator.bag.codec import joint_values
 from thrust_estimator.bag.metadata import (
     DIAGNOSTIC_ARRAY,
     FLOAT64,
@@ -43,12 +44,12 @@ from thrust_estimator.bag.metadata import (
 from thrust_estimator.bag.reader import one_connection_each, open_bag_reader, reading
 from thrust_estimator.config.paths import check_output_paths
 from thrust_estimator.core.errors import InputError
+from thrust_estimator.core.timestamps import ns_of
 from thrust_estimator.runs.replay import AccuracyRow, replay_bag
 
 __all__ = ["EXPECTED_TYPES", "Report", "draw_report", "load_report", "make_report", "quadrant_of"]
 
 FloatArray = npt.NDArray[np.float64]
-_NS: Final = 1_000_000_000
 
 EXPECTED_TYPES: Final = {
     "/shaft/state": JOINT_STATE,
@@ -132,15 +133,14 @@ def _collect(
             except Exception:  # a malformed message: left out of the figures (the replay counts it)
                 continue
             header = getattr(msg, "header", None)
-            stamp = int(header.stamp.sec) * _NS + int(header.stamp.nanosec) if header is not None else None
+            stamp = ns_of(header.stamp.sec, header.stamp.nanosec) if header is not None else None
             if topic == "/shaft/state":
-                names = list(msg.name)
-                i = names.index(SHAFT_JOINT) if SHAFT_JOINT in names else 0
-                if len(msg.velocity) <= i or len(msg.effort) <= i:
+                joint = joint_values(list(msg.name), msg.velocity, msg.effort, SHAFT_JOINT)
+                if not isinstance(joint, tuple):
                     continue
                 if first_log is None:
                     first_log, first_stamp = int(t_log), stamp
-                out.setdefault("state", []).append((stamp or 0, float(msg.velocity[i]), float(msg.effort[i])))
+                out.setdefault("state", []).append((stamp or 0, *joint))
             elif conn.msgtype == WRENCH_STAMPED:
                 w = msg.wrench
                 out.setdefault(topic, []).append((stamp or 0, float(w.force.x), float(w.torque.x)))
@@ -237,7 +237,11 @@ def _beta_deg(rep: Report, radius: float) -> tuple[FloatArray, FloatArray]:
 _QUADRANT_COLOURS: Final = {1: "#dce9f8", 2: "#fadede", 3: "#e0f0da", 4: "#f8ecd4"}
 
 
-def draw_report(rep: Report, png: Path, *, title: str = "", radius: float = 0.125, dpi: int = 80) -> None:
+_OUTSIDE: dict[str, Any] = {"loc": "upper left", "fontsize": 9, "frameon": False, "borderaxespad": 0.0}
+"""Legends right of the axes, never over the curves."""
+
+
+def draw_report(rep: Report, png: Path, *, title: str = "", radius: float = 0.125, dpi: int = 100) -> None:
     """Draw the report figure of ``rep`` into ``png`` (see the module docstring)."""
     import matplotlib
 
@@ -255,9 +259,9 @@ def draw_report(rep: Report, png: Path, *, title: str = "", radius: float = 0.12
     src = "live estimator node" if rep.estimates_from_bag else "replay"
     if not rep.estimates_from_bag and math.isfinite(rep.aid_weight_mean):
         src += f", speed-aided: mean weight {rep.aid_weight_mean:.2f}"
-    plt.rcParams.update({"font.size": 8})
+    plt.rcParams.update({"font.size": 10})
     if rep.closed_loop:
-        fig, axes = plt.subplots(4, 1, figsize=(8.0, 8.0), sharex=True)
+        fig, axes = plt.subplots(4, 1, figsize=(13.0, 10.0), sharex=True)
         ax = axes[0]
         t_e, e = rep.get("thrust_hat")
         ax.plot(t_e, e, color="tab:blue", lw=0.5, alpha=0.45, label=f"estimate T̂_p ({src})")
@@ -282,7 +286,7 @@ def draw_report(rep: Report, png: Path, *, title: str = "", radius: float = 0.12
         ax.set_ylabel("motor torque [N·m]")
         ax.set_title("torque command (000 Fig. 8c)")
     else:
-        fig, axes = plt.subplots(5, 1, figsize=(8.0, 9.0), sharex=True)
+        fig, axes = plt.subplots(5, 1, figsize=(13.0, 12.0), sharex=True)
         ax = axes[0]
         ax.plot(*rep.get("omega"), color="tab:purple", lw=1.4, alpha=0.6, label="measured ω")
         ax.plot(*rep.get("omega_hat"), color="k", lw=0.7, label="observer ω̂")
@@ -327,15 +331,13 @@ def draw_report(rep: Report, png: Path, *, title: str = "", radius: float = 0.12
             )
             ax.legend(
                 handles=[Patch(color=c, label=f"quadrant {k}") for k, c in _QUADRANT_COLOURS.items()],
-                loc="upper left",
-                fontsize=7,
-                ncol=4,
-                framealpha=0.8,
+                **_OUTSIDE,
+                bbox_to_anchor=(1.035, 1.0),
             )
             for y in (-90, 0, 90):
                 ax.axhline(y, color="0.5", lw=0.5)
             for y, k in ((45, 1), (135, 2), (-135, 3), (-45, 4)):
-                ax.text(1.005, (y + 180) / 360, f"Q{k}", transform=ax.transAxes, va="center", fontsize=7)
+                ax.text(1.005, (y + 180) / 360, f"Q{k}", transform=ax.transAxes, va="center", fontsize=9)
             ax.set_ylim(-180, 180)
             ax.set_yticks([-180, -90, 0, 90, 180])
         ax.set_ylabel("β [deg]")
@@ -347,9 +349,9 @@ def draw_report(rep: Report, png: Path, *, title: str = "", radius: float = 0.12
     for ax in axes:
         ax.grid(alpha=0.3)
         if ax.get_legend() is None and ax.get_legend_handles_labels()[0]:
-            ax.legend(loc="upper right", fontsize=7, framealpha=0.8)
+            ax.legend(**_OUTSIDE, bbox_to_anchor=(1.01, 1.0))
     axes[-1].set_xlabel("time [s]")
-    fig.suptitle(f"{name}" + (f"\n{numbers}" if numbers else ""), fontsize=9)
+    fig.suptitle(f"{name}" + (f"\n{numbers}" if numbers else ""), fontsize=11)
     fig.tight_layout(rect=(0.0, 0.0, 1.0, 0.985))
     tmp = png.absolute().parent / f".{png.name}.partial-{secrets.token_hex(4)}.png"
     try:
