@@ -93,6 +93,10 @@
       max_motor_torque: 30.0        # largest possible |Q_m|; beyond: spike_torque (.inf: off) [N m], > 0
       max_acceleration: 54400.0     # largest possible |domega/dt| = (R_gb Q_m,max + Q_p,max + Q_f(omega_max)) / J_m; |omega - omega_last| > max_acceleration dt + 2 omega_noise: spike_omega (.inf: off) [rad/s^2], > 0
       omega_noise: 5.0              # bound of the omega measurement noise (allowance of the rate test) [rad/s], >= 0
+      spike_sigmas: 8.0             # k of the dynamic test: a sample whose residual against the shaft's one-step prediction exceeds k robust sigmas + the floor is rejected (.inf: off) [-], > 0
+      spike_omega_floor: 1.0        # floor of the dynamic test's omega bound [rad/s], > 0
+      spike_torque_floor: 0.5       # floor of the dynamic test's motor-torque jump bound [N m], > 0
+      spike_max_time: 0.02          # longest time the dynamic test rejects samples in a row; a sample it would reject later than this after the last accepted one restarts the consumer from it [s], > 0
 
     speed_aid:                      # speed-aided thrust map (S1-S10, extension)
       enabled: false                # use the surge speed in the thrust map (S1-S10), true or false

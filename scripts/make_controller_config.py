@@ -32,6 +32,7 @@ import yaml
 
 from thrust_estimator.config import node_key, render_params_file, yaml_float
 from thrust_estimator.core.four_quadrant import FourQuadrantPropeller
+from thrust_estimator.core.input_policy import SpeedBounds
 from thrust_estimator.core.propeller import LinearFit, OpenWaterCurve, fit_linear
 from thrust_estimator.nodes.parameters import node_comments, section_docs
 
@@ -74,6 +75,9 @@ def values(prop: FourQuadrantPropeller, fit: LinearFit) -> dict[str, Any]:
             "max_speed": 240.0,
             "max_acceleration": 54400.0,
             "omega_noise": 5.0,
+            "spike_sigmas": SpeedBounds().spike_sigmas,
+            "spike_omega_floor": SpeedBounds().spike_omega_floor,
+            "spike_max_time": SpeedBounds().spike_max_time,
         },
         "propeller": {
             "diameter": prop.diameter,

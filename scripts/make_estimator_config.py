@@ -31,7 +31,7 @@ import numpy.typing as npt
 import yaml
 
 from thrust_estimator.config import node_key, render_params_file, yaml_float
-from thrust_estimator.core.estimator import output_limits
+from thrust_estimator.core.estimator import InputParams, output_limits
 from thrust_estimator.core.four_quadrant import FourQuadrantPropeller
 from thrust_estimator.core.propeller import OpenWaterPropeller
 from thrust_estimator.core.shaft import Friction
@@ -71,6 +71,10 @@ def input_bounds(ow: OpenWaterPropeller) -> dict[str, float]:
         "max_motor_torque": max_torque,
         "max_acceleration": float(f"{acc:.3g}"),
         "omega_noise": OMEGA_NOISE,
+        "spike_sigmas": InputParams().spike_sigmas,
+        "spike_omega_floor": InputParams().spike_omega_floor,
+        "spike_torque_floor": InputParams().spike_torque_floor,
+        "spike_max_time": InputParams().spike_max_time,
     }
 
 

@@ -449,8 +449,11 @@ def test_describe_yields_the_keys_of_the_shipped_yaml() -> None:
 LIMITS = {"max_thrust": 1711.0, "max_speed": 240.0, "max_acceleration": 54400.0, "omega_noise": 5.0}
 
 
-def _commands(spikes: dict[int, float], limits: dict[str, float] | None) -> tuple[np.ndarray, Any]:
-    """Torque commands of a closed loop (T_d = 40 N) whose speed reading is replaced at some steps."""
+def _commands(
+    spikes: dict[int, float], limits: dict[str, float] | None, scale: dict[int, float] | None = None
+) -> tuple[np.ndarray, Any]:
+    """Torque commands of a closed loop (T_d = 40 N) whose speed reading is replaced (or scaled) at
+    some steps."""
     rng = np.random.default_rng(9)
     cfg = config(input=limits) if limits is not None else config()
     ctl = build_controller(cfg)
@@ -460,6 +463,7 @@ def _commands(spikes: dict[int, float], limits: dict[str, float] | None) -> tupl
     for k in range(400):
         true_t = plant.step(dt, command)
         omega = plant.omega + 0.628 * rng.standard_normal()
+        omega *= (scale or {}).get(k, 1.0)
         res = ctl.update(dt, 40.0, spikes.get(k, omega), plant.u + 0.1 * rng.standard_normal(), true_t)
         command = res.torque_command
         out[k] = command
@@ -473,10 +477,22 @@ def test_a_spiked_speed_reading_gives_no_torque_spike() -> None:
     assert ctl.counters == {"spike_omega": 4}
     # a held reading: the command at and after a spike stays with the clean run's
     assert np.max(np.abs(spiked - clean)) < 0.1 * np.max(np.abs(clean))
-    # without the bounds (the dataclass defaults) the same readings reach the torque
-    unbounded, ctl0 = _commands(spikes, None)
+    # without the bounds and the dynamic test the same readings reach the torque
+    unbounded, ctl0 = _commands(spikes, {"spike_sigmas": math.inf})
     assert ctl0.counters == {"spike_omega": 0}
     assert np.max(np.abs(unbounded - clean)) > np.max(np.abs(clean))
+
+
+def test_an_in_range_glitch_of_the_speed_reading_is_held_and_counted() -> None:
+    """x5, x2, zero and a flipped sign, inside every physical bound: the dynamic test (the defaults)."""
+    clean, _ = _commands({}, LIMITS)
+    scale = {200: 5.0, 250: 2.0, 300: 0.0, 350: -1.0}
+    glitched, ctl = _commands({}, LIMITS, scale)
+    assert ctl.counters == {"spike_omega": 4}
+    assert np.max(np.abs(glitched - clean)) < 0.1 * np.max(np.abs(clean))
+    off, ctl0 = _commands({}, {**LIMITS, "spike_sigmas": math.inf}, scale)
+    assert ctl0.counters == {"spike_omega": 0}
+    assert np.max(np.abs(off - clean)) > 0.3 * np.max(np.abs(clean))
 
 
 def test_the_input_limits_are_parameters() -> None:

@@ -434,10 +434,17 @@ def test_static_map() -> None:
         )
 
 
+_UNRELATED = {"spike_sigmas": math.inf}
+"""Samples at unrelated operating points (no shaft could go from one to the next): the dynamic test off."""
+
+
 def test_ct_baseline_from_tables_wake_and_staleness() -> None:
     est = ThrustEstimator(
         EstimatorParams.from_mapping(
-            _nested(baseline={"wake_fraction": 0.3, "wake_fraction_reverse": 0.1, "max_age": 0.2})
+            _nested(
+                baseline={"wake_fraction": 0.3, "wake_fraction_reverse": 0.1, "max_age": 0.2},
+                input=_UNRELATED,
+            )
         )
     )
     prop = PARAMS.propeller
@@ -479,7 +486,7 @@ def test_ct_baseline_beyond_the_table_is_continuous_in_speed() -> None:
 
 
 def test_ct_baseline_from_four_quadrant_coefficients() -> None:
-    data = _nested()
+    data = _nested(input=_UNRELATED)
     coeffs = {
         "a_t": [0.025, 0.178, 0.015],
         "b_t": [0.0, -0.748, -0.014],
@@ -654,10 +661,29 @@ def test_a_restart_from_an_impossible_sample_is_refused() -> None:
     assert est.counters["spike_torque"] == 1
 
 
-def test_a_plausible_wrong_sample_moves_the_estimate_no_more_than_a_real_one() -> None:
-    """A sample just inside the rate bound is accepted; its effect is bounded and decays."""
+def test_a_sample_inside_the_worst_case_rate_bound_is_rejected_by_the_dynamics() -> None:
+    """A sample just inside A dt + 2 nu (the worst case) is one the shaft's present state cannot explain."""
     sim, clean = _clean()
     params = _bounded()
+    est = ThrustEstimator(params)
+    dt = float(sim["t"][50] - sim["t"][0])
+    offset = 0.9 * (params.input.max_acceleration * dt + 2.0 * NOISE)
+    got = []
+    for n, (i, _) in enumerate(clean):
+        t, w, q = float(sim["t"][i]), float(sim["omega"][i]), float(sim["qm"][i])
+        e = est.update(t, w + (offset if n == 600 else 0.0), q)
+        assert (e is None) == (n == 600)
+        if e is not None:
+            got.append(e)
+    assert est.counters["spike_omega"] == 1
+    ref = {e.stamp: e.thrust for _, e in clean}
+    peak = max(abs(v) for v in ref.values())
+    assert max(abs(e.thrust - ref[e.stamp]) for e in got) < 0.05 * peak
+
+
+def test_with_the_dynamic_test_off_a_plausible_wrong_sample_is_accepted_and_decays() -> None:
+    sim, clean = _clean()
+    params = _bounded(spike_sigmas=math.inf)
     est = ThrustEstimator(params)
     t_max, q_max = est.output_limits
     ref = {e.stamp: e.thrust for _, e in clean}

@@ -144,6 +144,7 @@ class Controller:
         "_n_ref",
         "_n_ref_dot",
         "_observer",
+        "_residual",
         "_since",
         "_spikes",
         "_started",
@@ -156,11 +157,14 @@ class Controller:
         self._cfg = config
         self._counters = {"spike_omega": 0}
         self._spikes = SpikeFilter()
+        self._residual = config.input.residual_test()
         self._limits(config)
         self.reset()
 
     def _limits(self, cfg: ControllerConfig) -> None:
-        cfg.input.apply(self._spikes)
+        inp = cfg.input
+        inp.apply(self._spikes)
+        self._residual.configure(inp.spike_sigmas, inp.spike_omega_floor, inp.spike_max_time)
 
     @property
     def counters(self) -> dict[str, int]:
@@ -203,6 +207,7 @@ class Controller:
         self._started = False
         self._bumpless = False
         self._spikes.reset()
+        self._residual.reset()
         self._since = 0.0
 
     def reconfigure(self, config: ControllerConfig | Mapping[str, Any]) -> None:
@@ -233,7 +238,9 @@ class Controller:
         """One step: ``dt`` [s] > 0, T_d [N], measured ``omega`` [rad/s] and ``surge_speed`` U [m/s].
 
         ``thrust_estimate`` T_hat_p [N] is used in mode thrust_feedback (None: hold dT).  A
-        physically impossible ``omega`` (``input.*``, :class:`SpikeFilter`) is counted
+        physically impossible ``omega`` (``input.*``, :class:`SpikeFilter`), or one the
+        extrapolation of the last readings cannot explain
+        (:class:`~thrust_estimator.core.plausibility.SpeedResidualTest`), is counted
         (``spike_omega``) and replaced by the last plausible one (0 before any), so a spike in
         the speed reading gives no torque spike.
         """
@@ -262,7 +269,8 @@ class Controller:
     def _plausible_speed(self, dt: float, omega: float) -> float:
         spikes = self._spikes
         self._since += dt
-        if spikes.plausible(omega, self._since if self._started else math.nan):
+        since = self._since if self._started else math.nan
+        if spikes.plausible(omega, since) and self._residual.plausible(omega, self._since):
             spikes.accept(omega)
             self._since = 0.0
             return omega

@@ -32,6 +32,7 @@ from thrust_estimator.core.observer import (
     ShaftObserverGains,
     check_gains,
 )
+from thrust_estimator.core.plausibility import ShaftSampleTest, extrapolated_speed
 from thrust_estimator.core.propeller import OpenWaterPropeller
 from thrust_estimator.core.shaft import Shaft
 from thrust_estimator.core.speed_aid_params import SpeedAidParams
@@ -57,6 +58,7 @@ COUNTER_KEYS: tuple[str, ...] = (
     "gap",
     "spike_omega",
     "spike_torque",
+    "spike_restart",
     "stuck",
     "clamped",
     "velocity_accepted",
@@ -93,6 +95,9 @@ class InputParams(SpeedBounds):
         doc="bit-identical omega readings in a row diagnosed (not rejected) as a stuck sensor (0: off)",
         kind="int",
         low=0.0,
+    )
+    spike_torque_floor: float = param(
+        0.5, doc="floor of the dynamic test's motor-torque jump bound", unit="N m", low=0.0, low_open=True
     )
 
     def __post_init__(self) -> None:
@@ -295,6 +300,8 @@ class ThrustEstimator:
     __slots__ = (
         "_baselines",
         "_counters",
+        "_dyn",
+        "_held",
         "_limits",
         "_map",
         "_observer",
@@ -317,6 +324,13 @@ class ThrustEstimator:
         self._counters = dict.fromkeys(COUNTER_KEYS, 0)
         self._stamps = StampPolicy(params.input.max_gap, params.input.max_backstep)
         self._spikes = SpikeFilter()
+        inp = params.input
+        self._dyn = ShaftSampleTest(
+            inp.spike_sigmas, inp.spike_omega_floor, inp.spike_torque_floor, inp.spike_max_time
+        )
+        # the observer state before a sample whose torque is held:
+        # (omega_in, qm_in, omega_hat, torque_hat, residual, dt, omega, slope, Q_bar) before it
+        self._held: tuple[float, float, float, float, float, float, float, float, float] | None = None
         self._limits = (math.inf, math.inf)
         self._configure_input(params)
         self._same = 0
@@ -364,7 +378,11 @@ class ThrustEstimator:
         self._configure_input(params)
 
     def _configure_input(self, params: EstimatorParams) -> None:
-        params.input.apply(self._spikes)
+        inp = params.input
+        inp.apply(self._spikes)
+        self._dyn.configure(
+            inp.spike_sigmas, inp.spike_omega_floor, inp.spike_torque_floor, inp.spike_max_time
+        )
         self._limits = output_limits(params.propeller, params.input.max_speed)
 
     @property
@@ -383,6 +401,7 @@ class ThrustEstimator:
         self._observer.reset()
         self._stamps.reset()
         self._spikes.reset()
+        self._held = None
         self._same = 0
         self._u = math.nan
         self._u_stamp = math.nan
@@ -455,19 +474,114 @@ class ThrustEstimator:
         if not spikes.plausible(w, dt if kind == "step" else math.nan):
             c["spike_omega"] += 1
             return None
+        q_use = qm
+        if kind == "step" and self._dyn.enabled:
+            verdict = self._dynamic(dt, w, qm)
+            if verdict is None:
+                c["spike_omega"] += 1
+                return None
+            if math.isnan(verdict):
+                c["spike_restart"] += 1
+                kind = "restart"
+            else:
+                q_use = verdict
         stamps.admit(t)
         self._same = self._same + 1 if w == spikes.last else 0
         spikes.accept(w)
         if self.stuck:
             c["stuck"] += 1
         if kind == "step":
-            obs.step(dt, w, qm)
-        else:  # first sample, time jumped back or a gap: (re)start from this sample
-            if kind != "first":
+            obs.step(dt, w, q_use)
+        else:  # first sample, time jumped back, a gap or a run of rejections: (re)start from this sample
+            if kind in c:
                 c[kind] += 1
             obs.initialise(w, qm)
+            self._dyn.restart(w, qm)
+            self._held = None
         c["accepted"] += 1
         return self._estimate(t, w, kind != "step")
+
+    def _residual(
+        self, w: float, dt: float, q_lo: float, q_hi: float, base: tuple[float, float, float]
+    ) -> float:
+        """omega - prediction (D3) from ``base`` = (omega_last, slope, Q_bar_last) for a mean motor
+        torque Q_bar in [q_lo, q_hi] (0 inside the band; 0 while there is no slope yet)."""
+        w_b, slope, qbar_b = base
+        if slope != slope:
+            return 0.0
+        sh = self._params.shaft
+        rgb, jm = sh.gear_ratio, sh.inertia
+        r1 = w - extrapolated_speed(w_b, slope, qbar_b, q_lo, dt, rgb, jm)
+        r2 = r1 if q_hi == q_lo else w - extrapolated_speed(w_b, slope, qbar_b, q_hi, dt, rgb, jm)
+        if r1 * r2 <= 0.0 and q_hi != q_lo:
+            return 0.0
+        return r1 if abs(r1) <= abs(r2) else r2
+
+    def _dynamic(self, dt: float, w: float, qm: float) -> float | None:
+        """The dynamic test of a step sample (:mod:`~thrust_estimator.core.plausibility`).
+
+        Returns the motor torque to step the observer with (the last accepted one while a jump is
+        held), None to reject the sample, NaN to restart from it (rejections for longer than
+        ``input.spike_max_time``).
+        A torque jump held at the previous sample is decided first, by this omega against the
+        acceleration before the jump: a real step (the shaft followed it) redoes that sample with
+        its torque, a glitch (the shaft did not) is counted.
+        """
+        dyn = self._dyn
+        obs = self._observer
+        thr = dyn.omega_threshold()
+        held = self._held
+        base = (dyn.omega_last, dyn.slope, dyn.q_bar)
+        if held is not None:
+            w_in, q_in, w_hat, q_hat, res, dt0, w0, slope0, qbar0 = held
+            pend = dyn.pending
+            q_last = dyn.q_last
+            before = (w0, slope0, qbar0)
+            r_real = self._residual(w, dt, 0.5 * (pend + qm), 0.5 * (pend + qm), before)
+            q_g = qm if abs(qm - q_last) <= dyn.torque_threshold() else q_last
+            r_glitch = self._residual(w, dt, 0.5 * (q_last + q_g), 0.5 * (q_last + q_g), before)
+            if abs(r_real) <= thr:
+                obs.initialise(w_in, q_in, q_hat)
+                obs.omega_hat = w_hat
+                obs.residual = res
+                obs.step(dt0, w0, pend)
+                dyn.q_last = pend
+                base = before  # the slope of the held interval mixes both torques
+            elif abs(r_glitch) <= thr:
+                self._counters["spike_torque"] += 1
+            else:  # this omega fits neither: reject it, decide on the torque later
+                dyn.omega_scale.update(min(abs(r_real), abs(r_glitch)))
+                return self._rejected(dt)
+            self._held = None
+            dyn.pending = math.nan
+        q_last = dyn.q_last
+        jump = dyn.torque_jump(qm)
+        if jump:
+            r = self._residual(w, dt, min(q_last, qm), max(q_last, qm), base)
+        else:
+            q_bar = 0.5 * (q_last + qm)
+            r = self._residual(w, dt, q_bar, q_bar, base)
+        dyn.omega_scale.update(r)
+        if abs(r) > thr:
+            return self._rejected(dt)
+        q_use = q_last if jump else qm
+        if jump:
+            self._held = (
+                dyn.omega_last,
+                q_last,
+                obs.omega_hat,
+                obs.torque_hat,
+                obs.residual,
+                dt,
+                w,
+                *base[1:],
+            )
+            dyn.pending = qm
+        dyn.accept(w, q_use, dt)
+        return q_use
+
+    def _rejected(self, dt: float) -> float | None:
+        return math.nan if dt > self._dyn.max_time else None
 
     def _estimate(self, t: float, w: float, reinit: bool) -> Estimate:
         obs = self._observer

@@ -31,6 +31,7 @@ import math
 from dataclasses import dataclass
 from typing import Final
 
+from thrust_estimator.core.plausibility import SpeedResidualTest
 from thrust_estimator.core.validation import check_fields, param
 
 __all__ = [
@@ -86,6 +87,26 @@ class SpeedBounds:
     omega_noise: float = param(
         0.0, doc="bound of the omega measurement noise (allowance of the rate test)", unit="rad/s", low=0.0
     )
+    spike_sigmas: float = param(
+        8.0,
+        doc="k of the dynamic test: a sample whose residual against the shaft's one-step prediction "
+        "exceeds k robust sigmas + the floor is rejected (.inf: off)",
+        unit="-",
+        low=0.0,
+        low_open=True,
+        high=math.inf,
+    )
+    spike_omega_floor: float = param(
+        1.0, doc="floor of the dynamic test's omega bound", unit="rad/s", low=0.0, low_open=True
+    )
+    spike_max_time: float = param(
+        0.02,
+        doc="longest time the dynamic test rejects samples in a row; a sample it would reject "
+        "later than this after the last accepted one restarts the consumer from it",
+        unit="s",
+        low=0.0,
+        low_open=True,
+    )
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -97,6 +118,10 @@ class SpeedBounds:
             self.max_acceleration,
             self.omega_noise,
         )
+
+    def residual_test(self) -> SpeedResidualTest:
+        """The dynamic test of the speed readings with these settings (the controller's form)."""
+        return SpeedResidualTest(self.spike_sigmas, self.spike_omega_floor, self.spike_max_time)
 
 
 class SpikeFilter:

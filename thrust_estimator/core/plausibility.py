@@ -1,0 +1,233 @@
+"""Can the shaft's dynamics explain a sample? Rejection by the present state, not the worst case.
+
+A measured shaft speed omega_k is held against what M11 lets the shaft do from its present state:
+the acceleration measured over the last interval (mean motor torque Q_bar_last) plus the change of
+the motor torque,
+
+    omega_pred = omega_last + dt (slope + R_gb (Q_bar - Q_bar_last) / J_m),
+    slope = (omega_last - omega_before) / dt_last,  Q_bar = (Q_m,last + Q_m) / 2     (D1)
+
+(:func:`extrapolated_speed`; M11 differenced between two intervals: the propeller and friction
+torques, which change slowly against a sample, cancel, so the lag of the observer's Qp_hat does not
+enter).  The residual r = omega_k - omega_pred has a scale learnt from the data (:class:`RobustScale`:
+a running median of |r|, robust to the outliers it is there to find); a sample with
+
+    |r| > k * 1.4826 * median|r| + floor                                             (D2)
+
+is one the model cannot explain.  A motor-torque sample is tested against the last accepted one
+the same way (|Q_m - Q_m,last| against its own running median, with a floor); a jump beyond it may
+be a real step of the drive or a glitch, and the shaft tells them apart one sample later: a torque
+that was really applied moves omega by about R_gb dQ dt / J_m, a glitch does not
+(:class:`ShaftSampleTest` holds the torque for that sample and decides on the next).  docs/MODEL.md
+"Rejection by the dynamics" derives it; docs/estimator.md "Input faults" says what is counted.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Final
+
+__all__ = [
+    "MAD_TO_SIGMA",
+    "RobustScale",
+    "ShaftSampleTest",
+    "SpeedResidualTest",
+    "extrapolated_speed",
+]
+
+MAD_TO_SIGMA: Final = 1.4826
+"""sigma / median|r| of a normal distribution."""
+
+
+def extrapolated_speed(
+    omega_last: float,
+    slope: float,
+    q_bar_last: float,
+    q_bar: float,
+    dt: float,
+    gear_ratio: float,
+    inertia: float,
+) -> float:
+    """(D1): omega_last + dt (slope + R_gb (Q_bar - Q_bar_last) / J_m) [rad/s].
+
+    ``slope`` [rad/s^2] is the measured acceleration over the last interval, whose mean motor
+    torque was ``q_bar_last``; the propeller and friction torques are taken to be those of that
+    interval (they change slowly against a sample), so only the change of the motor torque is
+    added (M11 differenced)."""
+    return omega_last + dt * (slope + gear_ratio * (q_bar - q_bar_last) / inertia)
+
+
+class RobustScale:
+    """A running median of |r|, learnt by a multiplicative quantile tracker.
+
+    Each :meth:`update` moves the estimate m by the factor exp(+eta) when |r| > m and exp(-eta)
+    when |r| < m, so m settles where half the |r| lie above it; an outlier moves it by one step
+    only, however large.  eta = max(``rate``, 2 / (n + 10)) (faster at the start); m starts at
+    ``start`` and never goes below ``floor`` / 1e3.
+    """
+
+    __slots__ = ("_n", "floor", "median", "rate", "start")
+
+    def __init__(self, start: float, rate: float = 0.02, floor: float = 1e-12) -> None:
+        self.start = start
+        self.rate = rate
+        self.floor = floor
+        self.median = start
+        self._n = 0
+
+    def reset(self) -> None:
+        """Back to the starting value."""
+        self.median = self.start
+        self._n = 0
+
+    @property
+    def sigma(self) -> float:
+        """The scale as a normal sigma: 1.4826 median|r|."""
+        return MAD_TO_SIGMA * self.median
+
+    def update(self, r: float) -> None:
+        """Learn from one residual ``r``."""
+        a = abs(r)
+        eta = max(self.rate, 2.0 / (self._n + 10))
+        self._n += 1
+        m = self.median
+        if a > m:
+            m *= math.exp(eta)
+        elif a < m:
+            m *= math.exp(-eta)
+        self.median = max(m, 1e-3 * self.floor)
+
+
+class ShaftSampleTest:
+    """The estimator's test of each (omega, Q_m) sample against the shaft's dynamics (module docstring).
+
+    ``sigmas`` k of (D2) (``inf``: off), ``omega_floor`` [rad/s] and ``torque_floor`` [N m] the
+    floors, ``max_time`` [s] the longest time samples are rejected in a row before the model is
+    taken to be the one that is wrong (the caller restarts).  State: :attr:`omega_last`,
+    :attr:`q_last` (the last accepted sample), :attr:`slope`, :attr:`q_bar` (its interval),
+    :attr:`pending` (a torque jump held for one sample, NaN when none).
+    """
+
+    __slots__ = (
+        "max_time",
+        "omega_floor",
+        "omega_last",
+        "omega_scale",
+        "pending",
+        "q_bar",
+        "q_last",
+        "sigmas",
+        "slope",
+        "torque_floor",
+        "torque_scale",
+    )
+
+    def __init__(self, sigmas: float, omega_floor: float, torque_floor: float, max_time: float) -> None:
+        self.sigmas = sigmas
+        self.omega_floor = omega_floor
+        self.torque_floor = torque_floor
+        self.max_time = max_time
+        self.omega_scale = RobustScale(omega_floor, floor=omega_floor)
+        self.torque_scale = RobustScale(torque_floor, floor=torque_floor)
+        self.q_last = math.nan
+        self.omega_last = math.nan
+        self.slope = math.nan
+        self.q_bar = math.nan
+        self.pending = math.nan
+
+    @property
+    def enabled(self) -> bool:
+        """False when ``sigmas`` is infinite (the test is off)."""
+        return math.isfinite(self.sigmas)
+
+    def configure(self, sigmas: float, omega_floor: float, torque_floor: float, max_time: float) -> None:
+        """New settings; the learnt scales are kept."""
+        self.sigmas = sigmas
+        self.omega_floor = omega_floor
+        self.torque_floor = torque_floor
+        self.max_time = max_time
+        self.omega_scale.floor = omega_floor
+        self.torque_scale.floor = torque_floor
+
+    def restart(self, omega: float, motor_torque: float) -> None:
+        """The consumer (re)started from a sample (``omega``, ``motor_torque``): no slope yet, no
+        pending jump."""
+        self.omega_last = omega
+        self.q_last = motor_torque
+        self.slope = math.nan
+        self.q_bar = math.nan
+        self.pending = math.nan
+
+    def accept(self, omega: float, motor_torque: float, dt: float) -> None:
+        """``omega`` accepted ``dt`` [s] after the last one; the consumer stepped with ``motor_torque``."""
+        self.slope = (omega - self.omega_last) / dt
+        self.q_bar = 0.5 * (self.q_last + motor_torque)
+        self.omega_last = omega
+        self.q_last = motor_torque
+
+    def omega_threshold(self) -> float:
+        """The bound of |r| (D2) [rad/s]."""
+        return self.sigmas * self.omega_scale.sigma + self.omega_floor
+
+    def torque_threshold(self) -> float:
+        """The bound of |Q_m - Q_m,last| [N m]."""
+        return self.sigmas * self.torque_scale.sigma + self.torque_floor
+
+    def torque_jump(self, motor_torque: float) -> bool:
+        """True when ``motor_torque`` is farther from the last accepted one than the scale allows
+        (learns from the difference)."""
+        d = motor_torque - self.q_last
+        jump = abs(d) > self.torque_threshold()
+        self.torque_scale.update(d)
+        return jump
+
+
+class SpeedResidualTest:
+    """The controller's form of the test: omega against the linear extrapolation of the last two
+    accepted readings, |r| > k 1.4826 median|r| + floor is rejected (the controller has no
+    propeller-torque estimate; the residual scale learns the rest).  A reading it would reject
+    more than ``max_time`` [s] after the last accepted one is accepted and starts afresh.
+    ``sigmas`` ``inf``: off."""
+
+    __slots__ = ("_last", "_prev", "floor", "max_time", "scale", "sigmas")
+
+    def __init__(self, sigmas: float, floor: float, max_time: float) -> None:
+        self.sigmas = sigmas
+        self.floor = floor
+        self.max_time = max_time
+        self.scale = RobustScale(floor, floor=floor)
+        self._last: tuple[float, float] | None = None  # (time since the one before, omega)
+        self._prev: float = math.nan
+
+    def configure(self, sigmas: float, floor: float, max_time: float) -> None:
+        """New settings; the learnt scale is kept."""
+        self.sigmas, self.floor, self.max_time = sigmas, floor, max_time
+        self.scale.floor = floor
+
+    def reset(self) -> None:
+        """Forget the readings (the scale is kept)."""
+        self._last = None
+        self._prev = math.nan
+
+    def plausible(self, omega: float, dt: float) -> bool:
+        """True when ``omega`` fits ``dt`` [s] after the last accepted reading (it is then accepted)."""
+        if not math.isfinite(self.sigmas) or self._last is None:
+            self._accept(omega, dt)
+            return True
+        h, last = self._last
+        slope = 0.0 if self._prev != self._prev or h <= 0.0 else (last - self._prev) / h
+        r = omega - (last + slope * dt)
+        ok = abs(r) <= self.sigmas * self.scale.sigma + self.floor
+        self.scale.update(r)
+        if ok:
+            self._accept(omega, dt)
+            return True
+        if dt > self.max_time:
+            self.reset()
+            self._accept(omega, dt)
+            return True
+        return False
+
+    def _accept(self, omega: float, dt: float) -> None:
+        self._prev = math.nan if self._last is None else self._last[1]
+        self._last = (dt, omega)
