@@ -89,7 +89,7 @@ DROP_REASONS: Final = (  # dropped by the core (or, negative_stamp, by the repla
     "negative_stamp",
 )
 DIAGNOSED: Final = ("stuck", "clamped")  # estimate written, the condition counted
-REINIT_REASONS: Final = ("gap", "time_backwards")  # observer re-initialised, estimate still written
+REINIT_REASONS: Final = ("gap", "time_backwards", "spike_restart")  # observer restarted, estimate written
 _WARMUP_S: Final = 2.0  # accuracy is evaluated after the first 2 s (observer transient)
 
 
