@@ -19,7 +19,7 @@
       omega_noise: 5.0              # bound of the omega measurement noise (allowance of the rate test) [rad/s], >= 0
       spike_sigmas: 8.0             # k of the dynamic test: a sample whose residual against the shaft's one-step prediction exceeds k robust sigmas + the floor is rejected (.inf: off) [-], > 0
       spike_omega_floor: 1.0        # floor of the dynamic test's omega bound [rad/s], > 0
-      spike_max_time: 0.02          # longest time the dynamic test rejects samples in a row; a sample it would reject later than this after the last accepted one restarts the consumer from it [s], > 0
+      spike_max_time: 0.02          # longest time the dynamic test rejects samples in a row; a sample it would reject later than this after the last accepted one, close to the reading rejected before it (a new level), restarts the consumer from it [s], > 0
 
     propeller:                      # M16 from the linear K_T, K_Q fit
       diameter: 0.25                # D [m], > 0

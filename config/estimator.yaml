@@ -96,7 +96,7 @@
       spike_sigmas: 8.0             # k of the dynamic test: a sample whose residual against the shaft's one-step prediction exceeds k robust sigmas + the floor is rejected (.inf: off) [-], > 0
       spike_omega_floor: 1.0        # floor of the dynamic test's omega bound [rad/s], > 0
       spike_torque_floor: 0.5       # floor of the dynamic test's motor-torque jump bound [N m], > 0
-      spike_max_time: 0.02          # longest time the dynamic test rejects samples in a row; a sample it would reject later than this after the last accepted one restarts the consumer from it [s], > 0
+      spike_max_time: 0.02          # longest time the dynamic test rejects samples in a row; a sample it would reject later than this after the last accepted one, close to the reading rejected before it (a new level), restarts the consumer from it [s], > 0
 
     speed_aid:                      # speed-aided thrust map (S1-S10, extension)
       enabled: false                # use the surge speed in the thrust map (S1-S10), true or false

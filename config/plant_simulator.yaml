@@ -117,3 +117,51 @@
       omega_std: 0.1                # standard deviation of the measured omega [rad/s], >= 0
       motor_torque_std: 0.02        # standard deviation of the measured Q_m [N m], >= 0
       surge_speed_std: 0.01         # standard deviation of the measured U [m/s], >= 0
+
+    sensors:                        # the sensors: noise, bias, drift, quantisation, latency, dropouts, stuck values, glitches
+      shaft_speed:                  # the shaft-speed encoder [rad/s]
+        noise: 0.0                  # standard deviation of white noise (channel unit), >= 0
+        relative_noise: 0.0         # standard deviation of white noise relative to |value| [-], >= 0
+        bias: 0.0                   # constant offset (channel unit)
+        drift: 0.0                  # standard deviation of the slow drift (channel unit), >= 0
+        relative_drift: 0.0         # standard deviation of the slow drift relative to |value| [-], >= 0
+        drift_time: 20.0            # correlation time of the drift (Ornstein-Uhlenbeck) [s], > 0
+        quantum: 0.0                # quantisation step (0: none; channel unit), >= 0
+        latency: 0.0                # the reading stamped t is the value at t - latency [s], >= 0
+        dropout: 0.0                # probability that a sample is lost [-], in [0, 1)
+        stuck_rate: 0.0             # rate of stuck episodes (the reading freezes) [1/s], >= 0
+        stuck_time: 0.5             # length of a stuck episode [s], >= 0
+        glitch_rate: 0.0            # rate of glitches inside the limits [1/s], >= 0
+        glitch_size: 4.0            # a glitch reads value (1 + glitch_size u), u uniform in +-[0.5, 1] [-], >= 0
+        glitch_burst: 1             # samples in a row a glitch lasts, >= 1
+      motor_torque:                 # the drive's torque signal [N m]
+        noise: 0.0                  # standard deviation of white noise (channel unit), >= 0
+        relative_noise: 0.0         # standard deviation of white noise relative to |value| [-], >= 0
+        bias: 0.0                   # constant offset (channel unit)
+        drift: 0.0                  # standard deviation of the slow drift (channel unit), >= 0
+        relative_drift: 0.0         # standard deviation of the slow drift relative to |value| [-], >= 0
+        drift_time: 20.0            # correlation time of the drift (Ornstein-Uhlenbeck) [s], > 0
+        quantum: 0.0                # quantisation step (0: none; channel unit), >= 0
+        latency: 0.0                # the reading stamped t is the value at t - latency [s], >= 0
+        dropout: 0.0                # probability that a sample is lost [-], in [0, 1)
+        stuck_rate: 0.0             # rate of stuck episodes (the reading freezes) [1/s], >= 0
+        stuck_time: 0.5             # length of a stuck episode [s], >= 0
+        glitch_rate: 0.0            # rate of glitches inside the limits [1/s], >= 0
+        glitch_size: 4.0            # a glitch reads value (1 + glitch_size u), u uniform in +-[0.5, 1] [-], >= 0
+        glitch_burst: 1             # samples in a row a glitch lasts, >= 1
+      vessel_speed:                 # the vessel speed log [m/s]
+        noise: 0.0                  # standard deviation of white noise (channel unit), >= 0
+        relative_noise: 0.0         # standard deviation of white noise relative to |value| [-], >= 0
+        bias: 0.0                   # constant offset (channel unit)
+        drift: 0.0                  # standard deviation of the slow drift (channel unit), >= 0
+        relative_drift: 0.0         # standard deviation of the slow drift relative to |value| [-], >= 0
+        drift_time: 20.0            # correlation time of the drift (Ornstein-Uhlenbeck) [s], > 0
+        quantum: 0.0                # quantisation step (0: none; channel unit), >= 0
+        latency: 0.0                # the reading stamped t is the value at t - latency [s], >= 0
+        dropout: 0.0                # probability that a sample is lost [-], in [0, 1)
+        stuck_rate: 0.0             # rate of stuck episodes (the reading freezes) [1/s], >= 0
+        stuck_time: 0.5             # length of a stuck episode [s], >= 0
+        glitch_rate: 0.0            # rate of glitches inside the limits [1/s], >= 0
+        glitch_size: 4.0            # a glitch reads value (1 + glitch_size u), u uniform in +-[0.5, 1] [-], >= 0
+        glitch_burst: 1             # samples in a row a glitch lasts, >= 1
+      stamp_jitter: 0.0             # bound of the uniform jitter of the shaft message's stamp [s], >= 0

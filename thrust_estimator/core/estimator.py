@@ -522,7 +522,7 @@ class ThrustEstimator:
 
         Returns the motor torque to step the observer with (the last accepted one while a jump is
         held), None to reject the sample, NaN to restart from it (rejections for longer than
-        ``input.spike_max_time``).
+        ``input.spike_max_time`` that agree with each other: a new level).
         A torque jump held at the previous sample is decided first, by this omega against the
         acceleration before the jump: a real step (the shaft followed it) redoes that sample with
         its torque, a glitch (the shaft did not) is counted.
@@ -551,7 +551,7 @@ class ThrustEstimator:
                 self._counters["spike_torque"] += 1
             else:  # this omega fits neither: reject it, decide on the torque later
                 dyn.omega_scale.update(min(abs(r_real), abs(r_glitch)))
-                return self._rejected(dt)
+                return self._rejected(dt, w)
             self._held = None
             dyn.pending = math.nan
         q_last = dyn.q_last
@@ -563,7 +563,7 @@ class ThrustEstimator:
             r = self._residual(w, dt, q_bar, q_bar, base)
         dyn.omega_scale.update(r)
         if abs(r) > thr:
-            return self._rejected(dt)
+            return self._rejected(dt, w)
         q_use = q_last if jump else qm
         if jump:
             self._held = (
@@ -580,8 +580,8 @@ class ThrustEstimator:
         dyn.accept(w, q_use, dt)
         return q_use
 
-    def _rejected(self, dt: float) -> float | None:
-        return math.nan if dt > self._dyn.max_time else None
+    def _rejected(self, dt: float, w: float) -> float | None:
+        return math.nan if self._dyn.reject(w, dt) else None
 
     def _estimate(self, t: float, w: float, reinit: bool) -> Estimate:
         obs = self._observer

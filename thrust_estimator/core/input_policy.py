@@ -102,7 +102,8 @@ class SpeedBounds:
     spike_max_time: float = param(
         0.02,
         doc="longest time the dynamic test rejects samples in a row; a sample it would reject "
-        "later than this after the last accepted one restarts the consumer from it",
+        "later than this after the last accepted one, close to the reading rejected before it "
+        "(a new level), restarts the consumer from it",
         unit="s",
         low=0.0,
         low_open=True,

@@ -103,12 +103,13 @@ class ShaftSampleTest:
 
     ``sigmas`` k of (D2) (``inf``: off), ``omega_floor`` [rad/s] and ``torque_floor`` [N m] the
     floors, ``max_time`` [s] the longest time samples are rejected in a row before the model is
-    taken to be the one that is wrong (the caller restarts).  State: :attr:`omega_last`,
+    taken to be the one that is wrong (the caller restarts, :meth:`reject`).  State: :attr:`omega_last`,
     :attr:`q_last` (the last accepted sample), :attr:`slope`, :attr:`q_bar` (its interval),
     :attr:`pending` (a torque jump held for one sample, NaN when none).
     """
 
     __slots__ = (
+        "last_rejected",
         "max_time",
         "omega_floor",
         "omega_last",
@@ -134,6 +135,8 @@ class ShaftSampleTest:
         self.slope = math.nan
         self.q_bar = math.nan
         self.pending = math.nan
+        self.last_rejected = math.nan
+        self.last_rejected = math.nan
 
     @property
     def enabled(self) -> bool:
@@ -154,9 +157,11 @@ class ShaftSampleTest:
         pending jump."""
         self.omega_last = omega
         self.q_last = motor_torque
+        self.last_rejected = math.nan
         self.slope = math.nan
         self.q_bar = math.nan
         self.pending = math.nan
+        self.last_rejected = math.nan
 
     def accept(self, omega: float, motor_torque: float, dt: float) -> None:
         """``omega`` accepted ``dt`` [s] after the last one; the consumer stepped with ``motor_torque``."""
@@ -164,6 +169,15 @@ class ShaftSampleTest:
         self.q_bar = 0.5 * (self.q_last + motor_torque)
         self.omega_last = omega
         self.q_last = motor_torque
+        self.last_rejected = math.nan
+
+    def reject(self, omega: float, dt: float) -> bool:
+        """``omega`` failed the test ``dt`` [s] after the last accepted sample: True when the consumer
+        should restart from it instead (rejections for longer than ``max_time``, and ``omega``
+        within the bound of the last rejected reading: a new level, not scattered glitches)."""
+        last = self.last_rejected
+        self.last_rejected = omega
+        return dt > self.max_time and abs(omega - last) <= self.omega_threshold()
 
     def omega_threshold(self) -> float:
         """The bound of |r| (D2) [rad/s]."""
@@ -186,10 +200,11 @@ class SpeedResidualTest:
     """The controller's form of the test: omega against the linear extrapolation of the last two
     accepted readings, |r| > k 1.4826 median|r| + floor is rejected (the controller has no
     propeller-torque estimate; the residual scale learns the rest).  A reading it would reject
-    more than ``max_time`` [s] after the last accepted one is accepted and starts afresh.
+    more than ``max_time`` [s] after the last accepted one, close to the reading rejected before it,
+    is accepted and starts afresh.
     ``sigmas`` ``inf``: off."""
 
-    __slots__ = ("_last", "_prev", "floor", "max_time", "scale", "sigmas")
+    __slots__ = ("_last", "_prev", "_rejected", "floor", "max_time", "scale", "sigmas")
 
     def __init__(self, sigmas: float, floor: float, max_time: float) -> None:
         self.sigmas = sigmas
@@ -198,6 +213,7 @@ class SpeedResidualTest:
         self.scale = RobustScale(floor, floor=floor)
         self._last: tuple[float, float] | None = None  # (time since the one before, omega)
         self._prev: float = math.nan
+        self._rejected = math.nan
 
     def configure(self, sigmas: float, floor: float, max_time: float) -> None:
         """New settings; the learnt scale is kept."""
@@ -208,6 +224,7 @@ class SpeedResidualTest:
         """Forget the readings (the scale is kept)."""
         self._last = None
         self._prev = math.nan
+        self._rejected = math.nan
 
     def plausible(self, omega: float, dt: float) -> bool:
         """True when ``omega`` fits ``dt`` [s] after the last accepted reading (it is then accepted)."""
@@ -217,12 +234,14 @@ class SpeedResidualTest:
         h, last = self._last
         slope = 0.0 if self._prev != self._prev or h <= 0.0 else (last - self._prev) / h
         r = omega - (last + slope * dt)
-        ok = abs(r) <= self.sigmas * self.scale.sigma + self.floor
+        bound = self.sigmas * self.scale.sigma + self.floor
+        ok = abs(r) <= bound
         self.scale.update(r)
         if ok:
             self._accept(omega, dt)
             return True
-        if dt > self.max_time:
+        last, self._rejected = self._rejected, omega
+        if dt > self.max_time and abs(omega - last) <= bound:  # a new level, not scattered glitches
             self.reset()
             self._accept(omega, dt)
             return True
@@ -231,3 +250,4 @@ class SpeedResidualTest:
     def _accept(self, omega: float, dt: float) -> None:
         self._prev = math.nan if self._last is None else self._last[1]
         self._last = (dt, omega)
+        self._rejected = math.nan

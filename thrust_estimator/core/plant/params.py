@@ -20,6 +20,7 @@ from thrust_estimator.core.errors import ParameterError
 from thrust_estimator.core.four_quadrant import FourQuadrantPropeller
 from thrust_estimator.core.losses import LossParams, NoiseParams
 from thrust_estimator.core.motor import SpeedLoopDrive, TorqueDrive
+from thrust_estimator.core.plant.sensors import SensorParams
 from thrust_estimator.core.profiles import Profile
 from thrust_estimator.core.shaft import Shaft
 from thrust_estimator.core.validation import (
@@ -167,6 +168,11 @@ class PlantParams:
     noise: NoiseParams = section(
         NoiseParams, doc="Gaussian measurement noise, seeded", default_factory=NoiseParams
     )
+    sensors: SensorParams = section(
+        SensorParams,
+        doc="the sensors: noise, bias, drift, quantisation, latency, dropouts, stuck values, glitches",
+        default_factory=SensorParams,
+    )
     rate_hz: float = param(
         200.0,
         doc="output rate (shaft/state, truth/*): node 1..1000, simulate 50..1000",
@@ -219,7 +225,7 @@ class PlantParams:
         if prop is None:
             raise ParameterError("propeller", None, "is required (diameter, water_density, four_quadrant)")
         kwargs: dict[str, Any] = {k: v for k, v in data.items() if k in known}
-        for key in ("propeller", "shaft", "drive", "vessel", "inflow", "losses", "noise"):
+        for key in ("propeller", "shaft", "drive", "vessel", "inflow", "losses", "noise", "sensors"):
             value = data.get(key)
             if value is not None and not isinstance(value, Mapping):
                 raise ParameterError(key, value, "must be a mapping")
@@ -230,6 +236,7 @@ class PlantParams:
         kwargs["inflow"] = InflowParams.from_mapping(data.get("inflow"))
         kwargs["losses"] = LossParams.from_mapping(data.get("losses"))
         kwargs["noise"] = NoiseParams.from_mapping(data.get("noise"))
+        kwargs["sensors"] = SensorParams.from_mapping(data.get("sensors"))
         return cls(source=dict(data), **kwargs)
 
     def with_overrides(self, overrides: Mapping[str, Any]) -> PlantParams:

@@ -22,6 +22,8 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
+import numpy as np
+
 from thrust_estimator.core.errors import InputError, ParameterError
 from thrust_estimator.core.losses import OrnsteinUhlenbeck, spawn_streams
 from thrust_estimator.core.plant.integrator import (
@@ -34,6 +36,7 @@ from thrust_estimator.core.plant.integrator import (
 )
 from thrust_estimator.core.plant.params import PlantParams, ScenarioSpec
 from thrust_estimator.core.plant.rhs import LoadFluctuation, RhsOutput, build_rhs
+from thrust_estimator.core.plant.sensors import Sensor
 from thrust_estimator.core.vessel import axial_flow_steady
 
 __all__ = ["Plant", "PlantSample"]
@@ -127,6 +130,15 @@ class Plant:
         self._zero_zone = ZERO_ZONE * params.shaft.friction.epsilon
         self._max_substep = params.max_substep
         self._noise_on = params.noise.enabled
+        sens = params.sensors
+        self._sensors: tuple[Sensor, Sensor, Sensor] | None = None
+        if not (sens.shaft_speed.clean and sens.motor_torque.clean and sens.vessel_speed.clean):
+            seeds = np.random.SeedSequence([seed, 17]).generate_state(3)
+            self._sensors = (
+                Sensor(sens.shaft_speed, int(seeds[0])),
+                Sensor(sens.motor_torque, int(seeds[1])),
+                Sensor(sens.vessel_speed, int(seeds[2])),
+            )
         self._setpoint = scenario.thrust_setpoint
         self._af_on = params.inflow.axial_flow.enabled
         self._vent_on = params.losses.ventilation.enabled
@@ -263,6 +275,12 @@ class Plant:
             u_meas = surge + noise.surge_speed_std * self._n_speed()
         else:
             w_meas, qm_meas, u_meas = w, qm, surge
+        if self._sensors is not None:  # a lost sample reads NaN (the estimator drops it, nonfinite)
+            sw, sq, su = self._sensors
+            a, b, c = sw.read(t, w_meas), sq.read(t, qm_meas), su.read(t, u_meas)
+            w_meas = math.nan if a is None else a
+            qm_meas = math.nan if b is None else b
+            u_meas = math.nan if c is None else c
         ts = self._setpoint
         quadrant = (1 if ua >= 0.0 else 4) if w >= 0.0 else (2 if ua >= 0.0 else 3)  # MODEL.md quadrants
         return PlantSample(
