@@ -23,7 +23,10 @@ shaft and friction, a wake fraction.  What the plant really is differs from that
   waves), the first ``--duration`` seconds, 200 Hz.
 
 Seeds 0 .. plants-1; even seeds are the tuning set (where defaults may be chosen), odd seeds the
-held-out set (reported).  Thrust NRMSE = RMS(T_est - T_p) / max|T_p| over t >= 2 s.  "map" is the
+held-out set (reported).  The glitch line: the glitched samples (omega or Q_m), how many the
+estimator counted (``spike_*``), the samples it rejected with no glitch at or just before them
+(false rejections, in % of the run), and how far the worst |T_hat - T| within 0.1 s of a glitch
+exceeds the worst |T_hat - T| elsewhere in the run (``e+glt``).  Thrust NRMSE = RMS(T_est - T_p) / max|T_p| over t >= 2 s.  "map" is the
 C_T speed map (001's T_pCT from omega and the logged U with the told wake, M5-M10).  Good torque
 signal: L <= 5 %; poor: L >= 15 %.
 """
@@ -68,6 +71,9 @@ class Result:
     emap: float
     spikes: int
     glitches: int
+    false_rejections: int
+    samples: int
+    missed_glitch_error: float
 
 
 def _warp(coeffs: dict[str, list[float]], rng: np.random.Generator) -> dict[str, list[float]]:
@@ -197,6 +203,9 @@ def evaluate(seed: int, duration: float, aid: SpeedAidParams) -> Result:
     aided = SpeedAidedEstimator(params, aid)
     n = data["t"].size
     out = np.full((n, 3), np.nan)
+    false = 0
+    keys = ("spike_omega", "spike_torque", "spike_restart")
+    before = 0
     for i in range(n):
         if meas.speed_ok[i]:
             ts = float(data["t"][i])
@@ -207,6 +216,12 @@ def evaluate(seed: int, duration: float, aid: SpeedAidParams) -> Result:
         st, w, q = float(meas.stamp[i]), float(meas.omega[i]), float(meas.motor_torque[i])
         a = plain.update(st, w, q)
         b = aided.update(st, w, q)
+        c = plain.counters
+        now = sum(c[k] for k in keys)
+        # a torque jump is decided one sample later: charge it to this sample or the one before
+        if now > before and not (meas.glitched[i] or (i > 0 and meas.glitched[i - 1])):
+            false += now - before
+        before = now
         if a is not None:
             out[i, 0] = a.thrust
             out[i, 2] = a.thrust_ct
@@ -217,7 +232,13 @@ def evaluate(seed: int, duration: float, aid: SpeedAidParams) -> Result:
     peak = float(np.max(np.abs(true[mask])))
     c = plain.counters
     spikes = c["spike_omega"] + c["spike_torque"]
-    glitch_rate = sens["shaft_speed"]["glitch_rate"] + sens["motor_torque"]["glitch_rate"]
+    near = np.convolve(meas.glitched.astype(float), np.ones(41), mode="same") > 0  # 0.1 s around
+    err = np.abs(out[:, 0] - true)
+    glitch_err = 0.0  # how far the worst error near a glitch exceeds the worst error away from any
+    if (mask & near).any() and (mask & ~near).any():
+        worst_near = float(np.nanmax(np.where(mask & near, err, np.nan)))
+        worst_far = float(np.nanmax(np.where(mask & ~near, err, np.nan)))
+        glitch_err = max(0.0, worst_near - worst_far) / peak
     return Result(
         seed,
         case["scenario"],
@@ -227,7 +248,10 @@ def evaluate(seed: int, duration: float, aid: SpeedAidParams) -> Result:
         _nrmse(out[:, 1], true, mask, peak),
         _nrmse(out[:, 2], true, mask, peak),
         spikes,
-        round(glitch_rate * duration),
+        int(meas.glitched.sum()),
+        false,
+        int(meas.shaft_ok.sum()),
+        glitch_err,
     )
 
 
@@ -281,11 +305,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--set", dest="which", choices=("tuning", "held-out", "all"), default="held-out")
     ap.add_argument("--quick", action="store_true", help="16 plants of 12 s")
     ap.add_argument("--rows", action="store_true", help="print one row per plant")
+    ap.add_argument("--aid", action="append", default=[], help="speed_aid KEY=VALUE (repeatable)")
     args = ap.parse_args(argv)
     if args.quick:
         args.plants, args.duration = 16, 12.0
     seeds = [s for s in range(args.plants) if args.which == "all" or (s % 2 == 0) == (args.which == "tuning")]
-    aid = SpeedAidParams.from_mapping({"enabled": True})
+    aid = SpeedAidParams.from_mapping(
+        {"enabled": True, **{k: float(v) for k, _, v in (item.partition("=") for item in args.aid)}}
+    )
     print("bench_generality: " + " ".join(["benchmarks/bench_generality.py", *(argv or sys.argv[1:])]))
     print(
         f"machine: {cpu_model()}, Python {platform.python_version()}, numpy {np.__version__}, "
@@ -301,15 +328,24 @@ def main(argv: list[str] | None = None) -> int:
     if args.rows:
         print(
             f"\n{'seed':>5} {'scenario':<22}{'plant':>7}{'L':>6}{'001':>8}{'aid':>8}{'map':>8}"
-            f"{'spikes':>8}{'glitch~':>8}"
+            f"{'spikes':>8}{'glitched':>9}{'false':>7}{'|e|glt':>8}"
         )
         for r in rows:
             print(
                 f"{r.seed:>5} {r.scenario:<22}{'other' if r.other else 'base':>7}{100 * r.torque_level:5.1f}%"
                 f"{_pct(r.e001):>8}{_pct(r.eaid):>8}{_pct(r.emap):>8}{r.spikes:>8}{r.glitches:>8}"
+                f"{r.false_rejections:>7}{_pct(r.missed_glitch_error):>8}"
             )
     summary(rows, args.which)
     targets(rows)
+    fr = [r.false_rejections / r.samples for r in rows]
+    ge = [r.missed_glitch_error for r in rows]
+    print(
+        f"glitches: {sum(r.glitches for r in rows)} glitched samples, {sum(r.spikes for r in rows)} counted; "
+        f"samples rejected away from any glitch: worst {100 * max(fr):.3f} % of a run (objective <= 0.1 %), "
+        f"over on {sum(f > 0.001 for f in fr)}; worst |T_hat - T| within 0.1 s of a glitch beyond the "
+        f"run's worst elsewhere: {100 * max(ge):.1f} % of the peak (objective: |T_hat - T| <= 25 %)"
+    )
     print(f"\nwall time {time.perf_counter() - t0:.0f} s")
     return 0
 

@@ -524,8 +524,9 @@ class ThrustEstimator:
         held), None to reject the sample, NaN to restart from it (rejections for longer than
         ``input.spike_max_time`` that agree with each other: a new level).
         A torque jump held at the previous sample is decided first, by this omega against the
-        acceleration before the jump: a real step (the shaft followed it) redoes that sample with
-        its torque, a glitch (the shaft did not) is counted.
+        acceleration before the jump: a real step (the shaft followed it and, unless only the step
+        explains omega, the torque stayed at the new level) redoes that sample with its torque, a
+        glitch (the shaft did not follow) is counted.
         """
         dyn = self._dyn
         obs = self._observer
@@ -540,7 +541,8 @@ class ThrustEstimator:
             r_real = self._residual(w, dt, 0.5 * (pend + qm), 0.5 * (pend + qm), before)
             q_g = qm if abs(qm - q_last) <= dyn.torque_threshold() else q_last
             r_glitch = self._residual(w, dt, 0.5 * (q_last + q_g), 0.5 * (q_last + q_g), before)
-            if abs(r_real) <= thr:
+            persists = abs(qm - pend) <= dyn.torque_threshold()
+            if abs(r_real) <= thr and (persists or abs(r_glitch) > thr):
                 obs.initialise(w_in, q_in, q_hat)
                 obs.omega_hat = w_hat
                 obs.residual = res

@@ -118,6 +118,7 @@ class Sensor:
         "_stuck_until",
         "_stuck_value",
         "_u",
+        "glitched",
     )
 
     def __init__(self, params: ChannelParams, seed: int) -> None:
@@ -132,6 +133,8 @@ class Sensor:
         self._stuck_until = -math.inf
         self._stuck_value = math.nan
         self._glitch_left = 0
+        self.glitched = False
+        """True when the last reading was a glitch."""
 
     def _delayed(self, t: float, value: float) -> float:
         lat = self._p.latency
@@ -170,6 +173,7 @@ class Sensor:
             elif rng.random() < p.stuck_rate * dt:
                 self._stuck_until = t + p.stuck_time
                 self._stuck_value = y
+        self.glitched = False
         if p.glitch_rate > 0.0:
             if self._glitch_left == 0 and rng.random() < p.glitch_rate * dt:
                 self._glitch_left = p.glitch_burst
@@ -177,6 +181,7 @@ class Sensor:
                 self._glitch_left -= 1
                 u = rng.uniform(0.5, 1.0) * (1.0 if rng.random() < 0.5 else -1.0)
                 y *= 1.0 + p.glitch_size * u
+                self.glitched = True
         if p.dropout > 0.0 and rng.random() < p.dropout:
             return None
         return y
@@ -185,7 +190,8 @@ class Sensor:
 @dataclass(frozen=True, slots=True)
 class SensorSeries:
     """:func:`measure_series`' result: the shaft message's ``stamp`` [s] (jittered), ``omega``,
-    ``motor_torque`` (NaN-free where ``shaft_ok``), ``surge_speed`` (where ``speed_ok``)."""
+    ``motor_torque`` (valid where ``shaft_ok``), ``surge_speed`` (where ``speed_ok``); ``glitched``:
+    the shaft samples with a glitch in omega or Q_m."""
 
     stamp: FloatArray
     omega: FloatArray
@@ -193,6 +199,7 @@ class SensorSeries:
     shaft_ok: BoolArray
     surge_speed: FloatArray
     speed_ok: BoolArray
+    glitched: BoolArray
 
 
 def measure_series(
@@ -218,11 +225,13 @@ def measure_series(
     u_out = np.zeros(n)
     ok_shaft = np.ones(n, dtype=bool)
     ok_speed = np.ones(n, dtype=bool)
+    glitched = np.zeros(n, dtype=bool)
     for i in range(n):
         ti = float(t[i])
         a = s_w.read(ti, float(omega[i]))
         b = s_q.read(ti, float(motor_torque[i]))
         c = s_u.read(ti, float(surge_speed[i]))
+        glitched[i] = s_w.glitched or s_q.glitched
         if a is None or b is None:
             ok_shaft[i] = False
         else:
@@ -236,4 +245,4 @@ def measure_series(
         bound = min(params.stamp_jitter, 0.45 * float(np.min(np.diff(t))))
         rng = np.random.default_rng(int(seeds[3]))
         stamps = stamps + rng.uniform(-bound, bound, n)
-    return SensorSeries(stamps, w_out, q_out, ok_shaft, u_out, ok_speed)
+    return SensorSeries(stamps, w_out, q_out, ok_shaft, u_out, ok_speed, glitched)
