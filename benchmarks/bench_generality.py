@@ -26,9 +26,9 @@ Seeds 0 .. plants-1; even seeds are the tuning set (where defaults may be chosen
 held-out set (reported).  The glitch line: the glitched samples (omega or Q_m), how many the
 estimator counted (``spike_*``), the samples it rejected with no glitch at or just before them
 (false rejections, in % of the run), and how far the worst |T_hat - T| within 0.1 s of a glitch
-exceeds the worst |T_hat - T| elsewhere in the run (``e+glt``).  Thrust NRMSE = RMS(T_est - T_p) / max|T_p| over t >= 2 s.  "map" is the
-C_T speed map (001's T_pCT from omega and the logged U with the told wake, M5-M10).  Good torque
-signal: L <= 5 %; poor: L >= 15 %.
+exceeds the worst |T_hat - T| elsewhere in the run (``e+glt``).  Thrust NRMSE = RMS(T_est - T_p) /
+max|T_p| over t >= 2 s.  "map" is the C_T speed map (001's T_pCT from omega and the logged U with
+the told wake, M5-M10).  Good torque signal: L <= 5 %; poor: L >= 15 %.
 """
 
 from __future__ import annotations
