@@ -326,7 +326,12 @@ class ThrustEstimator:
         self._spikes = SpikeFilter()
         inp = params.input
         self._dyn = ShaftSampleTest(
-            inp.spike_sigmas, inp.spike_omega_floor, inp.spike_torque_floor, inp.spike_max_time
+            inp.spike_sigmas,
+            inp.spike_omega_floor,
+            inp.spike_torque_floor,
+            inp.spike_max_time,
+            params.shaft.gear_ratio,
+            params.shaft.inertia,
         )
         # the observer state before a sample whose torque is held:
         # (omega_in, qm_in, omega_hat, torque_hat, residual, dt, omega, slope, Q_bar) before it
@@ -524,9 +529,10 @@ class ThrustEstimator:
         held), None to reject the sample, NaN to restart from it (rejections for longer than
         ``input.spike_max_time`` that agree with each other: a new level).
         A torque jump held at the previous sample is decided first, by this omega against the
-        acceleration before the jump: a real step (the shaft followed it and, unless only the step
-        explains omega, the torque stayed at the new level) redoes that sample with its torque, a
-        glitch (the shaft did not follow) is counted.
+        acceleration before the jump: a real step (the step explains omega better than the held
+        torque, or it alone explains it and the torque stayed at the new level, or the held torque
+        is older than ``input.spike_max_time``) redoes that sample with its torque, a glitch (the
+        shaft did not follow) is counted.
         """
         dyn = self._dyn
         obs = self._observer
@@ -542,15 +548,19 @@ class ThrustEstimator:
             q_g = qm if abs(qm - q_last) <= dyn.torque_threshold() else q_last
             r_glitch = self._residual(w, dt, 0.5 * (q_last + q_g), 0.5 * (q_last + q_g), before)
             persists = abs(qm - pend) <= dyn.torque_threshold()
-            if abs(r_real) <= thr and (persists or abs(r_glitch) > thr):
+            ra, rg = abs(r_real), abs(r_glitch)
+            stale = dyn.held_time > dyn.max_time  # the last accepted torque is too old to hold
+            if stale or (ra <= thr and ((rg <= thr and ra <= rg) or (rg > thr and persists))):
+                dyn.held_time = 0.0
                 obs.initialise(w_in, q_in, q_hat)
                 obs.omega_hat = w_hat
                 obs.residual = res
                 obs.step(dt0, w0, pend)
                 dyn.q_last = pend
                 base = before  # the slope of the held interval mixes both torques
-            elif abs(r_glitch) <= thr:
+            elif rg <= thr:
                 self._counters["spike_torque"] += 1
+                dyn.held_time += dt0
             else:  # this omega fits neither: reject it, decide on the torque later
                 dyn.omega_scale.update(min(abs(r_real), abs(r_glitch)))
                 return self._rejected(dt, w)
@@ -567,6 +577,8 @@ class ThrustEstimator:
         if abs(r) > thr:
             return self._rejected(dt, w)
         q_use = q_last if jump else qm
+        if not jump:
+            dyn.held_time = 0.0
         if jump:
             self._held = (
                 dyn.omega_last,

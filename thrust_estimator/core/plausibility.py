@@ -1,15 +1,15 @@
 """Can the shaft's dynamics explain a sample? Rejection by the present state, not the worst case.
 
 A measured shaft speed omega_k is held against what M11 lets the shaft do from its present state:
-the acceleration measured over the last interval (mean motor torque Q_bar_last) plus the change of
-the motor torque,
+the load torque measured over the last intervals and the motor torque of this one,
 
-    omega_pred = omega_last + dt (slope + R_gb (Q_bar - Q_bar_last) / J_m),
-    slope = (omega_last - omega_before) / dt_last,  Q_bar = (Q_m,last + Q_m) / 2     (D1)
+    omega_pred = omega_last + dt (R_gb Q_bar - L) / J_m,  Q_bar = (Q_m,last + Q_m) / 2,
+    L = median over the last 5 intervals of R_gb Q_bar_i - J_m (omega_i - omega_i-1) / dt_i  (D1)
 
-(:func:`extrapolated_speed`; M11 differenced between two intervals: the propeller and friction
-torques, which change slowly against a sample, cancel, so the lag of the observer's Qp_hat does not
-enter).  The residual r = omega_k - omega_pred has a scale learnt from the data (:class:`RobustScale`:
+(:func:`extrapolated_speed`, with ``slope`` the acceleration that L gives; M11 with the propeller
+and friction torques L = Q_p + Q_f taken from the data, as they change slowly against a sample: the
+lag of the observer's Qp_hat does not enter, and the median keeps a torque glitch that passed
+as noise out of it).  The residual r = omega_k - omega_pred has a scale learnt from the data (:class:`RobustScale`:
 a running median of |r|, robust to the outliers it is there to find); a sample with
 
     |r| > k * 1.4826 * median|r| + floor                                             (D2)
@@ -25,9 +25,11 @@ that was really applied moves omega by about R_gb dQ dt / J_m, a glitch does not
 from __future__ import annotations
 
 import math
+from collections import deque
 from typing import Final
 
 __all__ = [
+    "LOAD_WINDOW",
     "MAD_TO_SIGMA",
     "RobustScale",
     "ShaftSampleTest",
@@ -37,6 +39,9 @@ __all__ = [
 
 MAD_TO_SIGMA: Final = 1.4826
 """sigma / median|r| of a normal distribution."""
+
+LOAD_WINDOW: Final = 5
+"""Intervals whose median load torque (D1) the prediction uses."""
 
 
 def extrapolated_speed(
@@ -105,10 +110,15 @@ class ShaftSampleTest:
     floors, ``max_time`` [s] the longest time samples are rejected in a row before the model is
     taken to be the one that is wrong (the caller restarts, :meth:`reject`).  State: :attr:`omega_last`,
     :attr:`q_last` (the last accepted sample), :attr:`slope`, :attr:`q_bar` (its interval),
-    :attr:`pending` (a torque jump held for one sample, NaN when none).
+    :attr:`pending` (a torque jump held for one sample, NaN when none), :attr:`held_time` (how
+    long [s] the last accepted torque has been held against jumps judged glitches).
     """
 
     __slots__ = (
+        "_loads",
+        "gear_ratio",
+        "held_time",
+        "inertia",
         "last_rejected",
         "max_time",
         "omega_floor",
@@ -123,7 +133,18 @@ class ShaftSampleTest:
         "torque_scale",
     )
 
-    def __init__(self, sigmas: float, omega_floor: float, torque_floor: float, max_time: float) -> None:
+    def __init__(
+        self,
+        sigmas: float,
+        omega_floor: float,
+        torque_floor: float,
+        max_time: float,
+        gear_ratio: float = 1.0,
+        inertia: float = 1.0,
+    ) -> None:
+        self.gear_ratio = gear_ratio
+        self.inertia = inertia
+        self._loads: deque[float] = deque(maxlen=LOAD_WINDOW)
         self.sigmas = sigmas
         self.omega_floor = omega_floor
         self.torque_floor = torque_floor
@@ -136,7 +157,7 @@ class ShaftSampleTest:
         self.q_bar = math.nan
         self.pending = math.nan
         self.last_rejected = math.nan
-        self.last_rejected = math.nan
+        self.held_time = 0.0
 
     @property
     def enabled(self) -> bool:
@@ -157,16 +178,28 @@ class ShaftSampleTest:
         pending jump."""
         self.omega_last = omega
         self.q_last = motor_torque
-        self.last_rejected = math.nan
+        self._loads.clear()
         self.slope = math.nan
         self.q_bar = math.nan
         self.pending = math.nan
         self.last_rejected = math.nan
+        self.held_time = 0.0
 
     def accept(self, omega: float, motor_torque: float, dt: float) -> None:
-        """``omega`` accepted ``dt`` [s] after the last one; the consumer stepped with ``motor_torque``."""
-        self.slope = (omega - self.omega_last) / dt
-        self.q_bar = 0.5 * (self.q_last + motor_torque)
+        """``omega`` accepted ``dt`` [s] after the last one; the consumer stepped with ``motor_torque``.
+
+        The interval's load Q_p + Q_f = R_gb Q_bar - J_m slope joins the last :data:`LOAD_WINDOW`;
+        :attr:`slope` becomes the one their median load gives at this interval's Q_bar (so one or two
+        wrong intervals, a torque glitch that passed as noise, do not move the prediction)."""
+        q_bar = 0.5 * (self.q_last + motor_torque)
+        rgb, jm = self.gear_ratio, self.inertia
+        loads = self._loads
+        loads.append(rgb * q_bar - jm * (omega - self.omega_last) / dt)
+        ordered = sorted(loads)
+        n = len(ordered)
+        load = ordered[n // 2] if n % 2 else 0.5 * (ordered[n // 2 - 1] + ordered[n // 2])
+        self.slope = (rgb * q_bar - load) / jm
+        self.q_bar = q_bar
         self.omega_last = omega
         self.q_last = motor_torque
         self.last_rejected = math.nan
