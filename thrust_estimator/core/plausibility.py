@@ -9,8 +9,9 @@ the load torque measured over the last intervals and the motor torque of this on
 (:func:`extrapolated_speed`, with ``slope`` the acceleration that L gives; M11 with the propeller
 and friction torques L = Q_p + Q_f taken from the data, as they change slowly against a sample: the
 lag of the observer's Qp_hat does not enter, and the median keeps a torque glitch that passed
-as noise out of it).  The residual r = omega_k - omega_pred has a scale learnt from the data (:class:`RobustScale`:
-a running median of |r|, robust to the outliers it is there to find); a sample with
+as noise out of it).  The residual r = omega_k - omega_pred has a scale learnt from the data
+(:class:`RobustScale`: a running median of |r|, robust to the outliers it is there to find); a
+sample with
 
     |r| > k * 1.4826 * median|r| + floor                                             (D2)
 
@@ -19,7 +20,8 @@ the same way (|Q_m - Q_m,last| against its own running median, with a floor); a 
 be a real step of the drive or a glitch, and the shaft tells them apart one sample later: a torque
 that was really applied moves omega by about R_gb dQ dt / J_m, a glitch does not
 (:class:`ShaftSampleTest` holds the torque for that sample and decides on the next).  docs/MODEL.md
-"Rejection by the dynamics" derives it; docs/estimator.md "Input faults" says what is counted.
+"Rejection by the dynamics" derives it; docs/estimator.md "Samples the dynamics cannot explain"
+says what is counted.
 """
 
 from __future__ import annotations
