@@ -7,6 +7,8 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from thrust_estimator import config
 from thrust_estimator.core.errors import ParameterError
@@ -346,3 +348,17 @@ def test_reconfigure_switches_the_aid_keeping_the_001_state(params: EstimatorPar
         assert off.update(t, 40.0 + 0.1 * k, 1.0) == twin.update(t, 40.0 + 0.1 * k, 1.0)
     assert type(reconfigure_estimator(build_estimator(params), params)) is ThrustEstimator
     assert reconfigure_estimator(off, _with_aid(params, enabled=True)).aid.weight == 0.0  # state forgotten
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.floats(-5.0, 5.0), st.floats(-200.0, 200.0))
+def test_measured_advance_ratio_is_m1_clamped(u_a: float, omega: float) -> None:
+    """The inline J of S1 against the one home of M1 (propeller.advance_ratio), clamped to the curve."""
+    from thrust_estimator.core.propeller import advance_ratio
+
+    tmap = ThrustEstimator(
+        EstimatorParams.from_mapping(config.load_default_params("thrust_estimator"))
+    ).thrust_map
+    cm = tmap.curve_map(omega)
+    ref = float(np.clip(advance_ratio(u_a, omega, cm.diameter), cm.curve.j_min, cm.curve.j_max))
+    assert measured_advance_ratio(cm, u_a, omega) == pytest.approx(ref, rel=1e-12, abs=1e-12)

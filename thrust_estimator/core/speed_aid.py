@@ -23,6 +23,7 @@ from typing import TypeAlias
 
 from thrust_estimator.core.errors import ParameterError
 from thrust_estimator.core.estimator import Estimate, EstimatorParams, ThrustEstimator
+from thrust_estimator.core.four_quadrant import m10_c_per_k
 from thrust_estimator.core.observer import GainReport
 from thrust_estimator.core.speed_aid_params import SpeedAidParams
 from thrust_estimator.core.thrust_map import CurveMap, ThrustMap, interp_clamped
@@ -67,18 +68,13 @@ def measured_advance_ratio(cm: CurveMap, u_a: float, omega_hat: float) -> float:
     return j
 
 
-def _c_factor(j: float, sgn: float) -> float:
-    """C / K at J by M10: sign(omega) 8 / (pi (J^2 + 0.49 pi^2))."""
-    return sgn * 8.0 / (math.pi * (j * j + 0.49 * math.pi**2))
-
-
 def cq_reference(tmap: ThrustMap) -> float:
     """max |C_Q| over the nodes of both (unextended) tables (M10): the scale of sigma_Q (S4)."""
     out = 0.0
     for cm, sgn in ((tmap.forward, 1.0), (tmap.reverse, -1.0)):
         tab = cm.table
         for j, kq in zip(tab.j.tolist(), tab.kq.tolist(), strict=True):
-            out = max(out, abs(_c_factor(j, sgn) * kq))
+            out = max(out, abs(m10_c_per_k(j, sgn) * kq))
     return out
 
 
