@@ -509,7 +509,7 @@ class ThrustEstimator:
     def _residual(
         self, w: float, dt: float, q_lo: float, q_hi: float, base: tuple[float, float, float]
     ) -> float:
-        """omega - prediction (D3) from ``base`` = (omega_last, slope, Q_bar_last) for a mean motor
+        """omega - prediction (D1) from ``base`` = (omega_last, slope, Q_bar_last) for a mean motor
         torque Q_bar in [q_lo, q_hi] (0 inside the band; 0 while there is no slope yet)."""
         w_b, slope, qbar_b = base
         if slope != slope:
@@ -570,10 +570,14 @@ class ThrustEstimator:
         jump = dyn.torque_jump(qm)
         if jump:
             r = self._residual(w, dt, min(q_last, qm), max(q_last, qm), base)
-        else:
-            q_bar = 0.5 * (q_last + qm)
-            r = self._residual(w, dt, q_bar, q_bar, base)
-        dyn.omega_scale.update(r)
+        else:  # Q_bar between the last accepted torque's and the recent median's (a noisy last one)
+            q_a = 0.5 * (q_last + qm)
+            q_b = 0.5 * (dyn.q_median + qm)
+            r = self._residual(w, dt, min(q_a, q_b), max(q_a, q_b), base)
+            r_scale = self._residual(w, dt, q_a, q_a, base)  # the scale learns the point residual
+        if jump:
+            r_scale = r
+        dyn.omega_scale.update(r_scale)
         if abs(r) > thr:
             return self._rejected(dt, w)
         q_use = q_last if jump else qm

@@ -43,7 +43,11 @@ MAD_TO_SIGMA: Final = 1.4826
 """sigma / median|r| of a normal distribution."""
 
 LOAD_WINDOW: Final = 5
-"""Intervals whose median load torque (D1) the prediction uses."""
+"""Intervals whose median load torque (D1) the prediction uses (and accepted torques whose median
+bounds the motor torque of an interval)."""
+
+TORQUE_START: Final = 20.0
+"""The torque scale's starting value, in units of ``torque_floor``."""
 
 
 def extrapolated_speed(
@@ -118,6 +122,7 @@ class ShaftSampleTest:
 
     __slots__ = (
         "_loads",
+        "_torques",
         "gear_ratio",
         "held_time",
         "inertia",
@@ -147,12 +152,15 @@ class ShaftSampleTest:
         self.gear_ratio = gear_ratio
         self.inertia = inertia
         self._loads: deque[float] = deque(maxlen=LOAD_WINDOW)
+        self._torques: deque[float] = deque(maxlen=LOAD_WINDOW)
         self.sigmas = sigmas
         self.omega_floor = omega_floor
         self.torque_floor = torque_floor
         self.max_time = max_time
         self.omega_scale = RobustScale(omega_floor, floor=omega_floor)
-        self.torque_scale = RobustScale(torque_floor, floor=torque_floor)
+        # the torque's scale starts wide (a noisy torque signal is not a string of glitches while
+        # the scale is learnt); the speed's at its floor (k floor on top is wide already)
+        self.torque_scale = RobustScale(TORQUE_START * torque_floor, floor=torque_floor)
         self.q_last = math.nan
         self.omega_last = math.nan
         self.slope = math.nan
@@ -181,6 +189,8 @@ class ShaftSampleTest:
         self.omega_last = omega
         self.q_last = motor_torque
         self._loads.clear()
+        self._torques.clear()
+        self._torques.append(motor_torque)
         self.slope = math.nan
         self.q_bar = math.nan
         self.pending = math.nan
@@ -202,9 +212,19 @@ class ShaftSampleTest:
         load = ordered[n // 2] if n % 2 else 0.5 * (ordered[n // 2 - 1] + ordered[n // 2])
         self.slope = (rgb * q_bar - load) / jm
         self.q_bar = q_bar
+        self._torques.append(motor_torque)
         self.omega_last = omega
         self.q_last = motor_torque
         self.last_rejected = math.nan
+
+    @property
+    def q_median(self) -> float:
+        """The median of the last accepted motor torques (NaN before the first)."""
+        ordered = sorted(self._torques)
+        n = len(ordered)
+        if n == 0:
+            return math.nan
+        return ordered[n // 2] if n % 2 else 0.5 * (ordered[n // 2 - 1] + ordered[n // 2])
 
     def reject(self, omega: float, dt: float) -> bool:
         """``omega`` failed the test ``dt`` [s] after the last accepted sample: True when the consumer
