@@ -529,10 +529,10 @@ class ThrustEstimator:
         held), None to reject the sample, NaN to restart from it (rejections for longer than
         ``input.spike_max_time`` that agree with each other: a new level).
         A torque jump held at the previous sample is decided first, by this omega against the
-        acceleration before the jump: a real step (the step explains omega better than the held
-        torque, or it alone explains it and the torque stayed at the new level, or the held torque
-        is older than ``input.spike_max_time``) redoes that sample with its torque, a glitch (the
-        shaft did not follow) is counted.
+        acceleration before the jump: a real step (the step explains omega, and the torque stayed
+        at the new level or the step explains omega better than the held torque; or the held
+        torque is older than ``input.spike_max_time``) redoes that sample with its torque, a
+        glitch (the shaft did not follow) is counted.
         """
         dyn = self._dyn
         obs = self._observer
@@ -550,7 +550,7 @@ class ThrustEstimator:
             persists = abs(qm - pend) <= dyn.torque_threshold()
             ra, rg = abs(r_real), abs(r_glitch)
             stale = dyn.held_time > dyn.max_time  # the last accepted torque is too old to hold
-            if stale or (ra <= thr and ((rg <= thr and ra <= rg) or (rg > thr and persists))):
+            if stale or (ra <= thr and (persists or ra <= rg)):
                 dyn.held_time = 0.0
                 obs.initialise(w_in, q_in, q_hat)
                 obs.omega_hat = w_hat
