@@ -12,7 +12,7 @@ from harness import RosHarness
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 
-from thrust_estimator.nodes.estimator import MARK_PERIOD_S, EstimatorNode
+from thrust_estimator.nodes.estimator import EstimatorNode
 
 pytestmark = pytest.mark.ros
 
@@ -62,7 +62,8 @@ def test_estimates_carry_the_input_stamps_and_a_bad_parameter_is_refused() -> No
         assert ros.spin_until(lambda: node.count_publishers("thrust/estimate") == 1)
         assert ros.spin_until(lambda: node.count_subscribers("thrust/estimate") >= 1)
         assert ros.spin_until(lambda: node.count_subscribers("inflow/estimate") >= 1)
-        ros.spin_for(2 * MARK_PERIOD_S)  # inflow/estimate is published once a mark saw its subscriber
+        # inflow/estimate is published once a mark of the node (every 0.1 s) saw its subscriber
+        assert ros.spin_until(lambda: all(ch.inflow_wanted for ch in node._channels))
         stamps = _publish_run(ros, pub, got, 1_700_000_000 * SEC, 20)
         assert [_stamp(m) for m in got] == stamps
         assert all(math.isfinite(m.wrench.force.x) and m.wrench.force.x > 0 for m in got)
@@ -120,6 +121,25 @@ def test_malformed_and_rejected_samples_are_counted_in_diagnostics() -> None:
         assert len(got) == 3
 
 
+def test_reading_the_diagnostic_values_leaves_the_rate_window_alone() -> None:
+    """diagnostic_values() is a reading: a second reading sees the same arrivals in its rate window."""
+    with RosHarness() as ros:
+        node = ros.add(EstimatorNode(context=ros.context))
+        got = ros.collect("thrust/estimate", WrenchStamped)
+        pub = ros.publisher("shaft/state", JointState)
+        assert ros.wait_for_subscribers(pub)
+        first: dict[str, object] = {}
+        for i in range(200):  # until a reading sees arrivals in its window (a diagnostics may restart it)
+            _publish_run(ros, pub, got, 80 * SEC + i * 5_000_000, 1)
+            first = node.diagnostic_values()
+            if float(str(first["input_rate_hz"])) > 0.0:
+                break
+        second = node.diagnostic_values()  # no spin between: no arrival, no diagnostics published
+        assert float(str(first["input_rate_hz"])) > 0.0
+        assert second["samples"] == first["samples"]
+        assert float(str(second["input_rate_hz"])) > 0.0
+
+
 def test_ct_baseline_follows_its_parameter() -> None:
     """baseline.enabled = false at start-up (override): no CT; switched on at run time: CT published."""
     with RosHarness() as ros:
@@ -142,7 +162,7 @@ def test_ct_baseline_follows_its_parameter() -> None:
         speed.header.stamp.sec = 7
         speed.twist.linear.x = 0.5
         vel.publish(speed)
-        ros.spin_for(0.2)
+        assert ros.spin_until(lambda: node._channels[0].estimator.counters["velocity_accepted"] == 1)
         stamps = _publish_run(ros, pub, got, t0 + 5_000_000, 5)
         assert ros.spin_until(lambda: len(ct) >= 5)
         assert [_stamp(m) for m in ct] == stamps

@@ -13,7 +13,9 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from thrust_estimator import config
-from thrust_estimator.core.errors import InputError, ParameterError
+from thrust_estimator.config.params_file import CONTROLLER_NODE, ESTIMATOR_NODE
+from thrust_estimator.core.errors import InputError, ParameterError, in_file
+from thrust_estimator.core.series import merge_propeller
 
 if TYPE_CHECKING:
     from thrust_estimator.core.controller import Controller
@@ -29,9 +31,6 @@ __all__ = [
     "load_node_params",
 ]
 
-ESTIMATOR_NODE = "thrust_estimator"
-CONTROLLER_NODE = "shaft_speed_controller"
-
 
 def load_node_params(
     node_name: str, path: str | Path | None, option: str | None = None
@@ -40,7 +39,9 @@ def load_node_params(
 
     With ``option`` (the command-line option that named the file, e.g.
     ``--params``), a missing file raises :class:`InputError` ``"<option> 'path':
-    no such file"``; otherwise the file reader's error names it.
+    no such file"``; otherwise the file reader's error names it.  A file whose ``propeller``
+    names a series or gives tables replaces the shipped propeller's characteristics
+    (:func:`~thrust_estimator.core.series.merge_propeller`).
     """
     shipped = config.load_default_params(node_name)
     if path is None:
@@ -48,7 +49,11 @@ def load_node_params(
     if option is not None and not Path(path).is_file():
         raise InputError(f"{option} {str(path)!r}: no such file")
     own = config.load_params_file(path, node_name)
-    return config.deep_merge(shipped, own), own
+    try:
+        base = merge_propeller(shipped, own)
+    except ParameterError as exc:
+        raise InputError(f"{path}: {exc}") from None
+    return config.deep_merge(base, own), own
 
 
 def _where(node_name: str, path: str | Path | None) -> str:
@@ -84,7 +89,7 @@ def build_estimator_for(params_file: str | Path | None = None) -> AnyEstimator:
     try:
         return build_estimator(EstimatorParams.from_mapping(nested))
     except ParameterError as exc:
-        raise InputError(f"{_where(ESTIMATOR_NODE, params_file)}: {exc}") from None
+        raise InputError(in_file(_where(ESTIMATOR_NODE, params_file), str(exc))) from None
 
 
 def load_estimator_params(path: Path | None) -> EstimatorParams:

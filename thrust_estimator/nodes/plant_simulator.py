@@ -33,7 +33,12 @@ seconds the step goes on and counts a ``lockstep_timeouts``.
 Parameters: those of ``config/plant_simulator.yaml`` (propeller, shaft,
 drive, vessel, inflow, losses, noise, scenario, seed, rate_hz, publish_clock,
 real_time_factor, max_substep) plus the node-only ``publish_setpoint``,
-``joint_name``, ``joint_names``, ``lockstep``, ``lockstep_timeout``.  A change
+``joint_name``, ``joint_names``, ``lockstep``, ``lockstep_timeout``.  The
+propeller is four-quadrant coefficients (the shipped ones), open-water tables
+``propeller.forward.*``/``propeller.reverse.*`` or a ``propeller.series``; a
+params file giving tables or a series replaces the shipped coefficients, which
+are then declared ``[]`` (:func:`~thrust_estimator.config.parameters.with_own_propeller`,
+docs/plant.md).  A change
 at run time is validated as a whole (the plant is rebuilt from the candidate
 set); a bad one is refused with the one-line ParameterError text and the node
 keeps running unchanged.  An accepted change of the plant, scenario or seed
@@ -56,6 +61,7 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
+from thrust_estimator.config import PLANT_NODE
 from thrust_estimator.config.parameters import (
     SIMULATOR_NODE_WIDE,
     SimulatorConfig,
@@ -64,11 +70,12 @@ from thrust_estimator.config.parameters import (
     joint_overrides,
     node_parameters,
     plant_part,
+    with_own_propeller,
 )
 from thrust_estimator.config.parameters import build_simulator_config as build_config
 from thrust_estimator.core.errors import ThrustEstimatorError
 from thrust_estimator.core.plant import Plant
-from thrust_estimator.nodes.binder import ParameterBinder
+from thrust_estimator.nodes.binder import ParameterBinder, parameter_overrides
 from thrust_estimator.nodes.diagnostics import make_diagnostic_status
 from thrust_estimator.nodes.messages import twist_stamped, wrench_stamped
 from thrust_estimator.nodes.qos import QOS_PUBLISHER, QOS_SUBSCRIBER
@@ -77,7 +84,7 @@ from thrust_estimator.nodes.stamps import ns_to_stamp
 
 __all__ = ["NODE_NAME", "PlantSimulatorNode", "SimulatorConfig", "build_config", "main"]
 
-NODE_NAME = "plant_simulator"
+NODE_NAME = PLANT_NODE
 _MAX_BURST = 200  # plant steps per timer tick at most
 _NS = 1_000_000_000
 
@@ -110,11 +117,12 @@ class PlantSimulatorNode(Node):
 
     def __init__(self, **node_kwargs: Any) -> None:
         super().__init__(NODE_NAME, **{**ParameterBinder.NODE_OPTIONS, **node_kwargs})
-        overrides = {k: p.value for k, p in getattr(self, "_parameter_overrides", {}).items()}
+        overrides = parameter_overrides(self)
         joints = check_joint_names("joint_names", list(overrides.get("joint_names") or []))
         self._multi = bool(joints)
         exclude = (*SIMULATOR_NODE_WIDE, "joint_name")
-        params = node_parameters(NODE_NAME) + joint_overrides(NODE_NAME, joints, overrides, exclude=exclude)
+        params = with_own_propeller(node_parameters(NODE_NAME), overrides)
+        params += joint_overrides(NODE_NAME, joints, overrides, exclude=exclude)
         build: Any = (
             (lambda nested: build_per_joint(build_config, nested, joints)) if joints else build_config
         )

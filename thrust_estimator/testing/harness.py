@@ -31,6 +31,7 @@ from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
+from thrust_estimator.core.timestamps import seconds
 from thrust_estimator.nodes.qos import QOS_PUBLISHER, QOS_SUBSCRIBER
 from thrust_estimator.nodes.stamps import ns_to_stamp, stamp_to_ns
 from thrust_estimator.testing.env import DISCOVERY_ENV
@@ -43,7 +44,7 @@ DEFAULT_WALL_BOUND_S = 120.0
 
 def stamp_seconds(msg: Any) -> float:
     """``msg.header.stamp`` in seconds."""
-    return stamp_to_ns(msg.header.stamp) * 1e-9
+    return seconds(stamp_to_ns(msg.header.stamp))
 
 
 def joint_state_msg(stamp_ns: int, joints: Mapping[str, tuple[float, float]]) -> JointState:
@@ -168,6 +169,20 @@ class RosHarness:
     def spin_for(self, seconds: float, *, clock: Clock | None = None) -> None:
         """Spin for ``seconds`` (of ``clock`` when given, bounded as in :meth:`spin_until`)."""
         self.spin_until(lambda: False, seconds, clock=clock)
+
+    # -- services ------------------------------------------------------------------------------
+    def call(self, service: str, srv_type: Any, request: Any, timeout: float = 10.0) -> Any:
+        """Call ``service`` from the helper node and spin until the response; None after ``timeout`` s."""
+        client = self.helper_node.create_client(srv_type, service)
+        try:
+            if not self.spin_until(client.service_is_ready, timeout):
+                return None
+            future = client.call_async(request)
+            if not self.spin_until(future.done, timeout):
+                return None
+            return cast(Any, future).result()
+        finally:
+            self.helper_node.destroy_client(client)
 
     # -- topics --------------------------------------------------------------------------------
     def collect(self, topic: str, msg_type: Any, *, raw: bool = False) -> list[Any]:

@@ -22,14 +22,15 @@ from thrust_estimator.core.losses import LossParams, NoiseParams
 from thrust_estimator.core.motor import SpeedLoopDrive, TorqueDrive
 from thrust_estimator.core.plant.sensors import SensorParams
 from thrust_estimator.core.profiles import Profile
+from thrust_estimator.core.series import plant_propeller
 from thrust_estimator.core.shaft import Shaft
 from thrust_estimator.core.validation import (
-    PARAM_SPEC,
     build_section,
     check_fields,
     deep_merge,
     finite,
     param,
+    param_mapping,
     plain_mapping,
     positive,
     section,
@@ -64,21 +65,6 @@ DEFAULT_SHAFT: Mapping[str, Any] = MappingProxyType(
 NODE_KEYS = frozenset({"use_sim_time", "publish_clock", "real_time_factor"})
 """Keys of a plant parameter file that are not the model's (ROS's use_sim_time and the node's pacing,
 ``config.parameters.SimulatorSettings``): :meth:`PlantParams.from_mapping` ignores them."""
-
-
-def param_mapping(obj: Any) -> dict[str, Any]:
-    """The parameter fields of a parameter dataclass as a nested mapping (sections walked)."""
-    out: dict[str, Any] = {}
-    for f in fields(obj):
-        spec = f.metadata.get(PARAM_SPEC)
-        if spec is None:
-            continue
-        value = getattr(obj, f.name)
-        if spec.kind == "section":
-            out[f.name] = value.to_mapping() if hasattr(value, "to_mapping") else param_mapping(value)
-        else:
-            out[f.name] = value
-    return out
 
 
 @dataclass(frozen=True, slots=True)
@@ -223,13 +209,15 @@ class PlantParams:
                     raise unknown_key(str(key), data[key])
         prop = data.get("propeller")
         if prop is None:
-            raise ParameterError("propeller", None, "is required (diameter, water_density, four_quadrant)")
+            raise ParameterError(
+                "propeller", None, "is required (diameter, water_density, four_quadrant, tables or series)"
+            )
         kwargs: dict[str, Any] = {k: v for k, v in data.items() if k in known}
         for key in ("propeller", "shaft", "drive", "vessel", "inflow", "losses", "noise", "sensors"):
             value = data.get(key)
             if value is not None and not isinstance(value, Mapping):
                 raise ParameterError(key, value, "must be a mapping")
-        kwargs["propeller"] = FourQuadrantPropeller.from_mapping(prop, "propeller")
+        kwargs["propeller"] = plant_propeller(prop)
         kwargs["shaft"] = Shaft.from_mapping(deep_merge(DEFAULT_SHAFT, data.get("shaft") or {}), "shaft")
         kwargs["drive"] = DriveParams.from_mapping(data.get("drive"))
         kwargs["vessel"] = VesselParams.from_mapping(data.get("vessel"))
