@@ -50,15 +50,15 @@
       surge_model: true             # use M14; false: towed rig / unknown surge (U low-passed, no injection), true or false
 
     shaft:                          # shaft M11-M12
-      inertia: 0.00607              # J_m (M11) [kg m^2], > 0
-      gear_ratio: 1.0               # R_gb (M11) [-], > 0
+      inertia: 0.00607              # J_m (M11) [kg m^2], in [1e-07, 1e+07]
+      gear_ratio: 1.0               # R_gb (M11) [-], in [0.001, 1000]
       friction:                     # friction feed-forward Q_f(omega) (M12); None when disabled
         enabled: true               # add the friction feed-forward Q_f(omega) (M12), true or false
-        kf1: 0.397                  # Coulomb friction kf1 (M12) [N m], > 0
-        kf2: 0.00928                # linear viscous friction kf2 (M12) [N m s/rad], > 0
-        kf3: 0.00661                # nonlinear viscous friction kf3 (M12) [N m], > 0
-        kf4: 0.0894                 # nonlinear viscous friction kf4 (M12) [s/rad], > 0
-        epsilon: 0.001              # Coulomb smoothing speed epsilon (M12) [rad/s], > 0
+        kf1: 0.397                  # Coulomb friction kf1 (M12) [N m], in (0, 1e+07]
+        kf2: 0.00928                # linear viscous friction kf2 (M12) [N m s/rad], in (0, 1e+07]
+        kf3: 0.00661                # nonlinear viscous friction kf3 (M12) [N m], in (0, 1e+07]
+        kf4: 0.0894                 # nonlinear viscous friction kf4 (M12) [s/rad], in (0, 10000]
+        epsilon: 0.001              # Coulomb smoothing speed epsilon (M12) [rad/s], in [1e-09, 1000]
 
     motor:                          # unified DC motor (000 App. A)
       mode: torque                  # drive control mode: torque | current | voltage, one of 'torque', 'current', 'voltage'

@@ -8,10 +8,10 @@
 /**/thrust_estimator:
   ros__parameters:
     propeller:                      # open-water tables (M2-M3)
-      diameter: 0.25                # D [m], > 0
-      water_density: 1000.0         # rho [kg/m^3], > 0
+      diameter: 0.25                # D [m], in [0.01, 20]
+      water_density: 1000.0         # rho [kg/m^3], in [600, 1500]
       forward:                      # K_T, K_Q tables for omega >= 0 (M2-M3)
-        # advance ratios J of the table [-], strictly increasing
+        # advance ratios J of the table [-], each in [-1000, 1000], strictly increasing
         j: [-1.5, -1.45, -1.4, -1.35, -1.3, -1.25,
             -1.2, -1.15, -1.1, -1.05, -1.0, -0.95,
             -0.9, -0.85, -0.8, -0.75, -0.7, -0.65,
@@ -21,7 +21,7 @@
             0.3, 0.35, 0.4, 0.45, 0.5, 0.55,
             0.6, 0.65, 0.7, 0.75, 0.8, 0.85,
             0.9, 0.95, 1.0, 1.05, 1.1]
-        # K_T(J) (M2) [-], as many values as j
+        # K_T(J) (M2) [-], each in [-1e+07, 1e+07], as many values as j, not all 0
         kt: [1.53822845, 1.47765343, 1.420842612, 1.367616994, 1.317493649, 1.269686341,
              1.223143344, 1.176625819, 1.128825295, 1.07851285, 1.024706317, 0.9668360936,
              0.9048861185, 0.839485513, 0.7719291446, 0.7041124271, 0.6383766863, 0.5772751704,
@@ -31,7 +31,7 @@
              0.3421771984, 0.3209135015, 0.3001739133, 0.279896898, 0.2598001187, 0.2394916616,
              0.2185757704, 0.1967340818, 0.1737720053, 0.1496287952, 0.1243571493, 0.09808274196,
              0.07095564235, 0.04310450423, 0.01460154587, -0.01455733471, -0.0444565674]
-        # K_Q(J) (M3) [-], as many values as j
+        # K_Q(J) (M3) [-], each in [-1e+07, 1e+07], as many values as j, not all 0
         kq: [0.2088352356, 0.2011527369, 0.1940820506, 0.1875742924, 0.1815286631, 0.1757954209,
              0.1701852411, 0.1644850262, 0.1584793634, 0.1519758702, 0.1448317544, 0.1369782157,
              0.1284389931, 0.1193395808, 0.1099044603, 0.100441124, 0.09131154468, 0.08289381399,
@@ -42,7 +42,7 @@
              0.03695285966, 0.03401064156, 0.03097004467, 0.02780204945, 0.02448038827, 0.02098174861,
              0.01728588528, 0.01337586145, 0.009238431526, 0.004864433057, 0.0002489950756]
       reverse:                      # K_T, K_Q tables for omega < 0 (M2-M3)
-        # advance ratios J of the table [-], strictly increasing
+        # advance ratios J of the table [-], each in [-1000, 1000], strictly increasing
         j: [-1.5, -1.45, -1.4, -1.35, -1.3, -1.25,
             -1.2, -1.15, -1.1, -1.05, -1.0, -0.95,
             -0.9, -0.85, -0.8, -0.75, -0.7, -0.65,
@@ -52,7 +52,7 @@
             0.3, 0.35, 0.4, 0.45, 0.5, 0.55,
             0.6, 0.65, 0.7, 0.75, 0.8, 0.85,
             0.9]
-        # K_T(J) (M2) [-], as many values as j
+        # K_T(J) (M2) [-], each in [-1e+07, 1e+07], as many values as j, not all 0
         kt: [1.20124837, 1.14843252, 1.097957212, 1.049745283, 1.00359543, 0.9591721619,
              0.9160108826, 0.8735418973, 0.8311354557, 0.7881674069, 0.7441017154, 0.6985823354,
              0.6515232993, 0.6031830917, 0.5542082397, 0.5056323042, 0.4588205513, 0.4153575152,
@@ -62,7 +62,7 @@
              0.261900441, 0.2419987423, 0.2221408429, 0.2022718084, 0.1820917258, 0.1611769491,
              0.139106924, 0.1155696167, 0.09042681609, 0.06373146418, 0.03569999726, 0.006651214971,
              -0.02307193225]
-        # K_Q(J) (M3) [-], as many values as j
+        # K_Q(J) (M3) [-], each in [-1e+07, 1e+07], as many values as j, not all 0
         kq: [0.178527858, 0.1716813249, 0.1651118217, 0.1587744595, 0.1526094365, 0.1465416927,
              0.1404830234, 0.1343372276, 0.1280085564, 0.1214132485, 0.1144933398, 0.1072312698,
              0.09966319925, 0.09188853918, 0.0840731167, 0.0764438037, 0.06927335892, 0.06285565485,
@@ -74,19 +74,19 @@
              0.003473288828]
 
     shaft:                          # shaft inertia, gear and friction (M11-M12)
-      inertia: 0.00607              # J_m: motor, gear and propeller together (M11) [kg m^2], > 0
-      gear_ratio: 1.0               # R_gb (M11) [-], > 0
+      inertia: 0.00607              # J_m: motor, gear and propeller together (M11) [kg m^2], in [1e-07, 1e+07]
+      gear_ratio: 1.0               # R_gb (M11) [-], in [0.001, 1000]
       friction:                     # shaft friction Q_f (M12)
-        kf1: 0.397                  # Coulomb friction kf1 (M12) [N m], > 0
-        kf2: 0.00928                # linear viscous friction kf2 (M12) [N m s/rad], > 0
-        kf3: 0.00661                # nonlinear viscous friction kf3 (M12) [N m], > 0
-        kf4: 0.0894                 # nonlinear viscous friction kf4 (M12) [s/rad], > 0
-        epsilon: 0.001              # Coulomb smoothing speed epsilon (M12) [rad/s], > 0
+        kf1: 0.397                  # Coulomb friction kf1 (M12) [N m], in (0, 1e+07]
+        kf2: 0.00928                # linear viscous friction kf2 (M12) [N m s/rad], in (0, 1e+07]
+        kf3: 0.00661                # nonlinear viscous friction kf3 (M12) [N m], in (0, 1e+07]
+        kf4: 0.0894                 # nonlinear viscous friction kf4 (M12) [s/rad], in (0, 10000]
+        epsilon: 0.001              # Coulomb smoothing speed epsilon (M12) [rad/s], in [1e-09, 1000]
 
     observer:                       # observer gains (M17-M18)
-      l1: 3.0                       # observer gain l1 (M17) [kg m^2/s], l1 > -(kf2 + J_m/tau1) (S1)
-      l2: 80.0                      # observer gain l2 (M18); stable for l2 > -(kf2 + l1)/tau1 (S2) [kg m^2/s^2], > 0
-      tau1: 10.0                    # propeller-torque time constant tau1 (M18) [s], > 0
+      l1: 3.0                       # observer gain l1 (M17) [kg m^2/s], in [-1e12, 1e12], l1 > -(kf2 + J_m/tau1) (S1)
+      l2: 80.0                      # observer gain l2 (M18); stable for l2 > -(kf2 + l1)/tau1 (S2) [kg m^2/s^2], in (0, 1e+15]
+      tau1: 10.0                    # propeller-torque time constant tau1 (M18) [s], in [1e-06, 1e+06]
 
     input:                          # input-stream rules
       max_speed: 240.0              # largest possible |omega|; beyond: spike_omega; the estimator bounds T_hat, Qp_hat by it [rad/s], > 0

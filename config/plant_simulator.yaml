@@ -15,8 +15,8 @@
     max_substep: 0.005              # longest integration substep (L-stable Rosenbrock method) [s], in (0, 0.1]
 
     propeller:                      # four-quadrant propeller, M6-M9 (001 eq. 10-13)
-      diameter: 0.25                # propeller diameter D (001 Table I) [m], > 0
-      water_density: 1000.0         # water density rho [kg/m^3], > 0
+      diameter: 0.25                # propeller diameter D (001 Table I) [m], in [0.01, 20]
+      water_density: 1000.0         # water density rho [kg/m^3], in [600, 1500]
       four_quadrant:
         # C_T(beta) cosine coefficients A_k, k = 0..N (M9) [-]
         a_t: [0.02535, 0.1782, 0.014674, 0.028054, -0.016328, -0.053041,
@@ -40,14 +40,14 @@
               -0.00047976, -0.0014566, 0.0002328]
 
     shaft:                          # shaft and friction, M11-M12 (001 Table II by default)
-      inertia: 0.00607              # J_m: motor, gear and propeller together (M11) [kg m^2], > 0
-      gear_ratio: 1.0               # R_gb (M11) [-], > 0
+      inertia: 0.00607              # J_m: motor, gear and propeller together (M11) [kg m^2], in [1e-07, 1e+07]
+      gear_ratio: 1.0               # R_gb (M11) [-], in [0.001, 1000]
       friction:                     # shaft friction Q_f (M12)
-        kf1: 0.397                  # Coulomb friction kf1 (M12) [N m], > 0
-        kf2: 0.00928                # linear viscous friction kf2 (M12) [N m s/rad], > 0
-        kf3: 0.00661                # nonlinear viscous friction kf3 (M12) [N m], > 0
-        kf4: 0.0894                 # nonlinear viscous friction kf4 (M12) [s/rad], > 0
-        epsilon: 0.001              # Coulomb smoothing speed epsilon (M12) [rad/s], > 0
+        kf1: 0.397                  # Coulomb friction kf1 (M12) [N m], in (0, 1e+07]
+        kf2: 0.00928                # linear viscous friction kf2 (M12) [N m s/rad], in (0, 1e+07]
+        kf3: 0.00661                # nonlinear viscous friction kf3 (M12) [N m], in (0, 1e+07]
+        kf4: 0.0894                 # nonlinear viscous friction kf4 (M12) [s/rad], in (0, 10000]
+        epsilon: 0.001              # Coulomb smoothing speed epsilon (M12) [rad/s], in [1e-09, 1000]
 
     drive:                          # the motor drive
       mode: torque                  # 'torque': Q_m follows the command; 'speed': the drive's PI follows omega_ref, one of 'torque', 'speed'

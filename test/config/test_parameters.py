@@ -127,7 +127,7 @@ def test_the_fallbacks_fill_what_a_file_leaves_out() -> None:
         ({"real_time_factor": 101.0}, "real_time_factor", "must be in (0, 100]"),
         ({"publish_setpoint": "yes"}, "publish_setpoint", "must be true or false"),
         ({"seed": -1}, "seed", ">= 0"),
-        ({"shaft": {"inertia": 0.0}}, "shaft.inertia", "must be > 0"),
+        ({"shaft": {"inertia": 0.0}}, "shaft.inertia", "must be in [1e-07, 1e+07]"),
         ({"colour": 1}, "colour", "is not a known parameter"),
     ],
 )

@@ -131,7 +131,7 @@ def test_unknown_scenario_lists_the_known_ones() -> None:
             "duration: 5.0\nplant_overrides: {shaft: {inertia: -1.0}}\n",
             "plant_overrides.shaft.inertia",
             "-1.0",
-            "must be > 0",
+            "must be in [1e-07, 1e+07]",
         ),
     ],
 )
@@ -156,7 +156,7 @@ def test_bad_plant_params_file_names_file_key_value_rule(tmp_path: Path) -> None
     f.write_text(text.replace("kf1: 0.397", "kf1: -0.397"), encoding="utf-8")
     with pytest.raises(ParamsFileError) as info:
         load_plant_params(f)
-    assert str(info.value) == f"{f}: shaft.friction.kf1 = -0.397: must be > 0"
+    assert str(info.value) == f"{f}: shaft.friction.kf1 = -0.397: must be in (0, 1e+07]"
     g = tmp_path / "plant2.yaml"
     g.write_text(text.replace("mode: torque", "mode: pwm"), encoding="utf-8")
     with pytest.raises(ParamsFileError, match=r"drive\.mode = 'pwm': must be one of"):

@@ -570,7 +570,7 @@ def test_describe_yields_the_parameter_keys_of_the_shipped_yaml() -> None:
     assert set(config.flatten(shipped)) <= set(specs)
     assert "observer.max_substep" in specs
     assert all(spec.doc and spec.rule for spec in specs.values())
-    assert specs["shaft.friction.kf1"].describe() == "Coulomb friction kf1 (M12) [N m], > 0"
+    assert specs["shaft.friction.kf1"].describe() == "Coulomb friction kf1 (M12) [N m], in (0, 1e+07]"
 
 
 # ---------------------------------------------------------------------------

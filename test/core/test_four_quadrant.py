@@ -186,7 +186,7 @@ def test_from_mapping_errors(b4_70: FourQuadrantPropeller) -> None:
     good = b4_70.to_mapping()
     with pytest.raises(ParameterError) as err:
         FourQuadrantPropeller.from_mapping(dict(good, diameter=-0.25))
-    assert str(err.value) == "propeller.diameter = -0.25: must be > 0"
+    assert str(err.value) == "propeller.diameter = -0.25: must be in [0.01, 20]"
     fq = dict(good["four_quadrant"])
     fq["b_q"] = fq["b_q"][:-1]
     with pytest.raises(ParameterError) as err:

@@ -147,7 +147,7 @@ def test_propeller_validation() -> None:
     bad = dict(good, diameter=-0.25)
     with pytest.raises(ParameterError) as err:
         OpenWaterPropeller.from_mapping(bad)
-    assert str(err.value) == "propeller.diameter = -0.25: must be > 0"
+    assert str(err.value) == "propeller.diameter = -0.25: must be in [0.01, 20]"
     with pytest.raises(ParameterError) as err:
         OpenWaterPropeller.from_mapping(dict(good, water_density=0.0))
     assert err.value.name == "propeller.water_density"

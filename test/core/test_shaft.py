@@ -12,6 +12,7 @@ from hypothesis import strategies as st
 
 from thrust_estimator.core.errors import ParameterError
 from thrust_estimator.core.shaft import Friction, Shaft
+from thrust_estimator.core.validation import describe
 
 # 001 Table II
 TRUE = Friction(0.397, 9.28e-3, 6.61e-3, 8.94e-2, 1.0e-3)
@@ -51,7 +52,8 @@ def test_friction_refuses_nonpositive(name: str) -> None:
     data = {"kf1": 0.397, "kf2": 9.28e-3, "kf3": 6.61e-3, "kf4": 8.94e-2, "epsilon": 1e-3, name: -1.0}
     with pytest.raises(ParameterError) as err:
         Friction.from_mapping(data)
-    assert str(err.value) == f"shaft.friction.{name} = -1.0: must be > 0"
+    assert str(err.value).startswith(f"shaft.friction.{name} = -1.0: must be ")
+    assert err.value.rule == "must be " + describe(Friction)[name].rule
 
 
 def test_shaft_acceleration_m11() -> None:

@@ -27,7 +27,15 @@ from thrust_estimator.core.errors import ParameterError
 from thrust_estimator.core.input_policy import SpeedBounds
 from thrust_estimator.core.motor import MOTOR_MODES, DCMotor
 from thrust_estimator.core.shaft import Friction
-from thrust_estimator.core.validation import build_section, check_fields, param, section, unknown_key
+from thrust_estimator.core.validation import (
+    GEAR_RATIO_RANGE,
+    INERTIA_RANGE,
+    build_section,
+    check_fields,
+    param,
+    section,
+    unknown_key,
+)
 
 __all__ = [
     "ANTI_WINDUP_METHODS",
@@ -80,8 +88,10 @@ def _feedforward_friction(data: Any, name: str) -> FrictionFeedforward | None:
 class ShaftModel:
     """Shaft as the controller models it (M11–M12): J_m, R_gb and the optional friction feed-forward."""
 
-    inertia: float = param(doc="J_m (M11)", unit="kg m^2", low=0.0, low_open=True)
-    gear_ratio: float = param(1.0, doc="R_gb (M11)", unit="-", low=0.0, low_open=True)
+    inertia: float = param(doc="J_m (M11)", unit="kg m^2", low=INERTIA_RANGE[0], high=INERTIA_RANGE[1])
+    gear_ratio: float = param(
+        1.0, doc="R_gb (M11)", unit="-", low=GEAR_RATIO_RANGE[0], high=GEAR_RATIO_RANGE[1]
+    )
     friction: FrictionFeedforward | None = section(
         FrictionFeedforward, doc="friction feed-forward Q_f(omega) (M12); None when disabled", optional=True
     )

@@ -26,7 +26,10 @@ from thrust_estimator.core.propeller import (
     _out,
 )
 from thrust_estimator.core.validation import (
+    DIAMETER_RANGE,
+    WATER_DENSITY_RANGE,
     check_fields,
+    describe,
     finite_series,
     param,
     positive,
@@ -121,8 +124,12 @@ class FourQuadrantPropeller:
     length (B_0 multiplies sin 0 = 0 and has no effect).
     """
 
-    diameter: float = param(doc="propeller diameter D (001 Table I)", unit="m", low=0.0, low_open=True)
-    water_density: float = param(doc="water density rho", unit="kg/m^3", low=0.0, low_open=True)
+    diameter: float = param(
+        doc="propeller diameter D (001 Table I)", unit="m", low=DIAMETER_RANGE[0], high=DIAMETER_RANGE[1]
+    )
+    water_density: float = param(
+        doc="water density rho", unit="kg/m^3", low=WATER_DENSITY_RANGE[0], high=WATER_DENSITY_RANGE[1]
+    )
     a_t: FloatArray = param(
         doc="C_T(beta) cosine coefficients A_k, k = 0..N (M9)",
         unit="-",
@@ -264,9 +271,10 @@ class FourQuadrantPropeller:
         fq_prefix = f"{prefix}.four_quadrant"
         fq = require(data, "four_quadrant", prefix)
         coeffs = [require(fq, k, fq_prefix) for k in ("a_t", "b_t", "a_q", "b_q")]
-        with prefixed(prefix):
-            d = positive("diameter", diameter)
-            rho = positive("water_density", density)
+        specs = describe(cls)
+        with prefixed(prefix):  # the fields' own rules, named under prefix (not prefix.four_quadrant)
+            d = specs["diameter"].check("diameter", diameter)
+            rho = specs["water_density"].check("water_density", density)
         with prefixed(fq_prefix):
             return cls(d, rho, *coeffs)
 

@@ -46,16 +46,23 @@ class ShaftObserverGains:
     make the error dynamics stable for a given shaft is :func:`check_gains`.
     """
 
-    l1: float = param(doc="observer gain l1 (M17)", unit="kg m^2/s", rule="l1 > -(kf2 + J_m/tau1) (S1)")
+    l1: float = param(
+        doc="observer gain l1 (M17)",
+        unit="kg m^2/s",
+        low=-1.0e12,
+        high=1.0e12,
+        rule="in [-1e12, 1e12], l1 > -(kf2 + J_m/tau1) (S1)",
+    )
     l2: float = param(
         doc="observer gain l2 (M18); stable for l2 > -(kf2 + l1)/tau1 (S2)",
         unit="kg m^2/s^2",
         low=0.0,
         low_open=True,
+        high=1.0e15,
     )
-    tau1: float = param(doc="propeller-torque time constant tau1 (M18)", unit="s", low=0.0, low_open=True)
+    tau1: float = param(doc="propeller-torque time constant tau1 (M18)", unit="s", low=1.0e-6, high=1.0e6)
     max_substep: float = param(
-        DEFAULT_MAX_SUBSTEP, doc="longest observer integration sub-step", unit="s", low=0.0, low_open=True
+        DEFAULT_MAX_SUBSTEP, doc="longest observer integration sub-step", unit="s", low=1.0e-6, high=1.0
     )
 
     def __post_init__(self) -> None:

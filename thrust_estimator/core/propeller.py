@@ -19,6 +19,10 @@ import numpy.typing as npt
 
 from thrust_estimator.core.errors import ParameterError
 from thrust_estimator.core.validation import (
+    ADVANCE_RATIO_RANGE,
+    COEFFICIENT_RANGE,
+    DIAMETER_RANGE,
+    WATER_DENSITY_RANGE,
     build_section,
     check_fields,
     finite,
@@ -262,18 +266,35 @@ class OpenWaterCurve:
         kind="float_array",
         min_len=2,
         rule="strictly increasing",
+        low=ADVANCE_RATIO_RANGE[0],
+        high=ADVANCE_RATIO_RANGE[1],
     )
     kt: FloatArray = param(
-        doc="K_T(J) (M2)", unit="-", kind="float_array", min_len=2, rule="as many values as j"
+        doc="K_T(J) (M2)",
+        unit="-",
+        kind="float_array",
+        min_len=2,
+        rule="as many values as j, not all 0",
+        low=COEFFICIENT_RANGE[0],
+        high=COEFFICIENT_RANGE[1],
     )
     kq: FloatArray = param(
-        doc="K_Q(J) (M3)", unit="-", kind="float_array", min_len=2, rule="as many values as j"
+        doc="K_Q(J) (M3)",
+        unit="-",
+        kind="float_array",
+        min_len=2,
+        rule="as many values as j, not all 0",
+        low=COEFFICIENT_RANGE[0],
+        high=COEFFICIENT_RANGE[1],
     )
 
     def __post_init__(self) -> None:
         check_fields(self)
         strictly_increasing("j", self.j)
         same_length(j=self.j, kt=self.kt, kq=self.kq)
+        for name, table in (("kt", self.kt), ("kq", self.kq)):
+            if not table.any():  # M19-M23 divide by K_Q and invert K_T / K_Q: a table of zeros has no map
+                raise ParameterError(name, f"<{table.size} zeros>", "must not be all 0")
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, OpenWaterCurve):
@@ -381,8 +402,10 @@ class OpenWaterPropeller:
     generally not symmetric).
     """
 
-    diameter: float = param(doc="D", unit="m", low=0.0, low_open=True)
-    water_density: float = param(doc="rho", unit="kg/m^3", low=0.0, low_open=True)
+    diameter: float = param(doc="D", unit="m", low=DIAMETER_RANGE[0], high=DIAMETER_RANGE[1])
+    water_density: float = param(
+        doc="rho", unit="kg/m^3", low=WATER_DENSITY_RANGE[0], high=WATER_DENSITY_RANGE[1]
+    )
     forward: OpenWaterCurve = section(OpenWaterCurve, doc="K_T, K_Q tables for omega >= 0 (M2-M3)")
     reverse: OpenWaterCurve = section(OpenWaterCurve, doc="K_T, K_Q tables for omega < 0 (M2-M3)")
 

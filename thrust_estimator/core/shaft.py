@@ -17,12 +17,21 @@ import numpy as np
 import numpy.typing as npt
 
 from thrust_estimator.core.propeller import _is_scalar, _out
-from thrust_estimator.core.validation import build_section, check_fields, param, section
+from thrust_estimator.core.validation import (
+    GEAR_RATIO_RANGE,
+    INERTIA_RANGE,
+    build_section,
+    check_fields,
+    param,
+    section,
+)
 
 __all__ = ["Friction", "Shaft"]
 
 FloatArray = npt.NDArray[np.float64]
 ArrayLike = float | FloatArray
+_F = 1.0e7
+"""Upper bound of the friction coefficients kf1..kf3 (far beyond any shaft line)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -34,12 +43,18 @@ class Friction:
     coefficients are constant and positive").
     """
 
-    kf1: float = param(doc="Coulomb friction kf1 (M12)", unit="N m", low=0.0, low_open=True)
-    kf2: float = param(doc="linear viscous friction kf2 (M12)", unit="N m s/rad", low=0.0, low_open=True)
-    kf3: float = param(doc="nonlinear viscous friction kf3 (M12)", unit="N m", low=0.0, low_open=True)
-    kf4: float = param(doc="nonlinear viscous friction kf4 (M12)", unit="s/rad", low=0.0, low_open=True)
+    kf1: float = param(doc="Coulomb friction kf1 (M12)", unit="N m", low=0.0, low_open=True, high=_F)
+    kf2: float = param(
+        doc="linear viscous friction kf2 (M12)", unit="N m s/rad", low=0.0, low_open=True, high=_F
+    )
+    kf3: float = param(
+        doc="nonlinear viscous friction kf3 (M12)", unit="N m", low=0.0, low_open=True, high=_F
+    )
+    kf4: float = param(
+        doc="nonlinear viscous friction kf4 (M12)", unit="s/rad", low=0.0, low_open=True, high=1.0e4
+    )
     epsilon: float = param(
-        1.0e-3, doc="Coulomb smoothing speed epsilon (M12)", unit="rad/s", low=0.0, low_open=True
+        1.0e-3, doc="Coulomb smoothing speed epsilon (M12)", unit="rad/s", low=1.0e-9, high=1.0e3
     )
 
     def __post_init__(self) -> None:
@@ -88,9 +103,12 @@ class Shaft:
     """
 
     inertia: float = param(
-        doc="J_m: motor, gear and propeller together (M11)", unit="kg m^2", low=0.0, low_open=True
+        doc="J_m: motor, gear and propeller together (M11)",
+        unit="kg m^2",
+        low=INERTIA_RANGE[0],
+        high=INERTIA_RANGE[1],
     )
-    gear_ratio: float = param(doc="R_gb (M11)", unit="-", low=0.0, low_open=True)
+    gear_ratio: float = param(doc="R_gb (M11)", unit="-", low=GEAR_RATIO_RANGE[0], high=GEAR_RATIO_RANGE[1])
     friction: Friction = section(Friction, doc="shaft friction Q_f (M12)")
 
     def __post_init__(self) -> None:

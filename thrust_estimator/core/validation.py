@@ -24,7 +24,13 @@ if TYPE_CHECKING:
     from _typeshed import DataclassInstance
 
 __all__ = [
+    "ADVANCE_RATIO_RANGE",
+    "COEFFICIENT_RANGE",
+    "DIAMETER_RANGE",
+    "GEAR_RATIO_RANGE",
+    "INERTIA_RANGE",
     "PARAM_SPEC",
+    "WATER_DENSITY_RANGE",
     "ParamSpec",
     "as_float",
     "build_section",
@@ -50,6 +56,20 @@ __all__ = [
 
 FloatArray = npt.NDArray[np.float64]
 _D = TypeVar("_D", bound="DataclassInstance")
+
+# -- the physical ranges of the quantities several parameter sets share (one home each) ----------
+WATER_DENSITY_RANGE: Final = (600.0, 1500.0)
+"""rho [kg/m^3]: light oils (~700) through fresh (998) and sea water (1025) to brines and glycerine (1260)."""
+DIAMETER_RANGE: Final = (0.01, 20.0)
+"""D [m]: a model-basin propeller of 1 cm to the largest ship propellers."""
+INERTIA_RANGE: Final = (1.0e-7, 1.0e7)
+"""J_m [kg m^2]: a small thruster's rotor to a large ship's shaft line."""
+GEAR_RATIO_RANGE: Final = (1.0e-3, 1.0e3)
+"""R_gb [-]: any gearbox, either way round."""
+ADVANCE_RATIO_RANGE: Final = (-1.0e3, 1.0e3)
+"""Each J of an open-water table [-] (the tables extended across the beta arcs reach |J| ~ 250)."""
+COEFFICIENT_RANGE: Final = (-1.0e7, 1.0e7)
+"""Each K_T, K_Q of an open-water table [-] (K ~ C_T J^2 on the extended tables: ~1e5 at |J| = 250)."""
 
 
 def as_float(name: str, value: Any) -> float:
@@ -311,12 +331,18 @@ class ParamSpec:
     @property
     def rule(self) -> str:
         """The admissible values in words, e.g. ``> 0``, ``in [0, 1)``, ``one of 'a', 'b'``."""
+        if self.kind == "float_array" and (self.low is not None or self.high is not None):
+            each = "each " + self._range_rule()
+            return f"{each}, {self.rule_text}" if self.rule_text else each
         if self.rule_text:
             return self.rule_text
         if self.kind == "bool":
             return "true or false"
         if self.choices:
             return "one of " + ", ".join(repr(c) for c in self.choices)
+        return self._range_rule()
+
+    def _range_rule(self) -> str:
         lo = None if self.low == -math.inf else self.low
         hi = None if self.high == math.inf else self.high
         if lo is not None and hi is not None:
@@ -356,7 +382,11 @@ class ParamSpec:
                 raise ParameterError(name, value, "must be a string")
             return value
         if self.kind == "float_array":
-            return float_array(name, value, min_len=self.min_len)
+            arr = float_array(name, value, min_len=self.min_len)
+            if self.low is not None or self.high is not None:
+                for i, v in enumerate(arr.tolist()):
+                    self._bounded(f"{name}[{i}]", v, v, f"must be {self._range_rule()}")
+            return arr
         if self.kind == "float_list":
             return tuple(float(v) for v in float_array(name, value, min_len=0))
         if self.kind == "int":
@@ -374,12 +404,12 @@ class ParamSpec:
         self._bounded(name, value, v)
         return v
 
-    def _bounded(self, name: str, raw: Any, v: float) -> None:
+    def _bounded(self, name: str, raw: Any, v: float, rule: str = "") -> None:
         lo, hi = self.low, self.high
-        if lo is not None and (v <= lo if self.low_open else v < lo):
-            raise ParameterError(name, raw, f"must be {self.rule}")
-        if hi is not None and (v >= hi if self.high_open else v > hi):
-            raise ParameterError(name, raw, f"must be {self.rule}")
+        if (lo is not None and (v <= lo if self.low_open else v < lo)) or (
+            hi is not None and (v >= hi if self.high_open else v > hi)
+        ):
+            raise ParameterError(name, raw, rule or f"must be {self.rule}")
 
 
 def param(
