@@ -93,7 +93,8 @@ def test_binder_accepts_int_for_float_and_refuses_bad_change() -> None:
         assert ok[0].successful
         assert binder.value.diameter == 1.0
         assert seen == [_Cfg(1.0, (1.0, 2.0))]
-        assert binder.nested() == {"propeller": {"diameter": 1}, "gains": [1.0, 2.0]}
+        assert binder.nested() == {"propeller": {"diameter": 1.0}, "gains": [1.0, 2.0]}
+        assert node.get_parameter("propeller.diameter").type_ == Parameter.Type.DOUBLE  # kept: not INTEGER
 
 
 # -- the live nodes ----------------------------------------------------------------------------------

@@ -6,7 +6,11 @@ from the ``describe()`` of its config classes) and keeps a validated, frozen con
 built from them. A change at run time is validated as a whole (the candidate parameter set
 goes through the same ``build`` function); a refused change is answered with the one-line
 ParameterError text and the node keeps its last good configuration; a parameter the node
-does not declare is refused as "is not a known parameter".
+does not declare is refused as "is not a known parameter".  Validation is total: any exception
+of ``build`` (an overflow, a division by zero of an unforeseen set) is a refusal with a one-line
+reason, never an unanswered request.  An integer given for a floating-point parameter (a YAML
+``7``, ``set_parameters`` with an int) is taken as that float, in the params file and at run
+time, so the parameter keeps its type DOUBLE (DOUBLE_ARRAY for a list).
 """
 
 from __future__ import annotations
@@ -25,7 +29,7 @@ from thrust_estimator.config.parameters import NodeParameter
 from thrust_estimator.core.errors import ThrustEstimatorError
 from thrust_estimator.core.validation import unknown_key
 
-__all__ = ["ParameterBinder", "descriptor"]
+__all__ = ["ParameterBinder", "descriptor", "refusal"]
 
 T = TypeVar("T")
 
@@ -40,6 +44,35 @@ def _ros_value(value: Any) -> Any:
 
 
 _INT64 = (-(2**63), 2**63 - 1)
+_FLOAT_KINDS = ("float", "float_array", "float_list")
+
+
+def refusal(exc: BaseException, names: Sequence[str] = ()) -> str:
+    """The one-line reason of a refused change: a domain error's own text, else ``names: type: text``."""
+    if isinstance(exc, ThrustEstimatorError):
+        text = str(exc)
+    else:
+        where = ", ".join(names) or "parameters"
+        text = f"{where}: refused, the values cannot be computed with ({type(exc).__name__}: {exc})"
+    return (text.splitlines() or [type(exc).__name__])[0]
+
+
+def _is_float(p: NodeParameter) -> bool:
+    if p.spec is not None:
+        return p.spec.kind in _FLOAT_KINDS
+    default = p.default
+    if isinstance(default, (list, tuple)):
+        return bool(default) and all(isinstance(v, float) for v in default)
+    return isinstance(default, float)
+
+
+def _as_double(param: Parameter) -> Parameter:
+    """``param`` with an INTEGER value as DOUBLE, an INTEGER_ARRAY as DOUBLE_ARRAY; others unchanged."""
+    if param.type_ == Parameter.Type.INTEGER:
+        return Parameter(param.name, Parameter.Type.DOUBLE, float(param.value))
+    if param.type_ == Parameter.Type.INTEGER_ARRAY:
+        return Parameter(param.name, Parameter.Type.DOUBLE_ARRAY, [float(v) for v in param.value])
+    return param
 
 
 def descriptor(p: NodeParameter) -> ParameterDescriptor:
@@ -94,8 +127,15 @@ class ParameterBinder(Generic[T]):
         self._on_change = on_change
         self._names: list[str] = []
         self._pending: T | None = None
+        self._doubles = {p.name for p in parameters if _is_float(p)}
+        self.apply_failures = 0
+        """Accepted changes the node could not put in use (it kept its last good configuration)."""
         self.fixed: dict[str, Any] = {}
         """Values of the read-only parameters (fixed at start-up)."""
+        overrides = getattr(node, "_parameter_overrides", None)
+        if isinstance(overrides, dict):  # the params file's and -p values: an int for a float is that float
+            for name in self._doubles & set(overrides):
+                overrides[name] = _as_double(overrides[name])
         for p in parameters:
             value = node.declare_parameter(p.name, _ros_value(p.default), descriptor(p)).value
             if p.read_only:
@@ -104,6 +144,7 @@ class ParameterBinder(Generic[T]):
                 self._names.append(p.name)
         self._values: dict[str, Any] = {n: node.get_parameter(n).value for n in self._names}
         self.value: T = build(unflatten(self._values))
+        node.add_pre_set_parameters_callback(self._coerce)
         node.add_on_set_parameters_callback(self._validate)
         node.add_post_set_parameters_callback(self._apply)
         self._batch_set_parameters_service()
@@ -145,6 +186,9 @@ class ParameterBinder(Generic[T]):
                 service.callback = batch
                 return
 
+    def _coerce(self, params: list[Parameter]) -> list[Parameter]:
+        return [_as_double(p) if p.name in self._doubles else p for p in params]
+
     def _validate(self, params: Sequence[Parameter]) -> SetParametersResult:
         candidate = dict(self._values)
         for p in params:
@@ -157,8 +201,8 @@ class ParameterBinder(Generic[T]):
             candidate[p.name] = p.value
         try:
             built = self._build(unflatten(candidate))
-        except (ThrustEstimatorError, ValueError, TypeError) as exc:
-            return SetParametersResult(successful=False, reason=str(exc))
+        except Exception as exc:  # total: any failure is a refusal, never an unanswered request
+            return SetParametersResult(successful=False, reason=refusal(exc, [p.name for p in params]))
         self._pending = built
         return SetParametersResult(successful=True)
 
@@ -170,7 +214,14 @@ class ParameterBinder(Generic[T]):
                 changed = True
         if not changed or self._pending is None:
             return
-        self.value = self._pending
+        old, self.value = self.value, self._pending
         self._pending = None
         if self._on_change is not None:
-            self._on_change(self.value)
+            try:
+                self._on_change(self.value)
+            except Exception as exc:  # the node keeps its last good configuration
+                self.value = old
+                self.apply_failures += 1
+                self._node.get_logger().error(
+                    f"parameter change not applied, keeping the last good configuration: {refusal(exc)}"
+                )

@@ -81,6 +81,9 @@ class ControllerNode(Node):
         self._samples = 0
         self._malformed = 0
         self._other_joints = 0
+        self._internal_errors = 0  # samples whose computation raised (the node keeps running)
+        self._internal_errors_seen = 0
+        self._last_internal_error = ""
         self._clock_jumps = 0
         self._stale_warnings = 0
         self._last_warn: int | None = None
@@ -179,7 +182,16 @@ class ControllerNode(Node):
         if action == "restart":
             self._controller.reset()
         estimate = self._input.fresh_estimate(stamp)
-        out = self._controller.update(dt, self._setpoint, omega, self._surge or 0.0, estimate)
+        try:
+            out = self._controller.update(dt, self._setpoint, omega, self._surge or 0.0, estimate)
+        except Exception as exc:  # never the end of the node: counted, diagnosed (ERROR), logged
+            self._internal_errors += 1
+            self._last_internal_error = f"{type(exc).__name__}: {exc}".splitlines()[0]
+            self._health.reject("{n} samples failed in the controller", now * 1e-9)
+            self.get_logger().error(
+                f"no command for a sample ({self._last_internal_error})", throttle_duration_sec=5.0
+            )
+            return
         self._last_out = out
         self._publish(out)
 
@@ -228,6 +240,7 @@ class ControllerNode(Node):
             "samples": self._samples,
             "malformed": self._malformed,
             "other_joints": self._other_joints,
+            "internal_errors": self._internal_errors,
             "clock_jumps_back": self._clock_jumps,
             "stale_warnings": self._stale_warnings,
             "stale_inputs": ",".join(stale) or "none",
@@ -255,6 +268,13 @@ class ControllerNode(Node):
             level, message = DiagnosticStatus.OK, f"{self.params.mode} control"
         if not self._input.stale and health.level > diagnostic_level(level):
             level, message = health.level, health.message  # shaft/state arrives, every sample refused
+        if self._internal_errors > self._internal_errors_seen:  # the computation failed since the last status
+            n, self._internal_errors_seen = (
+                self._internal_errors - self._internal_errors_seen,
+                self._internal_errors,
+            )
+            level = DiagnosticStatus.ERROR
+            message = f"{n} samples failed in the controller ({self._last_internal_error})"
         stamp = self.get_clock().now().to_msg()
         self._pub_diag.publish(make_diagnostic_array(stamp, f"{NODE_NAME}: control", level, message, values))
 

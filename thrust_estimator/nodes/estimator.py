@@ -114,6 +114,9 @@ class _Channel:
         self.accepted = 0
         self.malformed: Counter[str] = Counter()
         self.last_zone: object = "-"
+        self.internal_errors = 0  # samples whose computation raised (the node keeps running)
+        self.internal_errors_seen = 0  # ... at the last status
+        self.last_internal_error = ""
         self.diag_time = now
         # no QoS-event waitables (a faster executor): their peers are checked at 1 Hz (endpoints)
         self.pub_est, self.pub_ct, self.pub_inflow = (
@@ -314,7 +317,11 @@ class EstimatorNode(Node):
             self._other_joints += 1
 
     def _estimate(self, ch: _Channel, stamp: int, omega: float, torque: float) -> None:
-        est = ch.estimator.update(self._seconds(stamp), omega, torque)
+        try:
+            est = ch.estimator.update(self._seconds(stamp), omega, torque)
+        except Exception as exc:  # never the end of the node: counted, diagnosed (ERROR), logged
+            self._internal_error(ch, exc)
+            return
         if est is None:
             ch.health.reject(_rejection_text(ch), self._now_s)
             return
@@ -326,6 +333,15 @@ class EstimatorNode(Node):
             ch.pub_inflow.publish(pack_twist_stamped(stamp, est.u_a_hat))
         if self._sub_velocity is not None and math.isfinite(est.thrust_ct):
             ch.pub_ct.publish(pack_wrench_stamped(stamp, est.thrust_ct, math.nan))
+
+    def _internal_error(self, ch: _Channel, exc: Exception) -> None:
+        ch.internal_errors += 1
+        ch.last_internal_error = f"{type(exc).__name__}: {exc}".splitlines()[0]
+        ch.health.reject("{n} samples failed in the estimator", self._now_s)
+        self.get_logger().error(
+            f"sample not estimated ({ch.last_internal_error}); the node keeps running",
+            throttle_duration_sec=5.0,
+        )
 
     @staticmethod
     def _no_sample_text(ch: _Channel) -> str:
@@ -362,6 +378,7 @@ class EstimatorNode(Node):
             "samples": ch.arrivals,
             "estimates": ch.accepted,
             "other_joints": self._other_joints,
+            "internal_errors": ch.internal_errors,
             "clock_jumps_back": self._clock_jumps,
             "residual_rad_s": float(estimator.residual),
             "zone": ch.last_zone,
@@ -408,7 +425,14 @@ class EstimatorNode(Node):
         else:
             level, text = DiagnosticStatus.OK, f"ok ({rejected} samples rejected or malformed so far)"
         health = ch.health.status(self._clock_s())
-        if health.level != OK and (ch.arrivals == 0 or health.level > diagnostic_level(level)):
+        if (
+            ch.internal_errors > ch.internal_errors_seen
+        ):  # the computation itself failed since the last status
+            n = ch.internal_errors - ch.internal_errors_seen
+            ch.internal_errors_seen = ch.internal_errors
+            level = DiagnosticStatus.ERROR
+            text = f"{n} samples failed in the estimator ({ch.last_internal_error})"
+        elif health.level != OK and (ch.arrivals == 0 or health.level > diagnostic_level(level)):
             level, text = health.level, health.message  # the output stopped for a known reason
         elif self._endpoint_problems and diagnostic_level(level) in _QUIET:  # what may explain no input
             more = len(self._endpoint_problems) - 1
