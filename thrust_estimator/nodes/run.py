@@ -1,8 +1,21 @@
-"""The ``main`` of a node process: the ``--ros-args`` checked, rclpy initialised, spun, shut down."""
+"""The ``main`` of a node process: the ``--ros-args`` checked, rclpy initialised, spun, shut down.
+
+Shutdown is bounded and deaf to more signals: once the node stops spinning (the first SIGINT or
+SIGTERM), further SIGINT/SIGTERM are ignored (rclpy's handlers, which would shut the context
+down again under ``destroy_node``, are taken away), and a watchdog ends the process with
+:data:`EXIT_SHUTDOWN_STUCK` if destroying the node and shutting rclpy down take longer than
+:data:`SHUTDOWN_TIMEOUT_S` (after flushing the output; a second, GIL-free watchdog of
+:mod:`faulthandler` dumps the threads and exits 1 should even that thread not run).
+"""
 
 from __future__ import annotations
 
+import contextlib
+import faulthandler
+import os
+import signal
 import sys
+import threading
 from collections.abc import Callable, Sequence
 
 from rclpy.exceptions import ParameterException
@@ -12,7 +25,15 @@ from thrust_estimator.config.parameters import node_parameters
 from thrust_estimator.config.ros_args import check_ros_args, file_of
 from thrust_estimator.core.errors import ParameterError, ThrustEstimatorError
 
-__all__ = ["run_node"]
+__all__ = ["EXIT_SHUTDOWN_STUCK", "READY_TEXT", "SHUTDOWN_TIMEOUT_S", "run_node"]
+
+SHUTDOWN_TIMEOUT_S = 5.0
+"""Longest time [s] destroying the node and shutting rclpy down may take before the watchdog ends it."""
+EXIT_SHUTDOWN_STUCK = 3
+"""Exit status of a node process whose shutdown did not finish within :data:`SHUTDOWN_TIMEOUT_S`."""
+READY_TEXT = "running (SIGINT or SIGTERM stops it)"
+"""The INFO line a node logs once it is built and about to spin."""
+_STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 
 def run_node(
@@ -49,6 +70,7 @@ def run_node(
     node: Node | None = None
     try:
         node = factory()
+        node.get_logger().info(READY_TEXT)
         rclpy.spin(node)
     except (ThrustEstimatorError, ParameterException) as exc:
         print(f"error: {_where(exc, argv, node_name)}{exc}", file=sys.stderr)
@@ -60,10 +82,47 @@ def run_node(
         if rclpy.ok():
             raise
     finally:
+        _bounded_shutdown(node)
+    return 0
+
+
+def _bounded_shutdown(node: Node | None) -> None:
+    """Destroy ``node`` and shut rclpy down with further SIGINT/SIGTERM ignored, under a watchdog."""
+    import rclpy
+    from rclpy.signals import uninstall_signal_handlers
+
+    if threading.current_thread() is threading.main_thread():
+        # ignored, not handled: SIG_IGN also holds through the interpreter's finalization, where
+        # Python resets the signals it handles to their default (SIGTERM: terminate)
+        for sig in _STOP_SIGNALS:
+            signal.signal(sig, signal.SIG_IGN)
+        uninstall_signal_handlers()  # rclpy's: they would shut the context down again
+        for sig in _STOP_SIGNALS:  # the uninstall restored what was there before rclpy.init
+            signal.signal(sig, signal.SIG_IGN)
+    done = threading.Event()
+    watchdog = threading.Thread(target=_watch, args=(done,), name="shutdown-watchdog", daemon=True)
+    watchdog.start()
+    faulthandler.dump_traceback_later(SHUTDOWN_TIMEOUT_S + 2.0, exit=True)
+    try:
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
-    return 0
+    finally:
+        done.set()
+        faulthandler.cancel_dump_traceback_later()
+
+
+def _watch(done: threading.Event) -> None:
+    if done.wait(SHUTDOWN_TIMEOUT_S):
+        return
+    print(
+        f"error: shutdown did not finish within {SHUTDOWN_TIMEOUT_S:g} s: exit {EXIT_SHUTDOWN_STUCK}",
+        file=sys.stderr,
+    )
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(OSError, ValueError):
+            stream.flush()
+    os._exit(EXIT_SHUTDOWN_STUCK)
 
 
 def _where(exc: Exception, argv: Sequence[str], node_name: str | None) -> str:

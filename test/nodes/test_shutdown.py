@@ -1,0 +1,80 @@
+"""A second signal during shutdown neither hangs nor crashes a node process.
+
+Each try starts a node process, waits until it says it is running, sends SIGINT and then, after a
+seeded delay of 0 to 0.6 s (during its shutdown, or just after it), SIGTERM. Every process must end
+by itself (a generous wait is the failure condition, not a pacing sleep) with status 0, or with
+:data:`~thrust_estimator.nodes.run.EXIT_SHUTDOWN_STUCK` when its watchdog had to end a shutdown
+that did not finish; never by a signal (a crash) and never with a traceback.
+"""
+
+from __future__ import annotations
+
+import os
+import random
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+import pytest
+
+import thrust_estimator
+from thrust_estimator.nodes.run import EXIT_SHUTDOWN_STUCK, READY_TEXT, SHUTDOWN_TIMEOUT_S
+from thrust_estimator.testing.env import DISCOVERY_ENV
+from thrust_estimator.testing.processes import find_executable
+
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
+
+ROOT = Path(thrust_estimator.__file__).resolve().parents[1]
+TRIES = 10
+BATCH = 5  # processes started together (a 2-core machine)
+END_BOUND_S = 30.0 + SHUTDOWN_TIMEOUT_S  # far beyond a clean shutdown: reaching it is the failure
+
+
+def _wait_ready(log: Path, proc: subprocess.Popen[bytes], bound_s: float = 120.0) -> None:
+    deadline = time.monotonic() + bound_s
+    while READY_TEXT not in log.read_text(encoding="utf-8", errors="replace"):
+        assert proc.poll() is None, log.read_text(encoding="utf-8", errors="replace")
+        assert time.monotonic() < deadline, "the node did not come up"
+        time.sleep(0.05)
+
+
+@pytest.mark.parametrize("exe", ["estimator", "controller"])
+def test_sigint_then_sigterm_during_shutdown_ends_the_node_cleanly(exe: str, tmp_path: Path) -> None:
+    rng = random.Random(20261222)
+    env = dict(os.environ, **{DISCOVERY_ENV: "OFF", "FASTDDS_BUILTIN_TRANSPORTS": "UDPv4"})
+    env["PYTHONPATH"] = os.pathsep.join([str(ROOT), env.get("PYTHONPATH", "")])  # this checkout's code
+    outcomes: list[tuple[float, int]] = []
+    for start in range(0, TRIES, BATCH):
+        batch = []
+        for i in range(start, min(start + BATCH, TRIES)):
+            log = tmp_path / f"{exe}-{i}.log"
+            with log.open("wb") as out:
+                proc = subprocess.Popen(
+                    [str(find_executable(exe))], env=env, cwd=tmp_path, stdout=out, stderr=subprocess.STDOUT
+                )
+            batch.append((proc, log, rng.uniform(0.0, 0.6)))
+        try:
+            for proc, log, _ in batch:
+                _wait_ready(log, proc)
+            for proc, _, delay in batch:
+                proc.send_signal(signal.SIGINT)
+                time.sleep(delay)  # the timing under test: SIGTERM this long after SIGINT
+                if proc.poll() is None:
+                    proc.send_signal(signal.SIGTERM)
+            for proc, log, delay in batch:
+                try:
+                    code = proc.wait(timeout=END_BOUND_S)
+                except subprocess.TimeoutExpired:
+                    pytest.fail(f"{exe} hung after SIGINT + SIGTERM {delay:.2f} s later: {log.read_text()}")
+                text = log.read_text(encoding="utf-8", errors="replace")
+                assert code in (0, EXIT_SHUTDOWN_STUCK), (delay, code, text)
+                assert "Traceback" not in text, text
+                outcomes.append((delay, code))
+        finally:
+            for proc, _, _ in batch:
+                if proc.poll() is None:
+                    proc.kill()
+                    proc.wait()
+    assert len(outcomes) == TRIES
+    print(f"{exe}: {TRIES} tries, exit codes {sorted(c for _, c in outcomes)}")
