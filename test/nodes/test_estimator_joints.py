@@ -122,11 +122,11 @@ def test_per_joint_parameters_are_validated_and_named() -> None:
             EstimatorNode(
                 context=ros.context, parameter_overrides=_overrides(**{"joints.port.joint_name": "x"})
             )
-        with pytest.raises(ParameterError, match=r"joints\.stbd\.propeller\.diameter = 0\.0: must be > 0"):
+        with pytest.raises(ParameterError, match=r"joints\.stbd\.observer\.l1 = -1000\.0: must be > -\(kf2"):
             EstimatorNode(
                 context=ros.context,
-                parameter_overrides=_overrides(**{"joints.stbd.propeller.diameter": 0.0}),
-            )
+                parameter_overrides=_overrides(**{"joints.stbd.observer.l1": -1000.0}),
+            )  # in the descriptor's range, refused by the build (S1)
         with pytest.raises(ParameterError, match="joint_names"):
             EstimatorNode(
                 context=ros.context, parameter_overrides=[Parameter("joint_names", value=["a", "a"])]
@@ -134,7 +134,7 @@ def test_per_joint_parameters_are_validated_and_named() -> None:
         node = ros.add(EstimatorNode(context=ros.context, parameter_overrides=_overrides()))
         refused = node.set_parameters([Parameter("joints.stbd.propeller.diameter", value=0.0)])[0]  # type: ignore[no-untyped-call]
         assert not refused.successful
-        assert refused.reason == "joints.stbd.propeller.diameter = 0.0: must be > 0"
+        assert "joints.stbd.propeller.diameter" in refused.reason  # outside its declared range
         # a top-level change reaches every joint that does not override it
         assert node.set_parameters([Parameter("propeller.diameter", value=0.26)])[0].successful  # type: ignore[no-untyped-call]
         assert node.joint_params["port"].propeller.diameter == 0.26
