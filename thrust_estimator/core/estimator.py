@@ -40,6 +40,7 @@ from thrust_estimator.core.validation import build_section, check_fields, param,
 
 __all__ = [
     "COUNTER_KEYS",
+    "DROP_KEYS",
     "BaselineParams",
     "Estimate",
     "EstimatorParams",
@@ -63,6 +64,10 @@ COUNTER_KEYS: tuple[str, ...] = (
     "velocity_rejected",
 )
 """Keys of :attr:`ThrustEstimator.counters`."""
+
+DROP_KEYS: tuple[str, ...] = ("nonfinite", "duplicate", "out_of_order", "spike_omega", "spike_torque")
+"""The keys of :data:`COUNTER_KEYS` that count a dropped sample (:meth:`ThrustEstimator.update`
+returned None); a test holds this against the estimator's behaviour."""
 
 
 @dataclass(frozen=True, slots=True)

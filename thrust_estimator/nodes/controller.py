@@ -41,9 +41,11 @@ from thrust_estimator.config.parameters import JointSettings, gain_condition_tex
 from thrust_estimator.core.controller import ControlOutput, build_controller
 from thrust_estimator.core.controller_params import ControllerConfig
 from thrust_estimator.core.health import OutputHealth, template_literal
+from thrust_estimator.core.input_monitor import InputMonitor, InputReport
 from thrust_estimator.core.input_policy import ControllerInput
 from thrust_estimator.nodes.binder import ParameterBinder
 from thrust_estimator.nodes.diagnostics import diagnostic_level, make_diagnostic_array
+from thrust_estimator.nodes.endpoints import publisher_names
 from thrust_estimator.nodes.messages import joint_velocity
 from thrust_estimator.nodes.qos import QOS_PUBLISHER, QOS_SUBSCRIBER
 from thrust_estimator.nodes.run import run_node
@@ -88,11 +90,13 @@ class ControllerNode(Node):
         self._stale_warnings = 0
         self._last_warn: int | None = None
         self._health = OutputHealth("motor/torque_command")
+        self._input_monitor = InputMonitor("shaft/state")  # rate, losses, two sources: from the stamps
+        self._input_report = InputReport(0, "", {})
         self._pub_cmd = self.create_publisher(Float64, "motor/torque_command", QOS_PUBLISHER)
         self._pub_drive = self.create_publisher(Float64, "motor/drive_command", QOS_PUBLISHER)
         self._pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", QOS_PUBLISHER)
         self.create_subscription(Float64, "thrust/setpoint", self._on_setpoint, QOS_SUBSCRIBER)
-        self.create_subscription(JointState, "shaft/state", self._on_state, QOS_SUBSCRIBER)
+        self._sub_state = self.create_subscription(JointState, "shaft/state", self._on_state, QOS_SUBSCRIBER)
         self.create_subscription(TwistStamped, "vessel/velocity", self._on_velocity, QOS_SUBSCRIBER)
         self.create_subscription(WrenchStamped, "thrust/estimate", self._on_estimate, QOS_SUBSCRIBER)
         self._timers: list[Any] = []
@@ -174,6 +178,7 @@ class ControllerNode(Node):
             return
         stamp = stamp_to_ns(msg.header.stamp)
         self._samples += 1
+        self._input_monitor.stamp(stamp)
         now = self._now()  # first: a clock gone back replaces self._input
         action, dt = self._input.state(stamp, now, self._last_out is not None)
         if action == "repeat" and self._last_out is not None:
@@ -248,6 +253,7 @@ class ControllerNode(Node):
             "gain_condition": gain_condition_text(self.params),
             **self._input.counters,
             **self._controller.counters,
+            **self._input_report.values,
         }
         if out is not None and not self._input.stale:
             obs = self._controller.observer
@@ -256,6 +262,11 @@ class ControllerNode(Node):
         return values
 
     def _publish_diagnostics(self) -> None:
+        self._input_report = self._input_monitor.report(
+            self._now() * 1e-9,
+            publisher_names(self, self._sub_state.topic_name),
+            shared=self._other_joints > 0,
+        )
         values = self.diagnostic_values()
         stale = values["stale_inputs"]
         health = self._health.status(self._now() * 1e-9)
@@ -268,6 +279,9 @@ class ControllerNode(Node):
             level, message = DiagnosticStatus.OK, f"{self.params.mode} control"
         if not self._input.stale and health.level > diagnostic_level(level):
             level, message = health.level, health.message  # shaft/state arrives, every sample refused
+        report = self._input_report
+        if not self._input.stale and report.level > diagnostic_level(level):  # rate, losses, two sources
+            level, message = report.level, report.message
         if self._internal_errors > self._internal_errors_seen:  # the computation failed since the last status
             n, self._internal_errors_seen = (
                 self._internal_errors - self._internal_errors_seen,

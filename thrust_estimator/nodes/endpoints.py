@@ -19,7 +19,7 @@ from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallba
 from rclpy.node import Node
 from rclpy.qos import QoSCompatibility, QoSProfile, qos_check_compatible
 
-__all__ = ["NO_PUBLISHER_EVENTS", "NO_SUBSCRIPTION_EVENTS", "EndpointCheck", "type_name"]
+__all__ = ["NO_PUBLISHER_EVENTS", "NO_SUBSCRIPTION_EVENTS", "EndpointCheck", "publisher_names", "type_name"]
 
 NO_PUBLISHER_EVENTS = PublisherEventCallbacks(use_default_callbacks=False)
 """``event_callbacks`` of a publisher with no QoS-event waitables (watch it with EndpointCheck)."""
@@ -40,6 +40,12 @@ def type_name(msg_type: Any) -> str:
     """The ROS name of a message class, e.g. ``sensor_msgs/msg/JointState``."""
     package = msg_type.__module__.split(".")[0]
     return f"{package}/msg/{msg_type.__name__}"
+
+
+def publisher_names(node: Node, topic: str) -> list[str]:
+    """The full names of the nodes publishing on ``topic`` (one entry per publisher), from the graph."""
+    infos = node.get_publishers_info_by_topic(topic)
+    return [f"{i.node_namespace.rstrip('/')}/{i.node_name}" for i in infos]
 
 
 class EndpointCheck:

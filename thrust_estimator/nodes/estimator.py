@@ -65,20 +65,27 @@ from thrust_estimator.config.parameters import (
     joint_overrides,
     node_parameters,
 )
-from thrust_estimator.core.estimator import EstimatorParams
+from thrust_estimator.core.estimator import COUNTER_KEYS, DROP_KEYS, EstimatorParams
 from thrust_estimator.core.health import OK, OutputHealth, template_literal
+from thrust_estimator.core.input_monitor import InputMonitor, InputReport
 from thrust_estimator.core.speed_aid import aid_diagnostics, build_estimator, reconfigure_estimator
 from thrust_estimator.nodes.binder import ParameterBinder
 from thrust_estimator.nodes.diagnostics import diagnostic_level, make_diagnostic_status
-from thrust_estimator.nodes.endpoints import NO_PUBLISHER_EVENTS, NO_SUBSCRIPTION_EVENTS, EndpointCheck
+from thrust_estimator.nodes.endpoints import (
+    NO_PUBLISHER_EVENTS,
+    NO_SUBSCRIPTION_EVENTS,
+    EndpointCheck,
+    publisher_names,
+)
 from thrust_estimator.nodes.qos import QOS_PUBLISHER, QOS_SUBSCRIBER
 from thrust_estimator.nodes.run import run_node
 
 __all__ = ["NODE_NAME", "EstimatorNode", "main"]
 
 NODE_NAME = "thrust_estimator"
-DROP_REASONS = ("nonfinite", "duplicate", "out_of_order")  # counted and dropped: no estimate
 REINIT_REASONS = ("gap", "time_backwards")  # observer re-initialised, estimate published
+OTHER_COUNTERS = tuple(k for k in COUNTER_KEYS if k not in DROP_KEYS and k not in REINIT_REASONS)
+"""The estimator's counters that are neither a drop (``rejected.*``) nor a restart (``count.*``)."""
 DIAGNOSTIC_PERIOD_S = 1.0
 STALE_AFTER_S = 1.0
 REJECTION_TEXT = {"nonfinite": "{n} non-finite samples", "duplicate": "{n} duplicate stamps",
@@ -142,8 +149,8 @@ def _rejection_text(ch: _Channel) -> str:
     """The template of the counter the last refused sample of ``ch`` raised (OutputHealth)."""
     now = ch.estimator.counters
     seen, ch.seen_counters = ch.seen_counters, now
-    for key, count in now.items():
-        if count > seen.get(key, 0) and key not in REINIT_REASONS and not key.startswith("velocity"):
+    for key in DROP_KEYS:
+        if now.get(key, 0) > seen.get(key, 0):
             return REJECTION_TEXT.get(key, f"{{n}} samples rejected ({key})")
     return "{n} samples rejected"
 
@@ -173,6 +180,8 @@ class EstimatorNode(Node):
         self._now_s = now = self._clock_s()  # the last clock read (marks): the time of OutputHealth
         self._endpoints = EndpointCheck(self)
         self._endpoint_problems: list[str] = []
+        self._input_monitor = InputMonitor("shaft/state")  # rate, losses, two sources: from the stamps
+        self._input_report = InputReport(OK, "", {})
         self._channels = [
             _Channel(self, self._endpoints, name, f"{name}/" if self._multi else "", cfg, now)
             for name, cfg in zip(names, self._configs(), strict=True)
@@ -290,6 +299,7 @@ class EstimatorNode(Node):
             ch.health.reject("{n} truncated messages", self._now_s)
             return
         ch.arrivals += 1
+        self._input_monitor.stamp(stamp)
         self._estimate(ch, stamp, omega, torque)
 
     def _on_states(self, raw: bytes) -> None:
@@ -313,7 +323,9 @@ class EstimatorNode(Node):
                 ch.health.reject(_malformed_text(value), self._now_s)
                 continue
             self._estimate(ch, stamp, value[0], value[1])
-        if not mine:
+        if mine:
+            self._input_monitor.stamp(stamp)
+        else:
             self._other_joints += 1
 
     def _estimate(self, ch: _Channel, stamp: int, omega: float, torque: float) -> None:
@@ -387,12 +399,15 @@ class EstimatorNode(Node):
             "baseline_ct": "on" if self.params.baseline.enabled else "off",
             "endpoints": "; ".join(self._endpoint_problems) or "ok",
             **aid_diagnostics(estimator),
+            **self._input_report.values,
         }
         counters = estimator.counters
-        for reason in DROP_REASONS:
+        for reason in DROP_KEYS:
             values[f"rejected.{reason}"] = int(counters.get(reason, 0))
         for reason in REINIT_REASONS:
             values[f"reinitialised.{reason}"] = int(counters.get(reason, 0))
+        for key in OTHER_COUNTERS:
+            values[f"count.{key}"] = int(counters.get(key, 0))
         values["velocity_rejected"] = int(counters.get("velocity_rejected", 0))
         for reason, count in sorted(ch.malformed.items()):
             values[f"malformed.{reason}"] = int(count)
@@ -410,6 +425,11 @@ class EstimatorNode(Node):
         array = DiagnosticArray()
         array.header.stamp = self.get_clock().now().to_msg()
         self._endpoint_problems = self._endpoints.check()
+        self._input_report = self._input_monitor.report(
+            self._clock_s(),
+            publisher_names(self, self._sub_state.topic_name),
+            shared=self._other_joints > 0,
+        )
         array.status = [self._status(ch) for ch in self._channels]
         self._pub_diag.publish(array)
 
@@ -434,6 +454,8 @@ class EstimatorNode(Node):
             text = f"{n} samples failed in the estimator ({ch.last_internal_error})"
         elif health.level != OK and (ch.arrivals == 0 or health.level > diagnostic_level(level)):
             level, text = health.level, health.message  # the output stopped for a known reason
+        elif self._input_report.level > diagnostic_level(level):  # rate, losses, two sources (the stamps)
+            level, text = self._input_report.level, self._input_report.message
         elif self._endpoint_problems and diagnostic_level(level) in _QUIET:  # what may explain no input
             more = len(self._endpoint_problems) - 1
             level = DiagnosticStatus.WARN
