@@ -10,7 +10,10 @@ diagnosed, and the node keeps running.
 from __future__ import annotations
 
 import math
+import os
+import subprocess
 from collections.abc import Mapping
+from pathlib import Path
 from typing import Any
 
 import pytest
@@ -20,6 +23,7 @@ from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 from sensor_msgs.msg import JointState
 
+import thrust_estimator
 from thrust_estimator.bag.codec import serialize_joint_state
 from thrust_estimator.config.parameters import NodeParameter
 from thrust_estimator.core.validation import ParamSpec
@@ -28,6 +32,7 @@ from thrust_estimator.nodes.estimator import EstimatorNode
 from thrust_estimator.testing.harness import RosHarness
 
 pytestmark = pytest.mark.ros
+ROOT = Path(thrust_estimator.__file__).resolve().parents[1]
 
 
 def _call(ros: RosHarness, future: Any) -> Any:
@@ -167,3 +172,36 @@ def test_an_exception_in_the_sample_path_is_counted_and_diagnosed() -> None:
         assert "ZeroDivisionError" in status.message
         channel.estimator = real
         stream.feed(3)  # still running
+
+
+@pytest.mark.parametrize(
+    ("key", "change"),
+    [
+        ("propeller.forward.kt", lambda kt: [*kt[:-1], 1e300]),  # one element: named kt[52]
+        ("propeller.forward.kq", lambda kq: [0.0] * len(kq)),  # a cross-element rule
+        ("shaft.inertia", lambda _: 1e-300),  # beyond the declared range (rclpy's refusal)
+    ],
+)
+def test_a_start_up_error_names_the_params_file(key: str, change: Any, tmp_path: Path) -> None:
+    from thrust_estimator import config
+    from thrust_estimator.config.params_file import write_params_file
+    from thrust_estimator.testing.processes import find_executable
+
+    nested = config.load_default_params("thrust_estimator")
+    section, _, leaf = key.rpartition(".")
+    target = nested
+    for part in section.split("."):
+        target = target[part]
+    target[leaf] = change(target[leaf])
+    path = write_params_file(tmp_path / "bad.yaml", "thrust_estimator", nested)
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="OFF")
+    env["PYTHONPATH"] = os.pathsep.join([str(ROOT), env.get("PYTHONPATH", "")])  # this checkout's code
+    proc = subprocess.run(
+        [str(find_executable("estimator")), "--ros-args", "--params-file", str(path)],
+        env=env, cwd=tmp_path, capture_output=True, text=True, timeout=120, check=False,
+    )  # fmt: skip
+    assert proc.returncode == 2, proc.stderr
+    lines = [line for line in proc.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1, proc.stderr
+    assert lines[0].startswith(f"error: {path}: "), lines[0]
+    assert key in lines[0]

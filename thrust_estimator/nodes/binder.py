@@ -26,7 +26,7 @@ from rclpy.parameter import Parameter
 
 from thrust_estimator.config import unflatten
 from thrust_estimator.config.parameters import NodeParameter
-from thrust_estimator.core.errors import ThrustEstimatorError
+from thrust_estimator.core.errors import ParameterError, ThrustEstimatorError
 from thrust_estimator.core.validation import unknown_key
 
 __all__ = ["ParameterBinder", "descriptor", "refusal"]
@@ -143,7 +143,12 @@ class ParameterBinder(Generic[T]):
             else:
                 self._names.append(p.name)
         self._values: dict[str, Any] = {n: node.get_parameter(n).value for n in self._names}
-        self.value: T = build(unflatten(self._values))
+        try:
+            self.value: T = build(unflatten(self._values))
+        except ThrustEstimatorError:
+            raise
+        except Exception as exc:  # total at start-up too: one line, not a traceback
+            raise ParameterError("parameters", "<start-up values>", refusal(exc)) from None
         node.add_pre_set_parameters_callback(self._coerce)
         node.add_on_set_parameters_callback(self._validate)
         node.add_post_set_parameters_callback(self._apply)

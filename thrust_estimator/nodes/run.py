@@ -13,6 +13,7 @@ from __future__ import annotations
 import contextlib
 import faulthandler
 import os
+import re
 import signal
 import sys
 import threading
@@ -131,5 +132,6 @@ def _where(exc: Exception, argv: Sequence[str], node_name: str | None) -> str:
         return ""
     # rclpy's ParameterException text ends with ": <parameter name>"
     name = exc.name if isinstance(exc, ParameterError) else str(exc).rpartition(": ")[2]
+    name = re.sub(r"\[\d+\]$", "", name)  # a table's element: the file sets the table
     path = file_of(argv, node_name, name)
     return f"{path}: " if path else ""
