@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 
 from thrust_estimator.config import flatten, read_yaml
 from thrust_estimator.core.errors import InputError, ParameterError
+from thrust_estimator.core.series import check_own_propeller
 from thrust_estimator.core.validation import unknown_key
 
 __all__ = [
@@ -150,6 +151,10 @@ def check_ros_args(argv: Sequence[str], node_name: str, declared: Collection[str
             for name, value in flatten(params).items():
                 if not _known(name, declared):
                     raise _in_file(path, unknown_key(name, value))
+            try:
+                check_own_propeller(params.get("propeller") if isinstance(params, Mapping) else None)
+            except ParameterError as exc:
+                raise _in_file(path, exc) from None
     for prefix, name, text in args.overrides:
         if prefix and not section_applies(prefix, fqn):
             continue
@@ -177,7 +182,8 @@ def _in_file(path: str, exc: ParameterError) -> ParameterError:
 
 
 def file_of(argv: Sequence[str], node_name: str, name: str) -> str | None:
-    """The last params file of ``argv`` that sets ``name`` for the node (rclpy: the last one wins), if any."""
+    """The last params file of ``argv`` that sets ``name`` (or a key under it) for the node (rclpy: the
+    last one wins), if any."""
     args = parse_ros_args(argv)
     fqn = fully_qualified_name(node_name, args)
     found = None
@@ -186,7 +192,7 @@ def file_of(argv: Sequence[str], node_name: str, name: str) -> str | None:
             sections = _file_sections(path, fqn)
         except InputError:
             continue
-        if any(name in flatten(params) for _key, params in sections):
+        if any(k == name or k.startswith(name + ".") for _key, params in sections for k in flatten(params)):
             found = path
     if any(n == name and (not p or section_applies(p, fqn)) for p, n, _t in args.overrides):
         return None  # a -p wins over every file

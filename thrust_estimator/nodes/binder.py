@@ -6,11 +6,13 @@ from the ``describe()`` of its config classes) and keeps a validated, frozen con
 built from them. A change at run time is validated as a whole (the candidate parameter set
 goes through the same ``build`` function); a refused change is answered with the one-line
 ParameterError text and the node keeps its last good configuration; a parameter the node
-does not declare is refused as "is not a known parameter".  Validation is total: any exception
-of ``build`` (an overflow, a division by zero of an unforeseen set) is a refusal with a one-line
-reason, never an unanswered request.  An integer given for a floating-point parameter (a YAML
-``7``, ``set_parameters`` with an int) is taken as that float, in the params file and at run
-time, so the parameter keeps its type DOUBLE (DOUBLE_ARRAY for a list).
+does not declare is refused as "is not a known parameter", and a table or coefficient that a
+named ``propeller.series`` would ignore as "propeller.series is set"
+(:func:`~thrust_estimator.config.parameters.check_series_edit`).  Validation is total: any
+exception of ``build`` (an overflow, a division by zero of an unforeseen set) is a refusal with
+a one-line reason, never an unanswered request.  An integer given for a floating-point parameter
+(a YAML ``7``, ``set_parameters`` with an int) is taken as that float, in the params file and at
+run time, so the parameter keeps its type DOUBLE (DOUBLE_ARRAY for a list).
 """
 
 from __future__ import annotations
@@ -25,7 +27,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from thrust_estimator.config import unflatten
-from thrust_estimator.config.parameters import NodeParameter
+from thrust_estimator.config.parameters import NodeParameter, check_series_edit
 from thrust_estimator.core.errors import ParameterError, ThrustEstimatorError
 from thrust_estimator.core.validation import unknown_key
 
@@ -205,7 +207,9 @@ class ParameterBinder(Generic[T]):
                 return SetParametersResult(successful=False, reason=f"{p.name}: cannot be undeclared")
             candidate[p.name] = p.value
         try:
-            built = self._build(unflatten(candidate))
+            nested = unflatten(candidate)
+            check_series_edit([p.name for p in params if p.name in self._values], nested)
+            built = self._build(nested)
         except Exception as exc:  # total: any failure is a refusal, never an unanswered request
             return SetParametersResult(successful=False, reason=refusal(exc, [p.name for p in params]))
         self._pending = built
