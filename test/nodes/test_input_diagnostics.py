@@ -103,3 +103,24 @@ def test_two_drives_on_one_input_are_an_error_naming_them() -> None:
         values = _values(status)
         assert values["publishers"] == "2"
         assert int(values["stamp_backsteps"]) > 0
+
+
+def test_the_controller_diagnoses_two_drives_too() -> None:
+    from thrust_estimator.nodes.controller import ControllerNode
+
+    with RosHarness() as ros:
+        ros.add(ControllerNode(context=ros.context))
+        diags = ros.collect("/diagnostics", DiagnosticArray)
+        drives = [ros.add(Node(name, context=ros.context)) for name in ("port_drive", "stbd_drive")]
+        pubs = [d.create_publisher(JointState, "shaft/state", QOS_PUBLISHER) for d in drives]
+        for p in pubs:
+            assert ros.wait_for_subscribers(p)
+
+        def publish(i: int) -> None:
+            stamp = 10**9 + (i // 2) * PERIOD_NS + (i % 2) * 40_000_000
+            pubs[i % 2].publish(serialize_joint_state(stamp, 30.0, 2.2))
+
+        status = _feed_until(ros, diags, publish, lambda s: "interleaved stamps" in s.message)
+        assert status.level == bytes([2])  # ERROR
+        assert "2 publishers (/port_drive, /stbd_drive)" in status.message
+        assert {"input_expected_hz", "lost", "stamp_backsteps", "publisher_names"} <= set(_values(status))
