@@ -23,6 +23,7 @@ from thrust_estimator.core.validation import (
     build_section,
     check_fields,
     param,
+    param_mapping,
     section,
 )
 
@@ -92,7 +93,7 @@ class Friction:
 
     def to_mapping(self) -> dict[str, float]:
         """The inverse of :meth:`from_mapping`."""
-        return {"kf1": self.kf1, "kf2": self.kf2, "kf3": self.kf3, "kf4": self.kf4, "epsilon": self.epsilon}
+        return param_mapping(self)
 
 
 @dataclass(frozen=True, slots=True)
@@ -143,8 +144,4 @@ class Shaft:
 
     def to_mapping(self) -> dict[str, Any]:
         """The inverse of :meth:`from_mapping`."""
-        return {
-            "inertia": self.inertia,
-            "gear_ratio": self.gear_ratio,
-            "friction": self.friction.to_mapping(),
-        }
+        return param_mapping(self)

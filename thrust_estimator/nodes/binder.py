@@ -31,7 +31,7 @@ from thrust_estimator.config.parameters import NodeParameter, check_series_edit
 from thrust_estimator.core.errors import ParameterError, ThrustEstimatorError
 from thrust_estimator.core.validation import unknown_key
 
-__all__ = ["ParameterBinder", "descriptor", "refusal"]
+__all__ = ["ParameterBinder", "descriptor", "parameter_overrides", "refusal"]
 
 T = TypeVar("T")
 
@@ -75,6 +75,16 @@ def _as_double(param: Parameter) -> Parameter:
     if param.type_ == Parameter.Type.INTEGER_ARRAY:
         return Parameter(param.name, Parameter.Type.DOUBLE_ARRAY, [float(v) for v in param.value])
     return param
+
+
+def parameter_overrides(node: Node) -> dict[str, Any]:
+    """The values that the node's ``--ros-args`` (params files, ``-p``) and ``parameter_overrides`` set.
+
+    What decides the parameters a node declares (its ``joint_names`` and ``joints.<joint>.*``
+    keys), read before they are declared. rclpy keeps them in ``Node._parameter_overrides`` and
+    offers no public accessor that does not declare them; this module is the one that reads it.
+    """
+    return {name: p.value for name, p in getattr(node, "_parameter_overrides", {}).items()}
 
 
 def descriptor(p: NodeParameter) -> ParameterDescriptor:

@@ -24,7 +24,7 @@ from rclpy.node import Node
 
 from thrust_estimator.config.parameters import node_parameters
 from thrust_estimator.config.ros_args import check_ros_args, file_of
-from thrust_estimator.core.errors import ParameterError, ThrustEstimatorError
+from thrust_estimator.core.errors import ParameterError, ThrustEstimatorError, in_file
 
 __all__ = ["EXIT_SHUTDOWN_STUCK", "READY_TEXT", "SHUTDOWN_TIMEOUT_S", "run_node"]
 
@@ -74,7 +74,8 @@ def run_node(
         node.get_logger().info(READY_TEXT)
         rclpy.spin(node)
     except (ThrustEstimatorError, ParameterException) as exc:
-        print(f"error: {_where(exc, argv, node_name)}{exc}", file=sys.stderr)
+        path = _params_file_of(exc, argv, node_name)
+        print(f"error: {in_file(path, str(exc)) if path else exc}", file=sys.stderr)
         return 2
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
@@ -126,12 +127,11 @@ def _watch(done: threading.Event) -> None:
     os._exit(EXIT_SHUTDOWN_STUCK)
 
 
-def _where(exc: Exception, argv: Sequence[str], node_name: str | None) -> str:
-    """``"<file>: "`` when a params file of ``argv`` set the parameter ``exc`` is about, else ``""``."""
+def _params_file_of(exc: Exception, argv: Sequence[str], node_name: str | None) -> str | None:
+    """The params file of ``argv`` that set the parameter ``exc`` is about, if one did."""
     if node_name is None:
-        return ""
+        return None
     # rclpy's ParameterException text ends with ": <parameter name>"
     name = exc.name if isinstance(exc, ParameterError) else str(exc).rpartition(": ")[2]
     name = re.sub(r"\[\d+\]$", "", name)  # a table's element: the file sets the table
-    path = file_of(argv, node_name, name)
-    return f"{path}: " if path else ""
+    return file_of(argv, node_name, name)
