@@ -205,3 +205,22 @@ def test_a_start_up_error_names_the_params_file(key: str, change: Any, tmp_path:
     assert len(lines) == 1, proc.stderr
     assert lines[0].startswith(f"error: {path}: "), lines[0]
     assert key in lines[0]
+
+
+def test_an_accepted_change_that_cannot_be_applied_keeps_the_last_good_configuration() -> None:
+    spec = ParamSpec(doc="d", unit="m")
+
+    def apply(value: float) -> None:
+        if value > 5.0:
+            raise OverflowError("math range error")
+
+    with RosHarness() as ros:
+        node = ros.add(Node("apply", context=ros.context, **ParameterBinder.NODE_OPTIONS))
+        binder = ParameterBinder(
+            node, [NodeParameter.of("d", 2.0, spec)], lambda m: float(m["d"]), on_change=apply
+        )
+        assert node.set_parameters([Parameter("d", value=3.0)])[0].successful
+        assert binder.value == 3.0
+        assert node.set_parameters([Parameter("d", value=9.0)])[0].successful  # valid, but apply fails
+        assert binder.value == 3.0
+        assert binder.apply_failures == 1
