@@ -150,13 +150,15 @@ def test_the_random_sets_were_not_all_refused() -> None:
         (("propeller", "water_density"), 1e300, "in [{:g}, {:g}]".format(*WATER_DENSITY_RANGE)),
         (("propeller", "diameter"), 1e10, f"in [{DIAMETER_RANGE[0]:g}, {DIAMETER_RANGE[1]:g}]"),
         (("propeller", "forward", "kq"), "zeros", "must not be all 0"),
+        (("input", "max_gap"), 1e6, "must be <= 10000 observer.max_substep = 50"),  # 1e8 sub-steps
         (("propeller", "reverse", "kt"), "zeros", "must not be all 0"),
         (("propeller", "forward", "kt"), "huge", "[52] = 1e+300: must be in [-1e+07, 1e+07]"),
     ],
 )
 def test_absurd_values_are_refused_with_the_rule(path: tuple[str, ...], value: Any, rule: str) -> None:
     data = copy.deepcopy(DEFAULTS)
-    old = _get(data, path)
+    data.setdefault("input", {})
+    old = _get(data, path) if isinstance(value, str) else None
     if value == "zeros":
         value = [0.0] * len(old)
     elif value == "huge":

@@ -27,6 +27,7 @@ from thrust_estimator.core.errors import ParameterError
 from thrust_estimator.core.four_quadrant import FourQuadrantPropeller
 from thrust_estimator.core.input_policy import DROPPED, SpeedBounds, SpikeFilter, StampPolicy
 from thrust_estimator.core.observer import (
+    MAX_SUBSTEPS,
     GainReport,
     Observer,
     ShaftObserverGains,
@@ -163,6 +164,10 @@ class EstimatorParams:
                 "propeller.four_quadrant", self.four_quadrant, "must be a FourQuadrantPropeller"
             )
         check_gains(self.shaft, self.observer)
+        longest = MAX_SUBSTEPS * self.observer.max_substep  # a sample's cost is bounded
+        if self.input.max_gap > longest:
+            rule = f"must be <= {MAX_SUBSTEPS} observer.max_substep = {longest:g}"
+            raise ParameterError("input.max_gap", self.input.max_gap, rule)
         ThrustMap(self.propeller, self.thrust_map)  # validates explicit zones
 
     @property

@@ -26,6 +26,7 @@ from thrust_estimator.core.validation import build_section, check_fields, param,
 __all__ = [
     "CACHE_SIZE",
     "DEFAULT_MAX_SUBSTEP",
+    "MAX_SUBSTEPS",
     "SUBSTEP_SLACK",
     "GainReport",
     "Observer",
@@ -39,6 +40,9 @@ DEFAULT_MAX_SUBSTEP = 5.0e-3
 
 CACHE_SIZE = 64
 """Steps whose matrices an :class:`Observer` keeps (the oldest goes first; a miss costs a few us)."""
+
+MAX_SUBSTEPS = 10_000
+"""Most sub-steps one sample may take (the longest step over ``max_substep``): bounds a sample's cost."""
 
 SUBSTEP_SLACK = 1.02
 """A sub-step may be this much longer than ``max_substep``: a jittered nominal step stays one."""
