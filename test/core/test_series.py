@@ -59,7 +59,7 @@ def _agreement(name: str, pitch: float) -> tuple[float, float]:
     z, area = parse_series(name)
     j0 = polynomial_curve(name, pitch, step=0.001).j_max
     j = np.linspace(0.0, 0.8 * j0, 41)
-    kt, kq = four_quadrant_set(name, pitch, 1.0, 1.0).kt_kq(j, reverse=False)
+    kt, kq = four_quadrant_set(name, pitch, 1.0, 1000.0).kt_kq(j, reverse=False)
     pkt, pkq = wageningen(j, pitch, area, z)
     return float(np.max(np.abs(kt - pkt)) / pkt[0]), float(np.max(np.abs(kq - pkq)) / pkq[0])
 
@@ -80,37 +80,37 @@ def test_every_set_agrees_with_the_polynomials_in_the_first_quadrant(key: tuple[
 
 
 def test_b4_55_matches_the_polynomial_table_to_1_5_percent_at_bollard() -> None:
-    kt, _ = four_quadrant_set("B4-55", 1.0, 1.0, 1.0).kt_kq(0.0, reverse=False)
+    kt, _ = four_quadrant_set("B4-55", 1.0, 1.0, 1000.0).kt_kq(0.0, reverse=False)
     assert kt == pytest.approx(0.4243, rel=0.016)
     assert abs(kt / 0.4243 - 1.0) > 0.01  # the README's 1.5 %: the sets are not the polynomials
 
 
 def test_the_b4_100_caveat_row_is_most_of_its_disagreement() -> None:
-    fq = four_quadrant_set("B4-100", 1.0, 1.0, 1.0)
+    fq = four_quadrant_set("B4-100", 1.0, 1.0, 1000.0)
     b_t = fq.b_t.copy()
     assert b_t[29] == pytest.approx(0.031461)
     b_t[29] /= 10.0  # the neighbours' order of magnitude
     z, area = parse_series("B4-100")
     j = np.linspace(0.0, 0.8 * polynomial_curve("B4-100", 1.0, step=0.001).j_max, 41)
     pkt, _ = wageningen(j, 1.0, area, z)
-    fixed = type(fq)(1.0, 1.0, fq.a_t, b_t, fq.a_q, fq.b_q)
+    fixed = type(fq)(1.0, 1000.0, fq.a_t, b_t, fq.a_q, fq.b_q)
     as_published = float(np.max(np.abs(fq.kt_kq(j, reverse=False)[0] - pkt)) / pkt[0])
     corrected = float(np.max(np.abs(fixed.kt_kq(j, reverse=False)[0] - pkt)) / pkt[0])
     assert as_published > 0.15 > 0.06 > corrected
 
 
 def test_b4_70_is_interpolated_between_its_pitch_ratios_and_others_refused() -> None:
-    lo, hi = four_quadrant_set("B4-70", 0.8, 1.0, 1.0), four_quadrant_set("B4-70", 1.0, 1.0, 1.0)
-    mid = four_quadrant_set("B4-70", 0.9, 1.0, 1.0)
+    lo, hi = four_quadrant_set("B4-70", 0.8, 1.0, 1000.0), four_quadrant_set("B4-70", 1.0, 1.0, 1000.0)
+    mid = four_quadrant_set("B4-70", 0.9, 1.0, 1000.0)
     np.testing.assert_allclose(mid.a_t, 0.5 * (lo.a_t + hi.a_t))
     assert has_four_quadrant("B4-70", 0.9)
     assert not has_four_quadrant("B4-55", 0.9)
     with pytest.raises(
         ParameterError, match=r"no four-quadrant set of B4-55 at this P/D .*B4-55.* at P/D 1\.0"
     ):
-        four_quadrant_set("B4-55", 0.9, 1.0, 1.0)
+        four_quadrant_set("B4-55", 0.9, 1.0, 1000.0)
     with pytest.raises(ParameterError, match=r"B4-70 at P/D 0\.5, 0\.6, 0\.8, 1, 1\.2"):
-        four_quadrant_set("B4-70", 1.3, 1.0, 1.0)
+        four_quadrant_set("B4-70", 1.3, 1.0, 1000.0)
 
 
 @pytest.mark.parametrize("bad", ["B4_55", "b4-55", "B9-55", "B4-5", 4.55])

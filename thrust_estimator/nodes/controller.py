@@ -47,11 +47,13 @@ from thrust_estimator.config.parameters import JointSettings, gain_condition_tex
 from thrust_estimator.core.controller import ControlOutput, build_controller
 from thrust_estimator.core.controller_params import ControllerConfig
 from thrust_estimator.core.health import OutputHealth, template_literal
+from thrust_estimator.core.input_monitor import InputMonitor, InputReport
 from thrust_estimator.core.input_policy import ControllerInput
 from thrust_estimator.core.timestamps import seconds
 from thrust_estimator.nodes.binder import ParameterBinder
 from thrust_estimator.nodes.clock import NodeClock
 from thrust_estimator.nodes.diagnostics import diagnostic_level, make_diagnostic_array
+from thrust_estimator.nodes.endpoints import publisher_names
 from thrust_estimator.nodes.messages import joint_velocity
 from thrust_estimator.nodes.qos import QOS_PUBLISHER, QOS_SUBSCRIBER
 from thrust_estimator.nodes.run import run_node
@@ -89,14 +91,19 @@ class ControllerNode(Node):
         self._samples = 0
         self._malformed = 0
         self._other_joints = 0
+        self._internal_errors = 0  # samples whose computation raised (the node keeps running)
+        self._internal_errors_seen = 0
+        self._last_internal_error = ""
         self._stale_warnings = 0
         self._last_warn: int | None = None
         self._health = OutputHealth("motor/torque_command")
+        self._input_monitor = InputMonitor("shaft/state")  # rate, losses, two sources: from the stamps
+        self._input_report = InputReport(0, "", {})
         self._pub_cmd = self.create_publisher(Float64, "motor/torque_command", QOS_PUBLISHER)
         self._pub_drive = self.create_publisher(Float64, "motor/drive_command", QOS_PUBLISHER)
         self._pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", QOS_PUBLISHER)
         self.create_subscription(Float64, "thrust/setpoint", self._on_setpoint, QOS_SUBSCRIBER)
-        self.create_subscription(JointState, "shaft/state", self._on_state, QOS_SUBSCRIBER)
+        self._sub_state = self.create_subscription(JointState, "shaft/state", self._on_state, QOS_SUBSCRIBER)
         self.create_subscription(TwistStamped, "vessel/velocity", self._on_velocity, QOS_SUBSCRIBER)
         self.create_subscription(WrenchStamped, "thrust/estimate", self._on_estimate, QOS_SUBSCRIBER)
         self._timers: list[Any] = []
@@ -220,10 +227,11 @@ class ControllerNode(Node):
             return
         stamp = stamp_to_ns(msg.header.stamp)
         self._samples += 1
+        self._input_monitor.stamp(stamp)
         now = self._now()  # first: a clock gone back replaces self._input
         action, dt = self._input.state(stamp, now, self._last_out is not None)
         if not self._enabled:  # disarmed: zero torque for every sample, restart when enabled
-            self._health.output(now * 1e-9)
+            self._health.output(seconds(now))
             self._publish_zero()
             return
         if action == "repeat" and self._last_out is not None:
@@ -232,7 +240,16 @@ class ControllerNode(Node):
         if action == "restart":
             self._controller.reset()
         estimate = self._input.fresh_estimate(stamp)
-        out = self._controller.update(dt, self._setpoint, omega, self._surge or 0.0, estimate)
+        try:
+            out = self._controller.update(dt, self._setpoint, omega, self._surge or 0.0, estimate)
+        except Exception as exc:  # never the end of the node: counted, diagnosed (ERROR), logged
+            self._internal_errors += 1
+            self._last_internal_error = f"{type(exc).__name__}: {exc}".splitlines()[0]
+            self._health.reject("{n} samples failed in the controller", seconds(now))
+            self.get_logger().error(
+                f"no command for a sample ({self._last_internal_error})", throttle_duration_sec=5.0
+            )
+            return
         self._last_out = out
         self._publish(out)
 
@@ -281,6 +298,7 @@ class ControllerNode(Node):
             "samples": self._samples,
             "malformed": self._malformed,
             "other_joints": self._other_joints,
+            "internal_errors": self._internal_errors,
             "clock_jumps_back": self._node_clock.jumps_back,
             "stale_warnings": self._stale_warnings,
             "stale_inputs": ",".join(stale) or "none",
@@ -288,6 +306,7 @@ class ControllerNode(Node):
             "gain_condition": gain_condition_text(self.params),
             **self._input.counters,
             **self._controller.counters,
+            **self._input_report.values,
         }
         if out is not None and not self._input.stale and self._enabled:
             obs = self._controller.observer
@@ -296,6 +315,11 @@ class ControllerNode(Node):
         return values
 
     def _publish_diagnostics(self) -> None:
+        self._input_report = self._input_monitor.report(
+            seconds(self._now()),
+            publisher_names(self, self._sub_state.topic_name),
+            shared=self._other_joints > 0,
+        )
         values = self.diagnostic_values()
         stale = values["stale_inputs"]
         health = self._health.status(seconds(self._now()))
@@ -310,6 +334,16 @@ class ControllerNode(Node):
             level, message = DiagnosticStatus.OK, f"{self.params.mode} control"
         if self._enabled and not self._input.stale and health.level > diagnostic_level(level):
             level, message = health.level, health.message  # shaft/state arrives, every sample refused
+        report = self._input_report
+        if not self._input.stale and report.level > diagnostic_level(level):  # rate, losses, two sources
+            level, message = report.level, report.message
+        if self._internal_errors > self._internal_errors_seen:  # the computation failed since the last status
+            n, self._internal_errors_seen = (
+                self._internal_errors - self._internal_errors_seen,
+                self._internal_errors,
+            )
+            level = DiagnosticStatus.ERROR
+            message = f"{n} samples failed in the controller ({self._last_internal_error})"
         stamp = self.get_clock().now().to_msg()
         self._pub_diag.publish(make_diagnostic_array(stamp, f"{NODE_NAME}: control", level, message, values))
 
