@@ -4,8 +4,8 @@ Each run is a fresh single-threaded child process (one core; ``--cpu N`` pins it
 scenario and the plant parameters, opens a temporary MCAP bag, then times
 ``run_simulation`` streaming every topic to the bag plus the bag's close
 (opening the bag is reported apart: an MCAP bag no longer builds the rosbags
-typestore, a sqlite3 one does, about 0.1 s once per process).  The peak RSS growth is the child's peak resident set
-(``ru_maxrss``) minus its resident set just before the run; the last column
+typestore, a sqlite3 one does, about 0.1 s once per process).  The peak RSS growth is the
+child's peak resident set (``ru_maxrss``) minus its resident set just before the run; the last column
 compares the longer runs with the first one, which stays flat when the
 runner streams instead of holding the run.
 

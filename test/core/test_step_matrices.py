@@ -1,8 +1,16 @@
 """The closed-form step matrices against the scaling-and-squaring reference and exact values.
 
-Stated tolerance (normwise, largest entry): |fast - ref| <= 1e-14 max(1, h |A|_1) |ref| for each
-of E, P, K; the factor h |A|_1 is the reference's own rounding through its squarings (it
-squares up to log2(4 h |A|_1) times).  h runs from 1 us to 0.1 s.
+Both closed forms: :func:`step_matrices` and :class:`StepMatrixFunction` (its branch-free path for
+a fixed matrix with real eigenvalues of one sign, and its fall-back).
+
+Stated tolerance (normwise, largest entry): |fast - ref| <= 1e-14 max(1, h |A|_1) max(1, |A|_1/rho(A))^2 s
+with s = |E| for E and s = max(|P|, h |E|) for P (and K).  The factor h |A|_1 is the reference's own
+rounding through its squarings (it squares up to log2(4 h |A|_1) times); |A|_1/rho(A), the
+departure from normality, is what the two-term closed form alpha I + beta hA loses (squared near
+repeated eigenvalues, through s^2 - det) when |hA| is far above its spectral radius (the observer's
+matrix: 1.05, held at 1e-14 below; the strategies go to about 40); P and K are
+accurate to their natural scale h |E| (where h omega is near 2 pi k, K is far smaller than that and
+neither form has its relative digits).  h runs from 1 us to 0.1 s.
 """
 
 from __future__ import annotations
@@ -15,7 +23,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from thrust_estimator.core.step_matrices import Mat2, linear_step_matrices, step_matrices
+from thrust_estimator.core.step_matrices import Mat2, StepMatrixFunction, linear_step_matrices, step_matrices
 
 H = st.floats(min_value=math.log(1e-6), max_value=math.log(0.1)).map(math.exp)
 
@@ -67,11 +75,16 @@ def stiff(draw: st.DrawFn) -> Mat2:
 
 def _assert_close(a: Mat2, h: float) -> None:
     norm = max(abs(a[0]) + abs(a[1]), abs(a[2]) + abs(a[3])) * h
-    tol = 1e-14 * max(1.0, norm)
-    for got, want in zip(step_matrices(a, h), linear_step_matrices(a, h), strict=True):
-        scale = max(max(abs(x) for x in want), 1e-300)
-        err = max(abs(x - y) for x, y in zip(got, want, strict=True))
-        assert err <= tol * scale, (a, h, got, want)
+    radius = h * max(abs(z) for z in np.linalg.eigvals(np.array(a).reshape(2, 2)))
+    departure = norm / radius if radius > 0.25 else 1.0  # at most 1/4: the series, no such loss
+    tol = 1e-14 * max(1.0, norm) * max(1.0, departure) ** 2
+    want_all = linear_step_matrices(a, h)
+    e_norm = max(abs(x) for x in want_all[0])
+    for form in (step_matrices(a, h), StepMatrixFunction(a)(h)):
+        for k, (got, want) in enumerate(zip(form, want_all, strict=True)):
+            scale = max(max(abs(x) for x in want), h * e_norm if k else 0.0, 1e-300)
+            err = max(abs(x - y) for x, y in zip(got, want, strict=True))
+            assert err <= tol * scale, (a, h, got, want)
 
 
 @settings(max_examples=300, deadline=None, derandomize=True)
@@ -139,3 +152,14 @@ def test_both_forms_match_exact_values(l1: float, l2: float, b: float, h: float)
         for got, w in zip(form(a, h), want, strict=True):
             scale = max(abs(x) for x in w)
             assert max(abs(x - y) for x, y in zip(got, w, strict=True)) <= tol * scale, (form, got, w)
+
+
+def test_the_fixed_matrix_form_takes_its_own_path_for_the_observer() -> None:
+    """The observer's matrix at 5 ms +- jitter: StepMatrixFunction's path, as step_matrices within 1e-15."""
+    a: Mat2 = (-495.76276771004945, -164.74464579901152, 80.0, -0.1)
+    fn = StepMatrixFunction(a)
+    assert fn._h_min < 4.9e-3
+    for h in (4.95e-3, 5e-3, 5.05e-3, 2e-2):
+        for got, want in zip(fn(h), step_matrices(a, h), strict=True):
+            scale = max(abs(x) for x in want)
+            assert max(abs(x - y) for x, y in zip(got, want, strict=True)) <= 1e-15 * scale

@@ -20,7 +20,7 @@ from typing import Any
 
 from thrust_estimator.core.errors import ParameterError
 from thrust_estimator.core.shaft import Shaft
-from thrust_estimator.core.step_matrices import Mat2, linear_step_matrices, step_matrices
+from thrust_estimator.core.step_matrices import Mat2, StepMatrixFunction, linear_step_matrices
 from thrust_estimator.core.validation import build_section, check_fields, param, positive
 
 __all__ = [
@@ -273,6 +273,7 @@ class Observer:
         "_ring",
         "_ring_at",
         "_shaft",
+        "_step_fn",
         "omega_hat",
         "report",
         "residual",
@@ -312,6 +313,7 @@ class Observer:
         self._l2 = gains.l2
         self._a: _Mat = (-(fr.kf2 + gains.l1) / self._jm, -1.0 / self._jm, gains.l2, -1.0 / gains.tau1)
         self._cache: dict[int, tuple[int, _Mat, _Mat, _Mat]] = {}
+        self._step_fn = StepMatrixFunction(self._a)
         self._ring = [-1] * CACHE_SIZE  # the cached steps in the order they came; -1 free
         self._ring_at = 0
         if self._init:
@@ -385,7 +387,7 @@ class Observer:
         """(n, E, P, K) of a step of ``dt_ns`` [ns] > 0 taken as n equal sub-steps h = dt/n.
 
         E, P, K are the exact step matrices of the linear part at h
-        (:func:`~thrust_estimator.core.step_matrices.step_matrices`); n is the least number of
+        (:class:`~thrust_estimator.core.step_matrices.StepMatrixFunction`); n is the least number of
         sub-steps no longer than :data:`SUBSTEP_SLACK` ``max_substep`` (doubled until
         P[0][0] > 0).  Kept for the last :data:`CACHE_SIZE` distinct steps, keyed by the integer
         nanoseconds, so periodic stamps always hit and a jittered step costs one closed-form
@@ -396,7 +398,7 @@ class Observer:
             dt = dt_ns * 1e-9
             n = max(1, math.ceil(dt / (SUBSTEP_SLACK * self._max_substep) - 1e-9))
             while True:
-                e, p, k = step_matrices(self._a, dt / n)
+                e, p, k = self._step_fn(dt / n)
                 if p[0] > 0.0 or n > 1 << 20:
                     break
                 n *= 2

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["Mat2", "linear_step_matrices", "step_matrices"]
+__all__ = ["Mat2", "StepMatrixFunction", "linear_step_matrices", "step_matrices"]
 
 Mat2 = tuple[float, float, float, float]
 """A row-major 2x2 matrix (m00, m01, m10, m11)."""
@@ -228,3 +228,59 @@ def step_matrices(a: Mat2, h: float) -> tuple[Mat2, Mat2, Mat2]:
         (c1 + b1 * a00, b1 * a01, b1 * a10, c1 + b1 * a11),
         (c2 + b2 * a00, b2 * a01, b2 * a10, c2 + b2 * a11),
     )
+
+
+class StepMatrixFunction:
+    """:func:`step_matrices` of one fixed ``a``, as a function of ``h`` [s] alone.
+
+    For a matrix with real eigenvalues of one sign, apart (as the observer's), the eigenvalues are
+    found once (the smaller as det/lambda_large) and, for h where every branch of
+    :func:`_real_pair` is the same (both |h lambda| beyond the series, h lambda of the smaller beyond
+    1/8, the eigenvalues at least 0.35/h apart), the closed form is evaluated without the branch
+    tests: the same formulas, a third fewer operations.  Any other h goes to :func:`step_matrices`.
+    """
+
+    __slots__ = ("_a", "_h_min", "_l1", "_l2")
+
+    def __init__(self, a: Mat2) -> None:
+        self._a = a
+        a00, a01, a10, a11 = a
+        s = 0.5 * (a00 + a11)
+        hd = 0.5 * (a00 - a11)
+        q = hd * hd + a01 * a10
+        det = a00 * a11 - a01 * a10
+        self._h_min = math.inf
+        self._l1 = self._l2 = 0.0
+        if q > 0.0 and det > 0.0 and s != 0.0:  # real, distinct, of one sign
+            dl = math.sqrt(q)
+            l2 = s - dl if s < 0.0 else s + dl
+            l1 = det / l2
+            self._l1, self._l2 = l1, l2
+            # the h from which _real_pair takes one branch: |m1| > 1/8, m1 - m2 > 0.35 (2 dl h > 0.7),
+            # the spectral radius |m2| > 1/4 (then |m2| >= 2 dl h holds for one sign)
+            self._h_min = 1.000001 * max(0.125 / abs(l1), 0.35 / dl, _SERIES_RADIUS / abs(l2))
+
+    def __call__(self, h: float) -> tuple[Mat2, Mat2, Mat2]:
+        """E, P, K at the step ``h`` [s]."""
+        if not h > self._h_min:
+            return step_matrices(self._a, h)
+        m1 = h * self._l1
+        m2 = h * self._l2
+        e1 = math.exp(m1)
+        ex_o = (e1 - math.exp(m2)) / (m1 - m2)
+        f1 = math.expm1(m1) / m1
+        f2 = (f1 - 1.0) / m1
+        p1 = (ex_o - f1) / m2
+        p2 = (p1 - f2) / m2
+        a00, a01, a10, a11 = self._a
+        ce = e1 - m1 * ex_o
+        be = ex_o * h
+        c1 = (f1 - m1 * p1) * h
+        b1 = p1 * h * h
+        c2 = (f2 - m1 * p2) * h
+        b2 = p2 * h * h
+        return (
+            (ce + be * a00, be * a01, be * a10, ce + be * a11),
+            (c1 + b1 * a00, b1 * a01, b1 * a10, c1 + b1 * a11),
+            (c2 + b2 * a00, b2 * a01, b2 * a10, c2 + b2 * a11),
+        )
