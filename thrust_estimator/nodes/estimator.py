@@ -1,6 +1,6 @@
 """Node ``thrust_estimator`` (executable ``estimator``): propeller thrust from shaft speed and motor torque.
 
-Subscribes (BEST_EFFORT, depth ``input_depth``, default 20):
+Subscribes (BEST_EFFORT, depth 5):
 - ``shaft/state`` (sensor_msgs/JointState): velocity = omega [rad/s], effort = Q_m [N m] of the
   joint ``joint_name`` (default ``propeller_shaft``; index 0 when ``name`` is empty); a message
   holding other joints only (another driver's, on a shared ``/joint_states``) is ignored and
@@ -76,7 +76,7 @@ from thrust_estimator.core.speed_aid import aid_diagnostics, build_estimator, re
 from thrust_estimator.nodes.binder import ParameterBinder
 from thrust_estimator.nodes.diagnostics import diagnostic_level, make_diagnostic_status
 from thrust_estimator.nodes.endpoints import NO_PUBLISHER_EVENTS, NO_SUBSCRIPTION_EVENTS, EndpointCheck
-from thrust_estimator.nodes.qos import QOS_PUBLISHER, subscriber_qos
+from thrust_estimator.nodes.qos import QOS_PUBLISHER, QOS_SUBSCRIBER
 from thrust_estimator.nodes.run import run_node
 
 __all__ = ["NODE_NAME", "EstimatorNode", "main"]
@@ -165,10 +165,7 @@ class EstimatorNode(Node):
         )
         self._binder: ParameterBinder[Any] = ParameterBinder(self, params, build, on_change=self._on_params)
         self._multi = bool(joints)
-        fixed = self._binder.fixed
-        settings = JointSettings(joint_name=fixed["joint_name"], input_depth=fixed["input_depth"])
-        names = joints or (settings.joint_name,)
-        self._qos_in = subscriber_qos(settings.input_depth)
+        names = joints or (JointSettings(joint_name=self._binder.fixed["joint_name"]).joint_name,)
         self._joint = names[0]
         self._joint_bytes = [name.encode("utf-8") for name in names]
         self._t0: int | None = None
@@ -190,7 +187,7 @@ class EstimatorNode(Node):
                 JointState,
                 "shaft/state",
                 self._on_states if self._multi else self._on_state,
-                self._qos_in,
+                QOS_SUBSCRIBER,
                 raw=True,
                 event_callbacks=NO_SUBSCRIPTION_EVENTS,
             )
@@ -245,7 +242,7 @@ class EstimatorNode(Node):
                     TwistStamped,
                     "vessel/velocity",
                     self._on_velocity,
-                    self._qos_in,
+                    QOS_SUBSCRIBER,
                     raw=True,
                     event_callbacks=NO_SUBSCRIPTION_EVENTS,
                 )
