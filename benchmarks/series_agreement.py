@@ -28,7 +28,7 @@ def main() -> None:
         z, area = parse_series(name)
         j0 = polynomial_curve(name, pitch, step=0.001).j_max
         j = np.linspace(0.0, 0.8 * j0, 41)
-        kt, kq = four_quadrant_set(name, pitch, 1.0, 1.0).kt_kq(j, reverse=False)
+        kt, kq = four_quadrant_set(name, pitch, 1.0, 1000.0).kt_kq(j, reverse=False)
         pkt, pkq = wageningen(j, pitch, area, z)
         print(
             f"| {name} | {pitch:g} | {kt[0]:.4f} | {pkt[0]:.4f} | {100 * (kt[0] / pkt[0] - 1):+.1f} % |"

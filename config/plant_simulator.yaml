@@ -15,8 +15,8 @@
     max_substep: 0.005              # longest integration substep (L-stable Rosenbrock method) [s], in (0, 0.1]
 
     propeller:                      # four-quadrant propeller, M6-M9 (001 eq. 10-13)
-      diameter: 0.25                # propeller diameter D (001 Table I) [m], > 0
-      water_density: 1000.0         # water density rho [kg/m^3], > 0
+      diameter: 0.25                # propeller diameter D (001 Table I) [m], in [0.01, 20]
+      water_density: 1000.0         # water density rho [kg/m^3], in [600, 1500]
       four_quadrant:
         # C_T(beta) cosine coefficients A_k, k = 0..N (M9) [-]
         a_t: [0.02535, 0.1782, 0.014674, 0.028054, -0.016328, -0.053041,
@@ -40,14 +40,14 @@
               -0.00047976, -0.0014566, 0.0002328]
 
     shaft:                          # shaft and friction, M11-M12 (001 Table II by default)
-      inertia: 0.00607              # J_m: motor, gear and propeller together (M11) [kg m^2], > 0
-      gear_ratio: 1.0               # R_gb (M11) [-], > 0
+      inertia: 0.00607              # J_m: motor, gear and propeller together (M11) [kg m^2], in [1e-07, 1e+07]
+      gear_ratio: 1.0               # R_gb (M11) [-], in [0.001, 1000]
       friction:                     # shaft friction Q_f (M12)
-        kf1: 0.397                  # Coulomb friction kf1 (M12) [N m], > 0
-        kf2: 0.00928                # linear viscous friction kf2 (M12) [N m s/rad], > 0
-        kf3: 0.00661                # nonlinear viscous friction kf3 (M12) [N m], > 0
-        kf4: 0.0894                 # nonlinear viscous friction kf4 (M12) [s/rad], > 0
-        epsilon: 0.001              # Coulomb smoothing speed epsilon (M12) [rad/s], > 0
+        kf1: 0.397                  # Coulomb friction kf1 (M12) [N m], in (0, 1e+07]
+        kf2: 0.00928                # linear viscous friction kf2 (M12) [N m s/rad], in (0, 1e+07]
+        kf3: 0.00661                # nonlinear viscous friction kf3 (M12) [N m], in (0, 1e+07]
+        kf4: 0.0894                 # nonlinear viscous friction kf4 (M12) [s/rad], in (0, 10000]
+        epsilon: 0.001              # Coulomb smoothing speed epsilon (M12) [rad/s], in [1e-09, 1000]
 
     drive:                          # the motor drive
       mode: torque                  # 'torque': Q_m follows the command; 'speed': the drive's PI follows omega_ref, one of 'torque', 'speed'
@@ -117,3 +117,51 @@
       omega_std: 0.1                # standard deviation of the measured omega [rad/s], >= 0
       motor_torque_std: 0.02        # standard deviation of the measured Q_m [N m], >= 0
       surge_speed_std: 0.01         # standard deviation of the measured U [m/s], >= 0
+
+    sensors:                        # the sensors: noise, bias, drift, quantisation, latency, dropouts, stuck values, glitches
+      shaft_speed:                  # the shaft-speed encoder [rad/s]
+        noise: 0.0                  # standard deviation of white noise (channel unit), >= 0
+        relative_noise: 0.0         # standard deviation of white noise relative to |value| [-], >= 0
+        bias: 0.0                   # constant offset (channel unit)
+        drift: 0.0                  # standard deviation of the slow drift (channel unit), >= 0
+        relative_drift: 0.0         # standard deviation of the slow drift relative to |value| [-], >= 0
+        drift_time: 20.0            # correlation time of the drift (Ornstein-Uhlenbeck) [s], > 0
+        quantum: 0.0                # quantisation step (0: none; channel unit), >= 0
+        latency: 0.0                # the reading stamped t is the value at t - latency [s], >= 0
+        dropout: 0.0                # probability that a sample is lost [-], in [0, 1)
+        stuck_rate: 0.0             # rate of stuck episodes (the reading freezes) [1/s], >= 0
+        stuck_time: 0.5             # length of a stuck episode [s], >= 0
+        glitch_rate: 0.0            # rate of glitches inside the limits [1/s], >= 0
+        glitch_size: 4.0            # a glitch reads value (1 + glitch_size u), u uniform in +-[0.5, 1] [-], >= 0
+        glitch_burst: 1             # samples in a row a glitch lasts, >= 1
+      motor_torque:                 # the drive's torque signal [N m]
+        noise: 0.0                  # standard deviation of white noise (channel unit), >= 0
+        relative_noise: 0.0         # standard deviation of white noise relative to |value| [-], >= 0
+        bias: 0.0                   # constant offset (channel unit)
+        drift: 0.0                  # standard deviation of the slow drift (channel unit), >= 0
+        relative_drift: 0.0         # standard deviation of the slow drift relative to |value| [-], >= 0
+        drift_time: 20.0            # correlation time of the drift (Ornstein-Uhlenbeck) [s], > 0
+        quantum: 0.0                # quantisation step (0: none; channel unit), >= 0
+        latency: 0.0                # the reading stamped t is the value at t - latency [s], >= 0
+        dropout: 0.0                # probability that a sample is lost [-], in [0, 1)
+        stuck_rate: 0.0             # rate of stuck episodes (the reading freezes) [1/s], >= 0
+        stuck_time: 0.5             # length of a stuck episode [s], >= 0
+        glitch_rate: 0.0            # rate of glitches inside the limits [1/s], >= 0
+        glitch_size: 4.0            # a glitch reads value (1 + glitch_size u), u uniform in +-[0.5, 1] [-], >= 0
+        glitch_burst: 1             # samples in a row a glitch lasts, >= 1
+      vessel_speed:                 # the vessel speed log [m/s]
+        noise: 0.0                  # standard deviation of white noise (channel unit), >= 0
+        relative_noise: 0.0         # standard deviation of white noise relative to |value| [-], >= 0
+        bias: 0.0                   # constant offset (channel unit)
+        drift: 0.0                  # standard deviation of the slow drift (channel unit), >= 0
+        relative_drift: 0.0         # standard deviation of the slow drift relative to |value| [-], >= 0
+        drift_time: 20.0            # correlation time of the drift (Ornstein-Uhlenbeck) [s], > 0
+        quantum: 0.0                # quantisation step (0: none; channel unit), >= 0
+        latency: 0.0                # the reading stamped t is the value at t - latency [s], >= 0
+        dropout: 0.0                # probability that a sample is lost [-], in [0, 1)
+        stuck_rate: 0.0             # rate of stuck episodes (the reading freezes) [1/s], >= 0
+        stuck_time: 0.5             # length of a stuck episode [s], >= 0
+        glitch_rate: 0.0            # rate of glitches inside the limits [1/s], >= 0
+        glitch_size: 4.0            # a glitch reads value (1 + glitch_size u), u uniform in +-[0.5, 1] [-], >= 0
+        glitch_burst: 1             # samples in a row a glitch lasts, >= 1
+      stamp_jitter: 0.0             # bound of the uniform jitter of the shaft message's stamp [s], >= 0

@@ -37,6 +37,7 @@ from thrust_estimator.config import node_key, render_params_file, yaml_float
 from thrust_estimator.config.parameters import node_comments, section_docs
 from thrust_estimator.core.errors import ThrustEstimatorError
 from thrust_estimator.core.four_quadrant import FourQuadrantPropeller
+from thrust_estimator.core.input_policy import SpeedBounds
 from thrust_estimator.core.propeller import LinearFit, OpenWaterCurve, OpenWaterPropeller, fit_linear
 from thrust_estimator.core.series import (
     FIT_J,
@@ -119,6 +120,9 @@ def values(prop: Prop, fit: LinearFit) -> dict[str, Any]:
             "max_speed": 240.0,
             "max_acceleration": 54400.0,
             "omega_noise": 5.0,
+            "spike_sigmas": SpeedBounds().spike_sigmas,
+            "spike_omega_floor": SpeedBounds().spike_omega_floor,
+            "spike_max_time": SpeedBounds().spike_max_time,
         },
         "propeller": {
             "diameter": prop.diameter,

@@ -70,7 +70,7 @@ def test_a_bad_estimator_value_names_its_key_and_the_file(tmp_path: Path) -> Non
     assert err.value.name == "observer.tau1"
     with pytest.raises(InputError) as one_line:
         build_estimator_for(path)
-    assert str(one_line.value) == f"{path}: observer.tau1 = -7.0: must be > 0"
+    assert str(one_line.value) == f"{path}: observer.tau1 = -7.0: must be in [1e-06, 1e+06]"
 
 
 def test_the_estimator_is_speed_aided_only_when_the_file_says_so(tmp_path: Path) -> None:

@@ -27,11 +27,13 @@ from thrust_estimator.core.errors import ParameterError
 from thrust_estimator.core.four_quadrant import FourQuadrantPropeller
 from thrust_estimator.core.input_policy import DROPPED, SpeedBounds, SpikeFilter, StampPolicy
 from thrust_estimator.core.observer import (
+    MAX_SUBSTEPS,
     GainReport,
     Observer,
     ShaftObserverGains,
     check_gains,
 )
+from thrust_estimator.core.plausibility import ShaftSampleTest, extrapolated_speed
 from thrust_estimator.core.propeller import OpenWaterPropeller
 from thrust_estimator.core.series import expand_propeller
 from thrust_estimator.core.shaft import Shaft
@@ -41,6 +43,7 @@ from thrust_estimator.core.validation import build_section, check_fields, param,
 
 __all__ = [
     "COUNTER_KEYS",
+    "DROP_KEYS",
     "BaselineParams",
     "Estimate",
     "EstimatorParams",
@@ -58,12 +61,17 @@ COUNTER_KEYS: tuple[str, ...] = (
     "gap",
     "spike_omega",
     "spike_torque",
+    "spike_restart",
     "stuck",
     "clamped",
     "velocity_accepted",
     "velocity_rejected",
 )
 """Keys of :attr:`ThrustEstimator.counters`."""
+
+DROP_KEYS: tuple[str, ...] = ("nonfinite", "duplicate", "out_of_order", "spike_omega", "spike_torque")
+"""The keys of :data:`COUNTER_KEYS` that count a dropped sample (:meth:`ThrustEstimator.update`
+returned None); a test holds this against the estimator's behaviour."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -94,6 +102,9 @@ class InputParams(SpeedBounds):
         doc="bit-identical omega readings in a row diagnosed (not rejected) as a stuck sensor (0: off)",
         kind="int",
         low=0.0,
+    )
+    spike_torque_floor: float = param(
+        0.5, doc="floor of the dynamic test's motor-torque jump bound", unit="N m", low=0.0, low_open=True
     )
 
     def __post_init__(self) -> None:
@@ -158,6 +169,10 @@ class EstimatorParams:
                 "propeller.four_quadrant", self.four_quadrant, "must be a FourQuadrantPropeller"
             )
         check_gains(self.shaft, self.observer)
+        longest = MAX_SUBSTEPS * self.observer.max_substep  # a sample's cost is bounded
+        if self.input.max_gap > longest:
+            rule = f"must be <= {MAX_SUBSTEPS} observer.max_substep = {longest:g}"
+            raise ParameterError("input.max_gap", self.input.max_gap, rule)
         ThrustMap(self.propeller, self.thrust_map)  # validates explicit zones
 
     @property
@@ -296,6 +311,8 @@ class ThrustEstimator:
     __slots__ = (
         "_baselines",
         "_counters",
+        "_dyn",
+        "_held",
         "_limits",
         "_map",
         "_observer",
@@ -318,6 +335,18 @@ class ThrustEstimator:
         self._counters = dict.fromkeys(COUNTER_KEYS, 0)
         self._stamps = StampPolicy(params.input.max_gap, params.input.max_backstep)
         self._spikes = SpikeFilter()
+        inp = params.input
+        self._dyn = ShaftSampleTest(
+            inp.spike_sigmas,
+            inp.spike_omega_floor,
+            inp.spike_torque_floor,
+            inp.spike_max_time,
+            params.shaft.gear_ratio,
+            params.shaft.inertia,
+        )
+        # the observer state before a sample whose torque is held:
+        # (omega_in, qm_in, omega_hat, torque_hat, residual, dt, omega, slope, Q_bar) before it
+        self._held: tuple[float, float, float, float, float, float, float, float, float] | None = None
         self._limits = (math.inf, math.inf)
         self._configure_input(params)
         self._same = 0
@@ -365,7 +394,11 @@ class ThrustEstimator:
         self._configure_input(params)
 
     def _configure_input(self, params: EstimatorParams) -> None:
-        params.input.apply(self._spikes)
+        inp = params.input
+        inp.apply(self._spikes)
+        self._dyn.configure(
+            inp.spike_sigmas, inp.spike_omega_floor, inp.spike_torque_floor, inp.spike_max_time
+        )
         self._limits = output_limits(params.propeller, params.input.max_speed)
 
     @property
@@ -384,6 +417,7 @@ class ThrustEstimator:
         self._observer.reset()
         self._stamps.reset()
         self._spikes.reset()
+        self._held = None
         self._same = 0
         self._u = math.nan
         self._u_stamp = math.nan
@@ -456,19 +490,127 @@ class ThrustEstimator:
         if not spikes.plausible(w, dt if kind == "step" else math.nan):
             c["spike_omega"] += 1
             return None
+        q_use = qm
+        if kind == "step" and self._dyn.enabled:
+            verdict = self._dynamic(dt, w, qm)
+            if verdict is None:
+                c["spike_omega"] += 1
+                return None
+            if math.isnan(verdict):
+                c["spike_restart"] += 1
+                kind = "restart"
+            else:
+                q_use = verdict
         stamps.admit(t)
         self._same = self._same + 1 if w == spikes.last else 0
         spikes.accept(w)
         if self.stuck:
             c["stuck"] += 1
         if kind == "step":
-            obs.step(dt, w, qm)
-        else:  # first sample, time jumped back or a gap: (re)start from this sample
-            if kind != "first":
+            obs.step(dt, w, q_use)
+        else:  # first sample, time jumped back, a gap or a run of rejections: (re)start from this sample
+            if kind in c:
                 c[kind] += 1
             obs.initialise(w, qm)
+            self._dyn.restart(w, qm)
+            self._held = None
         c["accepted"] += 1
         return self._estimate(t, w, kind != "step")
+
+    def _residual(
+        self, w: float, dt: float, q_lo: float, q_hi: float, base: tuple[float, float, float]
+    ) -> float:
+        """omega - prediction (D1) from ``base`` = (omega_last, slope, Q_bar_last) for a mean motor
+        torque Q_bar in [q_lo, q_hi] (0 inside the band; 0 while there is no slope yet)."""
+        w_b, slope, qbar_b = base
+        if slope != slope:
+            return 0.0
+        sh = self._params.shaft
+        rgb, jm = sh.gear_ratio, sh.inertia
+        r1 = w - extrapolated_speed(w_b, slope, qbar_b, q_lo, dt, rgb, jm)
+        r2 = r1 if q_hi == q_lo else w - extrapolated_speed(w_b, slope, qbar_b, q_hi, dt, rgb, jm)
+        if r1 * r2 <= 0.0 and q_hi != q_lo:
+            return 0.0
+        return r1 if abs(r1) <= abs(r2) else r2
+
+    def _dynamic(self, dt: float, w: float, qm: float) -> float | None:
+        """The dynamic test of a step sample (:mod:`~thrust_estimator.core.plausibility`).
+
+        Returns the motor torque to step the observer with (the last accepted one while a jump is
+        held), None to reject the sample, NaN to restart from it (rejections for longer than
+        ``input.spike_max_time`` that agree with each other: a new level).
+        A torque jump held at the previous sample is decided first, by this omega against the
+        acceleration before the jump: a real step (the step explains omega, and the torque stayed
+        at the new level or the step explains omega better than the held torque; or the held
+        torque is older than ``input.spike_max_time``) redoes that sample with its torque, a
+        glitch (the shaft did not follow) is counted.
+        """
+        dyn = self._dyn
+        obs = self._observer
+        thr = dyn.omega_threshold()
+        held = self._held
+        base = (dyn.omega_last, dyn.slope, dyn.q_bar)
+        if held is not None:
+            w_in, q_in, w_hat, q_hat, res, dt0, w0, slope0, qbar0 = held
+            pend = dyn.pending
+            q_last = dyn.q_last
+            before = (w0, slope0, qbar0)
+            r_real = self._residual(w, dt, 0.5 * (pend + qm), 0.5 * (pend + qm), before)
+            q_g = qm if abs(qm - q_last) <= dyn.torque_threshold() else q_last
+            r_glitch = self._residual(w, dt, 0.5 * (q_last + q_g), 0.5 * (q_last + q_g), before)
+            persists = abs(qm - pend) <= dyn.torque_threshold()
+            ra, rg = abs(r_real), abs(r_glitch)
+            stale = dyn.held_time > dyn.max_time  # the last accepted torque is too old to hold
+            if stale or (ra <= thr and (persists or ra <= rg)):
+                dyn.held_time = 0.0
+                obs.initialise(w_in, q_in, q_hat)
+                obs.omega_hat = w_hat
+                obs.residual = res
+                obs.step(dt0, w0, pend)
+                dyn.q_last = pend
+                base = before  # the slope of the held interval mixes both torques
+            elif rg <= thr:
+                self._counters["spike_torque"] += 1
+                dyn.held_time += dt0
+            else:  # this omega fits neither: reject it, decide on the torque later
+                dyn.omega_scale.update(min(abs(r_real), abs(r_glitch)))
+                return self._rejected(dt, w)
+            self._held = None
+            dyn.pending = math.nan
+        q_last = dyn.q_last
+        jump = dyn.torque_jump(qm)
+        if jump:
+            r = self._residual(w, dt, min(q_last, qm), max(q_last, qm), base)
+        else:  # Q_bar between the last accepted torque's and the recent median's (a noisy last one)
+            q_a = 0.5 * (q_last + qm)
+            q_b = 0.5 * (dyn.q_median + qm)
+            r = self._residual(w, dt, min(q_a, q_b), max(q_a, q_b), base)
+            r_scale = self._residual(w, dt, q_a, q_a, base)  # the scale learns the point residual
+        if jump:
+            r_scale = r
+        dyn.omega_scale.update(r_scale)
+        if abs(r) > thr:
+            return self._rejected(dt, w)
+        q_use = q_last if jump else qm
+        if not jump:
+            dyn.held_time = 0.0
+        if jump:
+            self._held = (
+                dyn.omega_last,
+                q_last,
+                obs.omega_hat,
+                obs.torque_hat,
+                obs.residual,
+                dt,
+                w,
+                *base[1:],
+            )
+            dyn.pending = qm
+        dyn.accept(w, q_use, dt)
+        return q_use
+
+    def _rejected(self, dt: float, w: float) -> float | None:
+        return math.nan if self._dyn.reject(w, dt) else None
 
     def _estimate(self, t: float, w: float, reinit: bool) -> Estimate:
         obs = self._observer

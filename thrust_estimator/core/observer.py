@@ -20,12 +20,13 @@ from typing import Any
 
 from thrust_estimator.core.errors import ParameterError
 from thrust_estimator.core.shaft import Shaft
-from thrust_estimator.core.step_matrices import Mat2, linear_step_matrices, step_matrices
+from thrust_estimator.core.step_matrices import Mat2, StepMatrixFunction, linear_step_matrices
 from thrust_estimator.core.validation import build_section, check_fields, param, positive
 
 __all__ = [
     "CACHE_SIZE",
     "DEFAULT_MAX_SUBSTEP",
+    "MAX_SUBSTEPS",
     "SUBSTEP_SLACK",
     "GainReport",
     "Observer",
@@ -39,6 +40,9 @@ DEFAULT_MAX_SUBSTEP = 5.0e-3
 
 CACHE_SIZE = 64
 """Steps whose matrices an :class:`Observer` keeps (the oldest goes first; a miss costs a few us)."""
+
+MAX_SUBSTEPS = 10_000
+"""Most sub-steps one sample may take (the longest step over ``max_substep``): bounds a sample's cost."""
 
 SUBSTEP_SLACK = 1.02
 """A sub-step may be this much longer than ``max_substep``: a jittered nominal step stays one."""
@@ -55,16 +59,23 @@ class ShaftObserverGains:
     make the error dynamics stable for a given shaft is :func:`check_gains`.
     """
 
-    l1: float = param(doc="observer gain l1 (M17)", unit="kg m^2/s", rule="l1 > -(kf2 + J_m/tau1) (S1)")
+    l1: float = param(
+        doc="observer gain l1 (M17)",
+        unit="kg m^2/s",
+        low=-1.0e12,
+        high=1.0e12,
+        rule="in [-1e12, 1e12], l1 > -(kf2 + J_m/tau1) (S1)",
+    )
     l2: float = param(
         doc="observer gain l2 (M18); stable for l2 > -(kf2 + l1)/tau1 (S2)",
         unit="kg m^2/s^2",
         low=0.0,
         low_open=True,
+        high=1.0e15,
     )
-    tau1: float = param(doc="propeller-torque time constant tau1 (M18)", unit="s", low=0.0, low_open=True)
+    tau1: float = param(doc="propeller-torque time constant tau1 (M18)", unit="s", low=1.0e-6, high=1.0e6)
     max_substep: float = param(
-        DEFAULT_MAX_SUBSTEP, doc="longest observer integration sub-step", unit="s", low=0.0, low_open=True
+        DEFAULT_MAX_SUBSTEP, doc="longest observer integration sub-step", unit="s", low=1.0e-6, high=1.0
     )
 
     def __post_init__(self) -> None:
@@ -273,6 +284,7 @@ class Observer:
         "_ring",
         "_ring_at",
         "_shaft",
+        "_step_fn",
         "omega_hat",
         "report",
         "residual",
@@ -312,6 +324,7 @@ class Observer:
         self._l2 = gains.l2
         self._a: _Mat = (-(fr.kf2 + gains.l1) / self._jm, -1.0 / self._jm, gains.l2, -1.0 / gains.tau1)
         self._cache: dict[int, tuple[int, _Mat, _Mat, _Mat]] = {}
+        self._step_fn = StepMatrixFunction(self._a)
         self._ring = [-1] * CACHE_SIZE  # the cached steps in the order they came; -1 free
         self._ring_at = 0
         if self._init:
@@ -385,7 +398,7 @@ class Observer:
         """(n, E, P, K) of a step of ``dt_ns`` [ns] > 0 taken as n equal sub-steps h = dt/n.
 
         E, P, K are the exact step matrices of the linear part at h
-        (:func:`~thrust_estimator.core.step_matrices.step_matrices`); n is the least number of
+        (:class:`~thrust_estimator.core.step_matrices.StepMatrixFunction`); n is the least number of
         sub-steps no longer than :data:`SUBSTEP_SLACK` ``max_substep`` (doubled until
         P[0][0] > 0).  Kept for the last :data:`CACHE_SIZE` distinct steps, keyed by the integer
         nanoseconds, so periodic stamps always hit and a jittered step costs one closed-form
@@ -396,7 +409,7 @@ class Observer:
             dt = dt_ns * 1e-9
             n = max(1, math.ceil(dt / (SUBSTEP_SLACK * self._max_substep) - 1e-9))
             while True:
-                e, p, k = step_matrices(self._a, dt / n)
+                e, p, k = self._step_fn(dt / n)
                 if p[0] > 0.0 or n > 1 << 20:
                     break
                 n *= 2

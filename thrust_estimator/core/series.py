@@ -205,7 +205,7 @@ def series_fit(series: str, pitch_ratio: float) -> LinearFit:
     The curve is the four-quadrant set's where there is one, else the polynomials'.
     """
     if has_four_quadrant(series, pitch_ratio):
-        curve = series_tables(series, pitch_ratio, 1.0, 1.0).forward
+        curve = series_tables(series, pitch_ratio, 1.0, 1000.0).forward  # K_T, K_Q: any D, rho
     else:
         curve = polynomial_curve(series, pitch_ratio)
     return fit_linear(curve, *FIT_J)
