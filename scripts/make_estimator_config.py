@@ -36,6 +36,7 @@ from thrust_estimator.core.estimator import InputParams, output_limits
 from thrust_estimator.core.four_quadrant import FourQuadrantPropeller
 from thrust_estimator.core.propeller import OpenWaterPropeller
 from thrust_estimator.core.shaft import Friction
+from thrust_estimator.core.smoothing import OutputParams
 from thrust_estimator.core.speed_aid_params import SpeedAidParams
 
 FORWARD_J = (-1.5, 1.1)
@@ -108,6 +109,7 @@ def values(propeller: FourQuadrantPropeller, step: float) -> dict[str, Any]:
         "observer": dict(OBSERVER),
         "input": input_bounds(ow),
         "speed_aid": SpeedAidParams().to_mapping(),  # listed, off: the 001 scheme is the default
+        "output": OutputParams().to_mapping(),  # listed, smoothing off
     }
 
 

@@ -32,7 +32,8 @@ def register(subparsers: Any) -> None:
         help=SUMMARIES["replay"],
         description=(
             "Run the estimator over every shaft/state sample of BAG (MCAP or sqlite3) and write OUT "
-            "(MCAP) with thrust/estimate (+ inflow/estimate, + thrust/estimate_ct with the CT baseline). "
+            "(MCAP) with thrust/estimate (+ inflow/estimate, + thrust/estimate_ct with the CT baseline, "
+            "+ thrust/estimate_smoothed with output.smoothing_time_constant > 0). "
             "Prints the accuracy table where BAG holds truth/thrust."
         ),
     )
@@ -83,8 +84,13 @@ def run(args: argparse.Namespace) -> int:
     print(
         f"replay: {result.samples} shaft/state samples -> {result.written} thrust/estimate"
         + (f", {result.written_ct} thrust/estimate_ct" if result.written_ct else "")
+        + (f", {result.written_smoothed} thrust/estimate_smoothed" if result.written_smoothed else "")
         + f" in {str(args.output)!r} ({result.seconds:.2f} s, {rate:,.0f} samples/s)"
     )
+    if math.isfinite(result.thrust_noise):
+        print(
+            f"noise of T_hat (robust RMS of T_hat - its low-pass, last samples): {result.thrust_noise:.3g} N"
+        )
     if result.rejected:
         print("rejected by the estimator (no output message): " + format_counts(result.rejected))
     if result.reinitialised:

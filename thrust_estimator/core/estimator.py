@@ -37,6 +37,7 @@ from thrust_estimator.core.plausibility import ShaftSampleTest, extrapolated_spe
 from thrust_estimator.core.propeller import OpenWaterPropeller
 from thrust_estimator.core.series import expand_propeller
 from thrust_estimator.core.shaft import Shaft
+from thrust_estimator.core.smoothing import OutputParams
 from thrust_estimator.core.speed_aid_params import SpeedAidParams
 from thrust_estimator.core.thrust_map import CurveMap, ThrustMap, ThrustMapParams
 from thrust_estimator.core.validation import build_section, check_fields, param, section
@@ -160,6 +161,9 @@ class EstimatorParams:
     speed_aid: SpeedAidParams = section(
         SpeedAidParams, doc="speed-aided thrust map (S1-S10, extension)", default_factory=SpeedAidParams
     )
+    output: OutputParams = section(
+        OutputParams, doc="smoothed estimate and noise of T_hat (extension)", default_factory=OutputParams
+    )
     four_quadrant: FourQuadrantPropeller | None = None
 
     def __post_init__(self) -> None:
@@ -186,7 +190,7 @@ class EstimatorParams:
 
         Required: ``propeller``, ``shaft``, ``observer``; optional:
         ``observer.max_substep``, ``input``, ``thrust_map``, ``baseline``,
-        ``speed_aid``, ``propeller.four_quadrant``.  Other top-level keys (e.g. ROS node
+        ``speed_aid``, ``output``, ``propeller.four_quadrant``.  Other top-level keys (e.g. ROS node
         settings) are ignored; unknown keys inside the estimator's sections are refused.
         """
         if not isinstance(data, Mapping):
@@ -221,6 +225,7 @@ class EstimatorParams:
                 "max_age": self.baseline.max_age,
             },
             "speed_aid": self.speed_aid.to_mapping(),
+            "output": self.output.to_mapping(),
         }
 
 

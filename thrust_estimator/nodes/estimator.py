@@ -15,8 +15,12 @@ Publishes (RELIABLE, depth 10), one message per accepted ``shaft/state`` sample,
   (counted at each 0.1 s mark);
 - ``thrust/estimate_ct`` (WrenchStamped, extension): force.x = the C_T baseline thrust [N] (001),
   torque.x = NaN, while the baseline is enabled and a surge speed has been received;
+- ``thrust/estimate_smoothed`` (WrenchStamped, extension): T_hat and Qp_hat through the first-order
+  low-pass of ``output.smoothing_time_constant`` (:class:`~thrust_estimator.core.smoothing.OutputFilter`),
+  while that is > 0;
 - ``/diagnostics`` (DiagnosticArray) at 1 Hz: input rate, staleness, rejected and malformed
-  samples by reason, ``resets`` (calls of ``~/reset``), observer residual, thrust-map zone,
+  samples by reason, ``resets`` (calls of ``~/reset``), observer residual, the noise of T_hat
+  (``thrust_noise_n``), thrust-map zone,
   gain-condition check, speed aid in use and the weight of the measured ratio (``speed_aid.*``,
   MODEL.md S7-S9), and the endpoints on the node's topics that cannot talk to it (``endpoints``:
   the graph checked once per period, so no QoS-event waitables slow the per-sample executor;
@@ -74,6 +78,7 @@ from thrust_estimator.config.parameters import (
 from thrust_estimator.core.estimator import COUNTER_KEYS, DROP_KEYS, EstimatorParams
 from thrust_estimator.core.health import OK, OutputHealth, template_literal
 from thrust_estimator.core.input_monitor import InputMonitor, InputReport
+from thrust_estimator.core.smoothing import OutputFilter
 from thrust_estimator.core.speed_aid import aid_diagnostics, build_estimator, reconfigure_estimator
 from thrust_estimator.core.timestamps import StampSeconds, seconds
 from thrust_estimator.nodes.binder import ParameterBinder, parameter_overrides
@@ -118,6 +123,7 @@ class _Channel:
     ) -> None:
         self.joint = joint
         self.estimator = build_estimator(params)
+        self.output = OutputFilter(params.output)  # thrust/estimate_smoothed, the noise of T_hat
         self.health = OutputHealth(f"{prefix}thrust/estimate")
         self.seen_counters = self.estimator.counters  # for the reason of the next refusal
         self.arrivals = 0
@@ -133,7 +139,7 @@ class _Channel:
         self.last_internal_error = ""
         self.diag_time = now
         # no QoS-event waitables (a faster executor): their peers are checked at 1 Hz (endpoints)
-        self.pub_est, self.pub_ct, self.pub_inflow = (
+        self.pub_est, self.pub_ct, self.pub_inflow, self.pub_smoothed = (
             endpoints.watch(
                 node.create_publisher(
                     kind, prefix + topic, QOS_PUBLISHER, event_callbacks=NO_PUBLISHER_EVENTS
@@ -143,6 +149,7 @@ class _Channel:
                 (WrenchStamped, "thrust/estimate"),
                 (WrenchStamped, "thrust/estimate_ct"),
                 (TwistStamped, "inflow/estimate"),
+                (WrenchStamped, "thrust/estimate_smoothed"),
             )
         )
 
@@ -216,6 +223,7 @@ class EstimatorNode(Node):
         """``~/reset`` (std_srvs/Trigger): every joint's estimator forgets its state; counters stay."""
         for ch in self._channels:
             ch.estimator.reset()
+            ch.output.reset()
         self._resets += 1
         response.success = True
         response.message = "estimator reset: the observer restarts from the next shaft/state sample"
@@ -245,6 +253,7 @@ class EstimatorNode(Node):
     def _on_params(self, _value: object) -> None:
         for channel, cfg in zip(self._channels, self._configs(), strict=True):
             channel.estimator = reconfigure_estimator(channel.estimator, cfg)
+            channel.output.reconfigure(cfg.output)
         self._sync_velocity_subscription()
 
     def _sync_velocity_subscription(self) -> None:
@@ -353,6 +362,9 @@ class EstimatorNode(Node):
             ch.pub_inflow.publish(pack_twist_stamped(stamp, est.u_a_hat))
         if self._sub_velocity is not None and math.isfinite(est.thrust_ct):
             ch.pub_ct.publish(pack_wrench_stamped(stamp, est.thrust_ct, math.nan))
+        smoothed = ch.output.update(stamp, est.thrust, est.torque, est.reinitialised)
+        if smoothed is not None:
+            ch.pub_smoothed.publish(pack_wrench_stamped(stamp, *smoothed))
 
     def _internal_error(self, ch: _Channel, exc: Exception) -> None:
         ch.internal_errors += 1
@@ -406,6 +418,7 @@ class EstimatorNode(Node):
             "baseline_ct": "on" if self.params.baseline.enabled else "off",
             "endpoints": "; ".join(self._endpoint_problems) or "ok",
             **aid_diagnostics(estimator),
+            **ch.output.diagnostics(),
             **self._input_report.values,
         }
         counters = estimator.counters

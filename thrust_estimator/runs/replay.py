@@ -11,7 +11,10 @@ the record time).  The output is an MCAP bag (metadata version 9) holding
 - ``inflow/estimate`` (TwistStamped, extension): ``linear.x`` = u_a_hat [m/s] (M23), one per
   accepted sample;
 - ``thrust/estimate_ct`` (WrenchStamped, ``force.x`` = the C_T baseline thrust, ``torque.x`` =
-  NaN) when the CT baseline is enabled and the bag holds ``vessel/velocity``.
+  NaN) when the CT baseline is enabled and the bag holds ``vessel/velocity``;
+- ``thrust/estimate_smoothed`` (WrenchStamped, extension): T_hat and Qp_hat through the low-pass of
+  ``output.smoothing_time_constant`` when that is > 0, one per accepted sample (the live node's
+  :class:`~thrust_estimator.core.smoothing.OutputFilter`, so both give the same).
 
 A sample the core drops (``nonfinite``, ``duplicate``, ``out_of_order``, ``spike_omega``,
 ``spike_torque``), a sample with a negative header stamp (``negative_stamp``) and a malformed message
@@ -51,6 +54,7 @@ from thrust_estimator.bag.reader import check_topic_type, open_bag_reader, readi
 from thrust_estimator.bag.writer import BagWriter
 from thrust_estimator.config.paths import check_output_paths, output_error
 from thrust_estimator.core.errors import InputError
+from thrust_estimator.core.smoothing import OutputFilter
 from thrust_estimator.core.speed_aid import SpeedAidedEstimator, build_estimator
 from thrust_estimator.core.timestamps import StampSeconds, seconds_since
 
@@ -62,6 +66,7 @@ __all__ = [
     "DIAGNOSED",
     "DROP_REASONS",
     "ESTIMATE_CT_TOPIC",
+    "ESTIMATE_SMOOTHED_TOPIC",
     "ESTIMATE_TOPIC",
     "INFLOW_TOPIC",
     "REINIT_REASONS",
@@ -80,6 +85,7 @@ FloatArray = npt.NDArray[np.float64]
 
 ESTIMATE_TOPIC: Final = "/thrust/estimate"
 ESTIMATE_CT_TOPIC: Final = "/thrust/estimate_ct"
+ESTIMATE_SMOOTHED_TOPIC: Final = "/thrust/estimate_smoothed"
 INFLOW_TOPIC: Final = "/inflow/estimate"
 DROP_REASONS: Final = (  # dropped by the core (or, negative_stamp, by the replay): no output
     "nonfinite",
@@ -238,6 +244,8 @@ class ReplayResult:
     samples: int = 0
     written: int = 0
     written_ct: int = 0
+    written_smoothed: int = 0
+    thrust_noise: float = math.nan  # robust RMS [N] of T_hat - its low-pass over the last samples
     malformed: dict[str, int] = field(default_factory=dict)
     rejected: dict[str, int] = field(default_factory=dict)
     diagnosed: dict[str, int] = field(default_factory=dict)
@@ -320,6 +328,7 @@ class _Replay:
         joint: str,
         result: ReplayResult,
         on_estimate: Callable[[int, Any], None] | None,
+        output: OutputFilter,
     ) -> None:
         self.estimator = estimator
         self.aided = (
@@ -332,6 +341,7 @@ class _Replay:
         self.joint = joint
         self.result = result
         self.on_estimate = on_estimate
+        self.output = output  # thrust/estimate_smoothed and the noise of T_hat, as in the node
         self.seconds = StampSeconds()  # input stamps [ns] as seconds since the first one
         self.series: list[tuple[int, float, float, float, float, float]] = []  # stamp, w, T, Q, T_CT, T_st
         self.truth: list[tuple[int, float, float]] = []
@@ -382,6 +392,10 @@ class _Replay:
             out.write_wrench(ESTIMATE_CT_TOPIC, stamp, est.thrust_ct, math.nan)
             result.written_ct += 1
         result.written += 1
+        smoothed = self.output.update(stamp, est.thrust, est.torque, est.reinitialised)
+        if smoothed is not None:
+            out.write_wrench(ESTIMATE_SMOOTHED_TOPIC, stamp, smoothed[0], smoothed[1])
+            result.written_smoothed += 1
         self.series.append((stamp, omega, est.thrust, est.torque, est.thrust_ct, est.thrust_static))
         if self.aided is not None:
             w = self.aided.aid.weight
@@ -397,6 +411,7 @@ class _Replay:
         result.rejected = {k: int(counters[k]) for k in DROP_REASONS if counters.get(k)} | result.rejected
         result.diagnosed = {k: int(counters[k]) for k in DIAGNOSED if counters.get(k)}
         result.reinitialised = {k: int(counters[k]) for k in REINIT_REASONS if counters.get(k)}
+        result.thrust_noise = self.output.noise
         if self.aided is not None:
             result.aid_in_use = self.aid_in_use
             result.aid_weight_mean = self.aid_weights / result.written if result.written else math.nan
@@ -449,7 +464,15 @@ def replay_bag(
         bar = Progress(sum(int(c.msgcount) for c in plan.connections), progress)
         try:
             with BagWriter(output, storage="mcap", overwrite=overwrite) as out:
-                step = _Replay(build_estimator(params), out, plan, joint, result, on_estimate)
+                step = _Replay(
+                    build_estimator(params),
+                    out,
+                    plan,
+                    joint,
+                    result,
+                    on_estimate,
+                    OutputFilter(params.output),
+                )
                 names = {c.id: absolute_topic(c.topic) for c in plan.connections}
                 messages = reading(bag, reader.messages(connections=plan.connections))
                 for done, (conn, _t_log, raw) in enumerate(messages, 1):

@@ -1,0 +1,188 @@
+"""The smoothed estimate and the per-sample noise of T_hat (YAML ``output.*``, docs/estimator.md
+"Smoothed estimate").
+
+:class:`LowPass` is a first-order low-pass, exact for irregular stamps: with Delta t from the
+integer-ns stamps, y_k = y_(k-1) + alpha (x_k - y_(k-1)), alpha = 1 - exp(-Delta t / tau) (the
+solution of tau dy/dt = x - y with x_k held over the interval before its stamp); it restarts at
+y = x on an observer restart or a stamp that does not advance.  :class:`OutputFilter` is what the
+node and the replay call once per estimate: the smoothed T_hat and Qp_hat of
+``thrust/estimate_smoothed`` (when ``output.smoothing_time_constant`` > 0) and, always, the noise
+of T_hat: a robust RMS (1.4826 median |d|) over the last :data:`NOISE_WINDOW` samples of
+d = T_hat - T_hat low-passed at ``output.noise_time_constant``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from thrust_estimator.core.validation import build_section, check_fields, param, param_mapping
+
+__all__ = ["NOISE_WINDOW", "LowPass", "OutputFilter", "OutputParams", "robust_rms"]
+
+NOISE_WINDOW = 1024
+"""Samples over which the noise of T_hat is measured (about 1 s at 1 kHz)."""
+_MAD_TO_SIGMA = 1.482602218505602  # 1 / Phi^-1(3/4): median |d| of a normal d times this is its sigma
+_NS = 1e-9
+
+
+@dataclass(frozen=True, slots=True)
+class OutputParams:
+    """Settings of the outputs beside ``thrust/estimate`` (YAML ``output.*``)."""
+
+    smoothing_time_constant: float = param(
+        0.0,
+        doc="time constant tau of the first-order low-pass published on thrust/estimate_smoothed "
+        "(its lag at low frequency is tau; 0: off, no such topic)",
+        unit="s",
+        low=0.0,
+        high=1.0e4,
+    )
+    noise_time_constant: float = param(
+        0.1,
+        doc="time constant of the low-pass against which the diagnostics measure the noise of T_hat "
+        "(thrust_noise_n)",
+        unit="s",
+        low=0.0,
+        low_open=True,
+        high=1.0e4,
+    )
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+
+    @property
+    def smoothing(self) -> bool:
+        """True when the smoothed estimate is published."""
+        return self.smoothing_time_constant > 0.0
+
+    @classmethod
+    def from_mapping(cls, data: Mapping[str, Any], prefix: str = "output") -> OutputParams:
+        """Build from the YAML ``output`` section (ParameterError names ``output.<key>``)."""
+        return build_section(cls, data, prefix)
+
+    def to_mapping(self) -> dict[str, Any]:
+        """The inverse of :meth:`from_mapping`."""
+        return param_mapping(self)
+
+
+class LowPass:
+    """First-order low-pass of time constant ``tau`` [s] (> 0) on integer-ns stamps (module docstring)."""
+
+    __slots__ = ("_last_ns", "tau", "value")
+
+    def __init__(self, tau: float) -> None:
+        if not tau > 0.0:
+            raise ValueError(f"tau = {tau!r}: must be > 0")
+        self.tau = float(tau)
+        self._last_ns: int | None = None
+        self.value = math.nan
+
+    def reset(self) -> None:
+        """Restart: the next sample is the output."""
+        self._last_ns = None
+        self.value = math.nan
+
+    def update(self, stamp_ns: int, x: float, restart: bool = False) -> float:
+        """The filtered value at ``stamp_ns`` after input ``x``; ``restart``: start again from ``x``."""
+        last, self._last_ns = self._last_ns, stamp_ns
+        if restart or last is None or stamp_ns <= last or not math.isfinite(self.value):
+            self.value = x
+        else:
+            self.value += -math.expm1(-(stamp_ns - last) * _NS / self.tau) * (x - self.value)
+        return self.value
+
+
+def robust_rms(values: list[float]) -> float:
+    """1.4826 median |v| (the RMS of a normal zero-mean v, robust to a minority of outliers); NaN if empty."""
+    if not values:
+        return math.nan
+    a = sorted(abs(v) for v in values)
+    n = len(a)
+    mid = a[n // 2] if n % 2 else 0.5 * (a[n // 2 - 1] + a[n // 2])
+    return _MAD_TO_SIGMA * mid
+
+
+class OutputFilter:
+    """The smoothed estimate and the noise of T_hat, one :meth:`update` per published estimate."""
+
+    __slots__ = ("_dev", "_i", "_noise", "_params", "_thrust", "_torque")
+
+    def __init__(self, params: OutputParams | None = None) -> None:
+        self._params = OutputParams() if params is None else params
+        self._noise = LowPass(self._params.noise_time_constant)
+        tau = self._params.smoothing_time_constant
+        self._thrust = LowPass(tau) if tau > 0.0 else None
+        self._torque = LowPass(tau) if tau > 0.0 else None
+        self._dev: list[float] = []
+        self._i = 0
+
+    @property
+    def params(self) -> OutputParams:
+        """The settings in use."""
+        return self._params
+
+    @property
+    def smoothing(self) -> bool:
+        """True when :meth:`update` gives a smoothed estimate."""
+        return self._thrust is not None
+
+    def reconfigure(self, params: OutputParams) -> None:
+        """New settings; a changed time constant applies from the next sample (state kept)."""
+        old, self._params = self._params, params
+        self._noise.tau = params.noise_time_constant
+        tau = params.smoothing_time_constant
+        if tau <= 0.0:
+            self._thrust = self._torque = None
+        elif self._thrust is None or self._torque is None:
+            self._thrust, self._torque = LowPass(tau), LowPass(tau)
+        elif tau != old.smoothing_time_constant:
+            self._thrust.tau = self._torque.tau = tau
+
+    def reset(self) -> None:
+        """Forget the filters' state and the noise window."""
+        self._noise.reset()
+        if self._thrust is not None and self._torque is not None:
+            self._thrust.reset()
+            self._torque.reset()
+        self._dev.clear()
+        self._i = 0
+
+    def update(
+        self, stamp_ns: int, thrust: float, torque: float, restart: bool
+    ) -> tuple[float, float] | None:
+        """Note one estimate (T_hat [N], Qp_hat [N m] at ``stamp_ns``; ``restart``: the observer
+        restarted at it); the smoothed (T_hat, Qp_hat) when smoothing, else None."""
+        d = thrust - self._noise.update(stamp_ns, thrust, restart)
+        dev = self._dev
+        if restart:
+            dev.clear()
+            self._i = 0
+        elif d == d:  # not NaN
+            if len(dev) < NOISE_WINDOW:
+                dev.append(d)
+            else:
+                i = self._i
+                dev[i] = d
+                self._i = i + 1 if i + 1 < NOISE_WINDOW else 0
+        if self._thrust is None or self._torque is None:
+            return None
+        return (
+            self._thrust.update(stamp_ns, thrust, restart),
+            self._torque.update(stamp_ns, torque, restart),
+        )
+
+    @property
+    def noise(self) -> float:
+        """Robust RMS [N] of T_hat - T_hat low-passed at ``noise_time_constant`` over the last
+        :data:`NOISE_WINDOW` samples since the last restart (NaN before the first)."""
+        return robust_rms(self._dev)
+
+    def diagnostics(self) -> dict[str, object]:
+        """Diagnostic key/values: ``thrust_noise_n``, ``smoothing_time_constant_s`` (0: off)."""
+        return {
+            "thrust_noise_n": float(self.noise),
+            "smoothing_time_constant_s": float(self._params.smoothing_time_constant),
+        }
