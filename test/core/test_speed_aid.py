@@ -179,10 +179,22 @@ def test_finite_and_continuous_through_omega_zero(params: EstimatorParams) -> No
         if k > 0:  # from the second sample on the aid is computed (availability > 0)
             assert a.availability > 0.0
             assert all(math.isfinite(x) for x in (a.thrust_fused, a.j_fused, a.chi2, a.consistency))
-        if last is not None:
-            assert abs(e.thrust - last) < 1.0  # continuous (N per 5 ms)
+        if last is not None:  # continuous: 1 N per 5 ms, or the step of the table it reads (at omega = 0)
+            step = abs(
+                _torque_free_table_thrust(tmap, 0.5, w) - _torque_free_table_thrust(tmap, 0.5, w + 0.05)
+            )
+            assert abs(e.thrust - last) < max(1.0, step)
         last = e.thrust
     assert measured_advance_ratio(tmap.forward, 0.0, 0.0) == 0.0
+
+
+def _torque_free_table_thrust(tmap: ThrustMap, u_a: float, omega: float) -> float:
+    """The table thrust K_T(J_m) rho |omega| omega D^4 / (4 pi^2) with J_m of S1 (clamped; 0 at omega = 0)."""
+    cm = tmap.curve_map(omega)
+    j = measured_advance_ratio(cm, u_a, omega)
+    return (
+        cm.kt_at(j) * tmap.propeller.water_density * abs(omega) * omega * cm.diameter**4 / (4.0 * math.pi**2)
+    )
 
 
 def test_reduces_to_the_001_scheme_when_disabled(params: EstimatorParams) -> None:
@@ -362,3 +374,34 @@ def test_measured_advance_ratio_is_m1_clamped(u_a: float, omega: float) -> None:
     cm = tmap.curve_map(omega)
     ref = float(np.clip(advance_ratio(u_a, omega, cm.diameter), cm.curve.j_min, cm.curve.j_max))
     assert measured_advance_ratio(cm, u_a, omega) == pytest.approx(ref, rel=1e-12, abs=1e-12)
+
+
+def test_a_noisy_drifting_torque_signal_loses_its_weight_to_the_speed(params: EstimatorParams) -> None:
+    """Q_m 20 % off and noisy by 20 %: the learnt noise (S4) lets the consistent speed log carry the
+    thrust; with torque_noise_gain 0 the fixed sigma_torque trusts the torque and the weight stays low."""
+    rng = np.random.default_rng(8)
+    tmap = ThrustMap(params.propeller, params.thrust_map)
+    w, u = 40.0, 0.5
+    q_true = _torque(tmap, u, w)
+    q_f = float(params.shaft.friction.torque(w))
+    truth = _table_thrust(tmap, u, w)
+    results = {}
+    for gain in (0.0, 3.0):
+        est = SpeedAidedEstimator(params, SpeedAidParams(enabled=True, torque_noise_gain=gain))
+        thrust = []
+        for k in range(2000):
+            t = k * DT
+            est.update_velocity(t, u)
+            qm = (1.2 * q_true + q_f + rng.normal(0.0, 0.2 * q_true)) / params.shaft.gear_ratio
+            e = est.update(t, w, qm)
+            assert e is not None
+            thrust.append(e.thrust)
+        err = float(np.sqrt(np.mean((np.array(thrust[1000:]) - truth) ** 2)))
+        results[gain] = (err, est.aid.weight, aid_diagnostics(est))
+    err0, weight0, _ = results[0.0]
+    err3, weight3, diag = results[3.0]
+    assert weight0 < 0.2 < 0.8 < weight3
+    assert err3 < 0.5 * err0
+    noise = float(str(diag["speed_aid.torque_noise_n_m"]))
+    assert noise == pytest.approx(0.2 * q_true, rel=0.3)
+    assert float(str(diag["speed_aid.sigma_q_n_m"])) >= 3.0 * noise

@@ -133,19 +133,20 @@ def _direct_001(bag: Path) -> list[tuple[int, float, float]]:
 
 @pytest.mark.slow
 def test_speed_aid_from_a_params_file_lowers_the_thrust_error(trapezoid_bag: Path, tmp_path: Path) -> None:
-    """speed_aid.enabled: true in a params file: NRMSE 1.84 % against the 001 scheme's 3.52 %
-    (docs/benchmarks.md); the summary says the aid was in use and how much the measured ratio weighed."""
+    """speed_aid.enabled: true in a params file: NRMSE 1.28 % against the 001 scheme's 3.52 % (1.84 %
+    with torque_noise_gain 0, the fixed uncertainties); the summary says the aid was in use and how
+    much the measured ratio weighed."""
     off_file, on_file = _aid_file(tmp_path, False), _aid_file(tmp_path, True)
     off = replay_bag(trapezoid_bag, load_estimator_params(off_file), tmp_path / "off")
     on = replay_bag(trapezoid_bag, load_estimator_params(on_file), tmp_path / "on")
     nrmse_off, nrmse_on = off.accuracy[0].nrmse, on.accuracy[0].nrmse
     assert off.accuracy[0].label == on.accuracy[0].label == "all"
     assert nrmse_off == pytest.approx(3.52, abs=0.01)  # the 001 figure is unchanged
-    assert nrmse_on < 2.2
-    assert nrmse_on < nrmse_off - 1.0
+    assert nrmse_on < 1.5
+    assert nrmse_on < nrmse_off - 2.0
     assert (off.aid_in_use, np.isnan(off.aid_weight_mean)) == (-1, True)
     assert on.written > on.aid_in_use > 0.9 * on.written
-    assert 0.5 < on.aid_weight_mean < 0.9
+    assert 0.5 < on.aid_weight_mean < 0.95
     assert on.accuracy[0].nrmse_ct == off.accuracy[0].nrmse_ct  # the C_T baseline is untouched
 
 
@@ -187,5 +188,5 @@ def test_report_replays_with_the_speed_aid(trapezoid_bag: Path, tmp_path: Path) 
     row = rep.row()
     assert row is not None
     assert row.nrmse < 2.2
-    assert 0.5 < rep.aid_weight_mean < 0.9
+    assert 0.5 < rep.aid_weight_mean < 0.95
     assert np.isnan(load_report(trapezoid_bag, load_estimator_params(None)).aid_weight_mean)

@@ -88,10 +88,15 @@ class LowPass:
     def update(self, stamp_ns: int, x: float, restart: bool = False) -> float:
         """The filtered value at ``stamp_ns`` after input ``x``; ``restart``: start again from ``x``."""
         last, self._last_ns = self._last_ns, stamp_ns
-        if restart or last is None or stamp_ns <= last or not math.isfinite(self.value):
+        if restart or last is None or stamp_ns <= last:
             self.value = x
-        else:
-            self.value += -math.expm1(-(stamp_ns - last) * _NS / self.tau) * (x - self.value)
+            return x
+        return self.step((stamp_ns - last) * _NS, x)
+
+    def step(self, dt: float, x: float) -> float:
+        """The filtered value ``dt`` [s] (> 0) after the last one, after input ``x`` (the first: ``x``)."""
+        y = self.value
+        self.value = x if not math.isfinite(y) else y - math.expm1(-dt / self.tau) * (x - y)
         return self.value
 
 

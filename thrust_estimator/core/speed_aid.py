@@ -27,6 +27,7 @@ from thrust_estimator.core.four_quadrant import m10_c_per_k
 from thrust_estimator.core.observer import GainReport
 from thrust_estimator.core.speed_aid_params import SpeedAidParams
 from thrust_estimator.core.thrust_map import CurveMap, ThrustMap, interp_clamped
+from thrust_estimator.core.torque_noise import TorqueNoise
 
 __all__ = [
     "AidState",
@@ -237,10 +238,13 @@ class SpeedAidedEstimator:
         "_last_t",
         "_q_pred",
         "_q_ref_c",
+        "_sq",
         "_sxx",
         "_sxy",
         "_tables",
         "_tau_obs",
+        "_tn",
+        "_tn_t",
         "_u",
         "_u_stamp",
         "_ua_f",
@@ -270,6 +274,9 @@ class SpeedAidedEstimator:
         self._avail = 0.0
         self._weight = 0.0
         self._last_t = math.nan
+        self._tn = TorqueNoise(params.shaft)
+        self._tn_t = math.nan
+        self._sq = math.nan
         self.aid: AidState = _IDLE
 
     @staticmethod
@@ -302,6 +309,16 @@ class SpeedAidedEstimator:
         """The speed-aid settings in use."""
         return self._aid
 
+    @property
+    def torque_noise(self) -> float:
+        """The learnt noise [N m, propeller side] of the motor-torque channel (S4; NaN: none yet)."""
+        return self._tn.rms
+
+    @property
+    def sigma_q(self) -> float:
+        """sigma_Q [N m] of S4 at the last aided sample (NaN: none)."""
+        return self._sq
+
     # -- the base estimator's read-outs (what the node, replay and simulation use) ----------
     @property
     def counters(self) -> dict[str, int]:
@@ -329,6 +346,7 @@ class SpeedAidedEstimator:
         aid = self._check(params.speed_aid)
         self._base.reconfigure(params)
         self._configure(params)
+        self._tn.configure(params.shaft)
         if aid.enabled != self._aid.enabled:
             self._reset_aid()
         self._aid = aid
@@ -341,6 +359,8 @@ class SpeedAidedEstimator:
     def _reset_aid(self) -> None:
         self._u = self._u_stamp = self._ua_f = self._last_t = self._q_pred = math.nan
         self._avail = self._weight = 0.0
+        self._tn.reset()
+        self._tn_t = self._sq = math.nan
         self._eta, self._sxx, self._sxy = [1.0, 1.0], [0.0, 0.0], [0.0, 0.0]
         self.aid = _IDLE
 
@@ -357,6 +377,10 @@ class SpeedAidedEstimator:
         e = self._base.update(stamp_s, omega, motor_torque)
         if e is None or not self._aid.enabled:
             return e
+        if self._aid.torque_noise_gain > 0.0:
+            dt = stamp_s - self._tn_t if not e.reinitialised else 0.0
+            self._tn_t = stamp_s
+            self._tn.update(dt if dt == dt else 0.0, omega, motor_torque)
         return self._aided(e)
 
     def _learn(
@@ -436,6 +460,11 @@ class SpeedAidedEstimator:
         self._q_pred = q_pred
         lag = self._tau_obs * rate  # (S4) the observer's lag behind the predicted torque's change
         sq = math.sqrt(sq0 * sq0 + lag * lag)
+        if p.torque_noise_gain > 0.0:
+            sn = self._tn.rms
+            if sn == sn:
+                sq = math.hypot(sq, p.torque_noise_gain * sn)
+        self._sq = sq
         if sq > 0.0:
             j1, x1 = fuse_ratio(js, kqs, j_m, a_j, g, q_hat, sq, j_m)
             j_f, chi2 = j1, x1
@@ -506,7 +535,9 @@ def aid_diagnostics(est: AnyEstimator) -> dict[str, object]:
     ``speed_aid``: ``off`` (disabled), ``in use`` (the measured ratio has weight) or ``idle``
     (enabled, but no fresh surge speed or no consistency); with the aid enabled also
     ``speed_aid.weight`` (w of S9), ``speed_aid.availability`` (S7), ``speed_aid.consistency`` (S8)
-    and ``speed_aid.speed_fresh``.
+    ``speed_aid.speed_fresh``, the learnt noise of the motor-torque channel
+    ``speed_aid.torque_noise_n_m`` and the torque uncertainty sigma_Q of S4 in use,
+    ``speed_aid.sigma_q_n_m``.
     """
     if not isinstance(est, SpeedAidedEstimator) or not est.params.enabled:
         return {"speed_aid": "off"}
@@ -517,4 +548,6 @@ def aid_diagnostics(est: AnyEstimator) -> dict[str, object]:
         "speed_aid.availability": float(s.availability),
         "speed_aid.consistency": float(s.consistency),
         "speed_aid.speed_fresh": bool(s.fresh),
+        "speed_aid.torque_noise_n_m": float(est.torque_noise),
+        "speed_aid.sigma_q_n_m": float(est.sigma_q),
     }

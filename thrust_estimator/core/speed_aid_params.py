@@ -63,6 +63,14 @@ class SpeedAidParams:
         0.05, doc="time constant of the low-pass on (1 - w) U (S2)", unit="s", low=0.0
     )
 
+    torque_noise_gain: float = param(
+        3.0,
+        doc="k_n of S4: sigma_Q includes k_n times the noise of the motor-torque channel learnt online "
+        "(0: off)",
+        unit="-",
+        low=0.0,
+    )
+
     def __post_init__(self) -> None:
         check_fields(self)
 
