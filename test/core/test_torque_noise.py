@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from thrust_estimator.config.factory import load_estimator_params
 from thrust_estimator.core.torque_noise import TorqueNoise
@@ -53,3 +56,12 @@ def test_a_restart_keeps_the_learnt_value_and_reset_forgets_it() -> None:
     assert tn.update(0.005, 30.0, 50.0) == learnt
     tn.reset()
     assert math.isnan(tn.rms)
+
+
+@settings(max_examples=300, deadline=None)
+@given(omega=st.floats(-1e4, 1e4), kf1=st.floats(1e-3, 10.0), eps=st.floats(1e-6, 1.0))
+def test_the_scalar_friction_is_m12(omega: float, kf1: float, eps: float) -> None:
+    shaft = replace(SHAFT, friction=replace(SHAFT.friction, kf1=kf1, epsilon=eps))
+    tn = TorqueNoise(SHAFT)
+    tn.configure(shaft)
+    assert tn.friction(omega) == pytest.approx(float(shaft.friction.torque(omega)), rel=1e-12, abs=1e-12)

@@ -25,15 +25,21 @@ WINDOW_S = 2.0
 """Time constant [s] of the running mean square."""
 
 
+def _friction_constants(shaft: Shaft) -> tuple[float, float, float, float, float]:
+    f = shaft.friction
+    return (f.kf1 * 2.0 / math.pi, 1.0 / f.epsilon, f.kf2, f.kf3, f.kf4)
+
+
 class TorqueNoise:
     """Running robust RMS [N m] of the fast part of the implied propeller torque (module docstring)."""
 
-    __slots__ = ("_inertia", "_low", "_ms", "_ratio", "_shaft", "_speed")
+    __slots__ = ("_f", "_inertia", "_low", "_ms", "_ratio", "_shaft", "_speed")
 
     def __init__(self, shaft: Shaft) -> None:
         self._shaft = shaft
         self._inertia = shaft.inertia
         self._ratio = shaft.gear_ratio
+        self._f = _friction_constants(shaft)
         self._low = LowPass(HIGH_PASS_S)
         self._speed = LowPass(SPEED_FILTER_S)
         self._ms = math.nan
@@ -43,6 +49,12 @@ class TorqueNoise:
         self._shaft = shaft
         self._inertia = shaft.inertia
         self._ratio = shaft.gear_ratio
+        self._f = _friction_constants(shaft)
+
+    def friction(self, omega: float) -> float:
+        """Q_f(omega) [N m] (M12) in scalar form, for speed (a test holds it against Friction.torque)."""
+        c1, inv_eps, kf2, kf3, kf4 = self._f
+        return c1 * math.atan(omega * inv_eps) + kf2 * omega + kf3 * math.atan(kf4 * omega)
 
     @property
     def rms(self) -> float:
@@ -64,11 +76,7 @@ class TorqueNoise:
             self._speed.step(1.0, omega)
             return self.rms
         w_s = self._speed.step(dt, omega)  # omega low-passed: its noise is not differentiated
-        r = (
-            self._ratio * motor_torque
-            - float(self._shaft.friction.torque(omega))
-            - self._inertia * (w_s - w_last) / dt
-        )
+        r = self._ratio * motor_torque - self.friction(omega) - self._inertia * (w_s - w_last) / dt
         fresh = self._low.value != self._low.value
         d = r - self._low.step(dt, r)
         if fresh:
