@@ -108,7 +108,7 @@
       rise_time: 1.0                # time constant of the weight when consistency returns (S8) [s], >= 0
       fade_time: 0.5                # time over which the weight fades in/out when the surge speed turns fresh/stale (S7) [s], > 0
       speed_filter: 0.05            # time constant of the low-pass on (1 - w) U (S2) [s], >= 0
-      torque_noise_gain: 3.0        # k_n of S4: sigma_Q includes k_n times the noise of the motor-torque channel learnt online (0: off) [-], >= 0
+      torque_noise_gain: 2.0        # k_n of S4: sigma_Q includes k_n times the noise of the motor-torque channel learnt online (0: off) [-], >= 0
 
     output:                         # smoothed estimate and noise of T_hat (extension)
       smoothing_time_constant: 0.0  # time constant tau of the first-order low-pass published on thrust/estimate_smoothed (its lag at low frequency is tau; 0: off, no such topic) [s], in [0, 10000]

@@ -133,7 +133,7 @@ def _direct_001(bag: Path) -> list[tuple[int, float, float]]:
 
 @pytest.mark.slow
 def test_speed_aid_from_a_params_file_lowers_the_thrust_error(trapezoid_bag: Path, tmp_path: Path) -> None:
-    """speed_aid.enabled: true in a params file: NRMSE 1.28 % against the 001 scheme's 3.52 % (1.84 %
+    """speed_aid.enabled: true in a params file: NRMSE 1.21 % against the 001 scheme's 3.52 % (1.84 %
     with torque_noise_gain 0, the fixed uncertainties); the summary says the aid was in use and how
     much the measured ratio weighed."""
     off_file, on_file = _aid_file(tmp_path, False), _aid_file(tmp_path, True)

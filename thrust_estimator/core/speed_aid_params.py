@@ -64,7 +64,7 @@ class SpeedAidParams:
     )
 
     torque_noise_gain: float = param(
-        3.0,
+        2.0,
         doc="k_n of S4: sigma_Q includes k_n times the noise of the motor-torque channel learnt online "
         "(0: off)",
         unit="-",
