@@ -82,8 +82,14 @@ def test_joint_name_is_a_read_only_node_setting() -> None:
     assert [p.name for p in node_parameters("plant_simulator") if p.read_only] == ["joint_names"]
     assert [p.name for p in node_parameters("thrust_estimator") if p.read_only] == [
         "joint_name",
+        "input_depth",
         "joint_names",
     ]
+    for node in ("thrust_estimator", "shaft_speed_controller"):
+        (depth,) = [p for p in node_parameters(node) if p.name == "input_depth"]
+        assert depth.read_only
+        assert depth.default == 20
+        assert depth.spec is describe(JointSettings)["input_depth"]
 
 
 def test_node_parameters_module_imports_no_rclpy() -> None:

@@ -191,3 +191,15 @@ def test_refuses_a_nonfinite_or_absurd_setpoint_counts_it_and_keeps_the_last_goo
         published = _values(rig.last_status())
         assert published["setpoint_nonfinite"] == "2"
         assert published["setpoint_out_of_range"] == "1"
+
+
+def test_input_depth_is_the_parameter() -> None:
+    """The controller's four BEST_EFFORT inputs hold input_depth samples (here 50; default 20)."""
+    with RosHarness() as ros:
+        node = ros.add(
+            ControllerNode(context=ros.context, parameter_overrides=[_Parameter("input_depth", value=50)])
+        )
+        depths = {s.topic_name: s.qos_profile.depth for s in node.subscriptions}
+        assert depths == {
+            t: 50 for t in ("/thrust/setpoint", "/shaft/state", "/vessel/velocity", "/thrust/estimate")
+        }

@@ -167,3 +167,16 @@ def test_ct_baseline_follows_its_parameter() -> None:
         assert ros.spin_until(lambda: len(ct) >= 5)
         assert [_stamp(m) for m in ct] == stamps
         assert all(math.isfinite(m.wrench.force.x) and m.wrench.force.x > 0 for m in ct)
+
+
+@pytest.mark.parametrize(("overrides", "depth"), [([], 20), ([Parameter("input_depth", value=100)], 100)])
+def test_input_depth_is_the_parameter(overrides: list[Parameter], depth: int) -> None:
+    """The BEST_EFFORT inputs hold input_depth samples (default 20: 100 ms at 200 Hz); read-only."""
+    from rclpy.qos import ReliabilityPolicy
+
+    with RosHarness() as ros:
+        node = ros.add(EstimatorNode(context=ros.context, parameter_overrides=overrides))
+        subs = {s.topic_name: s.qos_profile for s in node.subscriptions}
+        assert subs["/shaft/state"].depth == depth
+        assert subs["/shaft/state"].reliability == ReliabilityPolicy.BEST_EFFORT
+        assert not node.set_parameters([Parameter("input_depth", value=5)])[0].successful

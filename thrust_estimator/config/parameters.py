@@ -72,12 +72,24 @@ T = TypeVar("T")
 
 
 # -- node parameters: one source (describe() of the config classes) ------------------------------
+INPUT_DEPTH = 20
+"""Default depth of the nodes' input subscriptions: about 100 ms of samples at 200 Hz."""
+
+
 @dataclass(frozen=True, slots=True)
 class JointSettings:
     """Node-only settings of the estimator and the controller (read-only: fixed at start-up)."""
 
     joint_name: str = param(
         "propeller_shaft", doc="joint looked up in JointState.name (index 0 when name is empty)", kind="str"
+    )
+    input_depth: int = param(
+        INPUT_DEPTH,
+        doc="depth of the BEST_EFFORT input subscriptions (KEEP_LAST): 20 holds 100 ms at 200 Hz;"
+        " at 1 kHz give 100",
+        kind="int",
+        low=1.0,
+        high=10000.0,
     )
 
     def __post_init__(self) -> None:

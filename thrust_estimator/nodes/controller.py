@@ -1,10 +1,10 @@
 """Node ``shaft_speed_controller`` (executable ``controller``): shaft-speed control, axial-flow compensation.
 
-Subscribes (BEST_EFFORT, depth 5): ``thrust/setpoint`` (std_msgs/Float64, T_d [N]; 0 until the first
-one), ``shaft/state`` (sensor_msgs/JointState, velocity = omega [rad/s] of ``joint_name``, index 0
-when ``name`` is empty), ``vessel/velocity`` (geometry_msgs/TwistStamped, linear.x = U [m/s]) and
-``thrust/estimate`` (geometry_msgs/WrenchStamped, force.x = T_hat_p [N]; used in mode thrust_feedback
-when its stamp is at most ``estimate_timeout`` older than the shaft sample).
+Subscribes (BEST_EFFORT, depth ``input_depth``, default 20): ``thrust/setpoint`` (std_msgs/Float64,
+T_d [N]; 0 until the first one), ``shaft/state`` (sensor_msgs/JointState, velocity = omega [rad/s]
+of ``joint_name``, index 0 when ``name`` is empty), ``vessel/velocity`` (geometry_msgs/TwistStamped,
+linear.x = U [m/s]) and ``thrust/estimate`` (geometry_msgs/WrenchStamped, force.x = T_hat_p [N]; used
+in mode thrust_feedback when its stamp is at most ``estimate_timeout`` older than the shaft sample).
 
 Publishes (RELIABLE, depth 10): ``motor/torque_command`` (std_msgs/Float64, Q_md [N m]) once per
 ``shaft/state`` sample, the controller stepped by the difference of the header stamps (the first
@@ -55,7 +55,7 @@ from thrust_estimator.nodes.clock import NodeClock
 from thrust_estimator.nodes.diagnostics import diagnostic_level, make_diagnostic_array
 from thrust_estimator.nodes.endpoints import publisher_names
 from thrust_estimator.nodes.messages import joint_velocity
-from thrust_estimator.nodes.qos import QOS_PUBLISHER, QOS_SUBSCRIBER
+from thrust_estimator.nodes.qos import QOS_PUBLISHER, subscriber_qos
 from thrust_estimator.nodes.run import run_node
 from thrust_estimator.nodes.stamps import stamp_to_ns
 
@@ -76,7 +76,9 @@ class ControllerNode(Node):
         self._binder: ParameterBinder[ControllerConfig] = ParameterBinder(
             self, node_parameters(NODE_NAME), ControllerConfig.from_mapping, on_change=self._on_params
         )
-        self._joint = JointSettings(**self._binder.fixed).joint_name
+        settings = JointSettings(**self._binder.fixed)
+        self._joint = settings.joint_name
+        qos_in = subscriber_qos(settings.input_depth)
         self._controller = build_controller(self._binder.value)
         self._setpoint = 0.0
         self._surge: float | None = None
@@ -102,10 +104,10 @@ class ControllerNode(Node):
         self._pub_cmd = self.create_publisher(Float64, "motor/torque_command", QOS_PUBLISHER)
         self._pub_drive = self.create_publisher(Float64, "motor/drive_command", QOS_PUBLISHER)
         self._pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", QOS_PUBLISHER)
-        self.create_subscription(Float64, "thrust/setpoint", self._on_setpoint, QOS_SUBSCRIBER)
-        self._sub_state = self.create_subscription(JointState, "shaft/state", self._on_state, QOS_SUBSCRIBER)
-        self.create_subscription(TwistStamped, "vessel/velocity", self._on_velocity, QOS_SUBSCRIBER)
-        self.create_subscription(WrenchStamped, "thrust/estimate", self._on_estimate, QOS_SUBSCRIBER)
+        self.create_subscription(Float64, "thrust/setpoint", self._on_setpoint, qos_in)
+        self._sub_state = self.create_subscription(JointState, "shaft/state", self._on_state, qos_in)
+        self.create_subscription(TwistStamped, "vessel/velocity", self._on_velocity, qos_in)
+        self.create_subscription(WrenchStamped, "thrust/estimate", self._on_estimate, qos_in)
         self._timers: list[Any] = []
         self._make_timers()
         self._enabled = True

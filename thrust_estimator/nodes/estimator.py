@@ -1,6 +1,6 @@
 """Node ``thrust_estimator`` (executable ``estimator``): propeller thrust from shaft speed and motor torque.
 
-Subscribes (BEST_EFFORT, depth 5):
+Subscribes (BEST_EFFORT, depth ``input_depth``, default 20):
 - ``shaft/state`` (sensor_msgs/JointState): velocity = omega [rad/s], effort = Q_m [N m] of the
   joint ``joint_name`` (default ``propeller_shaft``; index 0 when ``name`` is empty); a message
   holding other joints only (another driver's, on a shared ``/joint_states``) is ignored and
@@ -85,7 +85,7 @@ from thrust_estimator.nodes.endpoints import (
     EndpointCheck,
     publisher_names,
 )
-from thrust_estimator.nodes.qos import QOS_PUBLISHER, QOS_SUBSCRIBER
+from thrust_estimator.nodes.qos import QOS_PUBLISHER, subscriber_qos
 from thrust_estimator.nodes.run import run_node
 
 __all__ = ["NODE_NAME", "EstimatorNode", "main"]
@@ -177,7 +177,10 @@ class EstimatorNode(Node):
         )
         self._binder: ParameterBinder[Any] = ParameterBinder(self, params, build, on_change=self._on_params)
         self._multi = bool(joints)
-        names = joints or (JointSettings(joint_name=self._binder.fixed["joint_name"]).joint_name,)
+        fixed = self._binder.fixed
+        settings = JointSettings(joint_name=fixed["joint_name"], input_depth=fixed["input_depth"])
+        names = joints or (settings.joint_name,)
+        self._qos_in = subscriber_qos(settings.input_depth)
         self._joint = names[0]
         self._joint_bytes = [name.encode("utf-8") for name in names]
         self._seconds = StampSeconds()  # stamps [ns] as seconds since the first one
@@ -200,7 +203,7 @@ class EstimatorNode(Node):
                 JointState,
                 "shaft/state",
                 self._on_states if self._multi else self._on_state,
-                QOS_SUBSCRIBER,
+                self._qos_in,
                 raw=True,
                 event_callbacks=NO_SUBSCRIPTION_EVENTS,
             )
@@ -255,7 +258,7 @@ class EstimatorNode(Node):
                     TwistStamped,
                     "vessel/velocity",
                     self._on_velocity,
-                    QOS_SUBSCRIBER,
+                    self._qos_in,
                     raw=True,
                     event_callbacks=NO_SUBSCRIPTION_EVENTS,
                 )
