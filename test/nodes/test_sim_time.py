@@ -108,8 +108,25 @@ def test_a_clock_jumping_back_restarts_the_filters() -> None:
         assert all(abs(c.data) < 1e6 for c in commands)
 
 
-def _feeder(ros: RosHarness) -> Any:
+def _commands_matched(ros: RosHarness) -> bool:
+    """True once the collector of motor/torque_command has matched the controller's publisher."""
+    (sub,) = [s for s in ros.helper_node.subscriptions if s.topic_name == "/motor/torque_command"]
+    return bool(sub.get_publisher_count() >= 1)
+
+
+def _feeder(ros: RosHarness, controller: Any, commands: list[Float64]) -> Any:
+    """Feed /clock and shaft/state as a drive does: each sample taken by the controller, and its
+    command by ``commands``, before the next.
+
+    One ``spin_once`` per sample would starve the executor (three clock subscriptions, the
+    estimator's output and this harness share it): the controller's input queue (``input_depth``
+    deep) would fill, and samples published before the clock stops would be taken after it
+    stopped, a backlog no drive makes. The silence the tests time is that of the stream.
+    """
     clock = ros.publisher("/clock", ClockMsg)
+
+    def taken() -> int:
+        return int(str(controller.diagnostic_values()["samples"]))
 
     def run(t0: float, seconds: float, *, states: bool = True) -> None:
         """Publish /clock (and shaft/state when ``states``) every 5 ms of [t0, t0 + seconds)."""
@@ -117,7 +134,11 @@ def _feeder(ros: RosHarness) -> Any:
             ns = round((t0 + k / 200) * 1e9)
             clock.publish(ClockMsg(clock=ns_to_stamp(ns)))
             if states:
+                before, sent = taken(), len(commands)
                 ros.publish_joint_state(ns, {"propeller_shaft": (30.0, 1.0)})
+                assert ros.spin_until(
+                    lambda b=before, c=sent: taken() > b and len(commands) > c, timeout=5.0
+                ), "shaft/state not taken, or no command for it"
             ros.executor.spin_once(timeout_sec=0.001)
 
     return run
@@ -130,8 +151,9 @@ def test_a_paused_clock_times_nothing_out() -> None:
     ) as graph:
         ros = graph.ros
         commands = ros.collect("/motor/torque_command", Float64)
-        run = _feeder(ros)
+        run = _feeder(ros, graph.controller, commands)
         assert ros.wait_for_subscribers(ros.publisher("/shaft/state", JointState), count=2)
+        assert ros.spin_until(lambda: _commands_matched(ros))
         run(10.0, 1.0)
         assert commands
         ros.spin_for(1.5)  # wall time: longer than input_timeout (0.2 s) and the estimator's 1 s
@@ -151,8 +173,9 @@ def test_a_clock_jumping_back_restarts_the_stale_check() -> None:
     ) as graph:
         ros = graph.ros
         commands = ros.collect("/motor/torque_command", Float64)
-        run = _feeder(ros)
+        run = _feeder(ros, graph.controller, commands)
         assert ros.wait_for_subscribers(ros.publisher("/shaft/state", JointState), count=2)
+        assert ros.spin_until(lambda: _commands_matched(ros))
         run(10.0, 1.0)
         run(11.0, 0.5, states=False)
         assert ros.spin_until(lambda: graph.controller.stale, timeout=5.0)
