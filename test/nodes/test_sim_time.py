@@ -128,17 +128,20 @@ def _feeder(ros: RosHarness, controller: Any, commands: list[Float64]) -> Any:
     def taken() -> int:
         return int(str(controller.diagnostic_values()["samples"]))
 
+    def publish_state(ns: int) -> None:
+        before, sent = taken(), len(commands)
+        ros.publish_joint_state(ns, {"propeller_shaft": (30.0, 1.0)})
+        assert ros.spin_until(lambda: taken() > before and len(commands) > sent, timeout=5.0), (
+            "shaft/state not taken, or no command for it"
+        )
+
     def run(t0: float, seconds: float, *, states: bool = True) -> None:
         """Publish /clock (and shaft/state when ``states``) every 5 ms of [t0, t0 + seconds)."""
         for k in range(round(seconds * 200)):
             ns = round((t0 + k / 200) * 1e9)
             clock.publish(ClockMsg(clock=ns_to_stamp(ns)))
             if states:
-                before, sent = taken(), len(commands)
-                ros.publish_joint_state(ns, {"propeller_shaft": (30.0, 1.0)})
-                assert ros.spin_until(
-                    lambda b=before, c=sent: taken() > b and len(commands) > c, timeout=5.0
-                ), "shaft/state not taken, or no command for it"
+                publish_state(ns)
             ros.executor.spin_once(timeout_sec=0.001)
 
     return run
