@@ -8,7 +8,8 @@
 /**/shaft_speed_controller:
   ros__parameters:
     mode: nonlinear                 # nonlinear (000 Thm 2, eq. 95-96) | pi (000 eq. 102) | thrust_feedback, one of 'nonlinear', 'pi', 'thrust_feedback'
-    input_timeout: 0.2              # no shaft/state for this long -> zero torque [s], > 0
+    input_timeout: 0.2              # no shaft/state for this long (or input_timeout_periods periods when longer) -> zero torque [s], > 0
+    input_timeout_periods: 10.0     # silence timeout in periods of shaft/state (learnt from its stamps) when longer than input_timeout: a slow stream is not stale after fewer lost samples in a row [-], in [1, 1e+06]
     estimate_timeout: 0.5           # oldest thrust/estimate (by stamp) used in thrust_feedback [s], > 0
     diagnostics_period: 1.0         # period of /diagnostics [s], > 0
 

@@ -113,6 +113,7 @@ def values(prop: Prop, fit: LinearFit) -> dict[str, Any]:
     return {
         "mode": "nonlinear",
         "input_timeout": 0.2,
+        "input_timeout_periods": 10.0,
         "estimate_timeout": 0.5,
         "diagnostics_period": 1.0,
         "input": {  # as config/estimator.yaml input.*; max_thrust: 1.5 x the M16 thrust at n_max

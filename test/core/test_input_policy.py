@@ -151,3 +151,72 @@ def test_stamp_policy_peek_does_not_accept() -> None:
     assert p.peek(1.0) == ("duplicate", 0.0)
     assert p.admit(1.01) == "step"
     assert p.last_stamp == 1.01
+
+
+def _gappy_stream(rate_hz: float, seconds: float, seed: int) -> list[int]:
+    """Stamps [ns] of a ``rate_hz`` stream with +-2 % jitter, 30 % of the samples lost at random
+    and bursts of up to 8 lost in a row (a loaded reader), seeded."""
+    import random
+
+    rng = random.Random(seed)
+    period = 1e9 / rate_hz
+    out: list[int] = []
+    k, n = 0, round(seconds * rate_hz)
+    while k < n:
+        if rng.random() < 0.05:
+            k += rng.randint(2, 8)  # a burst lost
+            continue
+        if rng.random() >= 0.3:
+            out.append(round((k + rng.uniform(-0.02, 0.02)) * period))
+        k += 1
+    return out
+
+
+@pytest.mark.parametrize("rate_hz", [10.0, 50.0, 200.0, 1000.0])
+def test_silence_timeout_is_n_periods_and_at_least_the_floor(rate_hz: float) -> None:
+    """max(input_timeout, N periods): lost samples shorter than that never read as silence, and the
+    controller steps over them; a longer silence is stale at once (the period from the stamps)."""
+    from thrust_estimator.core.input_monitor import InputMonitor
+
+    timeout, periods = 0.2, 10.0
+    expected = max(timeout, periods / rate_hz)
+    inp = ControllerInput(timeout, 0.5, now_ns=0, timeout_periods=periods)
+    assert inp.silence_timeout == timeout  # the period unknown: the floor alone
+    monitor = InputMonitor("shaft/state")
+    stamps = _gappy_stream(rate_hz, 60.0, seed=int(rate_hz))
+    have = False
+    gaps = 0
+    report_at = 1_000_000_000
+    for prev, stamp in zip([None, *stamps], stamps, strict=False):
+        monitor.stamp(stamp)
+        if stamp >= report_at:  # the node's diagnostics period: the monitor learns the period
+            monitor.report(stamp * 1e-9)
+            inp.period_ns = monitor.period_ns
+            report_at += 1_000_000_000
+        if prev is not None and inp.period_ns:
+            silence = stamp - prev  # the reader took each sample as it was stamped
+            stale = inp.check_stale(stamp - 1)  # just before the sample that ends the silence
+            assert stale == (silence - 1 > inp.silence_timeout * 1e9), (silence, inp.silence_timeout)
+            gaps += silence > 1.5e9 / rate_hz
+        action, _dt = inp.state(stamp, stamp, have_output=have)
+        if prev is not None and inp.period_ns and stamp - prev <= inp.silence_timeout * 1e9:
+            assert action == "step", "a loss shorter than the silence timeout is stepped over"
+        have = True
+    assert gaps > 100, "the stream has many gaps"
+    assert inp.silence_timeout == pytest.approx(expected, rel=0.03)
+    silence_ns = round(inp.silence_timeout * 1e9)
+    assert not inp.check_stale(stamps[-1] + silence_ns)
+    assert inp.check_stale(stamps[-1] + silence_ns + MS), "a longer silence is stale"
+    assert inp.state(stamps[-1] + silence_ns + 2 * MS, stamps[-1] + silence_ns + 2 * MS, True)[0] == "restart"
+
+
+def test_silence_timeout_follows_reconfigure() -> None:
+    inp = ControllerInput(0.2, 0.5, now_ns=0, timeout_periods=10.0)
+    inp.period_ns = 100 * MS  # 10 Hz: ten periods are 1 s
+    inp.state(1000 * MS, 0, have_output=False)
+    assert not inp.check_stale(1000 * MS)
+    assert inp.check_stale(1001 * MS)
+    inp.configure(0.2, 0.5, timeout_periods=1.0)
+    assert inp.silence_timeout == 0.2
+    inp.configure(2.0, 0.5)
+    assert inp.silence_timeout == 2.0

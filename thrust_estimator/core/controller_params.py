@@ -264,7 +264,19 @@ class ControllerConfig:
         AntiWindupParams, doc="anti-windup", default_factory=AntiWindupParams
     )
     input_timeout: float = param(
-        0.2, doc="no shaft/state for this long -> zero torque", unit="s", low=0.0, low_open=True
+        0.2,
+        doc="no shaft/state for this long (or input_timeout_periods periods when longer) -> zero torque",
+        unit="s",
+        low=0.0,
+        low_open=True,
+    )
+    input_timeout_periods: float = param(
+        10.0,
+        doc="silence timeout in periods of shaft/state (learnt from its stamps) when longer than "
+        "input_timeout: a slow stream is not stale after fewer lost samples in a row",
+        unit="-",
+        low=1.0,
+        high=1.0e6,
     )
     estimate_timeout: float = param(
         0.5, doc="oldest thrust/estimate (by stamp) used in thrust_feedback", unit="s", low=0.0, low_open=True

@@ -14,12 +14,13 @@ kind               condition                                       action
 ``step``           otherwise: ``dt`` = stamp - last accepted        step
 =================  ==============================================  ==========
 
-(the estimator: ``input.max_gap``, ``input.max_backstep``; the controller: ``input_timeout`` and
-``max_backstep = 0``, so any stamp going back restarts it).  :class:`ControllerInput` adds the
-controller node's rules: a duplicate repeats the last command, a restart steps by
-:data:`RESTART_DT`, a thrust estimate is used only while fresh, and with no sample for
-``input_timeout`` the input is stale (one zero command, restart from the next sample), and a
-thrust set-point that is not finite or beyond ``max_thrust`` is refused and counted
+(the estimator: ``input.max_gap``, ``input.max_backstep``; the controller: its silence timeout
+:attr:`ControllerInput.silence_timeout` and ``max_backstep = 0``, so any stamp going back
+restarts it).  :class:`ControllerInput` adds the controller node's rules: a duplicate repeats
+the last command, a restart steps by :data:`RESTART_DT`, a thrust estimate is used only while
+fresh, with no sample for the silence timeout (``input_timeout``, or ``input_timeout_periods``
+periods of the stream when longer) the input is stale (one zero command, restart from the next
+sample), and a thrust set-point that is not finite or beyond ``max_thrust`` is refused and counted
 (:attr:`ControllerInput.counters`).  :class:`SpikeFilter` is the one physical-plausibility test of a
 measured shaft speed (range and rate of change between accepted samples, docs/estimator.md "Input
 faults"), used by the estimator and the controller.
@@ -216,11 +217,16 @@ class StampPolicy:
 class ControllerInput:
     """The controller node's input policy over integer-nanosecond stamps and arrival times.
 
-    ``input_timeout`` [s]: a longer stamp step restarts, and no sample for this long (by
-    arrival, node clock) is stale; ``estimate_timeout`` [s]: the oldest thrust estimate (by stamp,
-    against the shaft sample) that is used; ``max_thrust`` [N]: the largest |T_d| accepted
-    (:meth:`setpoint`).  ``now_ns`` is the arrival time of the start (the input is stale
-    ``input_timeout`` after it with no sample).
+    The silence timeout (:attr:`silence_timeout`) is ``max(input_timeout, timeout_periods *
+    period)``: ``input_timeout`` [s] is its floor, and for a slow stream it is ``timeout_periods``
+    of the stream's period (:attr:`period_ns`, learnt from the stamps by the node's
+    :class:`~thrust_estimator.core.input_monitor.InputMonitor`; 0 while unknown: the floor alone),
+    so that a burst of lost samples shorter than that never reads as silence.  A longer stamp step
+    restarts, and no sample for this long (by arrival: the node clock when the sample is taken) is
+    stale.  ``estimate_timeout`` [s]: the oldest thrust estimate (by stamp, against the shaft
+    sample) that is used; ``max_thrust`` [N]: the largest |T_d| accepted (:meth:`setpoint`).
+    ``now_ns`` is the arrival time of the start (the input is stale ``input_timeout`` after it
+    with no sample).
     """
 
     __slots__ = (
@@ -232,15 +238,25 @@ class ControllerInput:
         "estimate_timeout",
         "input_timeout",
         "max_thrust",
+        "period_ns",
         "stale",
+        "timeout_periods",
     )
 
     def __init__(
-        self, input_timeout: float, estimate_timeout: float, now_ns: int, max_thrust: float = math.inf
+        self,
+        input_timeout: float,
+        estimate_timeout: float,
+        now_ns: int,
+        max_thrust: float = math.inf,
+        timeout_periods: float = 0.0,
     ) -> None:
         self.input_timeout = input_timeout
         self.estimate_timeout = estimate_timeout
         self.max_thrust = max_thrust
+        self.timeout_periods = timeout_periods
+        self.period_ns = 0
+        """The stream's period [ns] (0: unknown); the node sets it from its InputMonitor."""
         self._stamps = StampPolicy(input_timeout, 0.0, 1e-9)
         self._arrival = now_ns
         self._estimate: tuple[int, float] | None = None
@@ -249,14 +265,24 @@ class ControllerInput:
         self.stale = False
 
     def configure(
-        self, input_timeout: float, estimate_timeout: float, max_thrust: float | None = None
+        self,
+        input_timeout: float,
+        estimate_timeout: float,
+        max_thrust: float | None = None,
+        timeout_periods: float | None = None,
     ) -> None:
-        """New timeouts [s] (and set-point bound [N]); the state is kept."""
+        """New timeouts [s] (and set-point bound [N], silence in periods); the state is kept."""
         self.input_timeout = input_timeout
         self.estimate_timeout = estimate_timeout
         if max_thrust is not None:
             self.max_thrust = max_thrust
-        self._stamps.max_gap = input_timeout
+        if timeout_periods is not None:
+            self.timeout_periods = timeout_periods
+
+    @property
+    def silence_timeout(self) -> float:
+        """``max(input_timeout, timeout_periods * period)`` [s]: the silence that is stale."""
+        return max(self.input_timeout, self.timeout_periods * self.period_ns * 1e-9)
 
     @property
     def counters(self) -> dict[str, int]:
@@ -299,12 +325,13 @@ class ControllerInput:
 
         ``("repeat", nan)``: a duplicate stamp while there is a last command (send it again);
         ``("restart", RESTART_DT)``: the first sample, a stamp going back, a step longer than
-        ``input_timeout`` (or a duplicate with no command to repeat): reset the controller and
+        :attr:`silence_timeout` (or a duplicate with no command to repeat): reset the controller and
         step it by :data:`RESTART_DT`; ``("step", dt)``: step by the stamp difference dt [s].
         """
         self._arrival = arrival_ns
         self.stale = False
         stamps = self._stamps
+        stamps.max_gap = self.silence_timeout
         if have_output and stamps.last_stamp is not None and stamp_ns == stamps.last_stamp:
             return "repeat", math.nan
         kind = stamps.admit(stamp_ns)
@@ -332,7 +359,7 @@ class ControllerInput:
 
         :attr:`stale` turns True on that first call (the caller commands zero torque once).
         """
-        if now_ns - self._arrival <= self.input_timeout * 1e9:
+        if now_ns - self._arrival <= self.silence_timeout * 1e9:
             return False
         if not self.stale:
             self.stale = True

@@ -17,7 +17,8 @@ Services: ``~/reset`` (std_srvs/Trigger) restarts the controller from the next s
 stamp gap); ``~/enable`` (std_srvs/SetBool): false commands zero torque at once and for every
 sample until true (the diagnostics say "disabled", WARN), true restarts from the next sample.
 
-A timer checks every ``input_timeout / 4``: with no shaft/state for ``input_timeout`` (node clock,
+A timer checks every ``input_timeout / 4``: with no shaft/state for the silence timeout
+``max(input_timeout, input_timeout_periods * period)`` (the period learnt from the stamps; node clock,
 ``/clock`` under ``use_sim_time``: a paused clock never times out; also right after start) the
 node publishes one zero torque command, says so in the diagnostics (ERROR) and in a warning
 throttled to one per 5 s, and restarts from the next sample. Every key of config/controller.yaml
@@ -87,7 +88,11 @@ class ControllerNode(Node):
         # the start counts as an arrival: stale after input_timeout
         self._node_clock = NodeClock(self, self._on_clock_back)
         self._input = ControllerInput(
-            cfg.input_timeout, cfg.estimate_timeout, self._now(), max_thrust=cfg.input.max_thrust
+            cfg.input_timeout,
+            cfg.estimate_timeout,
+            self._now(),
+            max_thrust=cfg.input.max_thrust,
+            timeout_periods=cfg.input_timeout_periods,
         )
         self._last_out: ControlOutput | None = None
         self._samples = 0
@@ -137,7 +142,9 @@ class ControllerNode(Node):
     def _on_params(self, cfg: ControllerConfig) -> None:
         old = self._controller.config
         self._controller.reconfigure(cfg)
-        self._input.configure(cfg.input_timeout, cfg.estimate_timeout, cfg.input.max_thrust)
+        self._input.configure(
+            cfg.input_timeout, cfg.estimate_timeout, cfg.input.max_thrust, cfg.input_timeout_periods
+        )
         if (old.input_timeout, old.diagnostics_period) != (cfg.input_timeout, cfg.diagnostics_period):
             self._make_timers()
         self.get_logger().info(f"configuration changed: mode {cfg.mode}")
@@ -150,8 +157,13 @@ class ControllerNode(Node):
         """The node clock jumped back: forget arrivals, the estimate and the warning time; restart."""
         cfg = self.params
         self._input = ControllerInput(
-            cfg.input_timeout, cfg.estimate_timeout, now, max_thrust=cfg.input.max_thrust
+            cfg.input_timeout,
+            cfg.estimate_timeout,
+            now,
+            max_thrust=cfg.input.max_thrust,
+            timeout_periods=cfg.input_timeout_periods,
         )
+        self._input.period_ns = self._input_monitor.period_ns
         self._controller.reset()
         self._last_out = None
         self._surge_arrival = None
@@ -274,7 +286,7 @@ class ControllerNode(Node):
             self._last_warn = now
             self._stale_warnings += 1
             self.get_logger().warning(
-                f"no shaft/state for {self.params.input_timeout:g} s: commanding zero torque"
+                f"no shaft/state for {self._input.silence_timeout:g} s: commanding zero torque"
             )
 
     def stale_inputs(self) -> list[str]:
@@ -303,6 +315,7 @@ class ControllerNode(Node):
             "internal_errors": self._internal_errors,
             "clock_jumps_back": self._node_clock.jumps_back,
             "stale_warnings": self._stale_warnings,
+            "silence_timeout_s": self._input.silence_timeout,
             "stale_inputs": ",".join(stale) or "none",
             "thrust_setpoint": self._setpoint,
             "gain_condition": gain_condition_text(self.params),
@@ -322,6 +335,7 @@ class ControllerNode(Node):
             publisher_names(self, self._sub_state.topic_name),
             shared=self._other_joints > 0,
         )
+        self._input.period_ns = self._input_monitor.period_ns  # the silence timeout in periods
         values = self.diagnostic_values()
         stale = values["stale_inputs"]
         health = self._health.status(seconds(self._now()))
