@@ -220,3 +220,20 @@ def test_silence_timeout_follows_reconfigure() -> None:
     assert inp.silence_timeout == 0.2
     inp.configure(2.0, 0.5)
     assert inp.silence_timeout == 2.0
+
+
+def test_the_sample_pipeline_counts_every_key_of_its_groups_once() -> None:
+    """SAMPLE_DROP_KEYS, REINIT_KEYS, DIAGNOSED_KEYS are disjoint keys of the pipeline's counters;
+    a negative stamp is counted and never reaches the estimator."""
+    from thrust_estimator.config.factory import load_estimator_params
+    from thrust_estimator.core.pipeline import DIAGNOSED_KEYS, REINIT_KEYS, SAMPLE_DROP_KEYS, SamplePipeline
+    from thrust_estimator.core.speed_aid import build_estimator
+
+    pipe = SamplePipeline(build_estimator(load_estimator_params(None)))
+    groups = (*SAMPLE_DROP_KEYS, *REINIT_KEYS, *DIAGNOSED_KEYS)
+    assert len(set(groups)) == len(groups)
+    assert set(groups) <= set(pipe.counters)
+    assert pipe.state(-1, 30.0, 1.0) is None
+    assert pipe.state(1_000_000_000, 30.0, 1.0) is not None
+    assert pipe.counters["negative_stamp"] == 1
+    assert pipe.counters["accepted"] == 1

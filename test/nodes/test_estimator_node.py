@@ -180,3 +180,86 @@ def test_input_depth_is_the_parameter(overrides: list[Parameter], depth: int) ->
         assert subs["/shaft/state"].depth == depth
         assert subs["/shaft/state"].reliability == ReliabilityPolicy.BEST_EFFORT
         assert not node.set_parameters([Parameter("input_depth", value=5)])[0].successful
+
+
+def _real_stream(seed: int) -> list[tuple[int, float, float]]:
+    """(stamp [ns], omega, Q_m) at 200 Hz with +-50 us jitter, a duplicate, an out-of-order stamp,
+    an omega glitch (x5), a NaN, a negative stamp, a 10 s jump back and a 1 s gap; seeded."""
+    import random
+
+    rng = random.Random(seed)
+    t0 = 1_700_000_000 * SEC
+    out: list[tuple[int, float, float]] = []
+    for k in range(400):
+        stamp = t0 + k * 5_000_000 + rng.randint(-50_000, 50_000)
+        if k >= 300:
+            stamp += SEC  # a gap
+        if 250 <= k < 300:
+            stamp -= 10 * SEC  # the stamps jump back
+        omega = 30.0 + 2.0 * math.sin(k / 40.0) + rng.gauss(0.0, 0.02)
+        out.append((stamp, omega, 0.8 + 0.05 * math.sin(k / 40.0) + rng.gauss(0.0, 0.005)))
+    out[60] = (out[59][0], *out[60][1:])  # a duplicate stamp
+    out[90] = (out[89][0] - 1_000, *out[90][1:])  # 1 us back: out of order
+    out[120] = (out[120][0], 5.0 * out[120][1], out[120][2])  # a glitch of omega
+    out[150] = (out[150][0], math.nan, out[150][2])  # not finite
+    out[170] = (-5_000_000, *out[170][1:])  # a negative stamp
+    return out
+
+
+def test_the_node_and_replay_give_the_same_estimates_and_counters(tmp_path: Any) -> None:
+    """One per-sample path (core.pipeline): the same real-looking samples, one at a time into the
+    node and as a bag into replay, give identical estimates (bit for bit) and counters."""
+    from thrust_estimator.bag import BagWriter, iter_estimates
+    from thrust_estimator.bag.codec import serialize_joint_state
+    from thrust_estimator.bag.metadata import JOINT_STATE
+    from thrust_estimator.config.factory import load_estimator_params
+    from thrust_estimator.runs.replay import replay_bag
+
+    samples = _real_stream(seed=20)
+    bag = tmp_path / "in"
+    with BagWriter(bag) as writer:  # logged as received: in the order published, every 5 ms
+        for k, (stamp, omega, qm) in enumerate(samples):
+            body = serialize_joint_state(stamp, omega, qm)
+            writer.write_raw("/shaft/state", JOINT_STATE, 1_700_000_100 * SEC + k * 5_000_000, body)
+    replayed: list[tuple[int, float, float]] = []  # in the order replay computed them
+    res = replay_bag(
+        bag,
+        load_estimator_params(None),
+        tmp_path / "out",
+        on_estimate=lambda stamp, est: replayed.append((stamp, est.thrust, est.torque)),
+    )
+    written = [(s, t, q) for _log, s, t, q in iter_estimates(tmp_path / "out")]
+    assert sorted(written) == sorted(replayed)
+
+    with RosHarness() as ros:
+        node = ros.add(EstimatorNode(context=ros.context))
+        got = ros.collect("thrust/estimate", WrenchStamped)
+        pub = ros.publisher("shaft/state", JointState)
+        assert ros.wait_for_subscribers(pub)
+        (sub,) = [s for s in ros.helper_node.subscriptions if s.topic_name == "/thrust/estimate"]
+        assert ros.spin_until(lambda: sub.get_publisher_count() >= 1)
+
+        def taken(n: int) -> bool:
+            """The node took n samples and the collector every estimate of them."""
+            values = node.diagnostic_values()
+            return bool(values["samples"] == n and values["estimates"] == len(got))
+
+        for i, (stamp, omega, qm) in enumerate(samples):
+            pub.publish(_state(stamp, omega, qm))
+            assert ros.spin_until(lambda n=i + 1: taken(n)), i  # type: ignore[misc]
+        values = node.diagnostic_values()
+    live = [(_stamp(m), m.wrench.force.x, m.wrench.torque.x) for m in got]
+    assert len(live) == len(replayed)
+    assert [i for i, (a, b) in enumerate(zip(live, replayed, strict=True)) if a != b] == []
+    assert res.rejected == {
+        "nonfinite": 1,
+        "duplicate": 1,
+        "out_of_order": 1,
+        "spike_omega": 1,
+        "negative_stamp": 1,
+    }
+    assert res.reinitialised == {"gap": 1, "time_backwards": 1}
+    node_rejected = {k.split(".", 1)[1]: v for k, v in values.items() if k.startswith("rejected.") and v}
+    node_reinit = {k.split(".", 1)[1]: v for k, v in values.items() if k.startswith("reinitialised.") and v}
+    assert node_rejected == res.rejected
+    assert node_reinit == res.reinitialised

@@ -71,9 +71,10 @@ from thrust_estimator.config.parameters import (
     joint_overrides,
     node_parameters,
 )
-from thrust_estimator.core.estimator import COUNTER_KEYS, DROP_KEYS, EstimatorParams
+from thrust_estimator.core.estimator import COUNTER_KEYS, EstimatorParams
 from thrust_estimator.core.health import OK, OutputHealth, template_literal
 from thrust_estimator.core.input_monitor import InputMonitor, InputReport
+from thrust_estimator.core.pipeline import REINIT_KEYS, SAMPLE_DROP_KEYS, SamplePipeline
 from thrust_estimator.core.speed_aid import aid_diagnostics, build_estimator, reconfigure_estimator
 from thrust_estimator.core.timestamps import StampSeconds, seconds
 from thrust_estimator.nodes.binder import ParameterBinder, parameter_overrides
@@ -91,8 +92,8 @@ from thrust_estimator.nodes.run import run_node
 __all__ = ["NODE_NAME", "EstimatorNode", "main"]
 
 NODE_NAME = ESTIMATOR_NODE
-REINIT_REASONS = ("gap", "time_backwards")  # observer re-initialised, estimate published
-OTHER_COUNTERS = tuple(k for k in COUNTER_KEYS if k not in DROP_KEYS and k not in REINIT_REASONS)
+REINIT_REASONS = REINIT_KEYS  # observer re-initialised, estimate published
+OTHER_COUNTERS = tuple(k for k in COUNTER_KEYS if k not in SAMPLE_DROP_KEYS and k not in REINIT_REASONS)
 """The estimator's counters that are neither a drop (``rejected.*``) nor a restart (``count.*``)."""
 DIAGNOSTIC_PERIOD_S = 1.0
 STALE_AFTER_S = 1.0
@@ -107,6 +108,15 @@ _QUIET = (diagnostic_level(DiagnosticStatus.OK), diagnostic_level(DiagnosticStat
 class _Channel:
     """One joint: its estimator, publishers and counters."""
 
+    @property
+    def estimator(self) -> Any:
+        """The joint's estimator (that of its pipeline)."""
+        return self.pipeline.estimator
+
+    @estimator.setter
+    def estimator(self, estimator: Any) -> None:
+        self.pipeline.estimator = estimator
+
     def __init__(
         self,
         node: Node,
@@ -115,11 +125,12 @@ class _Channel:
         prefix: str,
         params: EstimatorParams,
         now: float,
+        seconds: StampSeconds,
     ) -> None:
         self.joint = joint
-        self.estimator = build_estimator(params)
+        self.pipeline = SamplePipeline(build_estimator(params), seconds)  # replay's per-sample path
         self.health = OutputHealth(f"{prefix}thrust/estimate")
-        self.seen_counters = self.estimator.counters  # for the reason of the next refusal
+        self.seen_counters = self.pipeline.counters  # for the reason of the next refusal
         self.arrivals = 0
         self.arrivals_at_diag = 0
         self.arrivals_at_mark = 0
@@ -154,9 +165,9 @@ def _malformed_text(error: str) -> str:
 
 def _rejection_text(ch: _Channel) -> str:
     """The template of the counter the last refused sample of ``ch`` raised (OutputHealth)."""
-    now = ch.estimator.counters
+    now = ch.pipeline.counters
     seen, ch.seen_counters = ch.seen_counters, now
-    for key in DROP_KEYS:
+    for key in SAMPLE_DROP_KEYS:
         if now.get(key, 0) > seen.get(key, 0):
             return REJECTION_TEXT.get(key, f"{{n}} samples rejected ({key})")
     return "{n} samples rejected"
@@ -192,7 +203,7 @@ class EstimatorNode(Node):
         self._input_monitor = InputMonitor("shaft/state")  # rate, losses, two sources: from the stamps
         self._input_report = InputReport(OK, "", {})
         self._channels = [
-            _Channel(self, self._endpoints, name, f"{name}/" if self._multi else "", cfg, now)
+            _Channel(self, self._endpoints, name, f"{name}/" if self._multi else "", cfg, now, self._seconds)
             for name, cfg in zip(names, self._configs(), strict=True)
         ]
         self._pub_diag = self.create_publisher(
@@ -341,7 +352,7 @@ class EstimatorNode(Node):
 
     def _estimate(self, ch: _Channel, stamp: int, omega: float, torque: float) -> None:
         try:
-            est = ch.estimator.update(self._seconds(stamp), omega, torque)
+            est = ch.pipeline.state(stamp, omega, torque)
         except Exception as exc:  # never the end of the node: counted, diagnosed (ERROR), logged
             self._internal_error(ch, exc)
             return
@@ -376,9 +387,8 @@ class EstimatorNode(Node):
         except MalformedMessageError:
             self._channels[0].malformed["vessel/velocity: malformed"] += 1
             return
-        t = self._seconds(stamp)
         for ch in self._channels:
-            ch.estimator.update_velocity(t, values[0])
+            ch.pipeline.velocity(stamp, values[0])
 
     # -- diagnostics ---------------------------------------------------------------------------
     def diagnostic_values(self, joint: str | None = None) -> dict[str, object]:
@@ -411,8 +421,8 @@ class EstimatorNode(Node):
             **aid_diagnostics(estimator),
             **self._input_report.values,
         }
-        counters = estimator.counters
-        for reason in DROP_KEYS:
+        counters = ch.pipeline.counters
+        for reason in SAMPLE_DROP_KEYS:
             values[f"rejected.{reason}"] = int(counters.get(reason, 0))
         for reason in REINIT_REASONS:
             values[f"reinitialised.{reason}"] = int(counters.get(reason, 0))
@@ -433,8 +443,8 @@ class EstimatorNode(Node):
     @staticmethod
     def _refused(ch: _Channel) -> int:
         """Samples of ``ch`` rejected or malformed so far (the sum of ``rejected.*`` and ``malformed.*``)."""
-        counters = ch.estimator.counters
-        return sum(int(counters.get(r, 0)) for r in DROP_KEYS) + sum(ch.malformed.values())
+        counters = ch.pipeline.counters
+        return sum(int(counters.get(r, 0)) for r in SAMPLE_DROP_KEYS) + sum(ch.malformed.values())
 
     @staticmethod
     def _restart_rate_window(ch: _Channel, now: float) -> None:

@@ -51,8 +51,9 @@ from thrust_estimator.bag.reader import check_topic_type, open_bag_reader, readi
 from thrust_estimator.bag.writer import BagWriter
 from thrust_estimator.config.paths import check_output_paths, output_error
 from thrust_estimator.core.errors import InputError
+from thrust_estimator.core.pipeline import DIAGNOSED_KEYS, REINIT_KEYS, SAMPLE_DROP_KEYS, SamplePipeline
 from thrust_estimator.core.speed_aid import SpeedAidedEstimator, build_estimator
-from thrust_estimator.core.timestamps import StampSeconds, seconds_since
+from thrust_estimator.core.timestamps import seconds_since
 
 if TYPE_CHECKING:
     from thrust_estimator.core.estimator import Estimate, EstimatorParams
@@ -81,16 +82,9 @@ FloatArray = npt.NDArray[np.float64]
 ESTIMATE_TOPIC: Final = "/thrust/estimate"
 ESTIMATE_CT_TOPIC: Final = "/thrust/estimate_ct"
 INFLOW_TOPIC: Final = "/inflow/estimate"
-DROP_REASONS: Final = (  # dropped by the core (or, negative_stamp, by the replay): no output
-    "nonfinite",
-    "duplicate",
-    "out_of_order",
-    "spike_omega",
-    "spike_torque",
-    "negative_stamp",
-)
-DIAGNOSED: Final = ("stuck", "clamped")  # estimate written, the condition counted
-REINIT_REASONS: Final = ("gap", "time_backwards", "spike_restart")  # observer restarted, estimate written
+DROP_REASONS: Final = SAMPLE_DROP_KEYS  # no output
+DIAGNOSED: Final = DIAGNOSED_KEYS  # estimate written, the condition counted
+REINIT_REASONS: Final = REINIT_KEYS  # observer restarted, estimate written
 _WARMUP_S: Final = 2.0  # accuracy is evaluated after the first 2 s (observer transient)
 
 
@@ -332,7 +326,7 @@ class _Replay:
         self.joint = joint
         self.result = result
         self.on_estimate = on_estimate
-        self.seconds = StampSeconds()  # input stamps [ns] as seconds since the first one
+        self.pipeline = SamplePipeline(estimator)  # the node's per-sample path
         self.series: list[tuple[int, float, float, float, float, float]] = []  # stamp, w, T, Q, T_CT, T_st
         self.truth: list[tuple[int, float, float]] = []
         self.inflow: list[tuple[int, float]] = []
@@ -352,7 +346,7 @@ class _Replay:
             self._malformed(f"{topic}: malformed")
             return
         if topic == self.plan.velocity:
-            self.estimator.update_velocity(self.seconds(stamp), values[0])
+            self.pipeline.velocity(stamp, values[0])
         elif topic == self.plan.truth:
             self.truth.append((stamp, values[0], values[3]))
         elif topic == self.plan.inflow:
@@ -366,11 +360,7 @@ class _Replay:
         except MalformedMessageError as err:
             self._malformed(str(err))
             return
-        if stamp < 0:  # a bad stamp is a bad sample (a bag cannot hold it as a log time)
-            rejected = self.result.rejected
-            rejected["negative_stamp"] = rejected.get("negative_stamp", 0) + 1
-            return
-        est = self.estimator.update(self.seconds(stamp), omega, qm)
+        est = self.pipeline.state(stamp, omega, qm)
         if est is not None:
             self._write(stamp, omega, est)
 
@@ -392,9 +382,9 @@ class _Replay:
 
     def finish(self) -> None:
         """Fill the result's counters and, with truth in the bag, its accuracy rows."""
-        counters = self.estimator.counters
+        counters = self.pipeline.counters
         result = self.result
-        result.rejected = {k: int(counters[k]) for k in DROP_REASONS if counters.get(k)} | result.rejected
+        result.rejected = {k: int(counters[k]) for k in DROP_REASONS if counters.get(k)}
         result.diagnosed = {k: int(counters[k]) for k in DIAGNOSED if counters.get(k)}
         result.reinitialised = {k: int(counters[k]) for k in REINIT_REASONS if counters.get(k)}
         if self.aided is not None:
