@@ -1,10 +1,10 @@
 """Node ``shaft_speed_controller`` (executable ``controller``): shaft-speed control, axial-flow compensation.
 
-Subscribes (BEST_EFFORT, depth 5): ``thrust/setpoint`` (std_msgs/Float64, T_d [N]; 0 until the first
-one), ``shaft/state`` (sensor_msgs/JointState, velocity = omega [rad/s] of ``joint_name``, index 0
-when ``name`` is empty), ``vessel/velocity`` (geometry_msgs/TwistStamped, linear.x = U [m/s]) and
-``thrust/estimate`` (geometry_msgs/WrenchStamped, force.x = T_hat_p [N]; used in mode thrust_feedback
-when its stamp is at most ``estimate_timeout`` older than the shaft sample).
+Subscribes (BEST_EFFORT, depth ``input_depth``, default 20): ``thrust/setpoint`` (std_msgs/Float64,
+T_d [N]; 0 until the first one), ``shaft/state`` (sensor_msgs/JointState, velocity = omega [rad/s]
+of ``joint_name``, index 0 when ``name`` is empty), ``vessel/velocity`` (geometry_msgs/TwistStamped,
+linear.x = U [m/s]) and ``thrust/estimate`` (geometry_msgs/WrenchStamped, force.x = T_hat_p [N]; used
+in mode thrust_feedback when its stamp is at most ``estimate_timeout`` older than the shaft sample).
 
 Publishes (RELIABLE, depth 10): ``motor/torque_command`` (std_msgs/Float64, Q_md [N m]) once per
 ``shaft/state`` sample, the controller stepped by the difference of the header stamps (the first
@@ -17,7 +17,8 @@ Services: ``~/reset`` (std_srvs/Trigger) restarts the controller from the next s
 stamp gap); ``~/enable`` (std_srvs/SetBool): false commands zero torque at once and for every
 sample until true (the diagnostics say "disabled", WARN), true restarts from the next sample.
 
-A timer checks every ``input_timeout / 4``: with no shaft/state for ``input_timeout`` (node clock,
+A timer checks every ``input_timeout / 4``: with no shaft/state for the silence timeout
+``max(input_timeout, input_timeout_periods * period)`` (the period learnt from the stamps; node clock,
 ``/clock`` under ``use_sim_time``: a paused clock never times out; also right after start) the
 node publishes one zero torque command, says so in the diagnostics (ERROR) and in a warning
 throttled to one per 5 s, and restarts from the next sample. Every key of config/controller.yaml
@@ -55,7 +56,7 @@ from thrust_estimator.nodes.clock import NodeClock
 from thrust_estimator.nodes.diagnostics import diagnostic_level, make_diagnostic_array
 from thrust_estimator.nodes.endpoints import publisher_names
 from thrust_estimator.nodes.messages import joint_velocity
-from thrust_estimator.nodes.qos import QOS_PUBLISHER, QOS_SUBSCRIBER
+from thrust_estimator.nodes.qos import QOS_PUBLISHER, subscriber_qos
 from thrust_estimator.nodes.run import run_node
 from thrust_estimator.nodes.stamps import stamp_to_ns
 
@@ -76,7 +77,9 @@ class ControllerNode(Node):
         self._binder: ParameterBinder[ControllerConfig] = ParameterBinder(
             self, node_parameters(NODE_NAME), ControllerConfig.from_mapping, on_change=self._on_params
         )
-        self._joint = JointSettings(**self._binder.fixed).joint_name
+        settings = JointSettings(**self._binder.fixed)
+        self._joint = settings.joint_name
+        qos_in = subscriber_qos(settings.input_depth)
         self._controller = build_controller(self._binder.value)
         self._setpoint = 0.0
         self._surge: float | None = None
@@ -85,7 +88,11 @@ class ControllerNode(Node):
         # the start counts as an arrival: stale after input_timeout
         self._node_clock = NodeClock(self, self._on_clock_back)
         self._input = ControllerInput(
-            cfg.input_timeout, cfg.estimate_timeout, self._now(), max_thrust=cfg.input.max_thrust
+            cfg.input_timeout,
+            cfg.estimate_timeout,
+            self._now(),
+            max_thrust=cfg.input.max_thrust,
+            timeout_periods=cfg.input_timeout_periods,
         )
         self._last_out: ControlOutput | None = None
         self._samples = 0
@@ -102,10 +109,10 @@ class ControllerNode(Node):
         self._pub_cmd = self.create_publisher(Float64, "motor/torque_command", QOS_PUBLISHER)
         self._pub_drive = self.create_publisher(Float64, "motor/drive_command", QOS_PUBLISHER)
         self._pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", QOS_PUBLISHER)
-        self.create_subscription(Float64, "thrust/setpoint", self._on_setpoint, QOS_SUBSCRIBER)
-        self._sub_state = self.create_subscription(JointState, "shaft/state", self._on_state, QOS_SUBSCRIBER)
-        self.create_subscription(TwistStamped, "vessel/velocity", self._on_velocity, QOS_SUBSCRIBER)
-        self.create_subscription(WrenchStamped, "thrust/estimate", self._on_estimate, QOS_SUBSCRIBER)
+        self.create_subscription(Float64, "thrust/setpoint", self._on_setpoint, qos_in)
+        self._sub_state = self.create_subscription(JointState, "shaft/state", self._on_state, qos_in)
+        self.create_subscription(TwistStamped, "vessel/velocity", self._on_velocity, qos_in)
+        self.create_subscription(WrenchStamped, "thrust/estimate", self._on_estimate, qos_in)
         self._timers: list[Any] = []
         self._make_timers()
         self._enabled = True
@@ -135,7 +142,9 @@ class ControllerNode(Node):
     def _on_params(self, cfg: ControllerConfig) -> None:
         old = self._controller.config
         self._controller.reconfigure(cfg)
-        self._input.configure(cfg.input_timeout, cfg.estimate_timeout, cfg.input.max_thrust)
+        self._input.configure(
+            cfg.input_timeout, cfg.estimate_timeout, cfg.input.max_thrust, cfg.input_timeout_periods
+        )
         if (old.input_timeout, old.diagnostics_period) != (cfg.input_timeout, cfg.diagnostics_period):
             self._make_timers()
         self.get_logger().info(f"configuration changed: mode {cfg.mode}")
@@ -148,8 +157,13 @@ class ControllerNode(Node):
         """The node clock jumped back: forget arrivals, the estimate and the warning time; restart."""
         cfg = self.params
         self._input = ControllerInput(
-            cfg.input_timeout, cfg.estimate_timeout, now, max_thrust=cfg.input.max_thrust
+            cfg.input_timeout,
+            cfg.estimate_timeout,
+            now,
+            max_thrust=cfg.input.max_thrust,
+            timeout_periods=cfg.input_timeout_periods,
         )
+        self._input.period_ns = self._input_monitor.period_ns
         self._controller.reset()
         self._last_out = None
         self._surge_arrival = None
@@ -272,7 +286,7 @@ class ControllerNode(Node):
             self._last_warn = now
             self._stale_warnings += 1
             self.get_logger().warning(
-                f"no shaft/state for {self.params.input_timeout:g} s: commanding zero torque"
+                f"no shaft/state for {self._input.silence_timeout:g} s: commanding zero torque"
             )
 
     def stale_inputs(self) -> list[str]:
@@ -301,6 +315,7 @@ class ControllerNode(Node):
             "internal_errors": self._internal_errors,
             "clock_jumps_back": self._node_clock.jumps_back,
             "stale_warnings": self._stale_warnings,
+            "silence_timeout_s": self._input.silence_timeout,
             "stale_inputs": ",".join(stale) or "none",
             "thrust_setpoint": self._setpoint,
             "gain_condition": gain_condition_text(self.params),
@@ -320,6 +335,7 @@ class ControllerNode(Node):
             publisher_names(self, self._sub_state.topic_name),
             shared=self._other_joints > 0,
         )
+        self._input.period_ns = self._input_monitor.period_ns  # the silence timeout in periods
         values = self.diagnostic_values()
         stale = values["stale_inputs"]
         health = self._health.status(seconds(self._now()))
