@@ -19,6 +19,7 @@ from thrust_estimator.core.propeller import (
     OpenWaterCurve,
     OpenWaterPropeller,
     advance_ratio,
+    advance_ratio_of,
     fit_linear,
     wageningen,
 )
@@ -80,6 +81,15 @@ def test_wageningen_refuses_bad_geometry(pd: float, ae: float, z: float, name: s
     with pytest.raises(ParameterError) as err:
         wageningen(0.3, pd, ae, z)  # type: ignore[call-overload]
     assert err.value.name == name
+
+
+_FINITE = st.floats(-1e6, 1e6, allow_nan=False)
+
+
+@given(u_a=_FINITE, omega=_FINITE.filter(lambda w: abs(w) > 1e-6), diameter=st.floats(0.01, 20.0))
+def test_advance_ratio_of_is_advance_ratio(u_a: float, omega: float, diameter: float) -> None:
+    """The per-sample form of M1 (the estimator's C_T baseline, the speed aid's S1) is the home's J."""
+    assert advance_ratio_of(u_a, omega, diameter) == advance_ratio(u_a, omega, diameter)
 
 
 def test_advance_ratio_m1() -> None:

@@ -9,7 +9,7 @@ plant's hot loop are held against these by test/core/plant/test_rhs.py).
 Equation -> its one home (MODEL.md numbering; S1..S10 are the speed aid's, docs/MODEL.md):
 
 =========  =====================================================================================
-M1         :func:`propeller.advance_ratio`
+M1         :func:`propeller.advance_ratio`; per sample :func:`propeller.advance_ratio_of`
 M2, M3     :meth:`propeller.OpenWaterCurve.kt_at` / ``kq_at``;
            :meth:`propeller.OpenWaterPropeller.thrust_torque`
 M4         :meth:`propeller.OpenWaterCurve.efficiency`

@@ -34,7 +34,7 @@ from thrust_estimator.core.observer import (
     check_gains,
 )
 from thrust_estimator.core.plausibility import ShaftSampleTest, extrapolated_speed
-from thrust_estimator.core.propeller import OpenWaterPropeller
+from thrust_estimator.core.propeller import OpenWaterPropeller, advance_ratio_of
 from thrust_estimator.core.series import expand_propeller
 from thrust_estimator.core.shaft import Shaft
 from thrust_estimator.core.speed_aid_params import SpeedAidParams
@@ -293,7 +293,7 @@ class _Baselines:
             return ct * 0.5 * self._rho * vr2 * self._a0
         if omega != 0.0:
             cm = self._fwd if omega > 0.0 else self._rev
-            j = 2.0 * math.pi * u_a / (omega * d)
+            j = advance_ratio_of(u_a, omega, d)
             if cm.table.j_min <= j <= cm.table.j_max:
                 # inside the table: exactly K_T(J) rho D^4 |omega| omega / (4 pi^2)
                 return cm.kt_at(j) * self._static_c * abs(omega) * omega

@@ -41,6 +41,7 @@ __all__ = [
     "OpenWaterCurve",
     "OpenWaterPropeller",
     "advance_ratio",
+    "advance_ratio_of",
     "fit_linear",
     "quadratic_model",
     "wageningen",
@@ -202,6 +203,12 @@ def advance_ratio(u_a: ArrayLike, omega: ArrayLike, diameter: float) -> ArrayLik
         j = np.where(zero, np.sign(num) * np.inf, num / np.where(zero, 1.0, den))
     j = np.where(zero & (num == 0.0), 0.0, j)
     return _out(np.asarray(j, dtype=np.float64), scalar)
+
+
+def advance_ratio_of(u_a: float, omega: float, diameter: float) -> float:
+    """:func:`advance_ratio` for floats with ``omega * diameter != 0``, without checks (the per-sample
+    form; a test holds it against :func:`advance_ratio`)."""
+    return 2.0 * math.pi * u_a / (omega * diameter)
 
 
 def _polynomial(
@@ -436,7 +443,7 @@ class OpenWaterPropeller:
         d = self.diameter
         stopped = w == 0.0
         with np.errstate(over="ignore"):  # tiny |omega|: J -> +-inf, clamped to the table ends
-            j = 2.0 * math.pi * ua / (np.where(stopped, 1.0, w) * d)
+            j = advance_ratio(ua, w, d)
         j = np.where(stopped, 0.0, j)
         fwd = w >= 0.0
         kt = np.where(fwd, self.forward.kt_at(j), self.reverse.kt_at(j))

@@ -25,6 +25,7 @@ from thrust_estimator.core.errors import ParameterError
 from thrust_estimator.core.estimator import Estimate, EstimatorParams, ThrustEstimator
 from thrust_estimator.core.four_quadrant import m10_c_per_k
 from thrust_estimator.core.observer import GainReport
+from thrust_estimator.core.propeller import advance_ratio_of
 from thrust_estimator.core.speed_aid_params import SpeedAidParams
 from thrust_estimator.core.thrust_map import CurveMap, ThrustMap, interp_clamped
 
@@ -60,7 +61,7 @@ def measured_advance_ratio(cm: CurveMap, u_a: float, omega_hat: float) -> float:
         if u_a == 0.0:
             return 0.0
         return j_max if u_a > 0.0 else j_min
-    j = 2.0 * math.pi * u_a / den
+    j = advance_ratio_of(u_a, omega_hat, cm.diameter)
     if j >= j_max:
         return j_max
     if j <= j_min:
