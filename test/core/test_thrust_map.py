@@ -16,6 +16,7 @@ from thrust_estimator.core.thrust_map import (
     CurveMap,
     ThrustMap,
     ThrustMapParams,
+    advance_speed_estimate,
     g_qt_error,
 )
 
@@ -390,3 +391,16 @@ def test_extend_is_validated() -> None:
     with pytest.raises(ParameterError) as err:
         ThrustMapParams.from_mapping({"extend": "yes"})
     assert err.value.name == "thrust_map.extend"
+
+
+@given(
+    j=st.floats(-5.0, 5.0, allow_nan=False),
+    omega=st.floats(-500.0, 500.0).filter(lambda w: abs(w) > 1e-3),
+    diameter=st.floats(0.01, 20.0),
+)
+def test_advance_speed_estimate_inverts_m1(j: float, omega: float, diameter: float) -> None:
+    """M23 is M1 solved for u_a: the advance ratio of u_a_hat is J_hat again."""
+    from thrust_estimator.core.propeller import advance_ratio
+
+    u_a = advance_speed_estimate(j, omega, diameter)
+    assert advance_ratio(u_a, omega, diameter) == pytest.approx(j, rel=1e-12, abs=1e-12)

@@ -30,7 +30,8 @@ M17, M18   :meth:`observer.Observer.step`; gains and Proposition 1: :func:`obser
 M19        :meth:`thrust_map.CurveMap.kq_hat`
 M20        :meth:`thrust_map.CurveMap.invert` (zones, blend)
 M21        :meth:`propeller.OpenWaterCurve.gqt`; bounded: :meth:`thrust_map.CurveMap.gqt_bounded`
-M22, M23   :meth:`thrust_map.CurveMap.evaluate` (:meth:`thrust_map.ThrustMap.evaluate`)
+M22        :meth:`thrust_map.CurveMap.evaluate` (:meth:`thrust_map.ThrustMap.evaluate`)
+M23        :func:`thrust_map.advance_speed_estimate`
 000 Th. 1  :class:`axial_flow.AxialFlowObserver`
 000 Th. 2  :class:`controller.Controller` (parameters: :mod:`controller_params`),
            reference maps :func:`controller.thrust_to_speed`, :func:`controller.conventional_speed`

@@ -27,7 +27,7 @@ from thrust_estimator.core.four_quadrant import m10_c_per_k
 from thrust_estimator.core.observer import GainReport
 from thrust_estimator.core.propeller import advance_ratio_of
 from thrust_estimator.core.speed_aid_params import SpeedAidParams
-from thrust_estimator.core.thrust_map import CurveMap, ThrustMap, interp_clamped
+from thrust_estimator.core.thrust_map import CurveMap, ThrustMap, advance_speed_estimate, interp_clamped
 
 __all__ = [
     "AidState",
@@ -384,7 +384,7 @@ class SpeedAidedEstimator:
         dkq = _value_slope(js, kqs, j_t)[1]
         s = g * dkq / sq
         phi = s * s / (a_j + s * s) if a_j + s * s > 0.0 else 0.0
-        u_t = j_t * w_hat * d / (2.0 * math.pi)
+        u_t = advance_speed_estimate(j_t, w_hat, d)
         p = self._aid
         k = math.exp(-dt / p.inflow_learning_time)
         sxx, sxy = self._sxx[side], self._sxy[side]
@@ -466,7 +466,7 @@ class SpeedAidedEstimator:
             torque=e.torque,
             omega_hat=w_hat,
             j_hat=j_used,
-            u_a_hat=j_used * w_hat * d / (2.0 * math.pi),
+            u_a_hat=advance_speed_estimate(j_used, w_hat, d),
             zone=e.zone,
             thrust_ct=e.thrust_ct,
             thrust_static=e.thrust_static,

@@ -32,6 +32,7 @@ __all__ = [
     "MapResult",
     "ThrustMap",
     "ThrustMapParams",
+    "advance_speed_estimate",
     "g_qt_error",
     "interp_clamped",
 ]
@@ -40,6 +41,11 @@ FloatArray = npt.NDArray[np.float64]
 
 
 _ZONES = ("forward_zone2", "reverse_zone2")
+
+
+def advance_speed_estimate(j_hat: float, omega_hat: float, diameter: float) -> float:
+    """u_a_hat = J_hat omega_hat D / 2 pi [m/s] (M23): the advance speed of an advance ratio."""
+    return j_hat * omega_hat * diameter / (2.0 * math.pi)
 
 
 @dataclass(frozen=True, slots=True)
@@ -389,7 +395,7 @@ class CurveMap:
             rest = torque_hat - c * d * kq
             if rest != 0.0:
                 thrust += rest * (ex[0] if j_b <= self._j[0] else ex[1])
-        u_a = j_hat * omega_hat * d / (2.0 * math.pi)
+        u_a = advance_speed_estimate(j_hat, omega_hat, d)
         return MapResult(thrust=thrust, j_hat=j_hat, u_a_hat=u_a, zone=zone, kq_hat=kq)
 
 
