@@ -20,6 +20,7 @@ from typing import Any
 from thrust_estimator.core.errors import InputError, ParameterError
 from thrust_estimator.core.propeller import LinearFit, LinearThrustModel, quadratic_model
 from thrust_estimator.core.series import expand_propeller
+from thrust_estimator.core.surge import wake_advance_speed
 from thrust_estimator.core.validation import (
     build_section,
     check_fields,
@@ -85,8 +86,7 @@ class VehicleModel:
 
     def advance_speed(self, surge_speed: float) -> float:
         """u_a = (1 - w) U [m/s] (M5), w by the sign of ``surge_speed`` U [m/s]."""
-        w = self.wake_fraction_reverse if surge_speed < 0.0 else self.wake_fraction
-        return (1.0 - w) * surge_speed
+        return wake_advance_speed(surge_speed, self.wake_fraction, self.wake_fraction_reverse)
 
     @property
     def total_mass(self) -> float:

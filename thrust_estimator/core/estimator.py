@@ -38,6 +38,7 @@ from thrust_estimator.core.propeller import OpenWaterPropeller, advance_ratio_of
 from thrust_estimator.core.series import expand_propeller
 from thrust_estimator.core.shaft import Shaft
 from thrust_estimator.core.speed_aid_params import SpeedAidParams
+from thrust_estimator.core.surge import SurgeSpeed, wake_advance_speed
 from thrust_estimator.core.thrust_map import CurveMap, ThrustMap, ThrustMapParams
 from thrust_estimator.core.validation import build_section, check_fields, param, section
 
@@ -320,8 +321,7 @@ class ThrustEstimator:
         "_same",
         "_spikes",
         "_stamps",
-        "_u",
-        "_u_stamp",
+        "_surge",
         "last_estimate",
     )
 
@@ -350,8 +350,7 @@ class ThrustEstimator:
         self._limits = (math.inf, math.inf)
         self._configure_input(params)
         self._same = 0
-        self._u = math.nan
-        self._u_stamp = math.nan
+        self._surge = SurgeSpeed()
         self.last_estimate: Estimate | None = None
 
     # -- configuration -----------------------------------------------------
@@ -419,8 +418,7 @@ class ThrustEstimator:
         self._spikes.reset()
         self._held = None
         self._same = 0
-        self._u = math.nan
-        self._u_stamp = math.nan
+        self._surge.reset()
         self.last_estimate = None
 
     # -- state -------------------------------------------------------------
@@ -452,8 +450,7 @@ class ThrustEstimator:
         if not (math.isfinite(t) and math.isfinite(u)):
             self._counters["velocity_rejected"] += 1
             return False
-        self._u = u
-        self._u_stamp = t
+        self._surge.set(t, u)
         self._counters["velocity_accepted"] += 1
         return True
 
@@ -625,10 +622,8 @@ class ThrustEstimator:
         base = self._baselines
         ct = math.nan
         bp = self._params.baseline
-        if bp.enabled and math.isfinite(self._u) and abs(t - self._u_stamp) <= bp.max_age:
-            u = self._u
-            wake = bp.wake_fraction if u >= 0.0 else bp.wake_fraction_reverse
-            ct = base.ct((1.0 - wake) * u, w)
+        if bp.enabled and self._surge.fresh(t, bp.max_age):
+            ct = base.ct(wake_advance_speed(self._surge.speed, bp.wake_fraction, bp.wake_fraction_reverse), w)
         est = Estimate(
             stamp=t,
             thrust=thrust,

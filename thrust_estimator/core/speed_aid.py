@@ -27,6 +27,7 @@ from thrust_estimator.core.four_quadrant import m10_c_per_k
 from thrust_estimator.core.observer import GainReport
 from thrust_estimator.core.propeller import advance_ratio_of
 from thrust_estimator.core.speed_aid_params import SpeedAidParams
+from thrust_estimator.core.surge import SurgeSpeed, wake_advance_speed
 from thrust_estimator.core.thrust_map import CurveMap, ThrustMap, advance_speed_estimate, interp_clamped
 
 __all__ = [
@@ -238,12 +239,11 @@ class SpeedAidedEstimator:
         "_last_t",
         "_q_pred",
         "_q_ref_c",
+        "_surge",
         "_sxx",
         "_sxy",
         "_tables",
         "_tau_obs",
-        "_u",
-        "_u_stamp",
         "_ua_f",
         "_weight",
         "aid",
@@ -265,8 +265,7 @@ class SpeedAidedEstimator:
         self._sxx = [0.0, 0.0]
         self._sxy = [0.0, 0.0]
         self._q_pred = math.nan
-        self._u = math.nan
-        self._u_stamp = math.nan
+        self._surge = SurgeSpeed()
         self._ua_f = math.nan
         self._avail = 0.0
         self._weight = 0.0
@@ -340,7 +339,8 @@ class SpeedAidedEstimator:
         self._reset_aid()
 
     def _reset_aid(self) -> None:
-        self._u = self._u_stamp = self._ua_f = self._last_t = self._q_pred = math.nan
+        self._surge.reset()
+        self._ua_f = self._last_t = self._q_pred = math.nan
         self._avail = self._weight = 0.0
         self._eta, self._sxx, self._sxy = [1.0, 1.0], [0.0, 0.0], [0.0, 0.0]
         self.aid = _IDLE
@@ -349,8 +349,7 @@ class SpeedAidedEstimator:
         """Surge speed U [m/s] at ``stamp_s`` [s], for the CT baseline and the aid; False if refused."""
         ok = self._base.update_velocity(stamp_s, surge_speed)
         if ok:
-            self._u = float(surge_speed)
-            self._u_stamp = float(stamp_s)
+            self._surge.set(float(stamp_s), float(surge_speed))
         return ok
 
     def update(self, stamp_s: float, omega: float, motor_torque: float) -> Estimate | None:
@@ -403,10 +402,9 @@ class SpeedAidedEstimator:
         if dt < 0.0 or e.reinitialised:
             dt = 0.0
         self._last_t = t
-        u = self._u
-        fresh = math.isfinite(u) and abs(t - self._u_stamp) <= bp.max_age
+        fresh = self._surge.fresh(t, bp.max_age)
         if fresh:
-            ua = (1.0 - (bp.wake_fraction if u >= 0.0 else bp.wake_fraction_reverse)) * u
+            ua = wake_advance_speed(self._surge.speed, bp.wake_fraction, bp.wake_fraction_reverse)
             if not math.isfinite(self._ua_f) or p.speed_filter <= 0.0 or self._avail == 0.0:
                 self._ua_f = ua
             else:

@@ -49,6 +49,7 @@ from thrust_estimator.core.controller_params import ControllerConfig
 from thrust_estimator.core.health import OutputHealth, template_literal
 from thrust_estimator.core.input_monitor import InputMonitor, InputReport
 from thrust_estimator.core.input_policy import ControllerInput
+from thrust_estimator.core.surge import SurgeSpeed
 from thrust_estimator.core.timestamps import seconds
 from thrust_estimator.nodes.binder import ParameterBinder
 from thrust_estimator.nodes.clock import NodeClock
@@ -79,8 +80,7 @@ class ControllerNode(Node):
         self._joint = JointSettings(**self._binder.fixed).joint_name
         self._controller = build_controller(self._binder.value)
         self._setpoint = 0.0
-        self._surge: float | None = None
-        self._surge_arrival: int | None = None
+        self._surge = SurgeSpeed()  # U [m/s] at its arrival [ns]
         cfg = self._binder.value
         # the start counts as an arrival: stale after input_timeout
         self._node_clock = NodeClock(self, self._on_clock_back)
@@ -152,7 +152,7 @@ class ControllerNode(Node):
         )
         self._controller.reset()
         self._last_out = None
-        self._surge_arrival = None
+        self._surge.forget_time()
         self._last_warn = None
         self.get_logger().info("node clock jumped back: controller restarted")
 
@@ -207,8 +207,8 @@ class ControllerNode(Node):
 
     def _on_velocity(self, msg: TwistStamped) -> None:
         if math.isfinite(msg.twist.linear.x):
-            self._surge = float(msg.twist.linear.x)
-            self._surge_arrival = self._now()
+            now = self._now()
+            self._surge.set(now, float(msg.twist.linear.x))
 
     def _on_estimate(self, msg: WrenchStamped) -> None:
         self._now()  # a clock gone back replaces self._input
@@ -241,7 +241,8 @@ class ControllerNode(Node):
             self._controller.reset()
         estimate = self._input.fresh_estimate(stamp)
         try:
-            out = self._controller.update(dt, self._setpoint, omega, self._surge or 0.0, estimate)
+            surge = self._surge.speed if math.isfinite(self._surge.speed) else 0.0
+            out = self._controller.update(dt, self._setpoint, omega, surge or 0.0, estimate)
         except Exception as exc:  # never the end of the node: counted, diagnosed (ERROR), logged
             self._internal_errors += 1
             self._last_internal_error = f"{type(exc).__name__}: {exc}".splitlines()[0]
@@ -281,7 +282,7 @@ class ControllerNode(Node):
         now = self._now()
         inp = self._input
         stale = ["shaft/state"] if inp.stale else []
-        if not inp.arrived_since(self._surge_arrival, now):
+        if not self._surge.fresh(now, inp.input_timeout * 1e9):
             stale.append("vessel/velocity")
         if cfg.mode == "thrust_feedback" and inp.fresh_estimate(inp.last_stamp) is None:
             stale.append("thrust/estimate")
