@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import bisect
 import copy
+import dataclasses
 import functools
 import math
 import random
@@ -802,3 +803,51 @@ def test_twenty_percent_dropped_delayed_or_duplicated() -> None:
     peak = max(abs(v) for v in ref.values())
     _check_no_spike(got, clean)
     assert max(abs(e.thrust - ref[e.stamp]) for e in got if e.stamp > 2.0) < 0.03 * peak
+
+
+def _hand_layout(p: EstimatorParams) -> dict[str, Any]:
+    """The INTERFACE.md layout of the parameters, written out field by field."""
+    curve = lambda c: {"j": c.j.tolist(), "kt": c.kt.tolist(), "kq": c.kq.tolist()}  # noqa: E731
+    pr = p.propeller
+    prop: dict[str, Any] = {
+        "diameter": pr.diameter,
+        "water_density": pr.water_density,
+        "forward": curve(pr.forward),
+        "reverse": curve(pr.reverse),
+    }
+    if p.four_quadrant is not None:
+        fq = p.four_quadrant
+        prop["four_quadrant"] = {k: getattr(fq, k).tolist() for k in ("a_t", "b_t", "a_q", "b_q")}
+    ob = p.observer
+    return {
+        "propeller": prop,
+        "shaft": p.shaft.to_mapping(),
+        "observer": {"l1": ob.l1, "l2": ob.l2, "tau1": ob.tau1, "max_substep": ob.max_substep},
+        "input": {f.name: getattr(p.input, f.name) for f in dataclasses.fields(InputParams)},
+        "thrust_map": p.thrust_map.to_mapping(),
+        "baseline": {
+            f: getattr(p.baseline, f)
+            for f in ("enabled", "wake_fraction", "wake_fraction_reverse", "max_age")
+        },
+        "speed_aid": p.speed_aid.to_mapping(),
+    }
+
+
+@pytest.mark.parametrize("four_quadrant", [False, True])
+def test_to_mapping_is_the_interface_layout(four_quadrant: bool) -> None:
+    """The generic inverse gives the documented layout, key order included, and builds the same set."""
+    data = config.load_default_params("thrust_estimator")
+    if four_quadrant:
+        data["propeller"]["four_quadrant"] = {
+            "a_t": [0.02, 0.18],
+            "b_t": [0.0, -0.75],
+            "a_q": [0.002, 0.027],
+            "b_q": [0.0, -0.11],
+        }
+    p = EstimatorParams.from_mapping(data)
+    out = p.to_mapping()
+    want = _hand_layout(p)
+    assert out == want
+    assert list(out) == list(want)
+    assert list(out["propeller"]) == list(want["propeller"])
+    assert EstimatorParams.from_mapping(out) == p

@@ -40,7 +40,7 @@ from thrust_estimator.core.shaft import Shaft
 from thrust_estimator.core.speed_aid_params import SpeedAidParams
 from thrust_estimator.core.surge import SurgeSpeed, wake_advance_speed
 from thrust_estimator.core.thrust_map import CurveMap, ThrustMap, ThrustMapParams
-from thrust_estimator.core.validation import build_section, check_fields, param, section
+from thrust_estimator.core.validation import build_section, check_fields, param, param_mapping, section
 
 __all__ = [
     "COUNTER_KEYS",
@@ -206,23 +206,10 @@ class EstimatorParams:
 
     def to_mapping(self) -> dict[str, Any]:
         """The inverse of :meth:`from_mapping` (plain lists and floats)."""
-        prop = self.propeller.to_mapping()
-        if self.four_quadrant is not None:
-            prop["four_quadrant"] = self.four_quadrant.to_mapping()["four_quadrant"]
-        return {
-            "propeller": prop,
-            "shaft": self.shaft.to_mapping(),
-            "observer": self.observer.to_mapping(),
-            "input": {f.name: getattr(self.input, f.name) for f in fields(InputParams)},
-            "thrust_map": self.thrust_map.to_mapping(),
-            "baseline": {
-                "enabled": self.baseline.enabled,
-                "wake_fraction": self.baseline.wake_fraction,
-                "wake_fraction_reverse": self.baseline.wake_fraction_reverse,
-                "max_age": self.baseline.max_age,
-            },
-            "speed_aid": self.speed_aid.to_mapping(),
-        }
+        out = param_mapping(self)
+        if self.four_quadrant is not None:  # not a section: its series sits under propeller
+            out["propeller"]["four_quadrant"] = self.four_quadrant.to_mapping()["four_quadrant"]
+        return out
 
 
 @dataclass(frozen=True, slots=True)

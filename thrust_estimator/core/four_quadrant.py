@@ -280,6 +280,7 @@ class FourQuadrantPropeller:
 
     def to_mapping(self) -> dict[str, Any]:
         """The inverse of :meth:`from_mapping`."""
+        # not param_mapping: the series sits in its own four_quadrant section, as lists
         return {
             "diameter": self.diameter,
             "water_density": self.water_density,

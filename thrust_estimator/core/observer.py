@@ -21,7 +21,7 @@ from typing import Any
 from thrust_estimator.core.errors import ParameterError
 from thrust_estimator.core.shaft import Shaft
 from thrust_estimator.core.step_matrices import Mat2, linear_step_matrices, step_matrices
-from thrust_estimator.core.validation import build_section, check_fields, param, positive
+from thrust_estimator.core.validation import build_section, check_fields, param, param_mapping, positive
 
 __all__ = [
     "CACHE_SIZE",
@@ -88,7 +88,7 @@ class ShaftObserverGains:
 
     def to_mapping(self) -> dict[str, float]:
         """The inverse of :meth:`from_mapping`."""
-        return {"l1": self.l1, "l2": self.l2, "tau1": self.tau1, "max_substep": self.max_substep}
+        return param_mapping(self)
 
 
 @dataclass(frozen=True, slots=True)

@@ -27,6 +27,7 @@ from thrust_estimator.core.validation import (
     check_fields,
     finite,
     param,
+    param_mapping,
     positive,
     same_length,
     section,
@@ -397,6 +398,7 @@ class OpenWaterCurve:
 
     def to_mapping(self) -> dict[str, list[float]]:
         """The inverse of :meth:`from_mapping`: plain lists of floats."""
+        # not param_mapping: the tables are held as arrays and written as lists
         return {"j": self.j.tolist(), "kt": self.kt.tolist(), "kq": self.kq.tolist()}
 
 
@@ -464,12 +466,7 @@ class OpenWaterPropeller:
 
     def to_mapping(self) -> dict[str, Any]:
         """The inverse of :meth:`from_mapping`."""
-        return {
-            "diameter": self.diameter,
-            "water_density": self.water_density,
-            "forward": self.forward.to_mapping(),
-            "reverse": self.reverse.to_mapping(),
-        }
+        return param_mapping(self)
 
 
 # ---------------------------------------------------------------------------

@@ -109,6 +109,7 @@ class ThrustMapParams:
 
     def to_mapping(self) -> dict[str, Any]:
         """The inverse of :meth:`from_mapping` (automatic zones as empty lists)."""
+        # not param_mapping: ROS cannot hold None, so an automatic zone is written as []
         return {
             "forward_zone2": list(self.forward_zone2) if self.forward_zone2 else [],
             "reverse_zone2": list(self.reverse_zone2) if self.reverse_zone2 else [],
