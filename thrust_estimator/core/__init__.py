@@ -43,6 +43,7 @@ metadata: the one source of each parameter's description and range, ``build_sect
 ``deep_merge``), :mod:`input_policy` (stamp rules shared by the estimator and controller),
 :mod:`estimator` (the 001 scheme put together, with the C_T and static baselines),
 :mod:`surge` (the measured surge speed: its wake and freshness),
+:mod:`staleness` (how long ago an event was seen),
 :mod:`profiles`, :mod:`losses`, :mod:`plant` (the simulated plant), :mod:`series` (propellers by
 name: B-series tables, four-quadrant sets of :mod:`wageningen_4q`, the M16 fit of a series),
 :mod:`bollard` (K_T0, K_Q0 from bollard runs).

@@ -15,6 +15,8 @@ from __future__ import annotations
 from collections import Counter
 from dataclasses import dataclass
 
+from thrust_estimator.core.staleness import LastSeen
+
 __all__ = ["ERROR", "OK", "WARN", "HealthStatus", "OutputHealth", "template_literal"]
 
 OK, WARN, ERROR = 0, 1, 2
@@ -43,19 +45,20 @@ class OutputHealth:
         self.output_name = output_name
         self.warn_after_s = warn_after_s
         self.error_after_s = error_after_s
-        self._since: float | None = None  # first refusal after the last output
+        self._since = LastSeen()  # first refusal after the last output
         self._reasons: Counter[str] = Counter()
 
     def output(self, now_s: float) -> None:
         """An output was published at ``now_s`` (node clock, seconds): the output flows."""
-        if self._since is not None:
-            self._since = None
+        if self._since.seen:
+            self._since.forget()
             self._reasons.clear()
 
     def reject(self, reason: str, now_s: float) -> None:
         """An input was refused at ``now_s`` for ``reason`` (a template with ``{n}``)."""
-        if self._since is None or now_s < self._since:  # also a clock that went back
-            self._since = now_s
+        since = self._since.time
+        if since is None or now_s < since:  # also a clock that went back
+            self._since.see(now_s)
         self._reasons[reason] += 1
 
     def reason(self) -> str:
@@ -67,9 +70,9 @@ class OutputHealth:
 
     def status(self, now_s: float) -> HealthStatus:
         """OK, WARN or ERROR at ``now_s`` with the silence and the dominant reason."""
-        if self._since is None:
+        if not self._since.seen:
             return HealthStatus(OK, "")
-        silent = max(now_s - self._since, 0.0)
+        silent = max(self._since.age(now_s), 0.0)
         if silent < self.warn_after_s:
             return HealthStatus(OK, "")
         level = ERROR if silent >= self.error_after_s else WARN

@@ -32,6 +32,7 @@ from dataclasses import dataclass
 from typing import Final
 
 from thrust_estimator.core.plausibility import SpeedResidualTest
+from thrust_estimator.core.staleness import LastSeen
 from thrust_estimator.core.validation import check_fields, param
 
 __all__ = [
@@ -242,7 +243,7 @@ class ControllerInput:
         self.estimate_timeout = estimate_timeout
         self.max_thrust = max_thrust
         self._stamps = StampPolicy(input_timeout, 0.0, 1e-9)
-        self._arrival = now_ns
+        self._arrival = LastSeen(now_ns)
         self._estimate: tuple[int, float] | None = None
         self._setpoint = 0.0
         self._counters = dict.fromkeys(SETPOINT_COUNTER_KEYS, 0)
@@ -302,7 +303,7 @@ class ControllerInput:
         ``input_timeout`` (or a duplicate with no command to repeat): reset the controller and
         step it by :data:`RESTART_DT`; ``("step", dt)``: step by the stamp difference dt [s].
         """
-        self._arrival = arrival_ns
+        self._arrival.see(arrival_ns)
         self.stale = False
         stamps = self._stamps
         if have_output and stamps.last_stamp is not None and stamp_ns == stamps.last_stamp:
@@ -332,7 +333,7 @@ class ControllerInput:
 
         :attr:`stale` turns True on that first call (the caller commands zero torque once).
         """
-        if now_ns - self._arrival <= self.input_timeout * 1e9:
+        if not self._arrival.older_than(now_ns, self.input_timeout * 1e9):
             return False
         if not self.stale:
             self.stale = True
@@ -341,4 +342,4 @@ class ControllerInput:
 
     def arrived_since(self, arrival_ns: int | None, now_ns: int) -> bool:
         """True when ``arrival_ns`` is at most ``input_timeout`` before ``now_ns``."""
-        return arrival_ns is not None and now_ns - arrival_ns <= self.input_timeout * 1e9
+        return not LastSeen(arrival_ns).older_than(now_ns, self.input_timeout * 1e9)

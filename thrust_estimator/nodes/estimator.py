@@ -75,6 +75,7 @@ from thrust_estimator.core.estimator import COUNTER_KEYS, DROP_KEYS, EstimatorPa
 from thrust_estimator.core.health import OK, OutputHealth, template_literal
 from thrust_estimator.core.input_monitor import InputMonitor, InputReport
 from thrust_estimator.core.speed_aid import aid_diagnostics, build_estimator, reconfigure_estimator
+from thrust_estimator.core.staleness import LastSeen
 from thrust_estimator.core.timestamps import StampSeconds, seconds
 from thrust_estimator.nodes.binder import ParameterBinder, parameter_overrides
 from thrust_estimator.nodes.clock import NodeClock
@@ -123,7 +124,7 @@ class _Channel:
         self.arrivals = 0
         self.arrivals_at_diag = 0
         self.arrivals_at_mark = 0
-        self.last_arrival: float | None = None  # node clock at the first mark after an arrival
+        self.last_arrival = LastSeen()  # node clock [s] at the first mark after an arrival
         self.inflow_wanted = False  # inflow/estimate has subscribers (counted at each mark)
         self.accepted = 0
         self.malformed: Counter[str] = Counter()
@@ -275,8 +276,8 @@ class EstimatorNode(Node):
         now = seconds(now_ns)
         for ch in getattr(self, "_channels", ()):
             self._restart_rate_window(ch, now)
-            if ch.last_arrival is not None:
-                ch.last_arrival = now
+            if ch.last_arrival.seen:
+                ch.last_arrival.see(now)
         if now < getattr(self, "_diag_at", now):
             self._diag_at = now
 
@@ -287,7 +288,8 @@ class EstimatorNode(Node):
         for ch in self._channels:
             ch.inflow_wanted = ch.pub_inflow.get_subscription_count() > 0
             if ch.arrivals != ch.arrivals_at_mark:
-                ch.arrivals_at_mark, ch.last_arrival = ch.arrivals, now
+                ch.arrivals_at_mark = ch.arrivals
+                ch.last_arrival.see(now)
         if now - self._diag_at >= DIAGNOSTIC_PERIOD_S - 0.5 * MARK_PERIOD_S:  # 1 s of the node clock
             self._diag_at = now
             self._publish_diagnostics()
@@ -425,7 +427,7 @@ class EstimatorNode(Node):
         """Seconds of the node clock since ``ch``'s last sample, to the mark (inf before the first)."""
         if ch.arrivals != ch.arrivals_at_mark:  # arrived since the last mark
             return 0.0
-        return math.inf if ch.last_arrival is None else max(now - ch.last_arrival, 0.0)
+        return max(ch.last_arrival.age(now), 0.0)
 
     @staticmethod
     def _refused(ch: _Channel) -> int:
@@ -464,7 +466,7 @@ class EstimatorNode(Node):
         stale = self._staleness(ch, self._now_s)
         rejected = self._refused(ch)
         what = f"shaft/state ({ch.joint})" if self._multi else "shaft/state"
-        if ch.last_arrival is None and ch.arrivals == 0:
+        if not ch.last_arrival.seen and ch.arrivals == 0:
             level, text = DiagnosticStatus.STALE, f"no {what} received yet"
         elif stale > STALE_AFTER_S:
             level, text = DiagnosticStatus.WARN, f"{what} stale for {stale:.1f} s"
