@@ -9,7 +9,7 @@ plant's hot loop are held against these by test/core/plant/test_rhs.py).
 Equation -> its one home (MODEL.md numbering; S1..S10 are the speed aid's, docs/MODEL.md):
 
 =========  =====================================================================================
-M1         :func:`propeller.advance_ratio`
+M1         :func:`propeller.advance_ratio`; per sample :func:`propeller.advance_ratio_of`
 M2, M3     :meth:`propeller.OpenWaterCurve.kt_at` / ``kq_at``;
            :meth:`propeller.OpenWaterPropeller.thrust_torque`
 M4         :meth:`propeller.OpenWaterCurve.efficiency`
@@ -30,7 +30,8 @@ M17, M18   :meth:`observer.Observer.step`; gains and Proposition 1: :func:`obser
 M19        :meth:`thrust_map.CurveMap.kq_hat`
 M20        :meth:`thrust_map.CurveMap.invert` (zones, blend)
 M21        :meth:`propeller.OpenWaterCurve.gqt`; bounded: :meth:`thrust_map.CurveMap.gqt_bounded`
-M22, M23   :meth:`thrust_map.CurveMap.evaluate` (:meth:`thrust_map.ThrustMap.evaluate`)
+M22        :meth:`thrust_map.CurveMap.evaluate` (:meth:`thrust_map.ThrustMap.evaluate`)
+M23        :func:`thrust_map.advance_speed_estimate`
 000 Th. 1  :class:`axial_flow.AxialFlowObserver`
 000 Th. 2  :class:`controller.Controller` (parameters: :mod:`controller_params`),
            reference maps :func:`controller.thrust_to_speed`, :func:`controller.conventional_speed`
@@ -41,6 +42,8 @@ Other modules: :mod:`errors` (the domain errors), :mod:`validation` (checks, ``p
 metadata: the one source of each parameter's description and range, ``build_section``,
 ``deep_merge``), :mod:`input_policy` (stamp rules shared by the estimator and controller),
 :mod:`estimator` (the 001 scheme put together, with the C_T and static baselines),
+:mod:`surge` (the measured surge speed: its wake and freshness),
+:mod:`staleness` (how long ago an event was seen),
 :mod:`profiles`, :mod:`losses`, :mod:`plant` (the simulated plant), :mod:`series` (propellers by
 name: B-series tables, four-quadrant sets of :mod:`wageningen_4q`, the M16 fit of a series),
 :mod:`bollard` (K_T0, K_Q0 from bollard runs).

@@ -34,13 +34,14 @@ from thrust_estimator.core.observer import (
     check_gains,
 )
 from thrust_estimator.core.plausibility import ShaftSampleTest, extrapolated_speed
-from thrust_estimator.core.propeller import OpenWaterPropeller
+from thrust_estimator.core.propeller import OpenWaterPropeller, advance_ratio_of
 from thrust_estimator.core.series import expand_propeller
 from thrust_estimator.core.shaft import Shaft
 from thrust_estimator.core.smoothing import OutputParams
 from thrust_estimator.core.speed_aid_params import SpeedAidParams
+from thrust_estimator.core.surge import SurgeSpeed, wake_advance_speed
 from thrust_estimator.core.thrust_map import CurveMap, ThrustMap, ThrustMapParams
-from thrust_estimator.core.validation import build_section, check_fields, param, section
+from thrust_estimator.core.validation import build_section, check_fields, param, param_mapping, section
 
 __all__ = [
     "COUNTER_KEYS",
@@ -209,24 +210,10 @@ class EstimatorParams:
 
     def to_mapping(self) -> dict[str, Any]:
         """The inverse of :meth:`from_mapping` (plain lists and floats)."""
-        prop = self.propeller.to_mapping()
-        if self.four_quadrant is not None:
-            prop["four_quadrant"] = self.four_quadrant.to_mapping()["four_quadrant"]
-        return {
-            "propeller": prop,
-            "shaft": self.shaft.to_mapping(),
-            "observer": self.observer.to_mapping(),
-            "input": {f.name: getattr(self.input, f.name) for f in fields(InputParams)},
-            "thrust_map": self.thrust_map.to_mapping(),
-            "baseline": {
-                "enabled": self.baseline.enabled,
-                "wake_fraction": self.baseline.wake_fraction,
-                "wake_fraction_reverse": self.baseline.wake_fraction_reverse,
-                "max_age": self.baseline.max_age,
-            },
-            "speed_aid": self.speed_aid.to_mapping(),
-            "output": self.output.to_mapping(),
-        }
+        out = param_mapping(self)
+        if self.four_quadrant is not None:  # not a section: its series sits under propeller
+            out["propeller"]["four_quadrant"] = self.four_quadrant.to_mapping()["four_quadrant"]
+        return out
 
 
 @dataclass(frozen=True, slots=True)
@@ -298,7 +285,7 @@ class _Baselines:
             return ct * 0.5 * self._rho * vr2 * self._a0
         if omega != 0.0:
             cm = self._fwd if omega > 0.0 else self._rev
-            j = 2.0 * math.pi * u_a / (omega * d)
+            j = advance_ratio_of(u_a, omega, d)
             if cm.table.j_min <= j <= cm.table.j_max:
                 # inside the table: exactly K_T(J) rho D^4 |omega| omega / (4 pi^2)
                 return cm.kt_at(j) * self._static_c * abs(omega) * omega
@@ -325,8 +312,7 @@ class ThrustEstimator:
         "_same",
         "_spikes",
         "_stamps",
-        "_u",
-        "_u_stamp",
+        "_surge",
         "last_estimate",
     )
 
@@ -355,8 +341,7 @@ class ThrustEstimator:
         self._limits = (math.inf, math.inf)
         self._configure_input(params)
         self._same = 0
-        self._u = math.nan
-        self._u_stamp = math.nan
+        self._surge = SurgeSpeed()
         self.last_estimate: Estimate | None = None
 
     # -- configuration -----------------------------------------------------
@@ -424,8 +409,7 @@ class ThrustEstimator:
         self._spikes.reset()
         self._held = None
         self._same = 0
-        self._u = math.nan
-        self._u_stamp = math.nan
+        self._surge.reset()
         self.last_estimate = None
 
     # -- state -------------------------------------------------------------
@@ -457,8 +441,7 @@ class ThrustEstimator:
         if not (math.isfinite(t) and math.isfinite(u)):
             self._counters["velocity_rejected"] += 1
             return False
-        self._u = u
-        self._u_stamp = t
+        self._surge.set(t, u)
         self._counters["velocity_accepted"] += 1
         return True
 
@@ -630,10 +613,8 @@ class ThrustEstimator:
         base = self._baselines
         ct = math.nan
         bp = self._params.baseline
-        if bp.enabled and math.isfinite(self._u) and abs(t - self._u_stamp) <= bp.max_age:
-            u = self._u
-            wake = bp.wake_fraction if u >= 0.0 else bp.wake_fraction_reverse
-            ct = base.ct((1.0 - wake) * u, w)
+        if bp.enabled and self._surge.fresh(t, bp.max_age):
+            ct = base.ct(wake_advance_speed(self._surge.speed, bp.wake_fraction, bp.wake_fraction_reverse), w)
         est = Estimate(
             stamp=t,
             thrust=thrust,

@@ -27,6 +27,7 @@ from thrust_estimator.core.validation import (
     check_fields,
     finite,
     param,
+    param_mapping,
     positive,
     same_length,
     section,
@@ -41,6 +42,7 @@ __all__ = [
     "OpenWaterCurve",
     "OpenWaterPropeller",
     "advance_ratio",
+    "advance_ratio_of",
     "fit_linear",
     "quadratic_model",
     "wageningen",
@@ -202,6 +204,12 @@ def advance_ratio(u_a: ArrayLike, omega: ArrayLike, diameter: float) -> ArrayLik
         j = np.where(zero, np.sign(num) * np.inf, num / np.where(zero, 1.0, den))
     j = np.where(zero & (num == 0.0), 0.0, j)
     return _out(np.asarray(j, dtype=np.float64), scalar)
+
+
+def advance_ratio_of(u_a: float, omega: float, diameter: float) -> float:
+    """:func:`advance_ratio` for floats with ``omega * diameter != 0``, without checks (the per-sample
+    form; a test holds it against :func:`advance_ratio`)."""
+    return 2.0 * math.pi * u_a / (omega * diameter)
 
 
 def _polynomial(
@@ -390,6 +398,7 @@ class OpenWaterCurve:
 
     def to_mapping(self) -> dict[str, list[float]]:
         """The inverse of :meth:`from_mapping`: plain lists of floats."""
+        # not param_mapping: the tables are held as arrays and written as lists
         return {"j": self.j.tolist(), "kt": self.kt.tolist(), "kq": self.kq.tolist()}
 
 
@@ -436,7 +445,7 @@ class OpenWaterPropeller:
         d = self.diameter
         stopped = w == 0.0
         with np.errstate(over="ignore"):  # tiny |omega|: J -> +-inf, clamped to the table ends
-            j = 2.0 * math.pi * ua / (np.where(stopped, 1.0, w) * d)
+            j = advance_ratio(ua, w, d)
         j = np.where(stopped, 0.0, j)
         fwd = w >= 0.0
         kt = np.where(fwd, self.forward.kt_at(j), self.reverse.kt_at(j))
@@ -457,12 +466,7 @@ class OpenWaterPropeller:
 
     def to_mapping(self) -> dict[str, Any]:
         """The inverse of :meth:`from_mapping`."""
-        return {
-            "diameter": self.diameter,
-            "water_density": self.water_density,
-            "forward": self.forward.to_mapping(),
-            "reverse": self.reverse.to_mapping(),
-        }
+        return param_mapping(self)
 
 
 # ---------------------------------------------------------------------------

@@ -25,8 +25,10 @@ from thrust_estimator.core.errors import ParameterError
 from thrust_estimator.core.estimator import Estimate, EstimatorParams, ThrustEstimator
 from thrust_estimator.core.four_quadrant import m10_c_per_k
 from thrust_estimator.core.observer import GainReport
+from thrust_estimator.core.propeller import advance_ratio_of
 from thrust_estimator.core.speed_aid_params import SpeedAidParams
-from thrust_estimator.core.thrust_map import CurveMap, ThrustMap, interp_clamped
+from thrust_estimator.core.surge import SurgeSpeed, wake_advance_speed
+from thrust_estimator.core.thrust_map import CurveMap, ThrustMap, advance_speed_estimate, interp_clamped
 from thrust_estimator.core.torque_noise import TorqueNoise
 
 __all__ = [
@@ -61,7 +63,7 @@ def measured_advance_ratio(cm: CurveMap, u_a: float, omega_hat: float) -> float:
         if u_a == 0.0:
             return 0.0
         return j_max if u_a > 0.0 else j_min
-    j = 2.0 * math.pi * u_a / den
+    j = advance_ratio_of(u_a, omega_hat, cm.diameter)
     if j >= j_max:
         return j_max
     if j <= j_min:
@@ -239,14 +241,13 @@ class SpeedAidedEstimator:
         "_q_pred",
         "_q_ref_c",
         "_sq",
+        "_surge",
         "_sxx",
         "_sxy",
         "_tables",
         "_tau_obs",
         "_tn",
         "_tn_t",
-        "_u",
-        "_u_stamp",
         "_ua_f",
         "_weight",
         "aid",
@@ -268,8 +269,7 @@ class SpeedAidedEstimator:
         self._sxx = [0.0, 0.0]
         self._sxy = [0.0, 0.0]
         self._q_pred = math.nan
-        self._u = math.nan
-        self._u_stamp = math.nan
+        self._surge = SurgeSpeed()
         self._ua_f = math.nan
         self._avail = 0.0
         self._weight = 0.0
@@ -357,7 +357,8 @@ class SpeedAidedEstimator:
         self._reset_aid()
 
     def _reset_aid(self) -> None:
-        self._u = self._u_stamp = self._ua_f = self._last_t = self._q_pred = math.nan
+        self._surge.reset()
+        self._ua_f = self._last_t = self._q_pred = math.nan
         self._avail = self._weight = 0.0
         self._tn.reset()
         self._tn_t = self._sq = math.nan
@@ -368,8 +369,7 @@ class SpeedAidedEstimator:
         """Surge speed U [m/s] at ``stamp_s`` [s], for the CT baseline and the aid; False if refused."""
         ok = self._base.update_velocity(stamp_s, surge_speed)
         if ok:
-            self._u = float(surge_speed)
-            self._u_stamp = float(stamp_s)
+            self._surge.set(float(stamp_s), float(surge_speed))
         return ok
 
     def update(self, stamp_s: float, omega: float, motor_torque: float) -> Estimate | None:
@@ -407,7 +407,7 @@ class SpeedAidedEstimator:
         dkq = _value_slope(js, kqs, j_t)[1]
         s = g * dkq / sq
         phi = s * s / (a_j + s * s) if a_j + s * s > 0.0 else 0.0
-        u_t = j_t * w_hat * d / (2.0 * math.pi)
+        u_t = advance_speed_estimate(j_t, w_hat, d)
         p = self._aid
         k = math.exp(-dt / p.inflow_learning_time)
         sxx, sxy = self._sxx[side], self._sxy[side]
@@ -426,10 +426,9 @@ class SpeedAidedEstimator:
         if dt < 0.0 or e.reinitialised:
             dt = 0.0
         self._last_t = t
-        u = self._u
-        fresh = math.isfinite(u) and abs(t - self._u_stamp) <= bp.max_age
+        fresh = self._surge.fresh(t, bp.max_age)
         if fresh:
-            ua = (1.0 - (bp.wake_fraction if u >= 0.0 else bp.wake_fraction_reverse)) * u
+            ua = wake_advance_speed(self._surge.speed, bp.wake_fraction, bp.wake_fraction_reverse)
             if not math.isfinite(self._ua_f) or p.speed_filter <= 0.0 or self._avail == 0.0:
                 self._ua_f = ua
             else:
@@ -494,7 +493,7 @@ class SpeedAidedEstimator:
             torque=e.torque,
             omega_hat=w_hat,
             j_hat=j_used,
-            u_a_hat=j_used * w_hat * d / (2.0 * math.pi),
+            u_a_hat=advance_speed_estimate(j_used, w_hat, d),
             zone=e.zone,
             thrust_ct=e.thrust_ct,
             thrust_static=e.thrust_static,

@@ -32,6 +32,7 @@ __all__ = [
     "MapResult",
     "ThrustMap",
     "ThrustMapParams",
+    "advance_speed_estimate",
     "g_qt_error",
     "interp_clamped",
 ]
@@ -40,6 +41,11 @@ FloatArray = npt.NDArray[np.float64]
 
 
 _ZONES = ("forward_zone2", "reverse_zone2")
+
+
+def advance_speed_estimate(j_hat: float, omega_hat: float, diameter: float) -> float:
+    """u_a_hat = J_hat omega_hat D / 2 pi [m/s] (M23): the advance speed of an advance ratio."""
+    return j_hat * omega_hat * diameter / (2.0 * math.pi)
 
 
 @dataclass(frozen=True, slots=True)
@@ -103,6 +109,7 @@ class ThrustMapParams:
 
     def to_mapping(self) -> dict[str, Any]:
         """The inverse of :meth:`from_mapping` (automatic zones as empty lists)."""
+        # not param_mapping: ROS cannot hold None, so an automatic zone is written as []
         return {
             "forward_zone2": list(self.forward_zone2) if self.forward_zone2 else [],
             "reverse_zone2": list(self.reverse_zone2) if self.reverse_zone2 else [],
@@ -389,7 +396,7 @@ class CurveMap:
             rest = torque_hat - c * d * kq
             if rest != 0.0:
                 thrust += rest * (ex[0] if j_b <= self._j[0] else ex[1])
-        u_a = j_hat * omega_hat * d / (2.0 * math.pi)
+        u_a = advance_speed_estimate(j_hat, omega_hat, d)
         return MapResult(thrust=thrust, j_hat=j_hat, u_a_hat=u_a, zone=zone, kq_hat=kq)
 
 
