@@ -22,8 +22,8 @@
       spike_max_time: 0.02          # longest time the dynamic test rejects samples in a row; a sample it would reject later than this after the last accepted one, close to the reading rejected before it (a new level), restarts the consumer from it [s], > 0
 
     propeller:                      # M16 from the linear K_T, K_Q fit
-      diameter: 0.25                # D [m], > 0
-      water_density: 1000.0         # rho [kg/m^3], > 0
+      diameter: 0.25                # D [m], in [0.01, 20]
+      water_density: 1000.0         # rho [kg/m^3], in [600, 1500]
       alpha1: 0.4673528866          # K_T = alpha1 + alpha2 J (M16 fit) [-], finite
       alpha2: -0.4165868512         # K_T = alpha1 + alpha2 J (M16 fit) [-], finite
       beta1: 0.07133856134          # K_Q = beta1 + beta2 J (M16 fit) [-], finite

@@ -21,6 +21,8 @@ from thrust_estimator.core.errors import InputError, ParameterError
 from thrust_estimator.core.propeller import LinearFit, LinearThrustModel, quadratic_model
 from thrust_estimator.core.series import expand_propeller
 from thrust_estimator.core.validation import (
+    DIAMETER_RANGE,
+    WATER_DENSITY_RANGE,
     build_section,
     check_fields,
     finite,
@@ -139,6 +141,7 @@ class AxialFlowModel:
 
 
 _DIRECT = ("t_nn", "t_nu", "q_nn", "q_nu")
+_DIRECT_DENSITY = 1000.0  # rho [kg/m^3] of the direct form (D = 1 m)
 
 
 @dataclass(frozen=True, slots=True)
@@ -149,11 +152,13 @@ class PropellerModel:
     from the fit K_T = alpha1 + alpha2 J, K_Q = beta1 + beta2 J
     (:meth:`LinearThrustModel.from_fit`: t_nn = rho D^4 alpha1, t_nu = -rho D^3 alpha2,
     q_nn = rho D^5 beta1, q_nu = -rho D^4 beta2); t_nn, t_nu, q_nn > 0 and q_nu >= 0.
-    :meth:`direct` takes t_nn..q_nu themselves (D = rho = 1).
+    :meth:`direct` takes t_nn..q_nu themselves (D = 1 m, rho = 1000 kg/m^3, the fit scaled to match).
     """
 
-    diameter: float = param(doc="D", unit="m", low=0.0, low_open=True)
-    water_density: float = param(doc="rho", unit="kg/m^3", low=0.0, low_open=True)
+    diameter: float = param(doc="D", unit="m", low=DIAMETER_RANGE[0], high=DIAMETER_RANGE[1])
+    water_density: float = param(
+        doc="rho", unit="kg/m^3", low=WATER_DENSITY_RANGE[0], high=WATER_DENSITY_RANGE[1]
+    )
     alpha1: float = param(doc="K_T = alpha1 + alpha2 J (M16 fit)", unit="-", rule="finite")
     alpha2: float = param(doc="K_T = alpha1 + alpha2 J (M16 fit)", unit="-", rule="finite")
     beta1: float = param(doc="K_Q = beta1 + beta2 J (M16 fit)", unit="-", rule="finite")
@@ -182,10 +187,19 @@ class PropellerModel:
     def direct(
         cls, t_nn: float, t_nu: float, q_nn: float, q_nu: float, inflow: str = "quasi_steady"
     ) -> PropellerModel:
-        """The model with the coefficients themselves (D = rho = 1, alpha1 = t_nn, alpha2 = -t_nu, ...)."""
-        for name, value in zip(_DIRECT, (t_nn, t_nu, q_nn, q_nu), strict=True):
+        """The model with the coefficients themselves.
+
+        D = 1 m and rho = 1000 kg/m^3 (inside their ranges), alpha1 = t_nn / rho, alpha2 = -t_nu / rho,
+        ...; t_nn..q_nu are kept exactly as given.
+        """
+        coefficients = (t_nn, t_nu, q_nn, q_nu)
+        for name, value in zip(_DIRECT, coefficients, strict=True):
             finite(name, value)
-        return cls(1.0, 1.0, t_nn, -t_nu, q_nn, -q_nu, inflow)
+        rho = _DIRECT_DENSITY
+        model = cls(1.0, rho, t_nn / rho, -t_nu / rho, q_nn / rho, -q_nu / rho, inflow)
+        for name, value in zip(_DIRECT, coefficients, strict=True):
+            object.__setattr__(model, name, value)  # exact, not rho * (value / rho)
+        return model
 
     def thrust(self, n: float, v: float) -> float:
         """T [N] at ``n`` [rev/s] and inflow ``v`` [m/s] (M16)."""
