@@ -1,4 +1,7 @@
-"""A second signal during shutdown neither hangs nor crashes a node process.
+"""SIGINT, SIGTERM, SIGKILL, and a second signal during shutdown: a node process neither hangs nor crashes.
+
+A node process waited on until it says it is running ends with status 0 and no traceback on SIGINT
+and on SIGTERM, and SIGKILL ends it.
 
 Each try starts a node process, waits until it says it is running, sends SIGINT and then, after a
 seeded delay of 0 to 0.6 s (during its shutdown, or just after it), SIGTERM. Every process must end
@@ -21,7 +24,7 @@ import pytest
 import thrust_estimator
 from thrust_estimator.nodes.run import EXIT_SHUTDOWN_STUCK, READY_TEXT, SHUTDOWN_TIMEOUT_S
 from thrust_estimator.testing.env import DISCOVERY_ENV
-from thrust_estimator.testing.processes import find_executable
+from thrust_estimator.testing.processes import find_executable, wait_for_text
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
@@ -29,14 +32,7 @@ ROOT = Path(thrust_estimator.__file__).resolve().parents[1]
 TRIES = 10
 BATCH = 5  # processes started together (a 2-core machine)
 END_BOUND_S = 30.0 + SHUTDOWN_TIMEOUT_S  # far beyond a clean shutdown: reaching it is the failure
-
-
-def _wait_ready(log: Path, proc: subprocess.Popen[bytes], bound_s: float = 120.0) -> None:
-    deadline = time.monotonic() + bound_s
-    while READY_TEXT not in log.read_text(encoding="utf-8", errors="replace"):
-        assert proc.poll() is None, log.read_text(encoding="utf-8", errors="replace")
-        assert time.monotonic() < deadline, "the node did not come up"
-        time.sleep(0.05)
+SIGNALS = {"SIGINT": signal.SIGINT, "SIGTERM": signal.SIGTERM, "SIGKILL": signal.SIGKILL}
 
 
 @pytest.mark.parametrize("exe", ["estimator", "controller"])
@@ -56,7 +52,7 @@ def test_sigint_then_sigterm_during_shutdown_ends_the_node_cleanly(exe: str, tmp
             batch.append((proc, log, rng.uniform(0.0, 0.6)))
         try:
             for proc, log, _ in batch:
-                _wait_ready(log, proc)
+                wait_for_text(log, proc, READY_TEXT)
             for proc, _, delay in batch:
                 proc.send_signal(signal.SIGINT)
                 time.sleep(delay)  # the timing under test: SIGTERM this long after SIGINT
@@ -78,3 +74,30 @@ def test_sigint_then_sigterm_during_shutdown_ends_the_node_cleanly(exe: str, tmp
                     proc.wait()
     assert len(outcomes) == TRIES
     print(f"{exe}: {TRIES} tries, exit codes {sorted(c for _, c in outcomes)}")
+
+
+# -- one signal -----------------------------------------------------------------------------------
+@pytest.mark.parametrize("exe", ["estimator", "controller", "plant_simulator"])
+def test_node_processes_end_cleanly_on_sigint_and_sigterm(exe: str, tmp_path: Path) -> None:
+    env = dict(os.environ, **{DISCOVERY_ENV: "OFF"})  # talks to nobody
+    env["PYTHONPATH"] = os.pathsep.join([str(ROOT), env.get("PYTHONPATH", "")])  # this checkout's code
+    for name, sig in SIGNALS.items():
+        log = tmp_path / f"{exe}-{name}.log"
+        with log.open("wb") as out:
+            proc = subprocess.Popen(
+                [str(find_executable(exe))], env=env, cwd=tmp_path, stdout=out, stderr=subprocess.STDOUT
+            )
+        try:
+            wait_for_text(log, proc, READY_TEXT)  # imports, rclpy.init, the node spinning
+            proc.send_signal(sig)
+            proc.wait(timeout=END_BOUND_S)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
+        err = log.read_text(encoding="utf-8", errors="replace")
+        if name == "SIGKILL":
+            assert proc.returncode == -signal.SIGKILL
+        else:
+            assert proc.returncode == 0, f"{exe} {name}: {err}"
+            assert "Traceback" not in err, err

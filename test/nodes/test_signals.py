@@ -1,6 +1,6 @@
-"""SIGINT, SIGTERM and SIGKILL mid-run: the node processes and ``thrust-estimator simulate`` writing a bag.
+"""SIGINT, SIGTERM and SIGKILL mid-run: ``thrust-estimator simulate`` writing a bag.
 
-A node ends with status 0 and no traceback on SIGINT and SIGTERM. ``simulate`` interrupted or terminated
+(The node processes on the same signals: test_shutdown.py.) ``simulate`` interrupted or terminated
 leaves neither the bag nor its temporary folder; killed (SIGKILL) it leaves only the temporary folder
 ``.<name>.partial-<pid>-XXXX``, which holds no finished bag (no metadata.yaml) and which the next run
 of the same output removes (bag/writer.py: its pid is gone).
@@ -101,28 +101,3 @@ def test_simulate_killed_mid_run_leaves_no_finished_bag(name: str, tmp_path: Pat
     else:
         assert proc.returncode == (130 if name == "SIGINT" else 128 + signal.SIGTERM), err
         assert leftovers == []
-
-
-# -- the node processes -----------------------------------------------------------------------------------
-@pytest.mark.ros
-@pytest.mark.slow
-@pytest.mark.parametrize("exe", ["estimator", "controller", "plant_simulator"])
-def test_node_processes_end_cleanly_on_sigint_and_sigterm(exe: str, tmp_path: Path) -> None:
-    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="OFF")  # talks to nobody
-    for name, sig in SIGNALS.items():
-        proc = subprocess.Popen([str(BIN / exe)], env=env, cwd=tmp_path, stdout=subprocess.PIPE,
-                                stderr=subprocess.PIPE, text=True)  # fmt: skip
-        try:
-            time.sleep(2.0)  # imports, rclpy.init, the node spinning
-            assert proc.poll() is None, proc.communicate()[1]
-            proc.send_signal(sig)
-            _, err = proc.communicate(timeout=30)
-        finally:
-            if proc.poll() is None:
-                proc.kill()
-                proc.wait()
-        if name == "SIGKILL":
-            assert proc.returncode == -signal.SIGKILL
-        else:
-            assert proc.returncode == 0, f"{exe} {name}: {err}"
-            assert "Traceback" not in err, err

@@ -16,6 +16,7 @@ import shutil
 import signal
 import subprocess
 import sys
+import time
 from collections.abc import Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -32,7 +33,7 @@ from thrust_estimator.testing.graph import (
 )
 from thrust_estimator.testing.harness import RosHarness
 
-__all__ = ["NodeProcesses", "ProcessExitedError", "find_executable", "start_processes"]
+__all__ = ["NodeProcesses", "ProcessExitedError", "find_executable", "start_processes", "wait_for_text"]
 
 
 class ProcessExitedError(AssertionError):
@@ -55,6 +56,21 @@ def find_executable(name: str) -> Path:
         if path.is_file() and os.access(path, os.X_OK):
             return path
     raise FileNotFoundError(f"executable {name!r} not found (looked in {[str(c) for c in candidates]})")
+
+
+def wait_for_text(log: Path, proc: subprocess.Popen[bytes], text: str, bound_s: float = 120.0) -> None:
+    """Return once ``text`` appears in ``log`` (``proc``'s output file).
+
+    Fails (AssertionError with the log) when ``proc`` ends first or ``text`` has not appeared after
+    ``bound_s``: a generous bound that only a broken process reaches, not a pacing delay.
+    """
+    deadline = time.monotonic() + bound_s
+    while text not in log.read_text(encoding="utf-8", errors="replace"):
+        assert proc.poll() is None, f"exited with {proc.returncode}: {log.read_text(errors='replace')}"
+        assert time.monotonic() < deadline, (
+            f"{text!r} not printed in {bound_s} s: {log.read_text(errors='replace')}"
+        )
+        time.sleep(0.05)  # polling the file; the condition above ends the wait
 
 
 @dataclass
