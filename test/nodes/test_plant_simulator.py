@@ -85,12 +85,14 @@ def test_refuses_a_bad_parameter_and_keeps_publishing(scenario_file: str) -> Non
         shaft = ros.collect("shaft/state", JointState)
         node = _node(ros, scenario_file, rate_hz=100.0, real_time_factor=5.0)
         assert ros.spin_until(lambda: len(shaft) >= 5)
-        (below_range,) = node.set_parameters([_param("rate_hz", -5.0)])  # the declared range (rclpy's words)
-        assert not below_range.successful
-        assert "rate_hz" in below_range.reason
-        bad = [
+        for param in [_param("rate_hz", -5.0), _param("shaft.inertia", 0.0)]:  # outside the declared range
+            (outside,) = node.set_parameters(
+                [param]
+            )  # refused by rclpy, in its words, before the node's rule
+            assert not outside.successful
+            assert param.name in outside.reason, outside.reason
+        bad = [  # inside the declared ranges, refused by the node's rules (in their words)
             _param("rate_hz", 0.5),  # in the declared range (> 0), refused by the node's rule [1, 1000]
-            _param("shaft.inertia", 0.0),
             _param("drive.mode", "warp"),
             _param("scenario", "no_such_scenario"),
         ]
@@ -101,8 +103,9 @@ def test_refuses_a_bad_parameter_and_keeps_publishing(scenario_file: str) -> Non
             assert "\n" not in result.reason
         assert node.get_parameter("rate_hz").value == 100.0
         assert node.config.plant.rate_hz == 100.0
-        n = len(shaft)
-        assert ros.spin_until(lambda: len(shaft) >= n + 20)
+        refused_at = len(shaft)
+        assert ros.spin_until(lambda: len(shaft) >= refused_at + 20)  # still publishing at 100 Hz
+        n = len(shaft)  # the samples before the accepted change
         (ok,) = node.set_parameters([_param("rate_hz", 50.0)])
         assert ok.successful
         m = len(shaft)
