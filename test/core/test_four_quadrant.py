@@ -12,7 +12,14 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from thrust_estimator.core.errors import InputError, ParameterError
-from thrust_estimator.core.four_quadrant import FourQuadrantPropeller, advance_angle, fit_fourier
+from thrust_estimator.core.four_quadrant import (
+    GRAM_COND_LIMIT,
+    FourQuadrantPropeller,
+    advance_angle,
+    fit_fourier,
+    least_squares,
+    least_squares_reference,
+)
 from thrust_estimator.core.propeller import advance_ratio
 
 B4_70_FILE = Path(__file__).resolve().parents[2] / "config" / "propellers" / "b4_70.yaml"
@@ -201,3 +208,60 @@ def test_from_mapping_errors(b4_70: FourQuadrantPropeller) -> None:
         FourQuadrantPropeller.from_mapping({"diameter": 0.25, "water_density": 1000.0})
     assert err.value.name == "propeller.four_quadrant"
     assert FourQuadrantPropeller.from_mapping(good) == b4_70
+
+
+# -- the least-squares solve: the semi-normal equations against the SVD ---------------------------------
+def _design(beta: np.ndarray, n: int) -> np.ndarray:
+    kb = np.multiply.outer(beta, np.arange(n + 1, dtype=np.float64))
+    return np.concatenate((np.cos(kb), np.sin(kb[:, 1:])), axis=1)
+
+
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    n=st.integers(0, 15),
+    width=st.floats(0.5, 2.0 * math.pi),
+    extra=st.integers(1, 300),
+)
+def test_least_squares_agrees_with_the_svd_solution(seed: int, n: int, width: float, extra: int) -> None:
+    rng = np.random.default_rng(seed)
+    beta = rng.uniform(-width / 2.0, width / 2.0, 2 * n + 1 + extra)
+    design = _design(beta, n) * rng.uniform(0.1, 10.0, beta.shape)[:, None]  # weighted rows
+    values = rng.normal(0.0, 1.0, beta.shape)
+    singular = np.linalg.svd(design, compute_uv=False)
+    try:
+        reference = least_squares_reference(design, values, "rank")
+    except InputError:
+        with pytest.raises(InputError, match="rank"):
+            least_squares(design, values, "rank")
+        return
+    got = least_squares(design, values, "rank")
+    cond = float(singular[0] / singular[-1])
+    # the SVD solution itself is good to about cond(A) eps; the two agree to that
+    tol = max(1e-12, 1e-14 * cond) * float(np.max(np.abs(reference)))
+    assert float(np.max(np.abs(got - reference))) <= tol, cond
+
+
+def test_series_tables_fit_as_with_the_svd_to_1e_12() -> None:
+    import thrust_estimator.core.four_quadrant as fq
+    from thrust_estimator.core.series import FOUR_QUADRANT_SETS, series_tables, tables_to_four_quadrant
+
+    for name, pd in FOUR_QUADRANT_SETS:
+        tables = series_tables(name, pd, 0.25, 1000.0)
+        fast = tables_to_four_quadrant(tables)
+        with pytest.MonkeyPatch.context() as mp:
+            mp.setattr(fq, "least_squares", fq.least_squares_reference)
+            reference = tables_to_four_quadrant(tables)
+        for key in ("a_t", "b_t", "a_q", "b_q"):
+            got, want = getattr(fast, key), getattr(reference, key)
+            assert float(np.max(np.abs(got - want))) <= 1e-12 * float(np.max(np.abs(want))), (name, pd, key)
+
+
+def test_a_badly_conditioned_design_is_solved_by_the_reference() -> None:
+    beta = np.linspace(-0.5, 0.5, 200)  # a narrow arc: the harmonics hardly differ there
+    design = _design(beta, 3)
+    values = np.cos(beta)
+    singular = np.linalg.svd(design, compute_uv=False)
+    assert (singular[0] / singular[-1]) ** 2 > GRAM_COND_LIMIT  # full rank, but too badly conditioned
+    np.testing.assert_array_equal(
+        least_squares(design, values, "rank"), least_squares_reference(design, values, "rank")
+    )

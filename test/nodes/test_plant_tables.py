@@ -64,7 +64,8 @@ def test_a_plant_node_given_b4_55_tables_runs_as_batch_simulate(tmp_path: Path) 
     def keep(step: SimulationStep) -> None:
         batch[step.stamp_ns] = (step.sample.thrust, step.sample.torque)
 
-    run_simulation(params, scenario, rate_hz=200.0, duration=2.0, seed=SEED, on_sample=keep)
+    # 20 s of the batch: a reader matching the node's writer late (a loaded machine) still sees 100 of them
+    run_simulation(params, scenario, rate_hz=200.0, duration=20.0, seed=SEED, on_sample=keep)
     with make_graph(
         executables=["plant_simulator"],
         params_files={"plant_simulator": path},
@@ -74,9 +75,10 @@ def test_a_plant_node_given_b4_55_tables_runs_as_batch_simulate(tmp_path: Path) 
         plant = graph.plant
         assert plant.config.plant.propeller == params.propeller  # the same fit of the same tables
         assert plant.get_parameter("propeller.four_quadrant.a_t").value == []  # the tables replace it
-        assert graph.ros.spin_until(lambda: len(truth) >= 150, timeout=30.0)
-    got = [(stamp_to_ns(m.header.stamp), m.wrench.force.x, m.wrench.torque.x) for m in truth]
-    got = [g for g in got if g[0] in batch]
+        on_grid = lambda: [m for m in truth if stamp_to_ns(m.header.stamp) in batch]  # noqa: E731
+        assert graph.ros.spin_until(lambda: len(on_grid()) >= 100, timeout=60.0), len(truth)
+        received = on_grid()
+    got = [(stamp_to_ns(m.header.stamp), m.wrench.force.x, m.wrench.torque.x) for m in received]
     assert len(got) >= 100  # a best-effort reader may miss a few; the rest lie on the batch grid
     for ts, thrust, torque in got:
         assert (thrust, torque) == pytest.approx(batch[ts], rel=1e-9, abs=1e-9), ts

@@ -38,7 +38,17 @@ from thrust_estimator.core.validation import (
     same_length,
 )
 
-__all__ = ["FourQuadrantPropeller", "advance_angle", "fit_fourier", "m10_beta", "m10_c_per_k", "m10_k_per_c"]
+__all__ = [
+    "GRAM_COND_LIMIT",
+    "FourQuadrantPropeller",
+    "advance_angle",
+    "fit_fourier",
+    "least_squares",
+    "least_squares_reference",
+    "m10_beta",
+    "m10_c_per_k",
+    "m10_k_per_c",
+]
 
 FloatArray = npt.NDArray[np.float64]
 ArrayLike = float | FloatArray
@@ -292,6 +302,37 @@ class FourQuadrantPropeller:
         }
 
 
+GRAM_COND_LIMIT = 1.0e8
+"""Largest condition number of A^T A that :func:`least_squares` solves directly (cond(A) <= 1e4)."""
+
+
+def least_squares_reference(design: FloatArray, values: FloatArray, what: str) -> FloatArray:
+    """min |design x - values| by ``np.linalg.lstsq`` (SVD); InputError ``what`` when rank-deficient."""
+    coef, _, rank, _ = np.linalg.lstsq(design, values, rcond=None)
+    if rank < design.shape[1]:
+        raise InputError(f"{what} (rank {rank} < {design.shape[1]})")
+    return np.asarray(coef, dtype=np.float64)
+
+
+def least_squares(design: FloatArray, values: FloatArray, what: str) -> FloatArray:
+    """:func:`least_squares_reference`, fast whatever the BLAS threads do when ``design`` is well conditioned.
+
+    The SVD of a tall, thin matrix (586 x 61 for a series' tables) in a multi-threaded OpenBLAS
+    takes about 0.7 s on a loaded 2-core machine against 2 ms on one thread: its threads wait for
+    cores. Here the Gram matrix A^T A and A^T y are formed by ``np.einsum`` (numpy's own loops, no
+    BLAS), and when cond(A^T A) <= :data:`GRAM_COND_LIMIT` the normal equations are solved with one
+    step of refinement on the residual (the semi-normal equations; agreeing with the SVD solution to
+    about cond(A) times the rounding); a worse conditioned design goes to the reference.
+    """
+    gram = np.einsum("ij,ik->jk", design, design)
+    eigenvalues = np.linalg.eigvalsh(gram)
+    if not eigenvalues[0] > eigenvalues[-1] / GRAM_COND_LIMIT:
+        return least_squares_reference(design, values, what)
+    coef = np.linalg.solve(gram, np.einsum("ij,i->j", design, values))
+    residual = values - np.einsum("ij,j->i", design, coef)
+    return np.asarray(coef + np.linalg.solve(gram, np.einsum("ij,i->j", design, residual)), dtype=np.float64)
+
+
 def fit_fourier(
     beta: FloatArray, values: FloatArray, harmonics: int, weights: FloatArray | None = None
 ) -> tuple[FloatArray, FloatArray]:
@@ -318,11 +359,7 @@ def fit_fourier(
         if ww.shape != bb.shape or not bool(np.all(ww > 0.0)):
             raise InputError(f"weights: must be {bb.shape[0]} values > 0")
         design, vv = design * ww[:, None], vv * ww
-    coef, _, rank, _ = np.linalg.lstsq(design, vv, rcond=None)
-    if rank < design.shape[1]:
-        raise InputError(
-            f"beta: the samples do not determine {n} harmonics (rank {rank} < {design.shape[1]})"
-        )
+    coef = least_squares(design, vv, f"beta: the samples do not determine {n} harmonics")
     a = np.asarray(coef[: n + 1], dtype=np.float64)
     b = np.concatenate(([0.0], coef[n + 1 :])).astype(np.float64)
     return a, b
