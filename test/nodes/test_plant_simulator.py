@@ -58,7 +58,10 @@ def test_publishes_every_topic_at_the_set_rate_in_sim_time(scenario_file: str) -
         _node(
             ros, scenario_file, rate_hz=100.0, real_time_factor=2.0, publish_clock=True, publish_setpoint=True
         )
-        assert ros.spin_until(lambda: len(shaft) >= 150 and len(diag) >= 1, timeout=20.0)
+        # 1.5 s of simulated time, 0.75 s of wall time at 2x; the bound is the failure condition only (a
+        # starved machine), with what had arrived by then
+        got = ros.spin_until(lambda: len(shaft) >= 150 and len(diag) >= 1, timeout=60.0)
+        assert got, f"{len(shaft)} shaft/state, {len(diag)} /diagnostics in 60 s"
         for got in (velocity, thrust, inflow, clock, setpoint):
             assert got
     stamps = [stamp_to_ns(m.header.stamp) for m in shaft]
