@@ -52,6 +52,8 @@ def test_a_series_set_at_run_time_replaces_the_tables_and_a_bad_one_is_refused()
 
 
 def test_a_params_file_with_a_series_and_tables_or_one_direction_stops_the_node(tmp_path: Any) -> None:
+    import copy
+
     import yaml
 
     from thrust_estimator.config.parameters import node_parameters
@@ -61,7 +63,8 @@ def test_a_params_file_with_a_series_and_tables_or_one_direction_stops_the_node(
     declared = [p.name for p in node_parameters("thrust_estimator")]
     table = {"j": [0.0, 1.0], "kt": [0.4, 0.0], "kq": [0.06, 0.02]}
     for name, prop, text in (
-        ("both", {"series": "B4-55", "forward": table, "reverse": table}, "names a series"),
+        # a copy for reverse: one object twice would be dumped as an alias, which params files refuse
+        ("both", {"series": "B4-55", "forward": table, "reverse": copy.deepcopy(table)}, "names a series"),
         ("one", {"forward": table}, "propeller.reverse = None: is required with propeller.forward"),
     ):
         path = tmp_path / f"{name}.yaml"
