@@ -10,6 +10,7 @@ A clock that jumps back restarts the estimator's observer and the controller.
 
 from __future__ import annotations
 
+import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -26,6 +27,8 @@ from thrust_estimator.testing import RosHarness, make_graph, next_domain_id, sta
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
+STALL_S = 30.0  # wall seconds without a tick of the sim clock: the graph has stopped
+WALL_BOUND_S = 1800.0  # the whole run at 1/14 of real time
 RTF = 5.0  # the plant runs in lockstep with the controller: a loaded machine slows it, drops nothing
 DURATION_S = 120.0  # config/scenarios/thrust_step.yaml
 PHASES = ((30.0, 40.0, 20.0), (70.0, 80.0, 60.0), (110.0, 120.0, 30.0))  # window [s], T_d [N]
@@ -60,12 +63,22 @@ def test_thrust_step_under_sim_time(kind: str, tmp_path: Path) -> None:
         truth = ros.collect("/truth/thrust", WrenchStamped)
         estimate = ros.collect("/thrust/estimate", WrenchStamped)
 
+        progress = {"sim_ns": -1, "wall": time.monotonic()}
+
         def done() -> bool:
             check_running()
+            now_ns = int(ros.clock.now().nanoseconds)
+            if now_ns > progress["sim_ns"]:
+                progress["sim_ns"], progress["wall"] = now_ns, time.monotonic()
+            assert time.monotonic() - progress["wall"] < STALL_S, (
+                f"the sim clock stalled at {now_ns * 1e-9:.1f} s: {len(truth)} truth/thrust, "
+                f"{len(estimate)} thrust/estimate"
+            )
             return bool(estimate) and stamp_seconds(estimate[-1]) >= DURATION_S
 
-        # on the sim clock: the scenario's 120 s and a margin; the wall bound only if it stalls
-        assert ros.spin_until(done, DURATION_S + 10.0, clock=ros.clock, wall_timeout=240.0), (
+        # on the sim clock: the scenario's 120 s and a margin. A loaded machine runs it slower than
+        # real time; the failure is a clock that stops (STALL_S), the wall bound only a last resort
+        assert ros.spin_until(done, DURATION_S + 10.0, clock=ros.clock, wall_timeout=WALL_BOUND_S), (
             f"thrust_step did not finish: {len(truth)} truth/thrust, {len(estimate)} thrust/estimate, "
             f"sim clock {ros.clock.now().nanoseconds * 1e-9:.1f} s"
         )
