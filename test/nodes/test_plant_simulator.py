@@ -58,7 +58,10 @@ def test_publishes_every_topic_at_the_set_rate_in_sim_time(scenario_file: str) -
         _node(
             ros, scenario_file, rate_hz=100.0, real_time_factor=2.0, publish_clock=True, publish_setpoint=True
         )
-        assert ros.spin_until(lambda: len(shaft) >= 150 and len(diag) >= 1, timeout=20.0)
+        # 1.5 s of simulated time, 0.75 s of wall time at 2x; the bound is the failure condition only (a
+        # starved machine), with what had arrived by then
+        got = ros.spin_until(lambda: len(shaft) >= 150 and len(diag) >= 1, timeout=60.0)
+        assert got, f"{len(shaft)} shaft/state, {len(diag)} /diagnostics in 60 s"
         for got in (velocity, thrust, inflow, clock, setpoint):
             assert got
     stamps = [stamp_to_ns(m.header.stamp) for m in shaft]
@@ -85,12 +88,14 @@ def test_refuses_a_bad_parameter_and_keeps_publishing(scenario_file: str) -> Non
         shaft = ros.collect("shaft/state", JointState)
         node = _node(ros, scenario_file, rate_hz=100.0, real_time_factor=5.0)
         assert ros.spin_until(lambda: len(shaft) >= 5)
-        (below_range,) = node.set_parameters([_param("rate_hz", -5.0)])  # the declared range (rclpy's words)
-        assert not below_range.successful
-        assert "rate_hz" in below_range.reason
-        bad = [
+        for param in [_param("rate_hz", -5.0), _param("shaft.inertia", 0.0)]:  # outside the declared range
+            (outside,) = node.set_parameters(
+                [param]
+            )  # refused by rclpy, in its words, before the node's rule
+            assert not outside.successful
+            assert param.name in outside.reason, outside.reason
+        bad = [  # inside the declared ranges, refused by the node's rules (in their words)
             _param("rate_hz", 0.5),  # in the declared range (> 0), refused by the node's rule [1, 1000]
-            _param("shaft.inertia", 0.0),
             _param("drive.mode", "warp"),
             _param("scenario", "no_such_scenario"),
         ]
@@ -101,8 +106,9 @@ def test_refuses_a_bad_parameter_and_keeps_publishing(scenario_file: str) -> Non
             assert "\n" not in result.reason
         assert node.get_parameter("rate_hz").value == 100.0
         assert node.config.plant.rate_hz == 100.0
-        n = len(shaft)
-        assert ros.spin_until(lambda: len(shaft) >= n + 20)
+        refused_at = len(shaft)
+        assert ros.spin_until(lambda: len(shaft) >= refused_at + 20)  # still publishing at 100 Hz
+        n = len(shaft)  # the samples before the accepted change
         (ok,) = node.set_parameters([_param("rate_hz", 50.0)])
         assert ok.successful
         m = len(shaft)
