@@ -15,7 +15,7 @@
 Whole processes (replay against the hand-written loop, as a user runs them)::
 
     .venv/bin/python benchmarks/bench_replay.py make-bag /tmp/r300 300 200 50   # 300 s, 200 Hz, +-50 us
-    farm-bench -n 5 --timeout 600 \\
+    .venv/bin/python benchmarks/bench_process.py -n 5 \\
         --vs ".venv/bin/python benchmarks/bench_replay.py plain-loop /tmp/r300 /tmp/r300_plain" \\
         -- .venv/bin/python -m thrust_estimator replay /tmp/r300 -o /tmp/r300_out --overwrite --no-progress
 
@@ -312,7 +312,7 @@ def bench_live_process(seconds: float) -> tuple[int, int, int]:
 
 
 def whole_process(argv: list[str]) -> int:
-    """``make-bag PATH SECONDS RATE JITTER_US`` or ``plain-loop BAG OUT``: one step, for farm-bench."""
+    """``make-bag PATH SECONDS RATE JITTER_US`` or ``plain-loop BAG OUT``: one step, for bench_process.py."""
     if argv[0] == "make-bag":
         path, seconds, rate, jitter = Path(argv[1]), float(argv[2]), float(argv[3]), float(argv[4])
         shutil.rmtree(path, ignore_errors=True)
