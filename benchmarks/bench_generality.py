@@ -22,13 +22,13 @@ shaft and friction, a wake fraction.  What the plant really is differs from that
 - the motion: one of the open-loop scenarios (open-water trapezoid, sinusoid and test, wake screen,
   waves), the first ``--duration`` seconds, 200 Hz.
 
-Seeds 0 .. plants-1; even seeds are the tuning set (where defaults may be chosen), odd seeds the
-held-out set (reported).  The glitch line: the glitched samples (omega or Q_m), how many the
-estimator counted (``spike_*``), the samples it rejected with no glitch at or just before them
-(false rejections, in % of the run), and how far the worst |T_hat - T| within 0.1 s of a glitch
-exceeds the worst |T_hat - T| elsewhere in the run (``e+glt``).  Thrust NRMSE = RMS(T_est - T_p) /
-max|T_p| over t >= 2 s.  "map" is the C_T speed map (001's T_pCT from omega and the logged U with
-the told wake, M5-M10).  Good torque signal: L <= 5 %; poor: L >= 15 %.
+Seeds first-seed .. first-seed+plants-1 (0 .. 119 by default); even seeds are the tuning set (where
+defaults may be chosen), odd seeds the held-out set (reported).  The glitch line: the glitched
+samples (omega or Q_m), how many the estimator counted (``spike_*``), the samples it rejected with
+no glitch at or just before them (false rejections, in % of the run), and how far the worst |T_hat -
+T| within 0.1 s of a glitch exceeds the worst |T_hat - T| elsewhere in the run (``e+glt``).  Thrust
+NRMSE = RMS(T_est - T_p) / max|T_p| over t >= 2 s.  "map" is the C_T speed map (001's T_pCT from
+omega and the logged U with the told wake, M5-M10).  Good torque signal: L <= 5 %; poor: L >= 15 %.
 """
 
 from __future__ import annotations
@@ -299,7 +299,13 @@ def targets(rows: list[Result]) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0] if __doc__ else None)
-    ap.add_argument("--plants", type=int, default=120, help="seeds 0 .. plants-1 (default 120)")
+    ap.add_argument("--plants", type=int, default=120, help="seeds first .. first+plants-1 (default 120)")
+    ap.add_argument(
+        "--first-seed",
+        type=int,
+        default=0,
+        help="the first seed (default 0; 1000: a fresh held-out set)",
+    )
     ap.add_argument("--duration", type=float, default=20.0, help="simulated seconds a plant (default 20)")
     ap.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
     ap.add_argument("--set", dest="which", choices=("tuning", "held-out", "all"), default="held-out")
@@ -309,7 +315,10 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     if args.quick:
         args.plants, args.duration = 16, 12.0
-    seeds = [s for s in range(args.plants) if args.which == "all" or (s % 2 == 0) == (args.which == "tuning")]
+    if args.first_seed < 0:
+        ap.error(f"--first-seed {args.first_seed}: must be >= 0")
+    span = range(args.first_seed, args.first_seed + args.plants)
+    seeds = [s for s in span if args.which == "all" or (s % 2 == 0) == (args.which == "tuning")]
     aid = SpeedAidParams.from_mapping(
         {"enabled": True, **{k: float(v) for k, _, v in (item.partition("=") for item in args.aid)}}
     )
