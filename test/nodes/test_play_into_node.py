@@ -1,8 +1,9 @@
 """``thrust-estimator play`` into an estimator process: the node gets the bag from its first sample.
 
 A best-effort reader drops what it is sent before it has matched the new publisher, and play cannot
-see that match; its default settle delay (``--settle``, 1 s) lets discovery finish first, so the
-node's estimates start where replay's do (before it, about the first 0.4 s were lost).
+see that match; ``--wait-subscribers`` waits until play's writer has matched the node's reader, and
+the default settle delay (``--settle``, 1 s) then lets the reader's side of the match finish, so the
+node's estimates start where replay's do (without them, about the first 0.4 s were lost).
 """
 
 from __future__ import annotations
@@ -55,9 +56,12 @@ def test_play_reaches_the_node_from_the_first_sample(tmp_path: Path) -> None:
         estimates = ros.collect("thrust/estimate", WrenchStamped)
         node = ros.helper_node
 
+        (collector,) = [s for s in node.subscriptions if s.topic_name.endswith("thrust/estimate")]
+
         def subscribed() -> bool:
             nodes.check_running()
-            return node.count_subscribers("/shaft/state") > 0
+            # the estimator's reader is up, and this test's reader of its estimates has matched it
+            return node.count_subscribers("/shaft/state") > 0 and collector.get_publisher_count() > 0
 
         assert ros.spin_until(subscribed, timeout=60.0), "the estimator did not subscribe to shaft/state"
         cmd = [
@@ -70,6 +74,8 @@ def test_play_reaches_the_node_from_the_first_sample(tmp_path: Path) -> None:
             "/shaft/state",
             "--rate",
             "0.5",
+            "--wait-subscribers",  # until play's writer has matched the node's reader; then the settle
+            "60",
         ]
         player = subprocess.Popen(
             cmd, env=process_env(domain), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
