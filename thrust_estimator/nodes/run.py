@@ -71,8 +71,11 @@ def run_node(
     node: Node | None = None
     try:
         node = factory()
+        # the executor is built before the ready line: a signal right after that line must not land
+        # inside its constructor (a half-built executor's __del__ prints a traceback at exit)
+        executor = rclpy.get_global_executor()
         node.get_logger().info(READY_TEXT)
-        rclpy.spin(node)
+        rclpy.spin(node, executor)
     except (ThrustEstimatorError, ParameterException) as exc:
         path = _params_file_of(exc, argv, node_name)
         print(f"error: {in_file(path, str(exc)) if path else exc}", file=sys.stderr)
