@@ -12,12 +12,12 @@ import shutil
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
 
 from thrust_estimator.config import config_dir
+from thrust_estimator.nodes.run import READY_TEXT
 from thrust_estimator.testing.env import next_domain_id, process_env
 
 pytestmark = pytest.mark.ros  # starts the node executables
@@ -117,8 +117,9 @@ def test_shipped_file_under_a_namespace_is_one_warning_and_the_node_runs(tmp_pat
         line = proc.stderr.readline()  # the check runs before rclpy.init: the first line
         assert line.startswith(f"warning: {shipped}: no section for node '/boat/thrust_estimator'"), line
         assert "keep their defaults" in line
-        time.sleep(1.0)
-        assert proc.poll() is None  # a warning, not an error: the node runs
+        while READY_TEXT not in line:  # a warning, not an error: the node comes up and spins
+            line = proc.stderr.readline()
+            assert line, f"the node ended before spinning (status {proc.wait(timeout=30)})"
     finally:
         proc.send_signal(signal.SIGINT)
         _, rest = proc.communicate(timeout=30)
