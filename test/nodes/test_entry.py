@@ -12,6 +12,7 @@ from pathlib import Path
 import pytest
 
 from thrust_estimator.nodes import entry
+from thrust_estimator.testing.env import shell_signals
 
 pytestmark = pytest.mark.ros  # the entry points import the node modules (rclpy)
 
@@ -61,7 +62,11 @@ def test_sigint_to_a_process_parsing_a_large_params_file(tmp_path: Path) -> None
     )
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="OFF", PYTHONPATH=os.pathsep.join(sys.path))
     proc = subprocess.Popen(
-        [sys.executable, "-c", code, str(fifo), str(big)], env=env, stderr=subprocess.PIPE, text=True
+        [sys.executable, "-c", code, str(fifo), str(big)],
+        env=env,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=shell_signals,
     )
     with fifo.open() as started:
         assert started.read() == "x"

@@ -23,7 +23,7 @@ import pytest
 
 import thrust_estimator
 from thrust_estimator.nodes.run import EXIT_SHUTDOWN_STUCK, READY_TEXT, SHUTDOWN_TIMEOUT_S
-from thrust_estimator.testing.env import DISCOVERY_ENV
+from thrust_estimator.testing.env import DISCOVERY_ENV, shell_signals
 from thrust_estimator.testing.processes import find_executable, wait_for_text
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
@@ -47,7 +47,12 @@ def test_sigint_then_sigterm_during_shutdown_ends_the_node_cleanly(exe: str, tmp
             log = tmp_path / f"{exe}-{i}.log"
             with log.open("wb") as out:
                 proc = subprocess.Popen(
-                    [str(find_executable(exe))], env=env, cwd=tmp_path, stdout=out, stderr=subprocess.STDOUT
+                    [str(find_executable(exe))],
+                    env=env,
+                    cwd=tmp_path,
+                    stdout=out,
+                    stderr=subprocess.STDOUT,
+                    preexec_fn=shell_signals,
                 )
             batch.append((proc, log, rng.uniform(0.0, 0.6)))
         try:
@@ -85,7 +90,12 @@ def test_node_processes_end_cleanly_on_sigint_and_sigterm(exe: str, tmp_path: Pa
         log = tmp_path / f"{exe}-{name}.log"
         with log.open("wb") as out:
             proc = subprocess.Popen(
-                [str(find_executable(exe))], env=env, cwd=tmp_path, stdout=out, stderr=subprocess.STDOUT
+                [str(find_executable(exe))],
+                env=env,
+                cwd=tmp_path,
+                stdout=out,
+                stderr=subprocess.STDOUT,
+                preexec_fn=shell_signals,
             )
         try:
             wait_for_text(log, proc, READY_TEXT)  # imports, rclpy.init, the node spinning

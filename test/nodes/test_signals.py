@@ -19,6 +19,7 @@ import pytest
 
 from thrust_estimator.bag.metadata import is_bag
 from thrust_estimator.bag.writer import BagWriter, partial_name, stale_partials
+from thrust_estimator.testing.env import shell_signals
 
 BIN = Path(sys.executable).parent
 SIGNALS = {"SIGINT": signal.SIGINT, "SIGTERM": signal.SIGTERM, "SIGKILL": signal.SIGKILL}
@@ -68,7 +69,14 @@ def test_partial_folder_names_its_process_and_stale_ones_go_at_the_next_open(tmp
 def _simulate(out: Path, duration: float) -> subprocess.Popen[str]:
     cmd = [str(BIN / "thrust-estimator"), "simulate", "--scenario", "thrust_step",
            "--duration", str(duration), "--rate", "1000", "-o", str(out)]  # fmt: skip
-    return subprocess.Popen(cmd, cwd=out.parent, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    return subprocess.Popen(
+        cmd,
+        cwd=out.parent,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=shell_signals,
+    )
 
 
 @pytest.mark.slow

@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import fcntl
 import os
+import signal
+import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -16,6 +19,7 @@ from thrust_estimator.testing.env import (
     domain_id_block,
     next_domain_id,
     process_env,
+    shell_signals,
     worker_index,
 )
 
@@ -88,3 +92,29 @@ def test_clean_shm_removes_only_segments_whose_owner_is_gone(tmp_path: Path) -> 
     assert not any(p.exists() for p in dead)
     assert all(p.exists() for p in [*alive, *young, other])
     assert clean_shm(tmp_path / "missing") == []
+
+
+_CHILD_SIGINT = (
+    "import signal; print(signal.getsignal(signal.SIGINT) is signal.default_int_handler,"
+    " signal.SIGINT in signal.pthread_sigmask(signal.SIG_BLOCK, []))"
+)
+
+
+def _child_sigint(reset: bool) -> list[str]:
+    """What a child sees of SIGINT when its parent had it ignored and blocked (``reset``: shell_signals)."""
+
+    def start() -> None:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+        if reset:
+            shell_signals()
+
+    run = subprocess.run(
+        [sys.executable, "-c", _CHILD_SIGINT], preexec_fn=start, capture_output=True, text=True, check=True
+    )
+    return run.stdout.split()
+
+
+def test_shell_signals_gives_a_child_the_sigint_of_a_shell() -> None:
+    assert _child_sigint(reset=False) == ["False", "True"]  # inherited: no KeyboardInterrupt, blocked
+    assert _child_sigint(reset=True) == ["True", "False"]

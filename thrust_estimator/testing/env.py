@@ -20,6 +20,7 @@ import fcntl
 import itertools
 import os
 import re
+import signal
 import time
 from collections.abc import Iterator, Mapping
 from pathlib import Path
@@ -33,6 +34,7 @@ __all__ = [
     "domain_id_block",
     "next_domain_id",
     "process_env",
+    "shell_signals",
     "worker_index",
 ]
 
@@ -146,3 +148,16 @@ def clean_shm(directory: Path = SHM_DIR, *, min_age_s: float = 1.0) -> list[str]
             except OSError:
                 pass
     return removed
+
+
+def shell_signals() -> None:
+    """``preexec_fn`` of a child that is sent SIGINT: it starts as a shell starts a command.
+
+    SIGINT and SIGTERM at their default disposition and unblocked, whatever the test runner's own
+    process has set (an ignored or blocked signal is inherited across exec, and a Python child
+    whose SIGINT is ignored at start never raises KeyboardInterrupt).
+    """
+    stop = (signal.SIGINT, signal.SIGTERM)
+    for sig in stop:
+        signal.signal(sig, signal.SIG_DFL)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, stop)

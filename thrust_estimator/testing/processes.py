@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO
 
-from thrust_estimator.testing.env import clean_shm, process_env
+from thrust_estimator.testing.env import clean_shm, process_env, shell_signals
 from thrust_estimator.testing.graph import (
     EXECUTABLES,
     ParamValue,
@@ -164,7 +164,7 @@ def start_processes(
             group._logs[exe] = (log_dir / f"{exe}.log").open("wb")
             group.commands[exe] = cmd
             group.procs[exe] = subprocess.Popen(
-                cmd, env=env, stdout=group._logs[exe], stderr=subprocess.STDOUT
+                cmd, env=env, stdout=group._logs[exe], stderr=subprocess.STDOUT, preexec_fn=shell_signals
             )
         if not harness:
             yield group
