@@ -14,10 +14,10 @@
 
 Whole processes (replay against the hand-written loop, as a user runs them)::
 
-    .venv/bin/python benchmarks/bench_replay.py make-bag /tmp/r300 300 200 50   # 300 s, 200 Hz, +-50 us
+    .venv/bin/python benchmarks/bench_replay.py make-bag r300 300 200 50   # 300 s, 200 Hz, +-50 us
     .venv/bin/python benchmarks/bench_process.py -n 5 \\
-        --vs ".venv/bin/python benchmarks/bench_replay.py plain-loop /tmp/r300 /tmp/r300_plain" \\
-        -- .venv/bin/python -m thrust_estimator replay /tmp/r300 -o /tmp/r300_out --overwrite --no-progress
+        --vs ".venv/bin/python benchmarks/bench_replay.py plain-loop r300 r300_plain" \\
+        -- .venv/bin/python -m thrust_estimator replay r300 -o r300_out --overwrite --no-progress
 
 Not run by ``make test``; it measures wall-clock speed, which tests never assert.
 """
