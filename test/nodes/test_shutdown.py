@@ -35,26 +35,36 @@ END_BOUND_S = 30.0 + SHUTDOWN_TIMEOUT_S  # far beyond a clean shutdown: reaching
 SIGNALS = {"SIGINT": signal.SIGINT, "SIGTERM": signal.SIGTERM, "SIGKILL": signal.SIGKILL}
 
 
+def _env(**extra: str) -> dict[str, str]:
+    """This process's environment with discovery off and this checkout's code first on the path."""
+    env = dict(os.environ, **{DISCOVERY_ENV: "OFF"}, **extra)
+    env["PYTHONPATH"] = os.pathsep.join([str(ROOT), env.get("PYTHONPATH", "")])
+    return env
+
+
+def _start(exe: str, env: dict[str, str], log: Path) -> subprocess.Popen[bytes]:
+    """Start node executable ``exe`` as a shell would, its output into ``log``."""
+    with log.open("wb") as out:
+        return subprocess.Popen(
+            [str(find_executable(exe))],
+            env=env,
+            cwd=log.parent,
+            stdout=out,
+            stderr=subprocess.STDOUT,
+            preexec_fn=shell_signals,
+        )
+
+
 @pytest.mark.parametrize("exe", ["estimator", "controller"])
 def test_sigint_then_sigterm_during_shutdown_ends_the_node_cleanly(exe: str, tmp_path: Path) -> None:
     rng = random.Random(20261222)
-    env = dict(os.environ, **{DISCOVERY_ENV: "OFF", "FASTDDS_BUILTIN_TRANSPORTS": "UDPv4"})
-    env["PYTHONPATH"] = os.pathsep.join([str(ROOT), env.get("PYTHONPATH", "")])  # this checkout's code
+    env = _env(FASTDDS_BUILTIN_TRANSPORTS="UDPv4")
     outcomes: list[tuple[float, int]] = []
     for start in range(0, TRIES, BATCH):
         batch = []
         for i in range(start, min(start + BATCH, TRIES)):
             log = tmp_path / f"{exe}-{i}.log"
-            with log.open("wb") as out:
-                proc = subprocess.Popen(
-                    [str(find_executable(exe))],
-                    env=env,
-                    cwd=tmp_path,
-                    stdout=out,
-                    stderr=subprocess.STDOUT,
-                    preexec_fn=shell_signals,
-                )
-            batch.append((proc, log, rng.uniform(0.0, 0.6)))
+            batch.append((_start(exe, env, log), log, rng.uniform(0.0, 0.6)))
         try:
             for proc, log, _ in batch:
                 wait_for_text(log, proc, READY_TEXT)
@@ -84,19 +94,10 @@ def test_sigint_then_sigterm_during_shutdown_ends_the_node_cleanly(exe: str, tmp
 # -- one signal -----------------------------------------------------------------------------------
 @pytest.mark.parametrize("exe", ["estimator", "controller", "plant_simulator"])
 def test_node_processes_end_cleanly_on_sigint_and_sigterm(exe: str, tmp_path: Path) -> None:
-    env = dict(os.environ, **{DISCOVERY_ENV: "OFF"})  # talks to nobody
-    env["PYTHONPATH"] = os.pathsep.join([str(ROOT), env.get("PYTHONPATH", "")])  # this checkout's code
+    env = _env()  # talks to nobody
     for name, sig in SIGNALS.items():
         log = tmp_path / f"{exe}-{name}.log"
-        with log.open("wb") as out:
-            proc = subprocess.Popen(
-                [str(find_executable(exe))],
-                env=env,
-                cwd=tmp_path,
-                stdout=out,
-                stderr=subprocess.STDOUT,
-                preexec_fn=shell_signals,
-            )
+        proc = _start(exe, env, log)
         try:
             wait_for_text(log, proc, READY_TEXT)  # imports, rclpy.init, the node spinning
             proc.send_signal(sig)
