@@ -4,8 +4,9 @@
 :class:`LowPass` is a first-order low-pass, exact for irregular stamps: with Delta t from the
 integer-ns stamps, y_k = y_(k-1) + alpha (x_k - y_(k-1)), alpha = 1 - exp(-Delta t / tau) (the
 solution of tau dy/dt = x - y with x_k held over the interval before its stamp); it restarts at
-y = x on an observer restart or a stamp that does not advance.  :class:`OutputFilter` is what the
-node and the replay call once per estimate: the smoothed T_hat and Qp_hat of
+y = x on an observer restart or a stamp that does not advance.  :class:`OutputFilter` is noted once
+per estimate by the per-sample path (:class:`~thrust_estimator.core.pipeline.SamplePipeline`, which
+the node and replay share): the smoothed T_hat and Qp_hat of
 ``thrust/estimate_smoothed`` (when ``output.smoothing_time_constant`` > 0) and, always, the noise
 of T_hat: a robust RMS (1.4826 median |d|) over the last :data:`NOISE_WINDOW` samples of
 d = T_hat - T_hat low-passed at ``output.noise_time_constant``.
@@ -113,7 +114,7 @@ def robust_rms(values: list[float]) -> float:
 class OutputFilter:
     """The smoothed estimate and the noise of T_hat, one :meth:`update` per published estimate."""
 
-    __slots__ = ("_dev", "_i", "_noise", "_params", "_thrust", "_torque")
+    __slots__ = ("_dev", "_i", "_noise", "_params", "_thrust", "_torque", "thrust", "torque")
 
     def __init__(self, params: OutputParams | None = None) -> None:
         self._params = OutputParams() if params is None else params
@@ -123,6 +124,10 @@ class OutputFilter:
         self._torque = LowPass(tau) if tau > 0.0 else None
         self._dev: list[float] = []
         self._i = 0
+        self.thrust = math.nan
+        """The smoothed T_hat [N] after the last :meth:`note` (NaN when not smoothing)."""
+        self.torque = math.nan
+        """The smoothed Qp_hat [N m] after the last :meth:`note` (NaN when not smoothing)."""
 
     @property
     def params(self) -> OutputParams:
@@ -141,6 +146,7 @@ class OutputFilter:
         tau = params.smoothing_time_constant
         if tau <= 0.0:
             self._thrust = self._torque = None
+            self.thrust = self.torque = math.nan
         elif self._thrust is None or self._torque is None:
             self._thrust, self._torque = LowPass(tau), LowPass(tau)
         elif tau != old.smoothing_time_constant:
@@ -154,12 +160,12 @@ class OutputFilter:
             self._torque.reset()
         self._dev.clear()
         self._i = 0
+        self.thrust = self.torque = math.nan
 
-    def update(
-        self, stamp_ns: int, thrust: float, torque: float, restart: bool
-    ) -> tuple[float, float] | None:
+    def note(self, stamp_ns: int, thrust: float, torque: float, restart: bool) -> bool:
         """Note one estimate (T_hat [N], Qp_hat [N m] at ``stamp_ns``; ``restart``: the observer
-        restarted at it); the smoothed (T_hat, Qp_hat) when smoothing, else None."""
+        restarted at it); True when smoothing, the smoothed values then in :attr:`thrust`,
+        :attr:`torque` (no object is built: the per-sample form)."""
         d = thrust - self._noise.update(stamp_ns, thrust, restart)
         dev = self._dev
         if restart:
@@ -172,12 +178,18 @@ class OutputFilter:
                 i = self._i
                 dev[i] = d
                 self._i = i + 1 if i + 1 < NOISE_WINDOW else 0
-        if self._thrust is None or self._torque is None:
-            return None
-        return (
-            self._thrust.update(stamp_ns, thrust, restart),
-            self._torque.update(stamp_ns, torque, restart),
-        )
+        lp_thrust, lp_torque = self._thrust, self._torque
+        if lp_thrust is None or lp_torque is None:
+            return False
+        self.thrust = lp_thrust.update(stamp_ns, thrust, restart)
+        self.torque = lp_torque.update(stamp_ns, torque, restart)
+        return True
+
+    def update(
+        self, stamp_ns: int, thrust: float, torque: float, restart: bool
+    ) -> tuple[float, float] | None:
+        """:meth:`note`, giving the smoothed (T_hat, Qp_hat) when smoothing, else None."""
+        return (self.thrust, self.torque) if self.note(stamp_ns, thrust, torque, restart) else None
 
     @property
     def noise(self) -> float:

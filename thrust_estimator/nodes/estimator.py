@@ -16,7 +16,8 @@ Publishes (RELIABLE, depth 10), one message per accepted ``shaft/state`` sample,
 - ``thrust/estimate_ct`` (WrenchStamped, extension): force.x = the C_T baseline thrust [N] (001),
   torque.x = NaN, while the baseline is enabled and a surge speed has been received;
 - ``thrust/estimate_smoothed`` (WrenchStamped, extension): T_hat and Qp_hat through the first-order
-  low-pass of ``output.smoothing_time_constant`` (:class:`~thrust_estimator.core.smoothing.OutputFilter`),
+  low-pass of ``output.smoothing_time_constant`` (:class:`~thrust_estimator.core.smoothing.OutputFilter`
+  inside the per-sample pipeline),
   while that is > 0;
 - ``/diagnostics`` (DiagnosticArray) at 1 Hz: input rate, staleness, rejected and malformed
   samples by reason, ``resets`` (calls of ``~/reset``), observer residual, the noise of T_hat
@@ -134,8 +135,8 @@ class _Channel:
         seconds: StampSeconds,
     ) -> None:
         self.joint = joint
-        self.pipeline = SamplePipeline(build_estimator(params), seconds)  # replay's per-sample path
-        self.output = OutputFilter(params.output)  # thrust/estimate_smoothed, the noise of T_hat
+        # replay's per-sample path, with the smoothed estimate and the noise of T_hat
+        self.pipeline = SamplePipeline(build_estimator(params), seconds, OutputFilter(params.output))
         self.health = OutputHealth(f"{prefix}thrust/estimate")
         self.seen_counters = self.pipeline.counters  # for the reason of the next refusal
         self.arrivals = 0
@@ -237,8 +238,7 @@ class EstimatorNode(Node):
     def _on_reset(self, _request: Any, response: Any) -> Any:
         """``~/reset`` (std_srvs/Trigger): every joint's estimator forgets its state; counters stay."""
         for ch in self._channels:
-            ch.estimator.reset()
-            ch.output.reset()
+            ch.pipeline.reset()
         self._resets += 1
         response.success = True
         response.message = "estimator reset: the observer restarts from the next shaft/state sample"
@@ -268,7 +268,7 @@ class EstimatorNode(Node):
     def _on_params(self, _value: object) -> None:
         for channel, cfg in zip(self._channels, self._configs(), strict=True):
             channel.estimator = reconfigure_estimator(channel.estimator, cfg)
-            channel.output.reconfigure(cfg.output)
+            channel.pipeline.output.reconfigure(cfg.output)
         self._sync_velocity_subscription()
 
     def _sync_velocity_subscription(self) -> None:
@@ -378,9 +378,9 @@ class EstimatorNode(Node):
             ch.pub_inflow.publish(pack_twist_stamped(stamp, est.u_a_hat))
         if self._sub_velocity is not None and math.isfinite(est.thrust_ct):
             ch.pub_ct.publish(pack_wrench_stamped(stamp, est.thrust_ct, math.nan))
-        smoothed = ch.output.update(stamp, est.thrust, est.torque, est.reinitialised)
-        if smoothed is not None:
-            ch.pub_smoothed.publish(pack_wrench_stamped(stamp, *smoothed))
+        out = ch.pipeline.output
+        if out.smoothing:
+            ch.pub_smoothed.publish(pack_wrench_stamped(stamp, out.thrust, out.torque))
 
     def _internal_error(self, ch: _Channel, exc: Exception) -> None:
         ch.internal_errors += 1
@@ -433,7 +433,7 @@ class EstimatorNode(Node):
             "baseline_ct": "on" if self.params.baseline.enabled else "off",
             "endpoints": "; ".join(self._endpoint_problems) or "ok",
             **aid_diagnostics(estimator),
-            **ch.output.diagnostics(),
+            **ch.pipeline.output.diagnostics(),
             **self._input_report.values,
         }
         counters = ch.pipeline.counters

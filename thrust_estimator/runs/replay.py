@@ -13,8 +13,9 @@ the record time).  The output is an MCAP bag (metadata version 9) holding
 - ``thrust/estimate_ct`` (WrenchStamped, ``force.x`` = the C_T baseline thrust, ``torque.x`` =
   NaN) when the CT baseline is enabled and the bag holds ``vessel/velocity``;
 - ``thrust/estimate_smoothed`` (WrenchStamped, extension): T_hat and Qp_hat through the low-pass of
-  ``output.smoothing_time_constant`` when that is > 0, one per accepted sample (the live node's
-  :class:`~thrust_estimator.core.smoothing.OutputFilter`, so both give the same).
+  ``output.smoothing_time_constant`` when that is > 0, one per accepted sample (the
+  :class:`~thrust_estimator.core.smoothing.OutputFilter` of the per-sample pipeline the live node
+  shares, so both give the same).
 
 A sample the core drops (``nonfinite``, ``duplicate``, ``out_of_order``, ``spike_omega``,
 ``spike_torque``), a sample with a negative header stamp (``negative_stamp``) and a malformed message
@@ -338,8 +339,8 @@ class _Replay:
         self.joint = joint
         self.result = result
         self.on_estimate = on_estimate
-        self.output = output  # thrust/estimate_smoothed and the noise of T_hat, as in the node
-        self.pipeline = SamplePipeline(estimator)  # the node's per-sample path
+        self.pipeline = SamplePipeline(estimator, output=output)  # the node's per-sample path
+        self.output = self.pipeline.output  # thrust/estimate_smoothed and the noise of T_hat
         self.series: list[tuple[int, float, float, float, float, float]] = []  # stamp, w, T, Q, T_CT, T_st
         self.truth: list[tuple[int, float, float]] = []
         self.inflow: list[tuple[int, float]] = []
@@ -385,9 +386,9 @@ class _Replay:
             out.write_wrench(ESTIMATE_CT_TOPIC, stamp, est.thrust_ct, math.nan)
             result.written_ct += 1
         result.written += 1
-        smoothed = self.output.update(stamp, est.thrust, est.torque, est.reinitialised)
-        if smoothed is not None:
-            out.write_wrench(ESTIMATE_SMOOTHED_TOPIC, stamp, smoothed[0], smoothed[1])
+        smoothed = self.output
+        if smoothed.smoothing:
+            out.write_wrench(ESTIMATE_SMOOTHED_TOPIC, stamp, smoothed.thrust, smoothed.torque)
             result.written_smoothed += 1
         self.series.append((stamp, omega, est.thrust, est.torque, est.thrust_ct, est.thrust_static))
         if self.aided is not None:
