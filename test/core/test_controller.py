@@ -425,6 +425,28 @@ def test_reset_and_bad_inputs() -> None:
     assert math.isfinite(out.torque_command)
 
 
+def test_resume_keeps_the_integral_and_goes_on_from_the_last_command() -> None:
+    """After lost samples the controller goes on (resume: state kept, a short step); a reset
+    would restart the integral at zero and the command would jump."""
+    rng = np.random.default_rng(4)
+    ctl, other = build_controller(config()), build_controller(config())
+    for _ in range(300):
+        omega, u = 45.0 + rng.normal(0.0, 0.3), 1.0 + rng.normal(0.0, 0.05)
+        last = ctl.update(0.005, 40.0, omega, u)
+        other.update(0.005, 40.0, omega, u)
+    integral = ctl.integral
+    assert integral != 0.0
+    ctl.resume()
+    other.reset()
+    assert ctl.integral == integral
+    resumed = ctl.update(1e-3, 40.0, 45.0, 1.0)
+    restarted = other.update(1e-3, 40.0, 45.0, 1.0)
+    assert abs(resumed.torque_command - last.torque_command) < 0.05
+    assert abs(restarted.torque_command - last.torque_command) > 5 * abs(
+        resumed.torque_command - last.torque_command
+    )
+
+
 def test_describe_yields_the_keys_of_the_shipped_yaml() -> None:
     """describe(ControllerConfig) is exactly config/controller.yaml's keys (NODE_ONLY_KEYS stay out)."""
     from thrust_estimator import config as config_files

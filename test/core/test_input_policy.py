@@ -68,10 +68,12 @@ def test_controller_input_repeat_restart_step() -> None:
     assert action == "step"
     assert dt == (5 * MS) * 1e-9
     assert inp.state(1004 * MS, 4 * MS, have_output=True) == ("restart", RESTART_DT)  # stamp went back
-    assert inp.state(1300 * MS, 5 * MS, have_output=True) == ("restart", RESTART_DT)  # gap > input_timeout
-    assert inp.last_stamp == 1300 * MS
+    # gap > input_timeout, not found stale (samples lost, the drive held the command): go on from it
+    assert inp.state(1300 * MS, 5 * MS, have_output=True) == ("resume", RESTART_DT)
+    assert inp.state(1600 * MS, 6 * MS, have_output=False) == ("restart", RESTART_DT)  # ... no command
+    assert inp.last_stamp == 1600 * MS
     # a duplicate with no command to repeat restarts from it
-    assert inp.state(1300 * MS, 6 * MS, have_output=False) == ("restart", RESTART_DT)
+    assert inp.state(1600 * MS, 7 * MS, have_output=False) == ("restart", RESTART_DT)
 
 
 def test_controller_input_stale_once_then_restart() -> None:
@@ -86,6 +88,21 @@ def test_controller_input_stale_once_then_restart() -> None:
     assert inp.check_stale(700 * MS)
     assert inp.last_stamp is None
     assert inp.state(5010 * MS, 701 * MS, have_output=False)[0] == "restart"
+
+
+def test_a_late_timer_tick_defers_the_stale_verdict_to_the_next_tick() -> None:
+    """tick: a check more than two timer periods after the last (the node starved, samples maybe
+    queued) decides nothing; an on-time one judges; once stale, every tick says so."""
+    inp = ControllerInput(input_timeout=0.2, estimate_timeout=0.5, now_ns=0)
+    period = 50 * MS
+    assert not inp.tick(50 * MS, period)
+    assert not inp.tick(400 * MS, period)  # 350 ms late: silent 400 ms, yet no verdict
+    assert inp.state(1000 * MS, 401 * MS, have_output=False)[0] == "restart"  # the queued sample
+    assert not inp.tick(450 * MS, period)  # on time, 49 ms after that sample
+    assert inp.tick(700 * MS, period + 200 * MS)  # on time for a slower timer: stale
+    assert inp.stale
+    assert inp.tick(2000 * MS, period)  # late, but already stale: still stale
+    assert inp.state(1005 * MS, 2001 * MS, have_output=False)[0] == "restart"
 
 
 def test_controller_input_estimate_freshness_and_reconfigure() -> None:

@@ -210,6 +210,14 @@ class Controller:
         self._residual.reset()
         self._since = 0.0
 
+    def resume(self) -> None:
+        """Go on after lost samples (the drive held the last command): the state is kept and the
+        plausibility tests forget the last reading, so the next :meth:`update` (stepped by a
+        short ``dt``) continues from the last command instead of restarting the integral at zero."""
+        self._spikes.reset()
+        self._residual.reset()
+        self._since = 0.0
+
     def reconfigure(self, config: ControllerConfig | Mapping[str, Any]) -> None:
         """Switch to ``config``, keeping the reference, observer states and (bumpless) the torque."""
         cfg = config if isinstance(config, ControllerConfig) else ControllerConfig.from_mapping(config)

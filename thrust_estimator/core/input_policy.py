@@ -17,10 +17,14 @@ kind               condition                                       action
 (the estimator: ``input.max_gap``, ``input.max_backstep``; the controller: its silence timeout
 :attr:`ControllerInput.silence_timeout` and ``max_backstep = 0``, so any stamp going back
 restarts it).  :class:`ControllerInput` adds the controller node's rules: a duplicate repeats
-the last command, a restart steps by :data:`RESTART_DT`, a thrust estimate is used only while
+the last command, a restart steps by :data:`RESTART_DT`, a stamp gap longer than the silence
+timeout while the input is not stale (samples lost, the drive holding the last command) resumes
+bumplessly from that command, a thrust estimate is used only while
 fresh, with no sample for the silence timeout (``input_timeout``, or ``input_timeout_periods``
 periods of the stream when longer) the input is stale (one zero command, restart from the next
-sample), and a thrust set-point that is not finite or beyond ``max_thrust`` is refused and counted
+sample; the node's timer asks :meth:`ControllerInput.tick`, which defers the verdict when the
+timer itself ran late, so that samples queued while the node was starved are taken first), and a
+thrust set-point that is not finite or beyond ``max_thrust`` is refused and counted
 (:attr:`ControllerInput.counters`).  :class:`SpikeFilter` is the one physical-plausibility test of a
 measured shaft speed (range and rate of change between accepted samples, docs/estimator.md "Input
 faults"), used by the estimator and the controller.
@@ -236,6 +240,7 @@ class ControllerInput:
         "_estimate",
         "_setpoint",
         "_stamps",
+        "_ticked",
         "estimate_timeout",
         "input_timeout",
         "max_thrust",
@@ -263,6 +268,7 @@ class ControllerInput:
         self._estimate: tuple[int, float] | None = None
         self._setpoint = 0.0
         self._counters = dict.fromkeys(SETPOINT_COUNTER_KEYS, 0)
+        self._ticked: int | None = None
         self.stale = False
 
     def configure(
@@ -325,9 +331,13 @@ class ControllerInput:
         """A shaft sample arrived at ``arrival_ns``: ``(action, dt)`` for the controller.
 
         ``("repeat", nan)``: a duplicate stamp while there is a last command (send it again);
-        ``("restart", RESTART_DT)``: the first sample, a stamp going back, a step longer than
-        :attr:`silence_timeout` (or a duplicate with no command to repeat): reset the controller and
-        step it by :data:`RESTART_DT`; ``("step", dt)``: step by the stamp difference dt [s].
+        ``("restart", RESTART_DT)``: the first sample (also the first after a stale input), a
+        stamp going back (or a duplicate with no command to repeat): reset the controller and step
+        it by :data:`RESTART_DT`; ``("resume", RESTART_DT)``: a step longer than
+        :attr:`silence_timeout` with a last command and the input not found stale (samples were
+        lost but the drive kept the last command): restart the controller's states from this
+        sample bumplessly, from that command (``Controller.resume``); ``("step", dt)``: step by
+        the stamp difference dt [s].
         """
         self._arrival.see(arrival_ns)
         self.stale = False
@@ -341,6 +351,8 @@ class ControllerInput:
             stamps.admit(stamp_ns)
         elif kind == "step":
             return "step", stamps.dt
+        elif kind == "gap" and have_output:
+            return "resume", RESTART_DT
         return "restart", RESTART_DT
 
     def estimate(self, stamp_ns: int, thrust: float) -> None:
@@ -366,6 +378,20 @@ class ControllerInput:
             self.stale = True
             self._stamps.reset()
         return True
+
+    def tick(self, now_ns: int, period_ns: int) -> bool:
+        """The check of a timer of period ``period_ns`` [ns] at ``now_ns``: :meth:`check_stale`,
+        unless this tick comes more than two periods after the last one.
+
+        A late tick means the node itself did not run (a starved process): the samples that
+        arrived meanwhile may still wait in its queue, and an executor runs a ready timer before
+        them, so the silence it would see is its own.  Such a tick decides nothing (False unless
+        already stale) and the next one, on time after the queue was taken, judges the input.
+        """
+        last, self._ticked = self._ticked, now_ns
+        if last is not None and now_ns - last > 2 * period_ns and not self.stale:
+            return False
+        return self.check_stale(now_ns)
 
     def arrived_since(self, arrival_ns: int | None, now_ns: int) -> bool:
         """True when ``arrival_ns`` is at most ``input_timeout`` before ``now_ns``."""

@@ -8,8 +8,10 @@ in mode thrust_feedback when its stamp is at most ``estimate_timeout`` older tha
 
 Publishes (RELIABLE, depth 10): ``motor/torque_command`` (std_msgs/Float64, Q_md [N m]) once per
 ``shaft/state`` sample, the controller stepped by the difference of the header stamps (the first
-sample, a stamp gap longer than ``input_timeout`` or a stamp going back restarts the controller from
-that sample's measurements); ``motor/drive_command`` (Float64, extension: I_d [A] or V_a [V]) when
+sample, a stamp going back or the first sample after a stale input restarts the controller from
+that sample's measurements; a stamp gap longer than the silence timeout while the input was not
+found stale, samples lost while the drive held the last command, goes on from that command);
+``motor/drive_command`` (Float64, extension: I_d [A] or V_a [V]) when
 ``motor.mode`` is current or voltage; ``/diagnostics`` every ``diagnostics_period`` (mode, n_d,
 u_p_hat, saturation, anti-windup, stale inputs, observer damping margin, enabled, resets).
 
@@ -19,15 +21,17 @@ sample until true (the diagnostics say "disabled", WARN), true restarts from the
 
 A timer checks every ``input_timeout / 4``: with no shaft/state for the silence timeout
 ``max(input_timeout, input_timeout_periods * period)`` (the period learnt from the stamps; node clock,
-``/clock`` under ``use_sim_time``: a paused clock never times out; also right after start) the
-node publishes one zero torque command, says so in the diagnostics (ERROR) and in a warning
-throttled to one per 5 s, and restarts from the next sample. Every key of config/controller.yaml
-is a parameter (dynamic typing: a YAML ``7`` is accepted for a double);
-a change is validated as a whole by ``ControllerConfig.from_mapping`` and a refused change keeps the
-running configuration; an accepted one reconfigures the controller bumplessly. A node clock
-that goes back (a simulation restarted) restarts the controller and its input timing from that
-moment (``clock_jumps_back`` in the diagnostics). A JointState that holds other joints only
-(another driver's, on a shared ``/joint_states``) is ignored and counted (``other_joints``).
+``/clock`` under ``use_sim_time``: a paused clock never times out; also right after start; a tick
+more than two periods late, the node itself starved, defers the verdict to the next tick, after
+the samples queued meanwhile) the node publishes one zero torque command, says so in the
+diagnostics (ERROR) and in a warning throttled to one per 5 s, and restarts from the next
+sample. Every key of config/controller.yaml is a parameter (dynamic typing: a YAML ``7`` is
+accepted for a double); a change is validated as a whole by ``ControllerConfig.from_mapping``
+and a refused change keeps the running configuration; an accepted one reconfigures the
+controller bumplessly. A node clock that goes back (a simulation restarted) restarts the
+controller and its input timing from that moment (``clock_jumps_back`` in the diagnostics). A
+JointState that holds other joints only (another driver's, on a shared ``/joint_states``) is
+ignored and counted (``other_joints``).
 """
 
 from __future__ import annotations
@@ -253,6 +257,8 @@ class ControllerNode(Node):
             return
         if action == "restart":
             self._controller.reset()
+        elif action == "resume":  # samples lost, the drive held the last command: go on from it
+            self._controller.resume()
         estimate = self._input.fresh_estimate(stamp)
         try:
             surge = self._surge.speed if math.isfinite(self._surge.speed) else 0.0
@@ -278,7 +284,8 @@ class ControllerNode(Node):
     def _check_stale(self) -> None:
         now = self._now()
         was_stale = self._input.stale
-        if not self._input.check_stale(now):  # going stale restarts from the next sample
+        period = round(self.params.input_timeout / 4.0 * 1e9)  # the timer's (a late tick defers)
+        if not self._input.tick(now, period):  # going stale restarts from the next sample
             return
         if not was_stale:  # going stale: one zero command (and the drive's zero), then silence
             self._last_out = None
