@@ -91,3 +91,49 @@ def test_reset_restarts_the_estimator_and_the_smoothing_and_keeps_the_counters()
     assert est.reinitialised
     assert (pipe.output.thrust, pipe.output.torque) == (est.thrust, est.torque)  # starts from it
     assert pipe.counters["accepted"] == counted["accepted"] + 1
+
+
+def test_the_controller_pipeline_refuses_counts_and_otherwise_gives_the_input_rules_actions() -> None:
+    """On a real-looking stream (jitter, losses, a gap, a duplicate, a step back, a NaN speed, a
+    negative stamp) the controller's path refuses and counts what cannot be real, under the
+    estimator's counter names, and gives ControllerInput's actions for every other sample."""
+    from thrust_estimator.core.input_policy import ControllerInput
+    from thrust_estimator.core.pipeline import (
+        CONTROLLER_COUNTER_KEYS,
+        CONTROLLER_DROP_KEYS,
+        CONTROLLER_REINIT_KEYS,
+        NONFINITE,
+        REINIT_KEYS,
+        SAMPLE_DROP_KEYS,
+        ControllerPipeline,
+    )
+
+    assert set(CONTROLLER_DROP_KEYS) <= set(SAMPLE_DROP_KEYS)  # one taxonomy
+    assert set(CONTROLLER_REINIT_KEYS) <= set(REINIT_KEYS)
+    stream = [(stamp, torque) for stamp, torque, _q in _real_stream(4)]  # (stamp, omega)
+    stream[200] = (stream[200][0], math.nan)
+    pipe = ControllerPipeline(ControllerInput(0.2, 0.5, 0))
+    alone = ControllerInput(0.2, 0.5, 0)
+    have = False
+    actions = []
+    for stamp, omega in stream:
+        got = pipe.state(stamp, omega, stamp, have)
+        if stamp < 0 or not math.isfinite(omega):
+            assert got is None
+            continue
+        want = alone.state(stamp, stamp, have)
+        assert got is not None
+        assert got[0] == want[0]
+        assert got[1] == want[1] or math.isnan(want[1])
+        actions.append(got[0])
+        have = True
+    counters = pipe.counters
+    assert set(counters) == set(CONTROLLER_COUNTER_KEYS)
+    assert counters[NONFINITE] == 1
+    assert counters["negative_stamp"] == 1
+    assert pipe.refused == 2
+    assert pipe.refusal == NONFINITE
+    assert counters["duplicate"] == 1  # the last command repeated
+    assert counters["gap"] == actions.count("resume") == 1
+    assert counters["time_backwards"] == 1  # the controller has no out-of-order band
+    assert counters["accepted"] == len(actions) - actions.count("repeat")

@@ -203,3 +203,29 @@ def test_input_depth_is_the_parameter() -> None:
         assert depths == {
             t: 50 for t in ("/thrust/setpoint", "/shaft/state", "/vessel/velocity", "/thrust/estimate")
         }
+
+
+def test_refused_shaft_samples_are_counted_under_the_estimators_names() -> None:
+    """A non-finite speed and a negative stamp give no command and are counted (rejected.*, the
+    estimator's keys); a stamp going back restarts (reinitialised.time_backwards)."""
+    with RosHarness() as ros:
+        rig = Rig(ros)
+        rig.inputs(thrust=40.0)
+        rig.samples(3)
+        n = len(rig.commands)
+        rig.state.publish(_state(rig.stamp + 5_000_000, math.nan))
+        rig.state.publish(_state(-5_000_000, 45.0))
+
+        def refused() -> bool:
+            values = rig.node.diagnostic_values()
+            return values["rejected.nonfinite"] == 1 and values["rejected.negative_stamp"] == 1
+
+        assert ros.spin_until(refused, timeout=5.0)
+        rig.stamp -= 1_000_000_000
+        after = rig.samples(2)  # the first of them steps back: a restart
+        assert len(rig.commands) == n + 2
+        assert all(math.isfinite(c) for c in after)
+        values = rig.node.diagnostic_values()
+        assert values["reinitialised.time_backwards"] == 1
+        assert values["reinitialised.gap"] == 0
+        assert values["malformed"] == 0

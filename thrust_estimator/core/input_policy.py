@@ -243,6 +243,7 @@ class ControllerInput:
         "_ticked",
         "estimate_timeout",
         "input_timeout",
+        "kind",
         "max_thrust",
         "period_ns",
         "stale",
@@ -270,6 +271,8 @@ class ControllerInput:
         self._counters = dict.fromkeys(SETPOINT_COUNTER_KEYS, 0)
         self._ticked: int | None = None
         self.stale = False
+        self.kind = "first"
+        """The :data:`STAMP_KINDS` kind of the last shaft sample's stamp (:meth:`state`)."""
 
     def configure(
         self,
@@ -344,8 +347,9 @@ class ControllerInput:
         stamps = self._stamps
         stamps.max_gap = self.silence_timeout
         if have_output and stamps.last_stamp is not None and stamp_ns == stamps.last_stamp:
+            self.kind = "duplicate"
             return "repeat", math.nan
-        kind = stamps.admit(stamp_ns)
+        kind = self.kind = stamps.admit(stamp_ns)
         if kind in DROPPED:  # a duplicate with no command to repeat: restart from it
             stamps.reset()
             stamps.admit(stamp_ns)

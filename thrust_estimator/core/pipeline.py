@@ -15,19 +15,46 @@ into the node gives replay's estimates, smoothed estimates and counters by const
 The counters (:attr:`SamplePipeline.counters`) are the estimator's
 (:data:`~thrust_estimator.core.estimator.COUNTER_KEYS`) and ``negative_stamp``, grouped once:
 :data:`SAMPLE_DROP_KEYS` (no estimate), :data:`REINIT_KEYS` (observer restarted, estimate out),
-:data:`DIAGNOSED_KEYS` (estimate out, the condition counted).
+:data:`DIAGNOSED_KEYS` (estimate out, the condition counted).  :data:`REJECTION_TEXT` words a
+dominant rejection in both nodes' diagnostics.
+
+:class:`ControllerPipeline` is the controller node's shaft-sample path on the same terms: a
+negative stamp (``negative_stamp``) or a non-finite omega (``nonfinite``) is rejected and
+counted, every other sample goes to
+:meth:`~thrust_estimator.core.input_policy.ControllerInput.state` (the stamp rules of
+:class:`~thrust_estimator.core.input_policy.StampPolicy`), which gives the controller's action;
+its counters (:data:`CONTROLLER_COUNTER_KEYS`) carry the estimator's names, grouped as
+:data:`CONTROLLER_DROP_KEYS` (no command), :data:`CONTROLLER_REINIT_KEYS` (the controller
+restarted or resumed from the sample) and ``duplicate`` (the last command repeated).  The
+speed-reading plausibility test is the controller's own (``spike_omega``, the estimator's
+:class:`~thrust_estimator.core.plausibility.SpeedResidualTest` and range/rate bounds).
 """
 
 from __future__ import annotations
 
+import math
 from typing import Final
 
 from thrust_estimator.core.estimator import DROP_KEYS, Estimate
+from thrust_estimator.core.input_policy import ControllerInput
 from thrust_estimator.core.smoothing import OutputFilter
 from thrust_estimator.core.speed_aid import AnyEstimator
 from thrust_estimator.core.timestamps import StampSeconds
 
-__all__ = ["DIAGNOSED_KEYS", "NEGATIVE_STAMP", "REINIT_KEYS", "SAMPLE_DROP_KEYS", "SamplePipeline"]
+__all__ = [
+    "CONTROLLER_COUNTER_KEYS",
+    "CONTROLLER_DROP_KEYS",
+    "CONTROLLER_REINIT_KEYS",
+    "DIAGNOSED_KEYS",
+    "NEGATIVE_STAMP",
+    "NONFINITE",
+    "REINIT_KEYS",
+    "REJECTION_TEXT",
+    "SAMPLE_DROP_KEYS",
+    "ControllerPipeline",
+    "SamplePipeline",
+    "rejection_text",
+]
 
 NEGATIVE_STAMP: Final = "negative_stamp"
 """Counter of the samples whose header stamp is negative (rejected before the estimator)."""
@@ -40,6 +67,31 @@ REINIT_KEYS: Final = ("gap", "time_backwards", "spike_restart")
 
 DIAGNOSED_KEYS: Final = ("stuck", "clamped")
 """Counters of a condition of a sample whose estimate is given."""
+
+NONFINITE: Final = "nonfinite"
+"""Counter of the samples with a non-finite reading (one of the estimator's drops)."""
+
+CONTROLLER_DROP_KEYS: Final = (NONFINITE, NEGATIVE_STAMP)
+"""Counters of a shaft sample the controller refuses (no command from it)."""
+
+CONTROLLER_REINIT_KEYS: Final = ("time_backwards", "gap")
+"""Counters of a shaft sample the controller restarts (stamp back) or resumes (stamp gap) from."""
+
+CONTROLLER_COUNTER_KEYS: Final = ("accepted", *CONTROLLER_DROP_KEYS, *CONTROLLER_REINIT_KEYS, "duplicate")
+"""Keys of :attr:`ControllerPipeline.counters` (``duplicate``: the last command repeated)."""
+
+REJECTION_TEXT: Final = {
+    NONFINITE: "{n} non-finite samples",
+    "duplicate": "{n} duplicate stamps",
+    "out_of_order": "{n} out-of-order stamps",
+}
+"""How the diagnostics name a dominant rejection (OutputHealth templates; any other key:
+``'{n} samples rejected (<key>)'``, :func:`rejection_text`)."""
+
+
+def rejection_text(key: str) -> str:
+    """The OutputHealth template of a sample refused for ``key``."""
+    return REJECTION_TEXT.get(key, f"{{n}} samples rejected ({key})")
 
 
 class SamplePipeline:
@@ -92,3 +144,50 @@ class SamplePipeline:
         counters = self.estimator.counters
         counters[NEGATIVE_STAMP] = self.negative_stamps
         return counters
+
+
+class ControllerPipeline:
+    """The controller node's per-sample path of ``shaft/state``: ``state`` for each sample."""
+
+    __slots__ = ("_counts", "input", "refusal")
+
+    def __init__(self, controller_input: ControllerInput) -> None:
+        self.input = controller_input
+        """The stamp and silence rules; the node replaces it when its clock goes back."""
+        self._counts = dict.fromkeys(CONTROLLER_COUNTER_KEYS, 0)
+        self.refusal = ""
+        """The counter of the last refused sample ('' before the first)."""
+
+    def state(
+        self, stamp_ns: int, omega: float, arrival_ns: int, have_output: bool
+    ) -> tuple[str, float] | None:
+        """``(action, dt)`` of :meth:`ControllerInput.state` for a shaft sample (stamp [ns], omega
+        [rad/s], taken at ``arrival_ns`` on the node clock), or None when it is refused (and counted)."""
+        counts = self._counts
+        if stamp_ns < 0:
+            counts[NEGATIVE_STAMP] += 1
+            self.refusal = NEGATIVE_STAMP
+            return None
+        if not math.isfinite(omega):
+            counts[NONFINITE] += 1
+            self.refusal = NONFINITE
+            return None
+        inp = self.input
+        action = inp.state(stamp_ns, arrival_ns, have_output)
+        kind = inp.kind
+        if kind in counts:
+            counts[kind] += 1
+        if action[0] != "repeat":
+            counts["accepted"] += 1
+        return action
+
+    @property
+    def counters(self) -> dict[str, int]:
+        """A copy of the counters (keys :data:`CONTROLLER_COUNTER_KEYS`)."""
+        return dict(self._counts)
+
+    @property
+    def refused(self) -> int:
+        """Samples refused so far (the sum of :data:`CONTROLLER_DROP_KEYS`)."""
+        counts = self._counts
+        return sum(counts[k] for k in CONTROLLER_DROP_KEYS)

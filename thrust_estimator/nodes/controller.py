@@ -54,6 +54,12 @@ from thrust_estimator.core.controller_params import ControllerConfig
 from thrust_estimator.core.health import OutputHealth, template_literal
 from thrust_estimator.core.input_monitor import InputMonitor, InputReport
 from thrust_estimator.core.input_policy import ControllerInput
+from thrust_estimator.core.pipeline import (
+    CONTROLLER_DROP_KEYS,
+    CONTROLLER_REINIT_KEYS,
+    ControllerPipeline,
+    rejection_text,
+)
 from thrust_estimator.core.surge import SurgeSpeed
 from thrust_estimator.core.timestamps import seconds
 from thrust_estimator.nodes.binder import ParameterBinder
@@ -91,12 +97,15 @@ class ControllerNode(Node):
         cfg = self._binder.value
         # the start counts as an arrival: stale after input_timeout
         self._node_clock = NodeClock(self, self._on_clock_back)
-        self._input = ControllerInput(
-            cfg.input_timeout,
-            cfg.estimate_timeout,
-            self._now(),
-            max_thrust=cfg.input.max_thrust,
-            timeout_periods=cfg.input_timeout_periods,
+        # the shaft samples' path in the core: refusals, stamp rules, silence (one counter taxonomy)
+        self._pipeline = ControllerPipeline(
+            ControllerInput(
+                cfg.input_timeout,
+                cfg.estimate_timeout,
+                self._now(),
+                max_thrust=cfg.input.max_thrust,
+                timeout_periods=cfg.input_timeout_periods,
+            )
         )
         self._last_out: ControlOutput | None = None
         self._samples = 0
@@ -130,6 +139,11 @@ class ControllerNode(Node):
         return self._binder.value
 
     @property
+    def _input(self) -> ControllerInput:
+        """The input rules of the shaft-sample path (replaced when the node clock goes back)."""
+        return self._pipeline.input
+
+    @property
     def stale(self) -> bool:
         """True while no shaft/state came within ``input_timeout`` (zero torque commanded)."""
         return self._input.stale
@@ -160,7 +174,7 @@ class ControllerNode(Node):
     def _on_clock_back(self, now: int) -> None:
         """The node clock jumped back: forget arrivals, the estimate and the warning time; restart."""
         cfg = self.params
-        self._input = ControllerInput(
+        self._pipeline.input = ControllerInput(
             cfg.input_timeout,
             cfg.estimate_timeout,
             now,
@@ -239,15 +253,19 @@ class ControllerNode(Node):
             self._health.reject(f"no sample for joint {joint} in {{n}} messages", seconds(self._now()))
             return
         omega = joint_velocity(msg, self._joint)
-        if omega is None or not math.isfinite(omega):
+        if omega is None:
             self._malformed += 1
-            self._health.reject("{n} non-finite shaft speeds", seconds(self._now()))
+            self._health.reject("{n} malformed messages (no shaft speed)", seconds(self._now()))
             return
         stamp = stamp_to_ns(msg.header.stamp)
         self._samples += 1
         self._input_monitor.stamp(stamp)
-        now = self._now()  # first: a clock gone back replaces self._input
-        action, dt = self._input.state(stamp, now, self._last_out is not None)
+        now = self._now()  # first: a clock gone back replaces the pipeline's input
+        step = self._pipeline.state(stamp, omega, now, self._last_out is not None)
+        if step is None:  # refused and counted (negative stamp, non-finite omega)
+            self._health.reject(rejection_text(self._pipeline.refusal), seconds(now))
+            return
+        action, dt = step
         if not self._enabled:  # disarmed: zero torque for every sample, restart when enabled
             self._health.output(seconds(now))
             self._publish_zero()
@@ -329,12 +347,22 @@ class ControllerNode(Node):
             "gain_condition": gain_condition_text(self.params),
             **self._input.counters,
             **self._controller.counters,
+            **self._sample_counters(),
             **self._input_report.values,
         }
         if out is not None and not self._input.stale and self._enabled:
             obs = self._controller.observer
             values.update({key: getattr(out, key) for key in DIAGNOSED_OUTPUTS})
             values["observer_damping_margin"] = obs.damping_margin(out.n, out.U_hat)
+        return values
+
+    def _sample_counters(self) -> dict[str, int]:
+        """The shaft-sample path's counters, named as the estimator's: ``rejected.*``,
+        ``reinitialised.*`` and ``count.duplicate`` (the last command repeated)."""
+        counters = self._pipeline.counters
+        values = {f"rejected.{k}": counters[k] for k in CONTROLLER_DROP_KEYS}
+        values.update({f"reinitialised.{k}": counters[k] for k in CONTROLLER_REINIT_KEYS})
+        values["count.duplicate"] = counters["duplicate"]
         return values
 
     def _publish_diagnostics(self) -> None:

@@ -79,7 +79,7 @@ from thrust_estimator.config.parameters import (
 from thrust_estimator.core.estimator import COUNTER_KEYS, EstimatorParams
 from thrust_estimator.core.health import OK, OutputHealth, template_literal
 from thrust_estimator.core.input_monitor import InputMonitor, InputReport
-from thrust_estimator.core.pipeline import REINIT_KEYS, SAMPLE_DROP_KEYS, SamplePipeline
+from thrust_estimator.core.pipeline import REINIT_KEYS, SAMPLE_DROP_KEYS, SamplePipeline, rejection_text
 from thrust_estimator.core.smoothing import OutputFilter
 from thrust_estimator.core.speed_aid import aid_diagnostics, build_estimator, reconfigure_estimator
 from thrust_estimator.core.staleness import LastSeen
@@ -104,9 +104,6 @@ OTHER_COUNTERS = tuple(k for k in COUNTER_KEYS if k not in SAMPLE_DROP_KEYS and 
 """The estimator's counters that are neither a drop (``rejected.*``) nor a restart (``count.*``)."""
 DIAGNOSTIC_PERIOD_S = 1.0
 STALE_AFTER_S = 1.0
-REJECTION_TEXT = {"nonfinite": "{n} non-finite samples", "duplicate": "{n} duplicate stamps",
-                  "out_of_order": "{n} out-of-order stamps"}  # fmt: skip
-"""How the diagnostics name a dominant rejection (templates; others '{n} samples rejected (key)')."""
 MARK_PERIOD_S = 0.1
 """Period [s, node clock] of the arrival mark: staleness to this resolution, no clock read per sample."""
 _QUIET = (diagnostic_level(DiagnosticStatus.OK), diagnostic_level(DiagnosticStatus.STALE))
@@ -178,7 +175,7 @@ def _rejection_text(ch: _Channel) -> str:
     seen, ch.seen_counters = ch.seen_counters, now
     for key in SAMPLE_DROP_KEYS:
         if now.get(key, 0) > seen.get(key, 0):
-            return REJECTION_TEXT.get(key, f"{{n}} samples rejected ({key})")
+            return rejection_text(key)
     return "{n} samples rejected"
 
 
