@@ -103,6 +103,9 @@ def test_a_late_timer_tick_defers_the_stale_verdict_to_the_next_tick() -> None:
     assert inp.stale
     assert inp.tick(2000 * MS, period)  # late, but already stale: still stale
     assert inp.state(1005 * MS, 2001 * MS, have_output=False)[0] == "restart"
+    # a node late at every tick defers once, then judges: a silent input is still found stale
+    assert not inp.tick(2300 * MS, period)
+    assert inp.tick(2600 * MS, period)
 
 
 def test_controller_input_estimate_freshness_and_reconfigure() -> None:

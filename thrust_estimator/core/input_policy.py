@@ -237,6 +237,7 @@ class ControllerInput:
     __slots__ = (
         "_arrival",
         "_counters",
+        "_deferred",
         "_estimate",
         "_setpoint",
         "_stamps",
@@ -270,6 +271,7 @@ class ControllerInput:
         self._setpoint = 0.0
         self._counters = dict.fromkeys(SETPOINT_COUNTER_KEYS, 0)
         self._ticked: int | None = None
+        self._deferred = False
         self.stale = False
         self.kind = "first"
         """The :data:`STAMP_KINDS` kind of the last shaft sample's stamp (:meth:`state`)."""
@@ -390,11 +392,16 @@ class ControllerInput:
         A late tick means the node itself did not run (a starved process): the samples that
         arrived meanwhile may still wait in its queue, and an executor runs a ready timer before
         them, so the silence it would see is its own.  Such a tick decides nothing (False unless
-        already stale) and the next one, on time after the queue was taken, judges the input.
+        already stale) and the next one, after the queue was taken, judges the input; it judges
+        even when late itself (one deferral in a row at most), so that a node late at every tick
+        still finds a silent input stale.
         """
         last, self._ticked = self._ticked, now_ns
-        if last is not None and now_ns - last > 2 * period_ns and not self.stale:
+        late = last is not None and now_ns - last > 2 * period_ns
+        if late and not self.stale and not self._deferred:
+            self._deferred = True
             return False
+        self._deferred = False
         return self.check_stale(now_ns)
 
     def arrived_since(self, arrival_ns: int | None, now_ns: int) -> bool:

@@ -22,8 +22,8 @@ sample until true (the diagnostics say "disabled", WARN), true restarts from the
 A timer checks every ``input_timeout / 4``: with no shaft/state for the silence timeout
 ``max(input_timeout, input_timeout_periods * period)`` (the period learnt from the stamps; node clock,
 ``/clock`` under ``use_sim_time``: a paused clock never times out; also right after start; a tick
-more than two periods late, the node itself starved, defers the verdict to the next tick, after
-the samples queued meanwhile) the node publishes one zero torque command, says so in the
+more than two periods late, the node itself starved, defers the verdict once to the next tick,
+after the samples queued meanwhile) the node publishes one zero torque command, says so in the
 diagnostics (ERROR) and in a warning throttled to one per 5 s, and restarts from the next
 sample. Every key of config/controller.yaml is a parameter (dynamic typing: a YAML ``7`` is
 accepted for a double); a change is validated as a whole by ``ControllerConfig.from_mapping``
