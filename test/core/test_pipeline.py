@@ -137,3 +137,7 @@ def test_the_controller_pipeline_refuses_counts_and_otherwise_gives_the_input_ru
     assert counters["gap"] == actions.count("resume") == 1
     assert counters["time_backwards"] == 1  # the controller has no out-of-order band
     assert counters["accepted"] == len(actions) - actions.count("repeat")
+    assert pipe.velocity(10, 1.25)
+    assert not pipe.velocity(20, math.nan)  # refused and counted; the last U holds
+    assert (pipe.surge.speed, pipe.surge.time) == (1.25, 10)
+    assert (pipe.counters["velocity_accepted"], pipe.counters["velocity_rejected"]) == (1, 1)

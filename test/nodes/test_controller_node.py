@@ -229,3 +229,5 @@ def test_refused_shaft_samples_are_counted_under_the_estimators_names() -> None:
         assert values["reinitialised.time_backwards"] == 1
         assert values["reinitialised.gap"] == 0
         assert values["malformed"] == 0
+        rig.velocity.publish(_velocity(math.nan))
+        assert ros.spin_until(lambda: rig.node.diagnostic_values()["velocity_rejected"] == 1, timeout=5.0)

@@ -39,6 +39,7 @@ from thrust_estimator.core.estimator import DROP_KEYS, Estimate
 from thrust_estimator.core.input_policy import ControllerInput
 from thrust_estimator.core.smoothing import OutputFilter
 from thrust_estimator.core.speed_aid import AnyEstimator
+from thrust_estimator.core.surge import SurgeSpeed
 from thrust_estimator.core.timestamps import StampSeconds
 
 __all__ = [
@@ -77,8 +78,16 @@ CONTROLLER_DROP_KEYS: Final = (NONFINITE, NEGATIVE_STAMP)
 CONTROLLER_REINIT_KEYS: Final = ("time_backwards", "gap")
 """Counters of a shaft sample the controller restarts (stamp back) or resumes (stamp gap) from."""
 
-CONTROLLER_COUNTER_KEYS: Final = ("accepted", *CONTROLLER_DROP_KEYS, *CONTROLLER_REINIT_KEYS, "duplicate")
-"""Keys of :attr:`ControllerPipeline.counters` (``duplicate``: the last command repeated)."""
+CONTROLLER_COUNTER_KEYS: Final = (
+    "accepted",
+    *CONTROLLER_DROP_KEYS,
+    *CONTROLLER_REINIT_KEYS,
+    "duplicate",
+    "velocity_accepted",
+    "velocity_rejected",
+)
+"""Keys of :attr:`ControllerPipeline.counters` (``duplicate``: the last command repeated;
+``velocity_*``: the surge speeds taken and refused, as the estimator's)."""
 
 REJECTION_TEXT: Final = {
     NONFINITE: "{n} non-finite samples",
@@ -147,13 +156,16 @@ class SamplePipeline:
 
 
 class ControllerPipeline:
-    """The controller node's per-sample path of ``shaft/state``: ``state`` for each sample."""
+    """The controller node's per-sample path: ``state`` for each shaft sample, ``velocity`` for
+    each surge speed (held in :attr:`surge` at its arrival)."""
 
-    __slots__ = ("_counts", "input", "refusal")
+    __slots__ = ("_counts", "input", "refusal", "surge")
 
     def __init__(self, controller_input: ControllerInput) -> None:
         self.input = controller_input
         """The stamp and silence rules; the node replaces it when its clock goes back."""
+        self.surge = SurgeSpeed()
+        """The last accepted surge speed U [m/s] at its arrival [ns]."""
         self._counts = dict.fromkeys(CONTROLLER_COUNTER_KEYS, 0)
         self.refusal = ""
         """The counter of the last refused sample ('' before the first)."""
@@ -180,6 +192,15 @@ class ControllerPipeline:
         if action[0] != "repeat":
             counts["accepted"] += 1
         return action
+
+    def velocity(self, arrival_ns: int, surge_speed: float) -> bool:
+        """One surge speed U [m/s] taken at ``arrival_ns``: held when finite (True), else counted."""
+        if math.isfinite(surge_speed):
+            self.surge.set(arrival_ns, surge_speed)
+            self._counts["velocity_accepted"] += 1
+            return True
+        self._counts["velocity_rejected"] += 1
+        return False
 
     @property
     def counters(self) -> dict[str, int]:

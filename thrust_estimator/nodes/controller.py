@@ -93,7 +93,6 @@ class ControllerNode(Node):
         qos_in = subscriber_qos(settings.input_depth)
         self._controller = build_controller(self._binder.value)
         self._setpoint = 0.0
-        self._surge = SurgeSpeed()  # U [m/s] at its arrival [ns]
         cfg = self._binder.value
         # the start counts as an arrival: stale after input_timeout
         self._node_clock = NodeClock(self, self._on_clock_back)
@@ -142,6 +141,11 @@ class ControllerNode(Node):
     def _input(self) -> ControllerInput:
         """The input rules of the shaft-sample path (replaced when the node clock goes back)."""
         return self._pipeline.input
+
+    @property
+    def _surge(self) -> SurgeSpeed:
+        """The last surge speed U [m/s] at its arrival [ns] (the shaft-sample path's)."""
+        return self._pipeline.surge
 
     @property
     def stale(self) -> bool:
@@ -238,9 +242,7 @@ class ControllerNode(Node):
             self._setpoint = self._input.thrust_setpoint
 
     def _on_velocity(self, msg: TwistStamped) -> None:
-        if math.isfinite(msg.twist.linear.x):
-            now = self._now()
-            self._surge.set(now, float(msg.twist.linear.x))
+        self._pipeline.velocity(self._now(), float(msg.twist.linear.x))
 
     def _on_estimate(self, msg: WrenchStamped) -> None:
         self._now()  # a clock gone back replaces self._input
@@ -363,6 +365,7 @@ class ControllerNode(Node):
         values = {f"rejected.{k}": counters[k] for k in CONTROLLER_DROP_KEYS}
         values.update({f"reinitialised.{k}": counters[k] for k in CONTROLLER_REINIT_KEYS})
         values["count.duplicate"] = counters["duplicate"]
+        values["velocity_rejected"] = counters["velocity_rejected"]
         return values
 
     def _publish_diagnostics(self) -> None:
