@@ -80,6 +80,17 @@ DIAGNOSED_OUTPUTS = ("n_ref", "n", "u_p_hat", "U_hat", "thrust_demand", "thrust_
 """Fields of the last ControlOutput reported in the diagnostics, in this order."""
 
 
+def _controller_input(cfg: ControllerConfig, now_ns: int) -> ControllerInput:
+    """The input rules of ``cfg``, the start (an arrival) at ``now_ns``."""
+    return ControllerInput(
+        cfg.input_timeout,
+        cfg.estimate_timeout,
+        now_ns,
+        max_thrust=cfg.input.max_thrust,
+        timeout_periods=cfg.input_timeout_periods,
+    )
+
+
 class ControllerNode(Node):
     """The ``shaft_speed_controller`` node; ``node_kwargs`` go to ``rclpy.node.Node``."""
 
@@ -97,15 +108,7 @@ class ControllerNode(Node):
         # the start counts as an arrival: stale after input_timeout
         self._node_clock = NodeClock(self, self._on_clock_back)
         # the shaft samples' path in the core: refusals, stamp rules, silence (one counter taxonomy)
-        self._pipeline = ControllerPipeline(
-            ControllerInput(
-                cfg.input_timeout,
-                cfg.estimate_timeout,
-                self._now(),
-                max_thrust=cfg.input.max_thrust,
-                timeout_periods=cfg.input_timeout_periods,
-            )
-        )
+        self._pipeline = ControllerPipeline(_controller_input(cfg, self._now()))
         self._last_out: ControlOutput | None = None
         self._samples = 0
         self._malformed = 0
@@ -178,13 +181,7 @@ class ControllerNode(Node):
     def _on_clock_back(self, now: int) -> None:
         """The node clock jumped back: forget arrivals, the estimate and the warning time; restart."""
         cfg = self.params
-        self._pipeline.input = ControllerInput(
-            cfg.input_timeout,
-            cfg.estimate_timeout,
-            now,
-            max_thrust=cfg.input.max_thrust,
-            timeout_periods=cfg.input_timeout_periods,
-        )
+        self._pipeline.input = _controller_input(cfg, now)
         self._input.period_ns = self._input_monitor.period_ns
         self._controller.reset()
         self._last_out = None
