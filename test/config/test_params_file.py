@@ -23,6 +23,14 @@ from thrust_estimator.config import (
 from thrust_estimator.core.errors import InputError
 
 
+def test_the_package_exports_params_file_names_from_its_one_list() -> None:
+    import thrust_estimator.config as config
+    from thrust_estimator.config import params_file
+
+    assert config.__all__ == params_file.__all__
+    assert all(getattr(config, name) is getattr(params_file, name) for name in params_file.__all__)
+
+
 def test_flatten_unflatten_round_trip() -> None:
     nested = {"a": {"b": 1.0, "c": {"d": [1.0, 2.0]}}, "e": "x"}
     flat = flatten(nested)

@@ -15,40 +15,8 @@ Imports the core, the stdlib and PyYAML; never rclpy, message packages or rosbag
 
 from __future__ import annotations
 
-from thrust_estimator.config.params_file import (
-    CONTROLLER_NODE,
-    DEFAULT_FILES,
-    ESTIMATOR_NODE,
-    PLANT_NODE,
-    config_dir,
-    deep_merge,
-    flatten,
-    load_default_params,
-    load_params_file,
-    node_key,
-    read_params_yaml,
-    read_yaml,
-    render_params_file,
-    unflatten,
-    write_params_file,
-    yaml_float,
-)
+from thrust_estimator.config import params_file
+from thrust_estimator.config.params_file import *  # noqa: F403  (the names of params_file.__all__)
 
-__all__ = [
-    "CONTROLLER_NODE",
-    "DEFAULT_FILES",
-    "ESTIMATOR_NODE",
-    "PLANT_NODE",
-    "config_dir",
-    "deep_merge",
-    "flatten",
-    "load_default_params",
-    "load_params_file",
-    "node_key",
-    "read_params_yaml",
-    "read_yaml",
-    "render_params_file",
-    "unflatten",
-    "write_params_file",
-    "yaml_float",
-]
+__all__: list[str] = []
+__all__ += params_file.__all__  # one list: params_file's own (mypy and ruff read it through)
