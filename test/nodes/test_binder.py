@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import pytest
@@ -18,7 +19,7 @@ from sensor_msgs.msg import JointState
 from thrust_estimator.config.parameters import NODES, NodeParameter, node_parameters
 from thrust_estimator.core.errors import ParameterError
 from thrust_estimator.core.validation import ParamSpec, positive
-from thrust_estimator.nodes.binder import ParameterBinder, descriptor
+from thrust_estimator.nodes.binder import ParameterBinder, descriptor, parameter_overrides
 
 pytestmark = pytest.mark.ros
 
@@ -95,6 +96,46 @@ def test_binder_accepts_int_for_float_and_refuses_bad_change() -> None:
         assert seen == [_Cfg(1.0, (1.0, 2.0))]
         assert binder.nested() == {"propeller": {"diameter": 1.0}, "gains": [1.0, 2.0]}
         assert node.get_parameter("propeller.diameter").type_ == Parameter.Type.DOUBLE  # kept: not INTEGER
+
+
+def test_params_file_int_for_a_float_is_a_double_and_an_unknown_key_stays_undeclared(tmp_path: Path) -> None:
+    path = tmp_path / "binder_test.yaml"
+    path.write_text(
+        "binder_test:\n  ros__parameters:\n    propeller:\n      diameter: 1\n"
+        "    gains: [3, 4]\n    joint_name: port\n    bogus: 2\n"
+    )
+    args = ["--ros-args", "--params-file", str(path), "-p", "use_sim_time:=true"]
+    with RosHarness() as ros:
+        options = ParameterBinder.NODE_OPTIONS
+        node = ros.add(Node("binder_test", context=ros.context, cli_args=args, **options))
+        assert parameter_overrides(node) == {
+            "propeller.diameter": 1,
+            "gains": [3, 4],
+            "joint_name": "port",
+            "bogus": 2,
+            "use_sim_time": True,
+        }
+        binder = ParameterBinder(node, _PARAMETERS, _Cfg.build)
+        diameter = node.get_parameter("propeller.diameter")
+        assert diameter.type_ == Parameter.Type.DOUBLE
+        assert isinstance(diameter.value, float)
+        assert diameter.value == 1.0
+        assert node.get_parameter("gains").type_ == Parameter.Type.DOUBLE_ARRAY
+        assert binder.value == _Cfg(1.0, (3.0, 4.0))
+        assert binder.fixed == {"joint_name": "port"}
+        assert node.describe_parameter("propeller.diameter").description == "D [m], in (0, 10]"
+        assert node.describe_parameter("joint_name").read_only
+        assert not node.has_parameter("bogus")  # not a parameter of the node: left undeclared
+        assert node.get_parameter("use_sim_time").value is True  # rclpy's own, as given
+        unknown = node.set_parameters([Parameter("bogus", value=3)])
+        assert unknown[0].reason == "bogus = 3: is not a known parameter"
+
+
+def test_parameter_overrides_leaves_out_rclpys_own_parameters_at_their_values() -> None:
+    with RosHarness() as ros:
+        node = ros.add(Node("plain", context=ros.context, **ParameterBinder.NODE_OPTIONS))
+        assert node.has_parameter("use_sim_time")
+        assert parameter_overrides(node) == {}
 
 
 # -- the live nodes ----------------------------------------------------------------------------------

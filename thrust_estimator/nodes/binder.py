@@ -77,14 +77,24 @@ def _as_double(param: Parameter) -> Parameter:
     return param
 
 
+_RCLPY_OWN: Mapping[str, Any] = {"use_sim_time": False, "start_type_description_service": True}
+"""The parameters that rclpy declares on every node, with the value it gives them."""
+
+
 def parameter_overrides(node: Node) -> dict[str, Any]:
     """The values that the node's ``--ros-args`` (params files, ``-p``) and ``parameter_overrides`` set.
 
     What decides the parameters a node declares (its ``joint_names`` and ``joints.<joint>.*``
-    keys), read before they are declared. rclpy keeps them in ``Node._parameter_overrides`` and
-    offers no public accessor that does not declare them; this module is the one that reads it.
+    keys), read before the binder declares them. The node is created with
+    :attr:`ParameterBinder.NODE_OPTIONS`, so rclpy has declared each override under its name
+    (``automatically_declare_parameters_from_overrides``); these are the node's parameters then,
+    less rclpy's own (``use_sim_time``...) where they keep rclpy's value.
     """
-    return {name: p.value for name, p in getattr(node, "_parameter_overrides", {}).items()}
+    names = node.list_parameters([], 0).names  # depth 0: every name, however dotted
+    values = {p.name: p.value for p in node.get_parameters(names)}
+    return {
+        name: value for name, value in values.items() if name not in _RCLPY_OWN or value != _RCLPY_OWN[name]
+    }
 
 
 def descriptor(p: NodeParameter) -> ParameterDescriptor:
@@ -111,6 +121,19 @@ def descriptor(p: NodeParameter) -> ParameterDescriptor:
     return d
 
 
+def _take_overrides(node: Node) -> dict[str, Parameter]:
+    """Undeclare the overrides that rclpy declared on ``node`` (:func:`parameter_overrides`); return them.
+
+    The binder declares again those it knows, with their descriptors; the others stay
+    undeclared, as rclpy leaves an override that no declaration takes (``--ros-args`` are
+    checked for unknown keys before ``rclpy.init``: :mod:`thrust_estimator.config.ros_args`).
+    """
+    taken = {name: node.get_parameter(name) for name in parameter_overrides(node) if name not in _RCLPY_OWN}
+    for name in taken:
+        node.undeclare_parameter(name)
+    return taken
+
+
 class ParameterBinder(Generic[T]):
     """Declare a node's parameters and keep the configuration built from them.
 
@@ -120,11 +143,17 @@ class ParameterBinder(Generic[T]):
     (raising ParameterError on a bad value); the read-only ones are in :attr:`fixed`.
     ``on_change(new)`` runs after a change was accepted and applied.  Create the node with
     :attr:`NODE_OPTIONS` so that setting an unknown name reaches the binder and is refused with
-    "is not a known parameter" (rclpy's own refusal names no rule).
+    "is not a known parameter" (rclpy's own refusal names no rule), and bind before the node
+    declares any parameter of its own: every parameter declared then, besides rclpy's own, is
+    an override (:func:`parameter_overrides`).
     """
 
-    NODE_OPTIONS: ClassVar[dict[str, Any]] = {"allow_undeclared_parameters": True}
-    """``rclpy.node.Node`` keyword arguments of a node that binds its parameters."""
+    NODE_OPTIONS: ClassVar[dict[str, Any]] = {
+        "allow_undeclared_parameters": True,
+        "automatically_declare_parameters_from_overrides": True,
+    }
+    """``rclpy.node.Node`` keyword arguments of a node that binds its parameters (the overrides are
+    declared, so that :func:`parameter_overrides` reads them through rclpy's public API)."""
 
     def __init__(
         self,
@@ -144,12 +173,14 @@ class ParameterBinder(Generic[T]):
         """Accepted changes the node could not put in use (it kept its last good configuration)."""
         self.fixed: dict[str, Any] = {}
         """Values of the read-only parameters (fixed at start-up)."""
-        overrides = getattr(node, "_parameter_overrides", None)
-        if isinstance(overrides, dict):  # the params file's and -p values: an int for a float is that float
-            for name in self._doubles & set(overrides):
-                overrides[name] = _as_double(overrides[name])
+        overrides = _take_overrides(node)
         for p in parameters:
-            value = node.declare_parameter(p.name, _ros_value(p.default), descriptor(p)).value
+            given = overrides.pop(p.name, None)
+            if given is None:
+                value = _ros_value(p.default)
+            else:  # the params file's or -p value: an int for a float is that float
+                value = (_as_double(given) if p.name in self._doubles else given).value
+            value = node.declare_parameter(p.name, value, descriptor(p), ignore_override=True).value
             if p.read_only:
                 self.fixed[p.name] = value
             else:
