@@ -6,20 +6,21 @@ import itertools
 import signal
 import subprocess
 import sys
-import time
 from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
+from sensor_msgs.msg import JointState
 
 from thrust_estimator.bag.reader import bag_topics, read_messages
-from thrust_estimator.testing import next_domain_id, process_env
+from thrust_estimator.testing import RosHarness, next_domain_id, process_env
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
 REPO = Path(__file__).resolve().parents[2]
 BIN = Path(sys.executable).parent
-_ENV = process_env(next_domain_id())  # one domain for the module: the plant fixture and the recorders
+_DOMAIN = next_domain_id()
+_ENV = process_env(_DOMAIN)  # one domain for the module: the plant fixture and the recorders
 
 
 def _env() -> dict[str, str]:
@@ -54,12 +55,24 @@ def _started(rec: subprocess.Popen[str]) -> None:
     assert "recording 2 topics" in line, line
 
 
+def _samples_flow(count: int, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Return once this process has received ``count`` /shaft/state messages of the plant.
+
+    Called after the recorder's ready line, so these are messages published while it records:
+    the test ends a recording that holds them, however slowly the machine runs.
+    """
+    monkeypatch.setenv("FASTDDS_BUILTIN_TRANSPORTS", _ENV["FASTDDS_BUILTIN_TRANSPORTS"])
+    with RosHarness(_DOMAIN, discovery="LOCALHOST") as ros:
+        got = ros.collect("/shaft/state", JointState, raw=True)
+        assert ros.spin_until(lambda: len(got) >= count, timeout=120.0), f"{len(got)} of {count} messages"
+
+
 @pytest.mark.usefixtures("plant")
-def test_sigterm_ends_a_recording_with_a_valid_bag(tmp_path: Path) -> None:
+def test_sigterm_ends_a_recording_with_a_valid_bag(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     out = tmp_path / "rec"
     rec = _record(str(out), "--topics", "shaft/state", "truth/thrust", "--wait", "60")
     _started(rec)
-    time.sleep(2.0)
+    _samples_flow(200, monkeypatch)  # 1 s of the plant's 200 Hz while recording
     rec.send_signal(signal.SIGTERM)
     stdout, stderr = rec.communicate(timeout=30)
     assert rec.returncode == 0, stderr
@@ -75,11 +88,14 @@ def test_sigterm_ends_a_recording_with_a_valid_bag(tmp_path: Path) -> None:
 
 
 @pytest.mark.usefixtures("plant")
-def test_a_killed_run_leaves_only_its_temporary_folder_which_the_next_run_removes(tmp_path: Path) -> None:
+def test_a_killed_run_leaves_only_its_temporary_folder_which_the_next_run_removes(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     out = tmp_path / "rec"
     rec = _record(str(out), "--topics", "shaft/state", "truth/thrust", "--wait", "60")
     _started(rec)
-    time.sleep(1.0)
+    assert list(tmp_path.glob(".rec.partial-*"))  # the bag is being written when the ready line comes
+    _samples_flow(100, monkeypatch)  # killed while recording
     rec.kill()
     rec.communicate(timeout=30)
     partial, lock = sorted(tmp_path.iterdir(), key=lambda p: p.name.endswith(".lock"))
