@@ -7,10 +7,12 @@ import shutil
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
+
+from thrust_estimator.nodes.run import READY_TEXT
+from thrust_estimator.testing.processes import wait_for_text
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]  # a colcon build; starts the node executables
 
@@ -100,7 +102,8 @@ def test_nodes_start_and_stop_cleanly(install: Path, tmp_path: Path) -> None:
             log,
         )  # fmt: skip
     try:
-        time.sleep(5.0)  # long enough to import and spin; a crash ends the process
+        for exe, (p, _) in procs.items():  # each imports, builds its node and says that it spins
+            wait_for_text(tmp_path / f"{exe}.log", p, READY_TEXT)
         for exe, (p, _) in procs.items():
             log_text = (tmp_path / f"{exe}.log").read_text()
             assert p.poll() is None, f"{exe} exited with {p.returncode}:\n{log_text[-2000:]}"
