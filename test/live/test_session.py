@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import signal
+import time
 
 import pytest
 import rclpy
@@ -55,15 +56,12 @@ def test_a_given_context_is_used_as_it_is_and_outlives_the_session() -> None:
             assert s.context is ctx
             s.node.create_subscription(Float64, "/te/value", lambda m: got.append(m.data), qos)
             pub = helper.create_publisher(Float64, "/te/value", qos)
-            for _ in range(500):  # until matched, spinning the session's executor
-                if pub.get_subscription_count() > 0:
-                    break
-                s.executor.spin_once(timeout_sec=0.01)
+            deadline = time.monotonic() + 30.0  # a bound in seconds (only a fault reaches it), not in spins
+            while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
+                s.executor.spin_once(timeout_sec=0.01)  # until matched, spinning the session's executor
             assert pub.get_subscription_count() == 1
             pub.publish(Float64(data=2.5))
-            for _ in range(500):
-                if got:
-                    break
+            while not got and time.monotonic() < deadline:
                 s.executor.spin_once(timeout_sec=0.01)
             assert got == [2.5], "the session's executor spins the session's node"
         assert ctx.ok(), "a given Context is not shut down"
