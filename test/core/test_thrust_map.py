@@ -404,3 +404,42 @@ def test_advance_speed_estimate_inverts_m1(j: float, omega: float, diameter: flo
 
     u_a = advance_speed_estimate(j, omega, diameter)
     assert advance_ratio(u_a, omega, diameter) == pytest.approx(j, rel=1e-12, abs=1e-12)
+
+
+_FAST_MAPS = [
+    _TM.forward,
+    _TM.reverse,
+    ThrustMap(PROP, ThrustMapParams(extend=False)).forward,
+    ThrustMap(_wageningen_prop(1.0)).forward,
+    ThrustMap(_wageningen_prop(1.0)).reverse,
+]
+
+
+@given(
+    st.sampled_from(range(len(_FAST_MAPS))),
+    st.one_of(st.floats(-400.0, 400.0), st.sampled_from([0.0, -0.0, 1e-300, -1e-300, 1e-9, -1e-9])),
+    st.one_of(st.floats(-2e4, 2e4), st.sampled_from([0.0, -0.0, 1e-12, -1e-12])),
+)
+def test_evaluate_fast_is_evaluate_bit_for_bit(which: int, omega: float, q: float) -> None:
+    cm = _FAST_MAPS[which]
+    ref = cm.evaluate(omega, q, RHO)
+    fast = cm.evaluate_fast(omega, q, RHO)
+    assert [math.copysign(1.0, x) for x in fast[:3]] == [math.copysign(1.0, x) for x in ref[:3]]
+    assert fast == (ref.thrust, ref.j_hat, ref.u_a_hat, ref.zone)
+    assert type(fast[3]) is int
+
+
+def test_evaluate_fast_covers_every_zone_and_the_blend() -> None:
+    cm = _TM.forward
+    lo, hi = cm.blend_band
+    zones = set()
+    sign = 1.0 if cm.curve.kq[0] >= cm.curve.kq[-1] else -1.0
+    inside = sign * np.linspace(lo - 0.01, hi + 0.01, 2001)  # zone 2, its blend ramps and beyond
+    for kq in np.concatenate([np.linspace(cm.kq_min - 0.01, cm.kq_max + 0.01, 2001), inside]):
+        omega = 30.0
+        q = float(kq) * RHO * omega * omega * D**5 / (4.0 * math.pi**2)
+        ref = cm.evaluate(omega, q, RHO)
+        assert cm.evaluate_fast(omega, q, RHO) == (ref.thrust, ref.j_hat, ref.u_a_hat, ref.zone)
+        zones.add(ref.zone)
+    assert zones == {1, 2, 3}
+    assert lo < hi

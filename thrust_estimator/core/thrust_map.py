@@ -399,6 +399,84 @@ class CurveMap:
         u_a = advance_speed_estimate(j_hat, omega_hat, d)
         return MapResult(thrust=thrust, j_hat=j_hat, u_a_hat=u_a, zone=zone, kq_hat=kq)
 
+    def evaluate_fast(
+        self, omega_hat: float, torque_hat: float, density: float
+    ) -> tuple[float, float, float, int]:
+        """(thrust, J_hat, u_a_hat, zone) of :meth:`evaluate`, bit for bit, with its steps inlined.
+
+        The per-sample form (one call, no result object); :meth:`evaluate` is the plain reference
+        and test/core/test_thrust_map.py holds the two equal on random inputs.
+        """
+        den = density * abs(omega_hat) * omega_hat * self._d5
+        if den == 0.0:  # omega_hat = 0 (or underflow): the reference's special case
+            res = self.evaluate(omega_hat, torque_hat, density)
+            return res.thrust, res.j_hat, res.u_a_hat, res.zone
+        kq = torque_hat / den  # M19, clamped
+        if kq >= self.kq_max:
+            kq = self.kq_max
+        elif kq <= self.kq_min:
+            kq = self.kq_min
+        k = self._sign * kq
+        jr = self.j_rep
+        w = 1.0
+        zone = 0
+        if self.zone2 is None or k > self.kq_hi:
+            xs, ys, zone = self._b1k, self._b1j, 1
+        elif k < self.kq_lo:
+            xs, ys, zone = self._b3k, self._b3j, 3
+        else:
+            xs = ys = self._b1k
+        if zone:  # J of the inverse branch (interp_clamped inlined)
+            if k <= xs[0]:
+                jv = ys[0]
+            elif k >= xs[-1]:
+                jv = ys[-1]
+            else:
+                i = bisect.bisect_right(xs, k) - 1
+                x0 = xs[i]
+                jv = ys[i] + (k - x0) / (xs[i + 1] - x0) * (ys[i + 1] - ys[i])
+            j_hat = jv
+            if self.zone2 is None:
+                zone = 1 if jv < jr else 3
+            elif zone == 1:
+                bw = self._bw1
+                if k < self.kq_hi + bw:
+                    x = (k - self.kq_hi) / bw
+                    w = 0.0 if x <= 0.0 else 1.0 if x >= 1.0 else x * x * (3.0 - 2.0 * x)
+                    j_hat = jr + w * (jv - jr)
+            else:
+                bw = self._bw3
+                if k > self.kq_lo - bw:
+                    x = (self.kq_lo - k) / bw
+                    w = 0.0 if x <= 0.0 else 1.0 if x >= 1.0 else x * x * (3.0 - 2.0 * x)
+                    j_hat = jr + w * (jv - jr)
+        else:
+            j_hat = jv = jr
+            zone = 2
+            w = 0.0
+        d = self._diameter
+        c = density * self._d4 * abs(omega_hat) * omega_hat
+        if w == 1.0:
+            jt, kt = self._j, self._kt
+            if jv <= jt[0]:
+                kt_b = kt[0]
+            elif jv >= jt[-1]:
+                kt_b = kt[-1]
+            else:
+                i = bisect.bisect_right(jt, jv) - 1
+                x0 = jt[i]
+                kt_b = kt[i] + (jv - x0) / (jt[i + 1] - x0) * (kt[i + 1] - kt[i])
+            thrust = c * kt_b
+        else:
+            inner = c * d * kq * self.gqt_bounded(jr)
+            thrust = inner if w == 0.0 else (1.0 - w) * inner + w * c * self.kt_at(jv)
+        ex = self._excess
+        if ex is not None:
+            rest = torque_hat - c * d * kq
+            if rest != 0.0:
+                thrust += rest * (ex[0] if jv <= self._j[0] else ex[1])
+        return thrust, j_hat, j_hat * omega_hat * d / (2.0 * math.pi), zone
+
 
 class ThrustMap:
     """M19–M23 for a propeller: one :class:`CurveMap` per shaft direction.
