@@ -20,7 +20,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, fields
-from typing import Any
+from typing import Any, NamedTuple
 
 from thrust_estimator.core.beta_arcs import arc_ct, uncovered_arcs
 from thrust_estimator.core.errors import ParameterError
@@ -33,7 +33,7 @@ from thrust_estimator.core.observer import (
     ShaftObserverGains,
     check_gains,
 )
-from thrust_estimator.core.plausibility import ShaftSampleTest, extrapolated_speed
+from thrust_estimator.core.plausibility import MAD_TO_SIGMA, ShaftSampleTest, extrapolated_speed
 from thrust_estimator.core.propeller import OpenWaterPropeller, advance_ratio_of
 from thrust_estimator.core.series import expand_propeller
 from thrust_estimator.core.shaft import Shaft
@@ -216,8 +216,7 @@ class EstimatorParams:
         return out
 
 
-@dataclass(frozen=True, slots=True)
-class Estimate:
+class Estimate(NamedTuple):
     """One estimate, for the ``shaft/state`` sample of the same ``stamp`` [s].
 
     ``thrust`` T_hat [N] (M22), ``torque`` Qp_hat [N m] (M18), ``omega_hat``
@@ -225,7 +224,8 @@ class Estimate:
     of the thrust map, ``thrust_ct`` [N] (001's T_pCT, NaN when off / no fresh
     surge speed), ``thrust_static`` [N] (static map), ``residual`` omega -
     omega_hat [rad/s], ``reinitialised`` True when the observer was (re)started
-    at this sample.
+    at this sample.  A NamedTuple (immutable, built once a sample at a fraction of the cost of a
+    frozen dataclass).
     """
 
     stamp: float
@@ -255,7 +255,20 @@ def output_limits(propeller: OpenWaterPropeller, max_speed: float) -> tuple[floa
 class _Baselines:
     """Static map and CT baseline (001 §VI; M2, M5–M10 and the uncovered-arc interpolation)."""
 
-    __slots__ = ("_a0", "_arcs", "_d", "_fq", "_fwd", "_kt0_f", "_kt0_r", "_rev", "_rho", "_static_c")
+    __slots__ = (
+        "_a0",
+        "_arcs",
+        "_d",
+        "_fq",
+        "_fwd",
+        "_kt0_f",
+        "_kt0_r",
+        "_rev",
+        "_rho",
+        "_static_c",
+        "static_fwd",
+        "static_rev",
+    )
 
     def __init__(self, params: EstimatorParams, tmap: ThrustMap) -> None:
         prop = params.propeller
@@ -267,6 +280,9 @@ class _Baselines:
         self._kt0_f = tmap.forward.kt_at(0.0)
         self._kt0_r = tmap.reverse.kt_at(0.0)
         self._static_c = self._rho * self._d**4 / (4.0 * math.pi**2)
+        # K_T(0) rho D^4 / (4 pi^2) per direction: static(omega) = static_* |omega| omega, bit for bit
+        self.static_fwd = self._kt0_f * self._static_c
+        self.static_rev = self._kt0_r * self._static_c
         self._fq = params.four_quadrant
         self._arcs = uncovered_arcs(prop)
 
@@ -304,6 +320,7 @@ class ThrustEstimator:
         "_baselines",
         "_counters",
         "_dyn",
+        "_fast",
         "_held",
         "_limits",
         "_map",
@@ -390,6 +407,14 @@ class ThrustEstimator:
             inp.spike_sigmas, inp.spike_omega_floor, inp.spike_torque_floor, inp.spike_max_time
         )
         self._limits = output_limits(params.propeller, params.input.max_speed)
+        # the constants of update's fast form
+        self._fast = (
+            inp.max_motor_torque,
+            inp.max_gap,
+            inp.stuck_samples,
+            params.propeller.water_density,
+            *self._limits,
+        )
 
     @property
     def output_limits(self) -> tuple[float, float]:
@@ -450,7 +475,111 @@ class ThrustEstimator:
 
         Returns the Estimate for this stamp, or None when the sample was dropped
         (the reason is counted, see the module docstring).
+
+        The per-sample form: the usual sample (float inputs, a step within ``input.max_gap``, a
+        plausible omega, no torque jump held or starting, a residual inside the bound) runs with
+        the stamp classification, the spike and dynamic tests and the estimate inlined; every
+        other sample goes to :meth:`update_reference`, the plain form, before any state changes.
+        Both give the same estimates, counters and state bit for bit
+        (test/core/test_estimator_fast.py holds them on random streams).
         """
+        if type(stamp_s) is not float or type(omega) is not float or type(motor_torque) is not float:
+            return self.update_reference(stamp_s, omega, motor_torque)
+        obs = self._observer
+        stamps = self._stamps
+        last = stamps._last
+        t, w, qm = stamp_s, omega, motor_torque
+        max_qm, max_gap, stuck_n, rho, t_max, q_max = self._fast
+        # finite (x - x is NaN for inf and NaN), |Q_m| in range, a step of the observer
+        if (
+            last is None
+            or not obs._init
+            or t - t != 0.0
+            or w - w != 0.0
+            or qm - qm != 0.0
+            or abs(qm) > max_qm
+        ):
+            return self.update_reference(t, w, qm)
+        dt = t - last  # StampPolicy.peek, scale 1
+        if not 0.0 < dt <= max_gap:
+            return self.update_reference(t, w, qm)
+        spikes = self._spikes
+        w_last = spikes._last
+        if abs(w) > spikes.max_abs or (
+            w_last == w_last and not abs(w - w_last) <= spikes.max_rate * dt + 2.0 * spikes.noise
+        ):
+            return self.update_reference(t, w, qm)
+        dyn = self._dyn
+        if dyn.sigmas - dyn.sigmas == 0.0:  # the dynamic test is on (finite sigmas)
+            if self._held is not None:
+                return self.update_reference(t, w, qm)
+            q_last = dyn.q_last
+            sigmas = dyn.sigmas
+            ts = dyn.torque_scale
+            d_q = qm - q_last
+            if abs(d_q) > sigmas * (MAD_TO_SIGMA * ts.median) + dyn.torque_floor:  # a jump: held
+                return self.update_reference(t, w, qm)
+            os_ = dyn.omega_scale
+            thr = sigmas * (MAD_TO_SIGMA * os_.median) + dyn.omega_floor
+            slope = dyn.slope
+            if slope != slope:  # no slope yet: residuals 0
+                r = r_scale = 0.0
+            else:
+                # (D1) at the Q_bar of the last accepted torque and of the recent median
+                ordered = sorted(dyn._torques)
+                n = len(ordered)
+                q_med = ordered[n // 2] if n % 2 else 0.5 * (ordered[n // 2 - 1] + ordered[n // 2])
+                w_b, qbar_b = dyn.omega_last, dyn.q_bar
+                rgb, jm = dyn.gear_ratio, dyn.inertia
+                q_a = 0.5 * (q_last + qm)
+                q_b = 0.5 * (q_med + qm)
+                r_scale = w - (w_b + dt * (slope + rgb * (q_a - qbar_b) / jm))
+                if q_a == q_b:
+                    r = r_scale
+                else:
+                    lo, hi = (q_a, q_b) if q_a <= q_b else (q_b, q_a)
+                    r1 = r_scale if lo == q_a else w - (w_b + dt * (slope + rgb * (lo - qbar_b) / jm))
+                    r2 = r_scale if hi == q_a else w - (w_b + dt * (slope + rgb * (hi - qbar_b) / jm))
+                    r = 0.0 if r1 * r2 <= 0.0 else r1 if abs(r1) <= abs(r2) else r2
+            if abs(r) > thr:  # rejected: the reference counts it and decides on a restart
+                return self.update_reference(t, w, qm)
+            ts.update(d_q)
+            os_.update(r_scale)
+            dyn.held_time = 0.0
+            dyn.accept(w, qm, dt)
+        stamps._last = t
+        stamps.dt = dt
+        c = self._counters
+        same = self._same = self._same + 1 if w == w_last else 0
+        spikes._last = w
+        if stuck_n > 0 and same >= stuck_n:
+            c["stuck"] += 1
+        w_hat, q_hat = obs.step_ns(max(1, round(dt * 1e9)), w, qm)
+        c["accepted"] += 1
+        # the estimate (M19-M23, clamp, baselines): _estimate inlined
+        tmap = self._map
+        thrust, j_hat, u_a, zone = (tmap.forward if w_hat >= 0.0 else tmap.reverse).evaluate_fast(
+            w_hat, q_hat, rho
+        )
+        if not (abs(thrust) <= t_max and abs(q_hat) <= q_max):
+            c["clamped"] += 1
+            thrust = max(-t_max, min(t_max, thrust))
+            q_hat = max(-q_max, min(q_max, q_hat))
+        base = self._baselines
+        ct = math.nan
+        bp = self._params.baseline
+        if bp.enabled:
+            surge = self._surge
+            u = surge.speed
+            if u - u == 0.0 and abs(t - surge.time) <= bp.max_age:
+                ct = base.ct(wake_advance_speed(u, bp.wake_fraction, bp.wake_fraction_reverse), w)
+        static = (base.static_fwd if w >= 0.0 else base.static_rev) * abs(w) * w
+        est = Estimate(t, thrust, q_hat, w_hat, j_hat, u_a, zone, ct, static, obs.residual, False)
+        self.last_estimate = est
+        return est
+
+    def update_reference(self, stamp_s: float, omega: float, motor_torque: float) -> Estimate | None:
+        """The plain form of :meth:`update`: each step through its own object and method."""
         c = self._counters
         try:
             t = float(stamp_s)

@@ -1,0 +1,132 @@
+"""ThrustEstimator.update (the per-sample form) against update_reference (the plain form), bit for bit."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import struct
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from thrust_estimator import config
+from thrust_estimator.core.estimator import Estimate, EstimatorParams, ThrustEstimator
+
+PARAMS = EstimatorParams.from_mapping(config.load_default_params("thrust_estimator"))
+
+
+def _variant(which: int) -> EstimatorParams:
+    """The shipped parameters (0), the dynamic test off (1), a stuck-sensor count and tight output
+    limits (2), no C_T baseline (3)."""
+    inp = PARAMS.input
+    if which == 1:
+        return dataclasses.replace(PARAMS, input=dataclasses.replace(inp, spike_sigmas=math.inf))
+    if which == 2:
+        tight = dataclasses.replace(inp, stuck_samples=3, max_speed=45.0)
+        return dataclasses.replace(PARAMS, input=tight)
+    if which == 3:
+        return dataclasses.replace(PARAMS, baseline=dataclasses.replace(PARAMS.baseline, enabled=False))
+    return PARAMS
+
+
+def _stream(seed: int, n: int) -> list[tuple[object, object, object, float | None]]:
+    """(stamp [s], omega, Q_m, surge speed or None) of a shaft run with the faults of real streams:
+    +-50 us stamp jitter, omega and torque glitches, torque steps, gaps, duplicates, stamps back
+    a little and a lot, non-finite values, stuck readings, np.float64 and int inputs."""
+    rng = np.random.default_rng(seed)
+    rows: list[tuple[object, object, object, float | None]] = []
+    t = 0.0
+    q_level = 5.0
+    w = 0.0
+    stuck = 0
+    for i in range(n):
+        h = 0.005 + float(rng.uniform(-50e-6, 50e-6))
+        t += h
+        s: float = round(t * 1e9) * 1e-9
+        if rng.random() < 0.01:
+            q_level = float(rng.uniform(-20.0, 20.0))  # a torque step of the drive
+        q = q_level + 6.0 * math.sin(0.8 * s)
+        for _ in range(10):  # the shaft: J dw/dt = Q_m - 0.01 w |w| - 0.05 w (M11, a simple load)
+            w += 0.1 * h * (q - 0.01 * w * abs(w) - 0.05 * w) / PARAMS.shaft.inertia
+        omega = w + float(rng.normal(0.0, 0.02))
+        q = q + float(rng.normal(0.0, 0.05))
+        u: float | None = float(rng.normal(1.0, 0.1)) if i % 5 == 0 else None
+        fault = rng.random()
+        row: tuple[object, object, object, float | None] = (s, omega, q, u)
+        if fault < 0.02:
+            row = (s, omega + float(rng.choice([-1.0, 1.0])) * float(rng.uniform(2.0, 80.0)), q, u)
+        elif fault < 0.04:
+            row = (s, omega, q + float(rng.uniform(-40.0, 40.0)), u)
+        elif fault < 0.045:
+            t += float(rng.uniform(0.05, 0.3))  # a gap (or a step a little under max_gap)
+        elif fault < 0.05:
+            row = (s - float(rng.choice([0.002, 0.02, 2.0])), omega, q, u)  # back: out of order / far
+        elif fault < 0.055 and rows:
+            row = (rows[-1][0], omega, q, u)  # duplicate
+        elif fault < 0.06:
+            row = (s, float(rng.choice([math.nan, math.inf])), q, u)
+        elif fault < 0.065:
+            row = (np.float64(s), np.float64(omega), round(q), u)
+        elif fault < 0.07 and rows:
+            stuck = 6
+        if stuck and rows:
+            stuck -= 1
+            row = (row[0], rows[-1][1], row[2], u)  # a frozen (stuck) reading
+        rows.append(row)
+    return rows
+
+
+def _key(e: Estimate | None) -> bytes:
+    if e is None:
+        return b"-"
+    assert type(e.zone) is int
+    assert type(e.reinitialised) is bool
+    return struct.pack("<10d?", *e[:6], float(e.zone), *e[7:10], e.reinitialised)
+
+
+@given(st.integers(0, 2**32 - 1), st.sampled_from([0, 1, 2, 3]))
+def test_update_is_update_reference_bit_for_bit(seed: int, which: int) -> None:
+    params = _variant(which)
+    fast, ref = ThrustEstimator(params), ThrustEstimator(params)
+    for stamp, omega, q, u in _stream(seed, 600):
+        if u is not None:
+            assert fast.update_velocity(stamp, u) == ref.update_velocity(stamp, u)  # type: ignore[arg-type]
+        a = fast.update(stamp, omega, q)  # type: ignore[arg-type]
+        b = ref.update_reference(stamp, omega, q)  # type: ignore[arg-type]
+        assert _key(a) == _key(b)
+        assert (fast.observer.omega_hat, fast.observer.torque_hat) == (
+            ref.observer.omega_hat,
+            ref.observer.torque_hat,
+        )
+    assert fast.counters == ref.counters
+    assert fast.stuck == ref.stuck
+    assert fast.last_stamp == ref.last_stamp
+
+
+def test_the_random_streams_reach_every_counter_and_mostly_the_fast_form(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """The property above is worth what its streams exercise: every counter but velocity_rejected
+    and spike_restart, and most samples through the inlined form (not the reference it falls back to)."""
+    plain = ThrustEstimator.update_reference
+    calls = [0]
+
+    def counted(self: ThrustEstimator, *args: float) -> Estimate | None:
+        calls[0] += 1
+        return plain(self, *args)
+
+    monkeypatch.setattr(ThrustEstimator, "update_reference", counted)
+    seen: dict[str, int] = {}
+    n = 4000
+    for which in (0, 2):
+        est = ThrustEstimator(_variant(which))
+        for stamp, omega, q, u in _stream(7, n):
+            if u is not None:
+                est.update_velocity(stamp, u)  # type: ignore[arg-type]
+            est.update(stamp, omega, q)  # type: ignore[arg-type]
+        for k, v in est.counters.items():
+            seen[k] = seen.get(k, 0) + v
+    assert {k for k, v in seen.items() if v == 0} <= {"velocity_rejected", "spike_restart"}
+    assert calls[0] < 0.3 * 2 * n
