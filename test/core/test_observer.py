@@ -13,6 +13,8 @@ from collections.abc import Callable
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from thrust_estimator.core.errors import ParameterError
 from thrust_estimator.core.observer import (
@@ -492,3 +494,31 @@ def test_step_in_seconds_is_the_step_to_the_nanosecond() -> None:
         a.step(dt, 15.0 + 0.1 * i, 0.8)
         b.step_ns(5_000_000, 15.0 + 0.1 * i, 0.8)
     assert (a.omega_hat, a.torque_hat) == (b.omega_hat, b.torque_hat)
+
+
+@given(
+    st.integers(0, 2**32 - 1),
+    st.sampled_from([0, 1, 50_000, 2_000_000]),
+    st.sampled_from([5_000_000, 1_000_000, 20_000_000]),
+)
+def test_step_ns_is_step_ns_reference_bit_for_bit(seed: int, jitter_ns: int, period_ns: int) -> None:
+    """The inlined one-sub-step form against the plain form: random steps (one and several
+    sub-steps), omega through 0 and exactly 0, +-0.0 inputs, torque steps; the states are equal bit
+    for bit after every step."""
+    rng = np.random.default_rng(seed)
+    fast = Observer(PAPER_SHAFT, PAPER_GAINS)
+    ref = Observer(PAPER_SHAFT, PAPER_GAINS)
+    for i in range(300):
+        dt_ns = max(1, period_ns + int(rng.integers(-jitter_ns, jitter_ns + 1)))
+        w = float(rng.choice([0.0, -0.0, 30.0 * math.sin(0.03 * i) + float(rng.normal(0.0, 0.5))]))
+        q = float(rng.choice([0.0, -0.0, float(rng.uniform(-2.0, 2.0))]))
+        a = fast.step_ns(dt_ns, w, q)
+        b = ref.step_ns_reference(dt_ns, w, q)
+        assert [math.copysign(1.0, x) for x in a] == [math.copysign(1.0, x) for x in b]
+        assert a == b
+        assert (fast._n_hat, fast.residual, fast._omega_in, fast._qm_in) == (
+            ref._n_hat,
+            ref.residual,
+            ref._omega_in,
+            ref._qm_in,
+        )

@@ -474,7 +474,80 @@ class Observer:
         The inputs are interpolated linearly from the previous sample (first-order hold) over
         the sub-steps of :meth:`step_matrices`.  Returns (omega_hat, Qp_hat).  Not initialised:
         initialises from this sample.
+
+        The per-sample form: a step of one sub-step (the usual one) runs with the cache look-up
+        and :meth:`_solve_friction` inlined; longer steps go to :meth:`step_ns_reference`, the
+        plain form.  Both give the same state bit for bit (test/core/test_observer.py).
         """
+        if not self._init or not dt_ns > 0:
+            return self.step_ns_reference(dt_ns, omega, motor_torque)
+        entry = self._cache.get(dt_ns)
+        if entry is None:
+            entry = self.step_matrices(dt_ns)
+        if entry[0] != 1:
+            return self.step_ns_reference(dt_ns, omega, motor_torque)
+        _, (e00, e01, e10, e11), (p00, p01, p10, p11), (k00, k01, k10, k11) = entry
+        jm, rgb, l1, l2 = self._jm, self._rgb, self._l1, self._l2
+        w0, q0, n0 = self.omega_hat, self.torque_hat, self._n_hat
+        om_a, qm_a = self._omega_in, self._qm_in
+        c = p00 / jm
+        # the one sub-step of step_ns_reference (i = 0, n = 1; "+ 0 * d" keeps its signed zeros)
+        d_om = omega - om_a
+        d_qm = motor_torque - qm_a
+        oa = om_a + 0 * d_om
+        qa = qm_a + 0 * d_qm
+        ob = oa + d_om
+        qb = qa + d_qm
+        v0a = (rgb * qa + l1 * oa) / jm
+        v1a = -l2 * oa
+        dv0 = (rgb * (qb - qa) + l1 * (ob - oa)) / jm
+        dv1 = -l2 * (ob - oa)
+        a0 = e00 * w0 + e01 * q0 + p00 * v0a + p01 * v1a + k00 * dv0 + k01 * dv1
+        a1 = e10 * w0 + e11 * q0 + p10 * v0a + p11 * v1a + k10 * dv0 + k11 * dv1
+        # _solve_friction(a0, c, a0 - c n0) inlined
+        kf1c, kf3, kf4, eps = self._kf1c, self._kf3, self._kf4, self._eps
+        atan = math.atan
+        lo = a0 - c * self._nmax
+        hi = a0 + c * self._nmax
+        w = a0 - c * n0
+        if lo > w:
+            w = lo
+        if hi < w:
+            w = hi
+        tol = 1e-9 * eps + 1e-14 * abs(a0)
+        nw = math.nan
+        for _ in range(100):
+            x = w / eps
+            nw = kf1c * atan(x) + kf3 * atan(kf4 * w)
+            g = w + c * nw - a0
+            if g > 0.0:
+                hi = w
+            elif g < 0.0:
+                lo = w
+            else:
+                break
+            dg = 1.0 + c * (kf1c / (eps * (1.0 + x * x)) + kf3 * kf4 / (1.0 + (kf4 * w) ** 2))
+            w_new = w - g / dg
+            if not lo < w_new < hi:
+                w_new = 0.5 * (lo + hi)
+            if abs(w_new - w) <= tol or hi - lo <= tol:
+                w = w_new
+                nw = kf1c * atan(w / eps) + kf3 * atan(kf4 * w)
+                break
+            w = w_new
+        else:
+            nw = kf1c * atan(w / eps) + kf3 * atan(kf4 * w)
+        q0 = a1 - p10 / jm * nw
+        self.omega_hat = w
+        self.torque_hat = q0
+        self._n_hat = nw
+        self.residual = omega - w
+        self._omega_in = float(omega)
+        self._qm_in = float(motor_torque)
+        return w, q0
+
+    def step_ns_reference(self, dt_ns: int, omega: float, motor_torque: float) -> tuple[float, float]:
+        """The plain form of :meth:`step_ns`: every sub-step through :meth:`_solve_friction`."""
         if not self._init:
             self.initialise(omega, motor_torque)
             return self.omega_hat, self.torque_hat
