@@ -241,6 +241,10 @@ class Estimate(NamedTuple):
     reinitialised: bool
 
 
+_new_tuple = tuple.__new__
+"""Builds an :class:`Estimate` from its fields in order without the Python-level ``__new__``."""
+
+
 def output_limits(propeller: OpenWaterPropeller, max_speed: float) -> tuple[float, float]:
     """(T_max [N], Qp_max [N m]) at |omega| <= ``max_speed`` [rad/s]: the largest |K_T|, |K_Q| of the
     tables (M2-M3), T_max = max|K_T| rho D^4 omega_max^2 / (4 pi^2), Qp_max likewise with K_Q, D^5."""
@@ -543,10 +547,36 @@ class ThrustEstimator:
                     r = 0.0 if r1 * r2 <= 0.0 else r1 if abs(r1) <= abs(r2) else r2
             if abs(r) > thr:  # rejected: the reference counts it and decides on a restart
                 return self.update_reference(t, w, qm)
-            ts.update(d_q)
-            os_.update(r_scale)
+            # RobustScale.update of the torque and speed scales, inlined
+            for sc, x in ((ts, d_q), (os_, r_scale)):
+                a = abs(x)
+                k = sc._n
+                eta = 2.0 / (k + 10)
+                if not eta > sc.rate:
+                    eta = sc.rate
+                sc._n = k + 1
+                m = sc.median
+                if a > m:
+                    m *= math.exp(eta)
+                elif a < m:
+                    m *= math.exp(-eta)
+                lim = 1e-3 * sc.floor
+                sc.median = lim if lim > m else m
             dyn.held_time = 0.0
-            dyn.accept(w, qm, dt)
+            # ShaftSampleTest.accept(w, qm, dt), inlined
+            rgb, jm = dyn.gear_ratio, dyn.inertia
+            q_bar = 0.5 * (q_last + qm)
+            loads = dyn._loads
+            loads.append(rgb * q_bar - jm * (w - dyn.omega_last) / dt)
+            ordered = sorted(loads)
+            n = len(ordered)
+            load = ordered[n // 2] if n % 2 else 0.5 * (ordered[n // 2 - 1] + ordered[n // 2])
+            dyn.slope = (rgb * q_bar - load) / jm
+            dyn.q_bar = q_bar
+            dyn._torques.append(qm)
+            dyn.omega_last = w
+            dyn.q_last = qm
+            dyn.last_rejected = math.nan
         stamps._last = t
         stamps.dt = dt
         c = self._counters
@@ -574,7 +604,9 @@ class ThrustEstimator:
             if u - u == 0.0 and abs(t - surge.time) <= bp.max_age:
                 ct = base.ct(wake_advance_speed(u, bp.wake_fraction, bp.wake_fraction_reverse), w)
         static = (base.static_fwd if w >= 0.0 else base.static_rev) * abs(w) * w
-        est = Estimate(t, thrust, q_hat, w_hat, j_hat, u_a, zone, ct, static, obs.residual, False)
+        est = _new_tuple(
+            Estimate, (t, thrust, q_hat, w_hat, j_hat, u_a, zone, ct, static, obs.residual, False)
+        )
         self.last_estimate = est
         return est
 

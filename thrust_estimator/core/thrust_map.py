@@ -176,6 +176,7 @@ class CurveMap:
         "_diameter",
         "_excess",
         "_floor",
+        "_gqt_rep",
         "_j",
         "_kq",
         "_kt",
@@ -286,6 +287,7 @@ class CurveMap:
         bw = blend * (khi - klo)
         self._bw1 = max(0.0, min(bw, max(k) - khi))
         self._bw3 = max(0.0, min(bw, klo - min(k)))
+        self._gqt_rep = self.gqt_bounded(self.j_rep)  # G_b(j_rep) of zone 2 (M21), a constant
 
     def _no_zone2(self, j: list[float], k: list[float]) -> None:
         self.zone2 = None
@@ -294,6 +296,7 @@ class CurveMap:
         self.j_rep = min(max(0.0, j[0]), j[-1])
         self._b1j, self._b1k = j[::-1], k[::-1]
         self._b3j, self._b3k = self._b1j, self._b1k
+        self._gqt_rep = self.gqt_bounded(self.j_rep)
 
     @staticmethod
     def _invert_nodes(kv: float, js: list[float], ks: list[float]) -> float:
@@ -468,7 +471,7 @@ class CurveMap:
                 kt_b = kt[i] + (jv - x0) / (jt[i + 1] - x0) * (kt[i + 1] - kt[i])
             thrust = c * kt_b
         else:
-            inner = c * d * kq * self.gqt_bounded(jr)
+            inner = c * d * kq * self._gqt_rep
             thrust = inner if w == 0.0 else (1.0 - w) * inner + w * c * self.kt_at(jv)
         ex = self._excess
         if ex is not None:
