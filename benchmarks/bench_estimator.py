@@ -23,7 +23,8 @@ would: noise, friction drift, losses are the plant's and unknown to it).
 4. Cost of ``ThrustEstimator.update`` per sample [us] (wall clock; informative only).
 5. The same with stamps jittered by +-1 us and +-50 us (uniform, seeded, integer nanoseconds),
    split into the observer (``Observer.step_ns``, step matrices included), the closed-form step
-   matrices alone, the thrust map and the rest of ``update``.
+   matrices alone, the thrust map (``CurveMap.evaluate_fast``, the form ``update`` calls) and the
+   rest of ``update``.
 
 Targets: NRMSE <= 5 % in open water and with the wake screen, <= 8 % in waves
 and at least 2x better than the CT baseline there.
@@ -344,9 +345,10 @@ def table_cost_jitter(
             for d in distinct:
                 step_matrices(a, d * 1e-9)
 
-        def run_map(tmap: Any = est.thrust_map) -> None:
+        def run_map(tmap: Any = est.thrust_map, rho: float = base.propeller.water_density) -> None:
+            fwd, rev = tmap.forward, tmap.reverse
             for i in range(n):
-                tmap.evaluate(ws[i], qs[i])
+                (fwd if ws[i] >= 0.0 else rev).evaluate_fast(ws[i], qs[i], rho)
 
         t_up = _best_us(run_update, n)
         t_obs = _best_us(run_observer, n)
@@ -357,8 +359,8 @@ def table_cost_jitter(
         print(f"{label:>10}{t_up:9.1f}{t_obs:10.1f}{t_mat:10.1f}{t_map:7.1f}{rest:7.1f}")
     print(
         "(observer: Observer.step_ns alone, matrices included; matrices: the closed form on every "
-        "distinct step, per sample; map: ThrustMap.evaluate; rest: update less both, i.e. input "
-        "checks, counters, baselines and the Estimate)"
+        "distinct step, per sample; map: CurveMap.evaluate_fast, as update calls it; rest: update less "
+        "both, i.e. input checks, counters, baselines and the Estimate)"
     )
 
 
