@@ -19,6 +19,7 @@ from hypothesis import strategies as st
 from thrust_estimator.core.errors import ParameterError
 from thrust_estimator.core.observer import (
     CACHE_SIZE,
+    SUBSTEP_SLACK,
     GainReport,
     Observer,
     ShaftObserverGains,
@@ -522,3 +523,12 @@ def test_step_ns_is_step_ns_reference_bit_for_bit(seed: int, jitter_ns: int, per
             ref._omega_in,
             ref._qm_in,
         )
+
+
+@given(st.integers(1, 100_000_000))
+def test_substep_count_is_the_least_within_the_slack(dt_ns: int) -> None:
+    """n of step_matrices is max(1, ceil(dt / (SUBSTEP_SLACK max_substep) - 1e-9)) (P[0][0] > 0 here)."""
+    obs = Observer(PAPER_SHAFT, PAPER_GAINS)
+    n, _, p, _ = obs.step_matrices(dt_ns)
+    assert n == max(1, math.ceil(dt_ns * 1e-9 / (SUBSTEP_SLACK * obs.max_substep) - 1e-9))
+    assert p[0] > 0.0

@@ -285,6 +285,7 @@ class Observer:
         "_ring_at",
         "_shaft",
         "_step_fn",
+        "_substep",
         "omega_hat",
         "report",
         "residual",
@@ -309,6 +310,7 @@ class Observer:
         self.report = check_gains(shaft, gains)
         step = gains.max_substep if max_substep is None else max_substep
         self._max_substep = positive("observer.max_substep", step)
+        self._substep = SUBSTEP_SLACK * self._max_substep  # the longest sub-step with its slack [s]
         self._shaft = shaft
         self._gains = gains
         fr = shaft.friction
@@ -406,21 +408,28 @@ class Observer:
         """
         entry = self._cache.get(dt_ns)
         if entry is None:
-            dt = dt_ns * 1e-9
-            n = max(1, math.ceil(dt / (SUBSTEP_SLACK * self._max_substep) - 1e-9))
-            while True:
-                e, p, k = self._step_fn(dt / n)
-                if p[0] > 0.0 or n > 1 << 20:
-                    break
-                n *= 2
-            entry = (n, e, p, k)
-            ring, i = self._ring, self._ring_at
-            old = ring[i]
-            if old >= 0:
-                del self._cache[old]
-            ring[i] = dt_ns
-            self._ring_at = (i + 1) % CACHE_SIZE
-            self._cache[dt_ns] = entry
+            entry = self._new_step(dt_ns)
+        return entry
+
+    def _new_step(self, dt_ns: int) -> tuple[int, _Mat, _Mat, _Mat]:
+        """The entry of :meth:`step_matrices` for a step not in the cache, put into it."""
+        dt = dt_ns * 1e-9
+        x = dt / self._substep - 1e-9
+        n = 1 if x <= 1.0 else math.ceil(x)  # max(1, ceil(x))
+        while True:
+            e, p, k = self._step_fn(dt / n)
+            if p[0] > 0.0 or n > 1 << 20:
+                break
+            n *= 2
+        entry = (n, e, p, k)
+        ring, i = self._ring, self._ring_at
+        old = ring[i]
+        if old >= 0:
+            del self._cache[old]
+        ring[i] = dt_ns
+        i += 1
+        self._ring_at = 0 if i == CACHE_SIZE else i
+        self._cache[dt_ns] = entry
         return entry
 
     def _solve_friction(self, a0: float, c: float, guess: float) -> tuple[float, float]:
@@ -483,7 +492,7 @@ class Observer:
             return self.step_ns_reference(dt_ns, omega, motor_torque)
         entry = self._cache.get(dt_ns)
         if entry is None:
-            entry = self.step_matrices(dt_ns)
+            entry = self._new_step(dt_ns)
         if entry[0] != 1:
             return self.step_ns_reference(dt_ns, omega, motor_torque)
         _, (e00, e01, e10, e11), (p00, p01, p10, p11), (k00, k01, k10, k11) = entry
