@@ -547,21 +547,33 @@ class ThrustEstimator:
                     r = 0.0 if r1 * r2 <= 0.0 else r1 if abs(r1) <= abs(r2) else r2
             if abs(r) > thr:  # rejected: the reference counts it and decides on a restart
                 return self.update_reference(t, w, qm)
-            # RobustScale.update of the torque and speed scales, inlined
-            for sc, x in ((ts, d_q), (os_, r_scale)):
-                a = abs(x)
-                k = sc._n
-                eta = 2.0 / (k + 10)
-                if not eta > sc.rate:
-                    eta = sc.rate
-                sc._n = k + 1
-                m = sc.median
-                if a > m:
-                    m *= math.exp(eta)
-                elif a < m:
-                    m *= math.exp(-eta)
-                lim = 1e-3 * sc.floor
-                sc.median = lim if lim > m else m
+            # RobustScale.update(d_q) of the torque scale and (r_scale) of the speed scale, inlined
+            a = abs(d_q)
+            k = ts._n
+            eta = 2.0 / (k + 10)
+            if not eta > ts.rate:
+                eta = ts.rate
+            ts._n = k + 1
+            m = ts.median
+            if a > m:
+                m *= math.exp(eta)
+            elif a < m:
+                m *= math.exp(-eta)
+            lim = 1e-3 * ts.floor
+            ts.median = lim if lim > m else m
+            a = abs(r_scale)
+            k = os_._n
+            eta = 2.0 / (k + 10)
+            if not eta > os_.rate:
+                eta = os_.rate
+            os_._n = k + 1
+            m = os_.median
+            if a > m:
+                m *= math.exp(eta)
+            elif a < m:
+                m *= math.exp(-eta)
+            lim = 1e-3 * os_.floor
+            os_.median = lim if lim > m else m
             dyn.held_time = 0.0
             # ShaftSampleTest.accept(w, qm, dt), inlined
             rgb, jm = dyn.gear_ratio, dyn.inertia
@@ -584,7 +596,7 @@ class ThrustEstimator:
         spikes._last = w
         if stuck_n > 0 and same >= stuck_n:
             c["stuck"] += 1
-        w_hat, q_hat = obs.step_ns(max(1, round(dt * 1e9)), w, qm)
+        w_hat, q_hat = obs.step_ns(round(dt * 1e9) or 1, w, qm)  # Observer.step: to the ns, >= 1
         c["accepted"] += 1
         # the estimate (M19-M23, clamp, baselines): _estimate inlined
         tmap = self._map
