@@ -13,13 +13,21 @@ from hypothesis import strategies as st
 
 from thrust_estimator import config
 from thrust_estimator.core.estimator import Estimate, EstimatorParams, ThrustEstimator
+from thrust_estimator.core.four_quadrant import FourQuadrantPropeller
 
 PARAMS = EstimatorParams.from_mapping(config.load_default_params("thrust_estimator"))
+_SERIES = {"a_t": [0.02, 0.18], "b_t": [0.0, -0.75], "a_q": [0.002, 0.027], "b_q": [0.0, -0.11]}
+FOUR_Q = dataclasses.replace(
+    PARAMS,
+    four_quadrant=FourQuadrantPropeller.from_mapping(
+        {"diameter": PARAMS.propeller.diameter, "water_density": 1025.0, "four_quadrant": _SERIES}
+    ),
+)
 
 
 def _variant(which: int) -> EstimatorParams:
     """The shipped parameters (0), the dynamic test off (1), a stuck-sensor count and tight output
-    limits (2), no C_T baseline (3)."""
+    limits (2), no C_T baseline (3), wake fractions of the C_T baseline (4)."""
     inp = PARAMS.input
     if which == 1:
         return dataclasses.replace(PARAMS, input=dataclasses.replace(inp, spike_sigmas=math.inf))
@@ -28,6 +36,9 @@ def _variant(which: int) -> EstimatorParams:
         return dataclasses.replace(PARAMS, input=tight)
     if which == 3:
         return dataclasses.replace(PARAMS, baseline=dataclasses.replace(PARAMS.baseline, enabled=False))
+    if which == 4:
+        wake = dataclasses.replace(PARAMS.baseline, wake_fraction=0.2, wake_fraction_reverse=0.1)
+        return dataclasses.replace(PARAMS, baseline=wake)
     return PARAMS
 
 
@@ -52,7 +63,7 @@ def _stream(seed: int, n: int) -> list[tuple[object, object, object, float | Non
             w += 0.1 * h * (q - 0.01 * w * abs(w) - 0.05 * w) / PARAMS.shaft.inertia
         omega = w + float(rng.normal(0.0, 0.02))
         q = q + float(rng.normal(0.0, 0.05))
-        u: float | None = float(rng.normal(1.0, 0.1)) if i % 5 == 0 else None
+        u: float | None = float(rng.normal(0.5, 1.0)) if i % 5 == 0 else None
         fault = rng.random()
         row: tuple[object, object, object, float | None] = (s, omega, q, u)
         if fault < 0.02:
@@ -86,7 +97,7 @@ def _key(e: Estimate | None) -> bytes:
     return struct.pack("<10d?", *e[:6], float(e.zone), *e[7:10], e.reinitialised)
 
 
-@given(st.integers(0, 2**32 - 1), st.sampled_from([0, 1, 2, 3]))
+@given(st.integers(0, 2**32 - 1), st.sampled_from([0, 1, 2, 3, 4]))
 def test_update_is_update_reference_bit_for_bit(seed: int, which: int) -> None:
     params = _variant(which)
     fast, ref = ThrustEstimator(params), ThrustEstimator(params)
@@ -130,3 +141,18 @@ def test_the_random_streams_reach_every_counter_and_mostly_the_fast_form(
             seen[k] = seen.get(k, 0) + v
     assert {k for k, v in seen.items() if v == 0} <= {"velocity_rejected", "spike_restart"}
     assert calls[0] < 0.3 * 2 * n
+
+
+_BASELINES = [ThrustEstimator(_variant(0))._baselines, ThrustEstimator(FOUR_Q)._baselines]
+
+
+@given(
+    st.sampled_from([0, 1]),
+    st.one_of(st.floats(-8.0, 8.0), st.sampled_from([0.0, -0.0])),
+    st.one_of(st.floats(-300.0, 300.0), st.sampled_from([0.0, -0.0, 1e-300, -1e-300])),
+)
+def test_ct_fast_is_ct_bit_for_bit(which: int, u_a: float, omega: float) -> None:
+    base = _BASELINES[which]
+    a, b = base.ct_fast(u_a, omega), base.ct(u_a, omega)
+    assert a == b or (math.isnan(a) and math.isnan(b))
+    assert math.copysign(1.0, a) == math.copysign(1.0, b)

@@ -17,6 +17,7 @@ Parameters: :class:`EstimatorParams` (config/estimator.yaml layout).
 
 from __future__ import annotations
 
+import bisect
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, fields
@@ -267,6 +268,8 @@ class _Baselines:
         "_fwd",
         "_kt0_f",
         "_kt0_r",
+        "_range_f",
+        "_range_r",
         "_rev",
         "_rho",
         "_static_c",
@@ -289,6 +292,9 @@ class _Baselines:
         self.static_rev = self._kt0_r * self._static_c
         self._fq = params.four_quadrant
         self._arcs = uncovered_arcs(prop)
+        # (J range of the table, J nodes, K_T nodes) per direction, as plain floats for ct_fast
+        self._range_f = (self._fwd.table.j_min, self._fwd.table.j_max, self._fwd._j, self._fwd._kt)
+        self._range_r = (self._rev.table.j_min, self._rev.table.j_max, self._rev._j, self._rev._kt)
 
     def static(self, omega: float) -> float:
         kt0 = self._kt0_f if omega >= 0.0 else self._kt0_r
@@ -311,6 +317,28 @@ class _Baselines:
                 return cm.kt_at(j) * self._static_c * abs(omega) * omega
         ct = arc_ct(self._arcs, math.atan2(u_a, tip))
         return ct * 0.5 * self._rho * vr2 * self._a0
+
+    def ct_fast(self, u_a: float, omega: float) -> float:
+        """:meth:`ct` bit for bit, its usual case (tables, J inside them) inlined: M4, K_T(J) of
+        :meth:`CurveMap.kt_at` and M2 (test/core/test_estimator_fast.py holds the two equal)."""
+        if self._fq is not None or omega == 0.0:
+            return self.ct(u_a, omega)
+        tip = 0.35 * self._d * omega
+        if u_a * u_a + tip * tip == 0.0:
+            return 0.0
+        j_lo, j_hi, js, kts = self._range_f if omega > 0.0 else self._range_r
+        j = 2.0 * math.pi * u_a / (omega * self._d)  # advance_ratio_of
+        if not j_lo <= j <= j_hi:
+            return self.ct(u_a, omega)
+        if j <= js[0]:
+            kt = kts[0]
+        elif j >= js[-1]:
+            kt = kts[-1]
+        else:
+            i = bisect.bisect_right(js, j) - 1
+            x0 = js[i]
+            kt = kts[i] + (j - x0) / (js[i + 1] - x0) * (kts[i + 1] - kts[i])
+        return kt * self._static_c * abs(omega) * omega
 
 
 class ThrustEstimator:
@@ -613,8 +641,8 @@ class ThrustEstimator:
         if bp.enabled:
             surge = self._surge
             u = surge.speed
-            if u - u == 0.0 and abs(t - surge.time) <= bp.max_age:
-                ct = base.ct(wake_advance_speed(u, bp.wake_fraction, bp.wake_fraction_reverse), w)
+            if u - u == 0.0 and abs(t - surge.time) <= bp.max_age:  # fresh: u_a = (1 - w) U (M5)
+                ct = base.ct_fast((1.0 - (bp.wake_fraction_reverse if u < 0.0 else bp.wake_fraction)) * u, w)
         static = (base.static_fwd if w >= 0.0 else base.static_rev) * abs(w) * w
         est = _new_tuple(
             Estimate, (t, thrust, q_hat, w_hat, j_hat, u_a, zone, ct, static, obs.residual, False)
