@@ -20,7 +20,7 @@ would: noise, friction drift, losses are the plant's and unknown to it).
    (``losses.unsteady_load``), which 001 blames for the CT baseline's errors there.
 2. G_QT approximation error per direction of the default propeller (001: 8 %, 13 %).
 3. Sensitivity to tau1 from 0.01 s to 100 s (001 Fig. 12) over the open-water scenarios.
-4. Cost of ``ThrustEstimator.update`` per sample [us] (wall clock; informative only).
+4. Cost of ``ThrustEstimator.update`` per sample [us] (wall clock and CPU time; informative only).
 5. The same with stamps jittered by +-1 us and +-50 us (uniform, seeded, integer nanoseconds),
    split into the observer (``Observer.step_ns``, step matrices included), the closed-form step
    matrices alone, the thrust map (``CurveMap.evaluate_fast``, the form ``update`` calls) and the
@@ -261,18 +261,20 @@ def table_tau(base: EstimatorParams, recorded: Mapping[str, Mapping[str, FloatAr
 
 
 def table_cost(base: EstimatorParams, recorded: Mapping[str, Mapping[str, FloatArray]], rate: float) -> None:
-    print("\n4. Cost of ThrustEstimator.update per sample [us] (wall clock, best of 3)\n")
-    print(f"{'scenario':<30}{'update':>8}{'+velocity':>11}")
+    print("\n4. Cost of ThrustEstimator.update per sample [us] (wall clock and CPU time, best of 3)\n")
+    print(f"{'scenario':<30}{'update':>8}{'cpu':>8}{'+velocity':>11}")
     for name, data in recorded.items():
         t, w, q, u = data["t"], data["omega_meas"], data["motor_torque_meas"], data["surge_speed_meas"]
         n = t.size
         ts, ws, qs, us = (list(map(float, x)) for x in (t, w, q, u))
-        best = [math.inf, math.inf]
+        best = [math.inf, math.inf, math.inf]
         for _ in range(3):
             est = ThrustEstimator(base)
             t0 = time.perf_counter()
+            c0 = time.process_time()
             for i in range(n):
                 est.update(ts[i], ws[i], qs[i])
+            best[2] = min(best[2], (time.process_time() - c0) / n * 1e6)
             best[0] = min(best[0], (time.perf_counter() - t0) / n * 1e6)
             est = ThrustEstimator(base)
             t0 = time.perf_counter()
@@ -280,7 +282,7 @@ def table_cost(base: EstimatorParams, recorded: Mapping[str, Mapping[str, FloatA
                 est.update_velocity(ts[i], us[i])
                 est.update(ts[i], ws[i], qs[i])
             best[1] = min(best[1], (time.perf_counter() - t0) / n * 1e6)
-        print(f"{name:<30}{best[0]:8.1f}{best[1]:11.1f}")
+        print(f"{name:<30}{best[0]:8.1f}{best[2]:8.1f}{best[1]:11.1f}")
     print(
         f"(at {rate:g} Hz, i.e. dt = {1e3 / rate:g} ms; observer.max_substep = {1e3 * base.max_substep:g} ms)"
     )
