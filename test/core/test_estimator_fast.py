@@ -97,20 +97,53 @@ def _key(e: Estimate | None) -> bytes:
     return struct.pack("<10d?", *e[:6], float(e.zone), *e[7:10], e.reinitialised)
 
 
+def _state(est: ThrustEstimator) -> bytes:
+    """Everything update reads or writes besides the estimate, as bits (NaN equal to NaN)."""
+    dyn, obs, stamps = est._dyn, est.observer, est._stamps
+    values: list[object] = [
+        obs.omega_hat,
+        obs.torque_hat,
+        obs.residual,
+        obs._n_hat,
+        obs._omega_in,
+        obs._qm_in,
+        obs.initialised,
+        stamps.last_stamp,
+        stamps.dt,
+        est._spikes.last,
+        est._same,
+        est._held,
+        dyn.omega_last,
+        dyn.q_last,
+        dyn.slope,
+        dyn.q_bar,
+        dyn.pending,
+        dyn.last_rejected,
+        dyn.held_time,
+        tuple(dyn._loads),
+        tuple(dyn._torques),
+        dyn.omega_scale.median,
+        dyn.omega_scale._n,
+        dyn.torque_scale.median,
+        dyn.torque_scale._n,
+    ]
+    return repr([struct.pack("<d", v) if isinstance(v, float) else v for v in values]).encode()
+
+
 @given(st.integers(0, 2**32 - 1), st.sampled_from([0, 1, 2, 3, 4]))
 def test_update_is_update_reference_bit_for_bit(seed: int, which: int) -> None:
     params = _variant(which)
     fast, ref = ThrustEstimator(params), ThrustEstimator(params)
-    for stamp, omega, q, u in _stream(seed, 600):
+    for k, (stamp, omega, q, u) in enumerate(_stream(seed, 600)):
+        if k == 300:  # new parameters mid-stream: the fast form's constants follow them
+            for est in (fast, ref):
+                est.reconfigure(_variant((which + 2) % 5))
         if u is not None:
             assert fast.update_velocity(stamp, u) == ref.update_velocity(stamp, u)  # type: ignore[arg-type]
         a = fast.update(stamp, omega, q)  # type: ignore[arg-type]
         b = ref.update_reference(stamp, omega, q)  # type: ignore[arg-type]
         assert _key(a) == _key(b)
-        assert (fast.observer.omega_hat, fast.observer.torque_hat) == (
-            ref.observer.omega_hat,
-            ref.observer.torque_hat,
-        )
+        assert _state(fast) == _state(ref)
     assert fast.counters == ref.counters
     assert fast.stuck == ref.stuck
     assert fast.last_stamp == ref.last_stamp
