@@ -22,8 +22,11 @@ shaft and friction, a wake fraction.  What the plant really is differs from that
 - the motion: one of the open-loop scenarios (open-water trapezoid, sinusoid and test, wake screen,
   waves), the first ``--duration`` seconds, 200 Hz.
 
-Seeds first-seed .. first-seed+plants-1 (0 .. 119 by default); even seeds are the tuning set (where
-defaults may be chosen), odd seeds the held-out set (reported).  The glitch line: the glitched
+Seeds first-seed .. first-seed+plants-1.  The tuning set (where defaults may be chosen) is the even
+seeds below :data:`HELD_OUT_FIRST` (``--set tuning``: 0 .. 118 by default); the held-out set
+(reported) is the odd seeds from :data:`HELD_OUT_FIRST` on (``--set held-out``: 1001 .. 1119 by
+default), on which no default was ever chosen.  (The odd seeds below 1000 were once looked at while
+a default was chosen: they are neither set.)  The glitch line: the glitched
 samples (omega or Q_m), how many the estimator counted (``spike_*``), the samples it rejected with
 no glitch at or just before them (false rejections, in % of the run), and how far the worst |T_hat -
 T| within 0.1 s of a glitch exceeds the worst |T_hat - T| elsewhere in the run (``e+glt``).  Thrust
@@ -55,6 +58,8 @@ from thrust_estimator.testing.other_plant import other_estimator_overrides, othe
 FloatArray = npt.NDArray[np.float64]
 SETTLE_S = 2.0
 RATE_HZ = 200.0
+HELD_OUT_FIRST = 1000
+"""The first seed of the held-out family; tuning seeds lie below it."""
 SCENARIOS = ("open_water_trapezoid", "open_water_sinusoid", "open_water_test", "wake_screen", "waves")
 
 
@@ -297,28 +302,45 @@ def targets(rows: list[Result]) -> None:
         )
 
 
+def select_seeds(span: range, which: str) -> list[int]:
+    """The seeds of ``span`` in the set ``which``: ``tuning`` the even ones below HELD_OUT_FIRST,
+    ``held-out`` the odd ones from HELD_OUT_FIRST on, ``all`` every one."""
+    if which == "tuning":
+        return [s for s in span if s % 2 == 0 and s < HELD_OUT_FIRST]
+    if which == "held-out":
+        return [s for s in span if s % 2 == 1 and s >= HELD_OUT_FIRST]
+    return list(span)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0] if __doc__ else None)
     ap.add_argument("--plants", type=int, default=120, help="seeds first .. first+plants-1 (default 120)")
     ap.add_argument(
         "--first-seed",
         type=int,
-        default=0,
-        help="the first seed (default 0; 1000: a fresh held-out set)",
+        default=None,
+        help=f"the first seed (default {HELD_OUT_FIRST} for --set held-out, else 0)",
     )
     ap.add_argument("--duration", type=float, default=20.0, help="simulated seconds a plant (default 20)")
     ap.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
     ap.add_argument("--set", dest="which", choices=("tuning", "held-out", "all"), default="held-out")
-    ap.add_argument("--quick", action="store_true", help="16 plants of 12 s")
+    ap.add_argument("--quick", action="store_true", help="16 plants of 12 s (8 of the set)")
     ap.add_argument("--rows", action="store_true", help="print one row per plant")
     ap.add_argument("--aid", action="append", default=[], help="speed_aid KEY=VALUE (repeatable)")
     args = ap.parse_args(argv)
     if args.quick:
         args.plants, args.duration = 16, 12.0
+    if args.first_seed is None:
+        args.first_seed = HELD_OUT_FIRST if args.which == "held-out" else 0
     if args.first_seed < 0:
         ap.error(f"--first-seed {args.first_seed}: must be >= 0")
     span = range(args.first_seed, args.first_seed + args.plants)
-    seeds = [s for s in span if args.which == "all" or (s % 2 == 0) == (args.which == "tuning")]
+    seeds = select_seeds(span, args.which)
+    if not seeds:
+        ap.error(
+            f"--set {args.which} holds no seed of {span.start}..{span.stop - 1} (tuning: even seeds "
+            f"below {HELD_OUT_FIRST}; held-out: odd seeds from {HELD_OUT_FIRST} on)"
+        )
     aid = SpeedAidParams.from_mapping(
         {"enabled": True, **{k: float(v) for k, _, v in (item.partition("=") for item in args.aid)}}
     )
