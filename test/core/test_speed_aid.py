@@ -299,7 +299,7 @@ def test_the_section_is_described_validated_and_off_by_default(params: Estimator
     aid = describe(SpeedAidParams)
     assert {k for k in keys if k.startswith("speed_aid.")} == {f"speed_aid.{k}" for k in aid}
     assert keys["speed_aid.enabled"].kind == "bool"
-    assert "S1-S10" in keys["speed_aid.enabled"].describe()
+    assert "S1-S11" in keys["speed_aid.enabled"].describe()
     assert params.speed_aid == SpeedAidParams()  # the shipped file lists the section, disabled
     assert EstimatorParams.from_mapping(params.to_mapping()) == params
     on = _with_aid(params, enabled=True, rise_time=2.0)
@@ -405,3 +405,40 @@ def test_a_noisy_drifting_torque_signal_loses_its_weight_to_the_speed(params: Es
     noise = float(str(diag["speed_aid.torque_noise_n_m"]))
     assert noise == pytest.approx(0.2 * q_true, rel=0.3)
     assert float(str(diag["speed_aid.sigma_q_n_m"])) >= 3.0 * noise
+
+
+def test_the_calibration_of_s11_follows_a_disagreement_larger_than_modelled(
+    params: EstimatorParams,
+) -> None:
+    """Q_m with a slow drift of 30 % (no fast noise for S4 to learn): lambda of S11 rises above 1,
+    the weight of the consistent speed log is higher than without it, and the thrust closer; a
+    torque that agrees (no drift) keeps lambda at 1."""
+    tmap = ThrustMap(params.propeller, params.thrust_map)
+    w, u = 40.0, 0.5
+    q_true = _torque(tmap, u, w)
+    q_f = float(params.shaft.friction.torque(w))
+    truth = _table_thrust(tmap, u, w)
+    out = {}
+    for drift in (0.0, 0.3):
+        for tau in (0.0, 5.0):
+            est = SpeedAidedEstimator(params, SpeedAidParams(enabled=True, calibration_time=tau))
+            thrust, weight = [], []
+            for k in range(6000):
+                t = k * DT
+                est.update_velocity(t, u)
+                qm = (
+                    q_true * (1.0 + drift * math.sin(2.0 * math.pi * t / 8.0)) + q_f
+                ) / params.shaft.gear_ratio
+                e = est.update(t, w, qm)
+                assert e is not None
+                thrust.append(e.thrust)
+                weight.append(est.aid.weight)
+            err = float(np.sqrt(np.mean((np.array(thrust[2000:]) - truth) ** 2)))
+            out[drift, tau] = (err, float(np.mean(weight[2000:])), est.calibration, aid_diagnostics(est))
+    assert out[0.0, 5.0][2] == 1.0
+    assert out[0.0, 5.0][0] == pytest.approx(out[0.0, 0.0][0], abs=1e-9)
+    assert out[0.3, 0.0][2] == 1.0
+    assert out[0.3, 5.0][2] > 2.0
+    assert out[0.3, 5.0][3]["speed_aid.calibration"] == out[0.3, 5.0][2]
+    assert out[0.3, 5.0][1] > out[0.3, 0.0][1] + 0.1
+    assert out[0.3, 5.0][0] < out[0.3, 0.0][0]

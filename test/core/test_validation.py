@@ -318,7 +318,7 @@ def test_param_mapping_is_the_inverse_of_build_section() -> None:
     aid = SpeedAidParams(enabled=True, sigma_wake=0.2)
     assert list(aid.to_mapping()) == [
         "enabled", "sigma_torque", "sigma_wake", "sigma_inflow", "inflow_learning_time",
-        "fall_time", "rise_time", "fade_time", "speed_filter", "torque_noise_gain",
+        "fall_time", "rise_time", "fade_time", "speed_filter", "torque_noise_gain", "calibration_time",
     ]  # fmt: skip
     for value in (friction, shaft, aid):
         assert type(value).from_mapping(value.to_mapping()) == value

@@ -1,4 +1,4 @@
-"""The speed-aided thrust map (docs/MODEL.md S1–S10; an extension beyond the papers).
+"""The speed-aided thrust map (docs/MODEL.md S1–S11; an extension beyond the papers).
 
 With a fresh surge speed U, the advance ratio measured from it, J_m (S1–S2, MODEL.md M1, M5, with an
 inflow factor learnt where K_Q is steep, S10), and the observer's torque Q_p_hat (M17–M18) are fused
@@ -218,11 +218,13 @@ class AidState:
 
 
 _NAN = math.nan
+CHI2_MEDIAN = 0.4549364231195724
+"""The median of a chi-square of one degree of freedom (S11)."""
 _IDLE = AidState(_NAN, _NAN, _NAN, _NAN, _NAN, _NAN, _NAN, 0.0, 0.0, 0.0, False)
 
 
 class SpeedAidedEstimator:
-    """The 001 estimator with the speed-aided map (S1–S10) on top; the same calls as ThrustEstimator.
+    """The 001 estimator with the speed-aided map (S1–S11) on top; the same calls as ThrustEstimator.
 
     ``SpeedAidedEstimator(params, aid)``; :meth:`update` returns the base
     :class:`~thrust_estimator.core.estimator.Estimate` with ``thrust``, ``j_hat`` and
@@ -237,6 +239,7 @@ class SpeedAidedEstimator:
         "_base",
         "_density",
         "_eta",
+        "_lam",
         "_last_t",
         "_q_pred",
         "_q_ref_c",
@@ -277,6 +280,7 @@ class SpeedAidedEstimator:
         self._tn = TorqueNoise(params.shaft)
         self._tn_t = math.nan
         self._sq = math.nan
+        self._lam = 1.0
         self.aid: AidState = _IDLE
 
     @staticmethod
@@ -313,6 +317,11 @@ class SpeedAidedEstimator:
     def torque_noise(self) -> float:
         """The learnt noise [N m, propeller side] of the motor-torque channel (S4; NaN: none yet)."""
         return self._tn.rms
+
+    @property
+    def calibration(self) -> float:
+        """lambda of S11: the learnt scale of sigma_Q^2 (1: the disagreement is what S3-S4 expect)."""
+        return self._lam
 
     @property
     def sigma_q(self) -> float:
@@ -362,6 +371,7 @@ class SpeedAidedEstimator:
         self._avail = self._weight = 0.0
         self._tn.reset()
         self._tn_t = self._sq = math.nan
+        self._lam = 1.0
         self._eta, self._sxx, self._sxy = [1.0, 1.0], [0.0, 0.0], [0.0, 0.0]
         self.aid = _IDLE
 
@@ -418,6 +428,13 @@ class SpeedAidedEstimator:
         eta = (sxy + prior) / (sxx + prior)
         self._eta[side] = min(max(eta, 0.5), 2.0)
 
+    def _calibrate(self, chi2: float, dt: float) -> None:
+        """(S11) the scale lambda >= 1 of sigma_Q^2, adapted so that the median of chi2(J*) (S5) is
+        that of a chi-square of one degree of freedom, 0.455: log lambda steps by +-dt / tau_lambda."""
+        k = math.exp(dt / self._aid.calibration_time)
+        lam = self._lam * k if chi2 > CHI2_MEDIAN else self._lam / k
+        self._lam = lam if lam > 1.0 else 1.0
+
     def _aided(self, e: Estimate) -> Estimate:
         p = self._aid
         bp = self._base.params.baseline
@@ -458,11 +475,14 @@ class SpeedAidedEstimator:
         rate = (q_pred - self._q_pred) / dt if dt > 0.0 and math.isfinite(self._q_pred) else 0.0
         self._q_pred = q_pred
         lag = self._tau_obs * rate  # (S4) the observer's lag behind the predicted torque's change
-        sq = math.sqrt(sq0 * sq0 + lag * lag)
+        sq2 = sq0 * sq0 + lag * lag
+        ext = 0.0  # (k_n sigma_n)^2 of S4, scaled by lambda of S11
         if p.torque_noise_gain > 0.0:
             sn = self._tn.rms
             if sn == sn:
-                sq = math.hypot(sq, p.torque_noise_gain * sn)
+                ext = (p.torque_noise_gain * sn) ** 2
+        lam = self._lam if p.calibration_time > 0.0 else 1.0
+        sq = math.sqrt(sq2 + lam * ext)
         self._sq = sq
         if sq > 0.0:
             j1, x1 = fuse_ratio(js, kqs, j_m, a_j, g, q_hat, sq, j_m)
@@ -472,7 +492,10 @@ class SpeedAidedEstimator:
                 j2, x2 = fuse_ratio(js, kqs, j_m, a_j, g, q_hat, sq, e.j_hat)
                 if x2 < x1:
                     j_f, chi2 = j2, x2
-            c = math.exp(-0.5 * chi2)
+            off = (lam - 1.0) * ext / (sq * sq)  # (S11) the share of chi2 the calibration explains
+            c = math.exp(-0.5 * (chi2 - off)) if chi2 > off else 1.0
+            if p.calibration_time > 0.0 and fresh and dt > 0.0 and ext > 0.0:
+                self._calibrate(chi2, dt)
             if fresh and p.inflow_learning_time > 0.0 and dt > 0.0:
                 self._learn(side, js, kqs, j_f, ua_raw, w_hat, d, g, q_hat, sq, a_j, dt)
         else:  # no flow and no shaft speed: nothing to weigh
@@ -535,8 +558,8 @@ def aid_diagnostics(est: AnyEstimator) -> dict[str, object]:
     (enabled, but no fresh surge speed or no consistency); with the aid enabled also
     ``speed_aid.weight`` (w of S9), ``speed_aid.availability`` (S7), ``speed_aid.consistency`` (S8)
     ``speed_aid.speed_fresh``, the learnt noise of the motor-torque channel
-    ``speed_aid.torque_noise_n_m`` and the torque uncertainty sigma_Q of S4 in use,
-    ``speed_aid.sigma_q_n_m``.
+    ``speed_aid.torque_noise_n_m``, the torque uncertainty sigma_Q of S4 in use,
+    ``speed_aid.sigma_q_n_m``, and the learnt scale lambda of S11, ``speed_aid.calibration``.
     """
     if not isinstance(est, SpeedAidedEstimator) or not est.params.enabled:
         return {"speed_aid": "off"}
@@ -549,4 +572,5 @@ def aid_diagnostics(est: AnyEstimator) -> dict[str, object]:
         "speed_aid.speed_fresh": bool(s.fresh),
         "speed_aid.torque_noise_n_m": float(est.torque_noise),
         "speed_aid.sigma_q_n_m": float(est.sigma_q),
+        "speed_aid.calibration": float(est.calibration),
     }
