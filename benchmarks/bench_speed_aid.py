@@ -1,7 +1,7 @@
 """Accuracy of the speed-aided thrust map against the 001 scheme and the C_T baseline; prints a table.
 
     .venv/bin/python benchmarks/bench_speed_aid.py [--cases a,b,...] [--rate 200] [--seed 0]
-                                                  [--set speed_aid.KEY=VALUE ...]
+                                                  [--set speed_aid.KEY=VALUE ...] [--jobs 1]
 
 Each case runs a scenario of ``config/scenarios/`` on the plant (``simulation.run_simulation``;
 thrust_step in closed loop with the shipped nonlinear controller) and feeds the measured omega, Q_m
@@ -32,6 +32,7 @@ import platform
 import sys
 import time
 from collections.abc import Mapping
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -170,6 +171,48 @@ def verdict(case: Case, e001: float, ect: float, eaid: float) -> str:
     return "ok" if not fails else "MISSED " + ",".join(fails)
 
 
+@dataclass(frozen=True)
+class CaseResult:
+    """One case's figures: the wakes told, NRMSE of 001, C_T and the aid, the aid's mean weight, and
+    the CPU time of the two estimators' loops over ``samples`` samples."""
+
+    wf: float
+    wr: float
+    e001: float
+    ect: float
+    eaid: float
+    weight: float
+    cost_001: float
+    cost_aid: float
+    samples: int
+
+
+def _evaluate(job: tuple[Case, float, int, SpeedAidParams]) -> CaseResult:
+    """Record one case and run the two estimators on it."""
+    case, rate, seed, aid = job
+    data, wf, wr = record(case, rate, seed)
+    p = estimator_params(case, config.load_default_params("thrust_estimator"), wf, wr)
+    t0 = time.perf_counter()
+    plain = run(ThrustEstimator(p), data)
+    t1 = time.perf_counter()
+    aided = run(SpeedAidedEstimator(p, aid), data)
+    t2 = time.perf_counter()
+    mask = data["t"] >= SETTLE_S
+    true = data["thrust"]
+    peak = float(np.max(np.abs(true[mask])))
+    return CaseResult(
+        wf,
+        wr,
+        nrmse(plain["thrust"], true, mask, peak),
+        nrmse(plain["thrust_ct"], true, mask, peak),
+        nrmse(aided["thrust"], true, mask, peak),
+        float(np.nanmean(aided["weight"][mask])),
+        t1 - t0,
+        t2 - t1,
+        int(data["t"].size),
+    )
+
+
 def _parse_set(items: list[str]) -> dict[str, Any]:
     out: dict[str, Any] = {}
     for item in items:
@@ -185,13 +228,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--rate", type=float, default=200.0)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--set", action="append", default=[], help="speed_aid.KEY=VALUE (repeatable)")
+    ap.add_argument(
+        "--jobs", type=int, default=1, help="worker processes (default 1; > 1: the cost line is not a timing)"
+    )
     args = ap.parse_args(argv)
     aid = SpeedAidParams.from_mapping({"enabled": True, **_parse_set(args.set)})
     cases = all_cases()
     if args.cases:
         wanted = args.cases.split(",")
         cases = [c for c in cases if c.name in wanted]
-    base = config.load_default_params("thrust_estimator")
     print("bench_speed_aid: " + " ".join(["benchmarks/bench_speed_aid.py", *(argv or sys.argv[1:])]))
     print(f"machine: {cpu_model()}, Python {platform.python_version()}, numpy {np.__version__}")
     print(f"speed_aid: {aid.to_mapping()}; {args.rate:g} Hz, seed {args.seed}")
@@ -203,30 +248,23 @@ def main(argv: list[str] | None = None) -> int:
     missed = 0
     cost = [0.0, 0.0]
     samples = 0
-    for case in cases:
-        data, wf, wr = record(case, args.rate, args.seed)
-        p = estimator_params(case, base, wf, wr)
-        t0 = time.perf_counter()
-        plain = run(ThrustEstimator(p), data)
-        t1 = time.perf_counter()
-        aided = run(SpeedAidedEstimator(p, aid), data)
-        t2 = time.perf_counter()
-        cost[0] += t1 - t0
-        cost[1] += t2 - t1
-        samples += data["t"].size
-        mask = data["t"] >= SETTLE_S
-        true = data["thrust"]
-        peak = float(np.max(np.abs(true[mask])))
-        e001 = nrmse(plain["thrust"], true, mask, peak)
-        ect = nrmse(plain["thrust_ct"], true, mask, peak)
-        eaid = nrmse(aided["thrust"], true, mask, peak)
-        v = verdict(case, e001, ect, eaid)
+    jobs = [(case, args.rate, args.seed, aid) for case in cases]
+    if args.jobs > 1:
+        with ProcessPoolExecutor(max_workers=args.jobs) as pool:
+            results = list(pool.map(_evaluate, jobs))
+    else:
+        results = [_evaluate(j) for j in jobs]
+    for case, r in zip(cases, results, strict=True):
+        cost[0] += r.cost_001
+        cost[1] += r.cost_aid
+        samples += r.samples
+        v = verdict(case, r.e001, r.ect, r.eaid)
         missed += v != "ok"
-        worst = max(worst, eaid)
-        told = f"{wf:.2f}/{wr:.2f}"
+        worst = max(worst, r.eaid)
+        told = f"{r.wf:.2f}/{r.wr:.2f}"
         print(
-            f"{case.name:<34}{told:>12}{pct(e001):>7}{pct(ect):>7}{pct(eaid):>7}"
-            f"{pct(min(e001, ect) + 0.01):>7}{float(np.nanmean(aided['weight'][mask])):8.2f}  {v}"
+            f"{case.name:<34}{told:>12}{pct(r.e001):>7}{pct(r.ect):>7}{pct(r.eaid):>7}"
+            f"{pct(min(r.e001, r.ect) + 0.01):>7}{r.weight:8.2f}  {v}"
         )
     print(f"\nworst aided NRMSE {100 * worst:.2f} %; {missed} case(s) missed a target")
     if samples:
