@@ -1,4 +1,4 @@
-"""The speed-aided thrust map (core.speed_aid; docs/MODEL.md S1–S10) and its section speed_aid.*."""
+"""The speed-aided thrust map (core.speed_aid; docs/MODEL.md S1–S11) and its section speed_aid.*."""
 
 from __future__ import annotations
 
