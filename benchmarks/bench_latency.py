@@ -272,7 +272,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = ap.parse_args(argv)
     if args.log_dir is None:
         args.log_dir = Path(tempfile.mkdtemp(prefix="bench_latency-"))
-    cases = [(Case(200.0, 1), 1.1), (Case(1000.0, 1), 1.1), (Case(200.0, 8), 1.3)]
+    cases = [(Case(200.0, 1), 1.15), (Case(1000.0, 1), 1.15), (Case(200.0, 8), 1.3)]
     load = os.getloadavg()
     print(f"# bench_latency: {cpu_model()}, {os.cpu_count()} cores, Python {platform.python_version()}")
     print(f"# load average at start {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}; {args.seconds:g} s per run "

@@ -14,7 +14,7 @@ slope of a least-squares line through the RSS samples [KiB/min], and the loss of
 input (1 - samples the node received / published; the estimator's ``samples`` diagnostic,
 the pass-through's own count) and at its output as this process received it (the verdict;
 the sink's own misses, 'in' minus 'out', have been nil). "No loss beyond a pass-through
-node's" means the estimator's loss is at most the pass-through's plus 0.5 percentage points.
+node's" means the estimator's loss is at most the pass-through's plus 0.3 percentage points.
 """
 
 from __future__ import annotations
@@ -230,7 +230,7 @@ def main() -> int:
         row = (key, *mib, came, came_text, got, f"{loss[key]:.3f}")
         print("| " + " | ".join(str(c) for c in row) + " |")
     extra = loss["estimator"] - loss["passthrough"]
-    verdict = "ok" if extra <= 0.5 else "FAIL"
+    verdict = "ok" if extra <= 0.3 else "FAIL"
     print(f"# estimator loss (out) beyond the pass-through's: {extra:+.3f} percentage points ({verdict});"
           " 'in' is what each node says it received")  # fmt: skip
     return 0 if verdict == "ok" else 1
