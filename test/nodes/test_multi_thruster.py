@@ -83,8 +83,8 @@ def test_two_closed_loops_in_one_process(te_make_graph: Callable[..., Any]) -> N
 
     So a loaded machine slows the simulation instead of letting a controller's input time out.
     How closely each loop tracks its demand is asserted by the test with one process per node:
-    with one thread for six nodes on a machine loaded by two other processes the tracking error
-    was seen at +10 to +80 % (estimates still within 2 % of the true thrust); here each estimate
+    with one thread for six nodes on a machine loaded by three to six busy processes the tracking error
+    was seen at +10 to +80 % (estimates still within 5 % of the true thrust); here each estimate
     follows its own thruster's thrust and port's thrust stays below starboard's.
     """
     port = te_make_graph(
