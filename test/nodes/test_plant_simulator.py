@@ -68,7 +68,7 @@ def test_publishes_every_topic_at_the_set_rate_in_sim_time(scenario_file: str) -
     steps = [b - a for a, b in itertools.pairwise(stamps)]
     # on the 1 / rate_hz grid of simulated time; a BEST_EFFORT subscriber may drop a sample now and then
     assert all(s > 0 and s % 10_000_000 == 0 for s in steps)
-    assert steps.count(10_000_000) >= 0.8 * len(steps)
+    assert min(steps) == 10_000_000  # one period apart where none was lost: the set rate, not a multiple
     assert all(t % 10_000_000 == 0 for t in stamps)
     assert shaft[0].name == ["propeller_shaft"]
     assert len(shaft[0].velocity) == 1
@@ -117,7 +117,7 @@ def test_refuses_a_bad_parameter_and_keeps_publishing(scenario_file: str) -> Non
     assert all(b > a for a, b in itertools.pairwise(stamps))
     steps = [b - a for a, b in itertools.pairwise(stamps)]
     assert all(s % 10_000_000 == 0 for s in steps[: n - 1])
-    assert steps[: n - 1].count(10_000_000) >= 0.8 * (n - 1)
+    assert min(steps[: n - 1]) == 10_000_000  # where none was lost: still 100 Hz
     assert all(s % 20_000_000 == 0 for s in steps[-10:])  # the accepted new rate
     assert 20_000_000 in steps[-10:]
 
