@@ -16,6 +16,7 @@ import os
 import random
 import signal
 import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -112,3 +113,39 @@ def test_node_processes_end_cleanly_on_sigint_and_sigterm(exe: str, tmp_path: Pa
         else:
             assert proc.returncode == 0, f"{exe} {name}: {err}"
             assert "Traceback" not in err, err
+
+
+# -- a shutdown that does not finish --------------------------------------------------------------
+_STUCK = """
+import ctypes, time
+from thrust_estimator.nodes import run
+run.SHUTDOWN_TIMEOUT_S = 0.5
+class Stuck:
+    def destroy_node(self):
+        {block}
+run._bounded_shutdown(Stuck())
+print("returned")
+"""
+
+
+@pytest.mark.parametrize(
+    ("block", "watchdog_line"),
+    [
+        ("time.sleep(60)", True),  # the interpreter lock released: the watchdog thread ends it
+        ("ctypes.PyDLL(None).sleep(60)", False),  # blocked in C holding the lock: the timer ends it
+    ],
+    ids=["lock-released", "lock-held"],
+)
+def test_a_shutdown_that_does_not_finish_ends_with_the_stuck_status(block: str, watchdog_line: bool) -> None:
+    proc = subprocess.run(
+        [sys.executable, "-c", _STUCK.format(block=block)],
+        env=_env(),
+        capture_output=True,
+        text=True,
+        timeout=END_BOUND_S,
+    )
+    assert proc.returncode == EXIT_SHUTDOWN_STUCK, proc.stderr
+    assert "returned" not in proc.stdout
+    assert ("error: shutdown did not finish within 0.5 s" in proc.stderr) is watchdog_line, proc.stderr
+    if not watchdog_line:
+        assert "most recent call first" in proc.stderr, "faulthandler wrote the stacks before the end"

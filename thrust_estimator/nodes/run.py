@@ -4,13 +4,20 @@ Shutdown is bounded and deaf to more signals: once the node stops spinning (the 
 SIGTERM), further SIGINT/SIGTERM are ignored (rclpy's handlers, which would shut the context
 down again under ``destroy_node``, are taken away), and a watchdog ends the process with
 :data:`EXIT_SHUTDOWN_STUCK` if destroying the node and shutting rclpy down take longer than
-:data:`SHUTDOWN_TIMEOUT_S` (after flushing the output; a second, GIL-free watchdog of
-:mod:`faulthandler` dumps the threads and exits 1 should even that thread not run).
+:data:`SHUTDOWN_TIMEOUT_S`, after one ``error:`` line and flushing the output.
+
+The watchdog is a Python thread, and a call into rclpy's C++ that blocks while holding the
+interpreter lock keeps it from running. Two bounds need no interpreter: :mod:`faulthandler`
+writes every thread's stack to stderr a second later, and a POSIX timer whose expiry runs the
+C library's ``_exit`` on a thread of its own ends the process with the same status another
+second later (:func:`_exit_later`; where no such timer can be armed, faulthandler ends the
+process, with its fixed status 1).
 """
 
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import faulthandler
 import os
 import re
@@ -107,7 +114,8 @@ def _bounded_shutdown(node: Node | None) -> None:
     done = threading.Event()
     watchdog = threading.Thread(target=_watch, args=(done,), name="shutdown-watchdog", daemon=True)
     watchdog.start()
-    faulthandler.dump_traceback_later(SHUTDOWN_TIMEOUT_S + 2.0, exit=True)
+    disarm = _exit_later(SHUTDOWN_TIMEOUT_S + 2.0, EXIT_SHUTDOWN_STUCK)
+    faulthandler.dump_traceback_later(SHUTDOWN_TIMEOUT_S + 1.0, exit=disarm is None)
     try:
         if node is not None:
             node.destroy_node()
@@ -115,6 +123,8 @@ def _bounded_shutdown(node: Node | None) -> None:
     finally:
         done.set()
         faulthandler.cancel_dump_traceback_later()
+        if disarm is not None:
+            disarm()
 
 
 def _watch(done: threading.Event) -> None:
@@ -128,6 +138,62 @@ def _watch(done: threading.Event) -> None:
         with contextlib.suppress(OSError, ValueError):
             stream.flush()
     os._exit(EXIT_SHUTDOWN_STUCK)
+
+
+class _SigEvent(ctypes.Structure):
+    """``struct sigevent`` of Linux on a 64-bit machine (64 bytes), for ``SIGEV_THREAD``."""
+
+    _fields_ = (
+        ("sigev_value", ctypes.c_void_p),
+        ("sigev_signo", ctypes.c_int),
+        ("sigev_notify", ctypes.c_int),
+        ("sigev_notify_function", ctypes.c_void_p),
+        ("sigev_notify_attributes", ctypes.c_void_p),
+        ("_pad", ctypes.c_int * 8),
+    )
+
+
+class _TimeSpec(ctypes.Structure):
+    _fields_ = (("tv_sec", ctypes.c_long), ("tv_nsec", ctypes.c_long))
+
+
+class _ITimerSpec(ctypes.Structure):
+    _fields_ = (("it_interval", _TimeSpec), ("it_value", _TimeSpec))
+
+
+_CLOCK_MONOTONIC = 1
+_SIGEV_THREAD = 2
+
+
+def _exit_later(seconds: float, status: int) -> Callable[[], None] | None:
+    """Arm a timer that ends the process with ``status`` after ``seconds``, holding no interpreter lock.
+
+    A POSIX timer of ``CLOCK_MONOTONIC`` with ``SIGEV_THREAD`` notification: at expiry the C
+    library calls ``_exit(status)`` on a thread of its own, so the bound holds while another
+    thread blocks in C code with the interpreter lock held. Return the function that disarms
+    it, or None where it cannot be armed (not Linux on a 64-bit machine, or a call refused).
+    """
+    if sys.platform != "linux" or ctypes.sizeof(ctypes.c_void_p) != 8 or ctypes.sizeof(_SigEvent) != 64:
+        return None
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        exit_now = ctypes.cast(libc._exit, ctypes.c_void_p).value
+        event = _SigEvent(sigev_value=status, sigev_notify=_SIGEV_THREAD, sigev_notify_function=exit_now)
+        timer = ctypes.c_void_p()
+        if libc.timer_create(_CLOCK_MONOTONIC, ctypes.byref(event), ctypes.byref(timer)) != 0:
+            return None
+        whole = int(seconds)
+        spec = _ITimerSpec(it_value=_TimeSpec(whole, int((seconds - whole) * 1e9)))
+        if libc.timer_settime(timer, 0, ctypes.byref(spec), None) != 0:
+            libc.timer_delete(timer)
+            return None
+    except (AttributeError, OSError):
+        return None
+
+    def disarm() -> None:
+        libc.timer_delete(timer)
+
+    return disarm
 
 
 def _params_file_of(exc: Exception, argv: Sequence[str], node_name: str | None) -> str | None:
