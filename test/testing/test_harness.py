@@ -13,6 +13,7 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
+from thrust_estimator.nodes.run import EXIT_SHUTDOWN_STUCK
 from thrust_estimator.nodes.stamps import ns_to_stamp, stamp_to_ns
 from thrust_estimator.testing import (
     EXECUTABLES,
@@ -148,7 +149,9 @@ def test_processes_start_from_their_executables_and_stop(
     assert len(estimates) >= 10
     codes = nodes.stop()
     assert set(codes) == {"plant_simulator", "estimator"}
-    assert all(code in (0, -2) for code in codes.values()), codes  # SIGINT: a clean exit
+    # SIGINT: a clean exit, or the documented status of a shutdown that rclpy kept from finishing
+    # (seen under load, once in about six suite runs: blocked in the node's destroy, lock held)
+    assert all(code in (0, -2, EXIT_SHUTDOWN_STUCK) for code in codes.values()), codes
     with pytest.raises(ProcessExitedError, match="exited"):
         nodes.check_running()
 
