@@ -1,11 +1,12 @@
-"""Two thrusters, one set of nodes each: /port and /stbd share /joint_states, no cross-talk.
+"""Two thrusters, controller and estimator each under /port and /stbd, on one /joint_states: no cross-talk.
 
-Each namespace runs plant simulator, controller and estimator from the shipped YAML files
-unchanged (their node keys ``/**/<node>`` apply under any namespace); ``joint_name`` picks
-the thruster's joint, every node's ``shaft/state`` is remapped to the one ``/joint_states``,
-so each node also sees the other thruster's JointStates and must ignore them. Port follows
-20 N, starboard 40 N; in the last simulated seconds each true thrust holds its own demand
-and each estimate its own true thrust.
+Every node runs from the shipped YAML files unchanged (their node keys ``/**/<node>`` apply
+under any namespace); ``joint_name`` picks the thruster's joint, and every node's
+``shaft/state`` is remapped to the one ``/joint_states``. With one process per node, each
+namespace has its own plant, so each node also sees the other thruster's JointStates and must
+ignore them; in one process, one plant node simulates both and each node reads its own joint
+out of every JointState. Port follows 20 N, starboard 40 N; in the last simulated seconds each
+true thrust holds its own demand and each estimate its own true thrust.
 """
 
 from __future__ import annotations
@@ -28,21 +29,6 @@ SHARED = {"shaft/state": "/joint_states"}
 def _parameters(joint: str, lockstep: bool) -> dict[str, dict[str, Any]]:
     plant: dict[str, Any] = {"joint_name": joint, "lockstep": lockstep, "real_time_factor": 2.0}
     return {"plant_simulator": plant, "estimator": {"joint_name": joint}, "controller": {"joint_name": joint}}
-
-
-def _one_thread_parameters(joint: str) -> dict[str, dict[str, Any]]:
-    """Six nodes on one executor: sized so that a starved thread delays samples, never drops them.
-
-    Both plants' samples share /joint_states (every node takes both): an input queue of 200, a
-    lockstep step that waits up to 5 s for its command, and a silence of 2 s
-    of port's clock (which runs ahead of starboard's samples whenever port is served first)
-    before a controller's input is stale.
-    """
-    p = _parameters(joint, True)
-    p["plant_simulator"]["lockstep_timeout"] = 5.0
-    p["estimator"]["input_depth"] = 200
-    p["controller"].update(input_depth=200, input_timeout=2.0)
-    return p
 
 
 def _mean(msgs: list[WrenchStamped]) -> float:
@@ -79,31 +65,43 @@ def _run_two_loops(
 
 
 def test_two_closed_loops_in_one_process(te_make_graph: Callable[..., Any]) -> None:
-    """One thread runs six nodes: on /clock (port's plant), each plant in lockstep with its controller.
+    """One thread runs five nodes: one plant node simulates both thrusters (``joint_names``).
 
-    So a loaded machine slows the simulation instead of letting a controller's input time out.
-    How closely each loop tracks its demand is asserted by the test with one process per node:
-    with one thread for six nodes on a machine loaded by three to six busy processes the tracking error
-    was seen at +10 to +80 % (estimates still within 5 % of the true thrust); here each estimate
-    follows its own thruster's thrust and port's thrust stays below starboard's.
+    Its one ``/joint_states`` holds both joints, its one ``/clock`` times every node, and each step
+    waits for both controllers' commands (lockstep), so a loaded machine slows the simulation
+    instead of letting one loop's samples fall behind the other's clock.
     """
-    port = te_make_graph(
-        namespace="port", remaps=SHARED, parameters=_one_thread_parameters("port"), use_sim_time=True
-    )
-    stbd_params = _one_thread_parameters("stbd")
-    stbd_params["plant_simulator"]["publish_clock"] = False  # one clock: port's plant
-    stbd = te_make_graph(
-        namespace="stbd", remaps=SHARED, parameters=stbd_params, use_sim_time=True, ros=port.ros
-    )
-    _run_two_loops(port.ros, tracking=False)
-    for graph, other in ((port, "stbd"), (stbd, "port")):
+    plant = {
+        "joint_names": list(DEMAND),
+        "lockstep": True,
+        "lockstep_timeout": 5.0,
+        "real_time_factor": 2.0,
+    }
+    shared = {**SHARED, "vessel/velocity": "/vessel/velocity"}  # the plant's: the first joint's
+    ros = te_make_graph(
+        executables=("plant_simulator",),
+        remaps=SHARED,
+        parameters={"plant_simulator": plant},
+        use_sim_time=True,
+    ).ros
+    graphs = {
+        joint: te_make_graph(
+            executables=("estimator", "controller"),
+            namespace=joint,
+            remaps=shared,
+            parameters={"estimator": {"joint_name": joint}, "controller": {"joint_name": joint}},
+            use_sim_time=True,
+            ros=ros,
+        )
+        for joint in DEMAND
+    }
+    _run_two_loops(ros)
+    for joint, graph in graphs.items():
         values = graph.estimator.diagnostic_values()
-        assert int(str(values["other_joints"])) > 0, f"the {other} JointStates reach this estimator"
-        assert not [k for k in values if k.startswith("malformed.")], "another joint is not malformed"
+        assert values["other_joints"] == 0, f"{joint}: every JointState holds its joint"
+        assert not [k for k in values if k.startswith("malformed.")], f"{joint}: two joints are not malformed"
         controls = graph.controller.diagnostic_values()
-        assert int(str(controls["other_joints"])) > 0
-        assert controls["malformed"] == 0
-        assert graph.plant.joint_names == [graph.namespace.strip("/")]
+        assert (controls["other_joints"], controls["malformed"]) == (0, 0), joint
 
 
 def test_two_closed_loops_as_processes(te_start_processes: Callable[..., Any]) -> None:
