@@ -1,4 +1,4 @@
-"""The speed-aided thrust map (core.speed_aid; docs/MODEL.md S1–S11) and its section speed_aid.*."""
+"""The speed-aided thrust map (core.speed_aid; docs/MODEL.md S1–S12) and its section speed_aid.*."""
 
 from __future__ import annotations
 
@@ -19,6 +19,7 @@ from thrust_estimator.core.speed_aid import (
     aid_diagnostics,
     build_estimator,
     fade,
+    fault_consistency,
     fuse_ratio,
     measured_advance_ratio,
     ratio_weight,
@@ -150,6 +151,36 @@ def test_torque_share_minimises_the_error_variance(noise: float) -> None:
     ks = np.linspace(0.0, 1.0, 100001)
     var = (beta - ks * gamma) ** 2 * v + ks**2 * gb**2 * noise**2
     assert torque_share(beta, gamma, gb, a, s, noise) == pytest.approx(float(ks[np.argmin(var)]), abs=1e-4)
+
+
+@settings(max_examples=200)
+@given(
+    chi2=st.floats(0.0, 50.0),
+    a=st.floats(1e-3, 1e4),
+    s=st.floats(0.0, 1e2),
+    sigma_q=st.floats(1e-3, 10.0),
+    fault=st.floats(1e-3, 10.0),
+)
+def test_fault_consistency_is_the_likelihood_ratio_of_s12(
+    chi2: float, a: float, s: float, sigma_q: float, fault: float
+) -> None:
+    """exp(-chi2 F / 2 (S + F)) is N(D; 0, S) / N(D; 0, S + F), normalised at D = 0, for the
+    disagreement D = sqrt(chi2 S) of variance S = sigma_q^2 (a + s^2) / a (S12)."""
+    var = sigma_q**2 * (a + s * s) / a
+    d2 = chi2 * var
+    ratio = math.exp(-0.5 * d2 / var) / math.exp(-0.5 * d2 / (var + fault**2))
+    assert fault_consistency(chi2, a, s, sigma_q, fault) == pytest.approx(ratio, rel=1e-9, abs=1e-300)
+    assert fault_consistency(chi2, a, s, sigma_q, fault) >= math.exp(-0.5 * chi2)
+
+
+def test_fault_consistency_limits() -> None:
+    """.inf is the consistency of S8; no weight of the speed (a = 0): no evidence of a fault;
+    a fault far larger than the disagreement's spread: S8 again; far smaller: no evidence."""
+    assert fault_consistency(3.0, 2.0, 1.0, 0.5, math.inf) == math.exp(-1.5)
+    assert fault_consistency(3.0, 0.0, 1.0, 0.5, 0.1) == 1.0
+    assert fault_consistency(3.0, 2.0, 1.0, 0.5, 1e6) == pytest.approx(math.exp(-1.5), rel=1e-9)
+    assert fault_consistency(3.0, 2.0, 1.0, 0.5, 1e-6) == pytest.approx(1.0, abs=1e-9)
+    assert fault_consistency(0.0, 2.0, 1.0, 0.5, 0.1) == 1.0
 
 
 def test_weight_filter_and_fade() -> None:
@@ -299,7 +330,7 @@ def test_the_section_is_described_validated_and_off_by_default(params: Estimator
     aid = describe(SpeedAidParams)
     assert {k for k in keys if k.startswith("speed_aid.")} == {f"speed_aid.{k}" for k in aid}
     assert keys["speed_aid.enabled"].kind == "bool"
-    assert "S1-S11" in keys["speed_aid.enabled"].describe()
+    assert "S1-S12" in keys["speed_aid.enabled"].describe()
     assert params.speed_aid == SpeedAidParams()  # the shipped file lists the section, disabled
     assert EstimatorParams.from_mapping(params.to_mapping()) == params
     on = _with_aid(params, enabled=True, rise_time=2.0)
@@ -405,6 +436,37 @@ def test_a_noisy_drifting_torque_signal_loses_its_weight_to_the_speed(params: Es
     noise = float(str(diag["speed_aid.torque_noise_n_m"]))
     assert noise == pytest.approx(0.2 * q_true, rel=0.3)
     assert float(str(diag["speed_aid.sigma_q_n_m"])) >= 3.0 * noise
+
+
+def test_a_noisy_torque_above_the_prediction_is_not_a_fault(params: EstimatorParams) -> None:
+    """Q_m noisy by 10 % and drifting by 30 % (period 8 s) around the truth: with S12 a torque above
+    the speed side's prediction is tested against an inflow fault of the size ``fault_torque``, so the
+    consistent speed log keeps more weight and the thrust is closer than with the two-sided test of S8
+    (``fault_torque: .inf``); a torque loss still takes the weight away
+    (test_a_torque_loss_takes_the_weight_away)."""
+    tmap = ThrustMap(params.propeller, params.thrust_map)
+    w, u = 40.0, 0.5
+    q_true = _torque(tmap, u, w)
+    q_f = float(params.shaft.friction.torque(w))
+    truth = _table_thrust(tmap, u, w)
+    out = {}
+    for fault in (0.05, math.inf):
+        rng = np.random.default_rng(9)
+        est = SpeedAidedEstimator(params, SpeedAidParams(enabled=True, fault_torque=fault))
+        thrust, weight = [], []
+        for k in range(4000):
+            t = k * DT
+            est.update_velocity(t, u)
+            drift = 0.3 * q_true * math.sin(2.0 * math.pi * t / 8.0)
+            qm = (q_true + drift + q_f + rng.normal(0.0, 0.1 * q_true)) / params.shaft.gear_ratio
+            e = est.update(t, w, qm)
+            assert e is not None
+            thrust.append(e.thrust)
+            weight.append(est.aid.weight)
+        err = float(np.sqrt(np.mean((np.array(thrust[1000:]) - truth) ** 2)))
+        out[fault] = (err, float(np.mean(weight[1000:])))
+    assert out[0.05][1] > out[math.inf][1] + 0.1
+    assert out[0.05][0] < 0.8 * out[math.inf][0]
 
 
 def test_the_calibration_of_s11_follows_a_disagreement_larger_than_modelled(

@@ -1,4 +1,4 @@
-"""The speed-aided thrust map (docs/MODEL.md S1–S11; an extension beyond the papers).
+"""The speed-aided thrust map (docs/MODEL.md S1–S12; an extension beyond the papers).
 
 With a fresh surge speed U, the advance ratio measured from it, J_m (S1–S2, MODEL.md M1, M5, with an
 inflow factor learnt where K_Q is steep, S10), and the observer's torque Q_p_hat (M17–M18) are fused
@@ -6,11 +6,13 @@ into one advance ratio J*: the weighted least squares of S5, with the speed's un
 torque's (S4, including the observer's lag).  The thrust is read at J* (S6) with the share of the
 unexplained torque that gives the least variance, and blended with the 001 map (M19–M22) by a weight
 (S7–S9) that falls at once when the two measurements cannot be reconciled (ventilation, a wrong wake,
-a lying speed log) and fades out without a jump when U goes stale.  :class:`SpeedAidedEstimator`
-composes a :class:`~thrust_estimator.core.estimator.ThrustEstimator` and leaves it unchanged; with
-``speed_aid.enabled: false`` its estimates are the 001 scheme's.  :func:`build_estimator` is the one
-place that picks the plain or the aided estimator from ``EstimatorParams.speed_aid`` (node, replay,
-simulate, report); :func:`aid_diagnostics` gives the diagnostic key/values of either.
+a lying speed log) and fades out without a jump when U goes stale; a torque above what the speed side
+predicts, which no loss can cause, is tested against an inflow fault of finite size (S12).
+:class:`SpeedAidedEstimator` composes a :class:`~thrust_estimator.core.estimator.ThrustEstimator`
+and leaves it unchanged; with ``speed_aid.enabled: false`` its estimates are the 001 scheme's.
+:func:`build_estimator` is the one place that picks the plain or the aided estimator from
+``EstimatorParams.speed_aid`` (node, replay, simulate, report); :func:`aid_diagnostics` gives the
+diagnostic key/values of either.
 """
 
 from __future__ import annotations
@@ -40,6 +42,7 @@ __all__ = [
     "build_estimator",
     "cq_reference",
     "fade",
+    "fault_consistency",
     "fuse_ratio",
     "measured_advance_ratio",
     "ratio_weight",
@@ -157,6 +160,25 @@ def torque_share(beta: float, gamma: float, gb: float, a: float, s: float, sigma
     return 0.0 if k <= 0.0 else (1.0 if k >= 1.0 else k)
 
 
+def fault_consistency(chi2: float, a: float, s: float, sigma_q: float, fault: float) -> float:
+    """c in (0, 1] of S12: the likelihood ratio of "both sides see one J" against "an inflow fault of
+    torque size ``fault`` [N m]", normalised to 1 at chi2 = 0.
+
+    The disagreement of the two measurements in torque has the variance S = sigma_q^2 (a + s^2) / a
+    (S3-S5: the torque's and the speed's share, s = c D K_Q' / sigma_q) when both are right, and
+    S + F, F = fault^2, under the fault; the ratio of the two normal densities is
+    exp(-1/2 chi2 F / (S + F)), written without a division by a (a = 0: the speed carries no J, c = 1).
+    ``fault`` = inf gives exp(-chi2 / 2), the consistency of S8.
+    """
+    if math.isinf(fault):
+        return math.exp(-0.5 * chi2)
+    fa = fault * fault * a
+    den = sigma_q * sigma_q * (a + s * s) + fa
+    if not den > 0.0:
+        return math.exp(-0.5 * chi2)
+    return math.exp(-0.5 * chi2 * fa / den)
+
+
 def _value_slope(xs: Sequence[float], ys: Sequence[float], x: float) -> tuple[float, float]:
     """(y, dy/dx) of the linear interpolation at x (the segment's slope; clamped at the ends)."""
     n = len(xs)
@@ -224,7 +246,7 @@ _IDLE = AidState(_NAN, _NAN, _NAN, _NAN, _NAN, _NAN, _NAN, 0.0, 0.0, 0.0, False)
 
 
 class SpeedAidedEstimator:
-    """The 001 estimator with the speed-aided map (S1–S11) on top; the same calls as ThrustEstimator.
+    """The 001 estimator with the speed-aided map (S1–S12) on top; the same calls as ThrustEstimator.
 
     ``SpeedAidedEstimator(params, aid)``; :meth:`update` returns the base
     :class:`~thrust_estimator.core.estimator.Estimate` with ``thrust``, ``j_hat`` and
@@ -251,6 +273,7 @@ class SpeedAidedEstimator:
         "_tau_obs",
         "_tn",
         "_tn_t",
+        "_told_j",
         "_ua_f",
         "_weight",
         "aid",
@@ -290,7 +313,7 @@ class SpeedAidedEstimator:
         return aid
 
     def _configure(self, params: EstimatorParams) -> None:
-        """The constants of S3–S6 taken from the base estimator's parameters and map."""
+        """The constants of S3–S6 and S12 taken from the base estimator's parameters and map."""
         self._density = params.propeller.water_density
         tmap = self._base.thrust_map
         self._q_ref_c = cq_reference(tmap)
@@ -301,6 +324,10 @@ class SpeedAidedEstimator:
         self._tables = tuple(
             (cm.curve.j.tolist(), cm.curve.kq.tolist(), cm.curve.kt.tolist())
             for cm in (tmap.forward, tmap.reverse)
+        )
+        # (S12) the J range of the told tables, within which the table's torque is known
+        self._told_j = tuple(
+            (float(cm.table.j[0]), float(cm.table.j[-1])) for cm in (tmap.forward, tmap.reverse)
         )
 
     @property
@@ -459,7 +486,8 @@ class SpeedAidedEstimator:
         # the speed is fresh or fading out: the last filtered inflow is used until the fade ends
         w_hat, q_hat, ua = e.omega_hat, e.torque, self._ua_f
         cm = self._base.thrust_map.curve_map(w_hat)
-        js, kqs, kts = self._tables[0 if w_hat >= 0.0 else 1]
+        branch = 0 if w_hat >= 0.0 else 1
+        js, kqs, kts = self._tables[branch]
         d = cm.diameter
         side = 0 if ua >= 0.0 else 1
         wake = bp.wake_fraction if side == 0 else bp.wake_fraction_reverse
@@ -470,7 +498,8 @@ class SpeedAidedEstimator:
         ua_raw = ua
         ua = ua * self._eta[side]
         j_m = measured_advance_ratio(cm, ua, w_hat)
-        sq0 = p.sigma_torque * self._q_ref_c * 0.5 * self._density * (ua * ua + tip * tip) * self._a0 * d
+        q_scale = self._q_ref_c * 0.5 * self._density * (ua * ua + tip * tip) * self._a0 * d  # C_Q,ref q D
+        sq0 = p.sigma_torque * q_scale
         q_pred = g * interp_clamped(j_m, js, kqs)  # the torque the speed side predicts (S4)
         rate = (q_pred - self._q_pred) / dt if dt > 0.0 and math.isfinite(self._q_pred) else 0.0
         self._q_pred = q_pred
@@ -493,15 +522,21 @@ class SpeedAidedEstimator:
                 if x2 < x1:
                     j_f, chi2 = j2, x2
             off = (lam - 1.0) * ext / (sq * sq)  # (S11) the share of chi2 the calibration explains
-            c = math.exp(-0.5 * (chi2 - off)) if chi2 > off else 1.0
+            excess = chi2 - off if chi2 > off else 0.0
+            c = math.exp(-0.5 * excess)
             if p.calibration_time > 0.0 and fresh and dt > 0.0 and ext > 0.0:
                 self._calibrate(chi2, dt)
             if fresh and p.inflow_learning_time > 0.0 and dt > 0.0:
                 self._learn(side, js, kqs, j_f, ua_raw, w_hat, d, g, q_hat, sq, a_j, dt)
         else:  # no flow and no shaft speed: nothing to weigh
-            j_f, chi2, c = e.j_hat, _NAN, 0.0
+            j_f, chi2, c, excess = e.j_hat, _NAN, 0.0, 0.0
         kt_f, dkt = _value_slope(js, kts, j_f)
         kq_f, dkq = _value_slope(js, kqs, j_f)
+        if sq > 0.0 and excess > 0.0 and not math.isinf(p.fault_torque):
+            lo, hi = self._told_j[branch]
+            if lo < j_f < hi and abs(q_hat) > abs(g * kq_f):
+                # (S12) more torque than the speed side predicts, where the table is known: no loss
+                c = fault_consistency(excess, a_j, g * dkq / sq, sq, p.fault_torque * q_scale)
         gb = cm.gqt_bounded(j_f)
         kappa = torque_share(g / d * dkt, g * gb * dkq, gb, a_j, g * dkq / sq, sq) if sq > 0.0 else 1.0
         t_f = g / d * kt_f + kappa * gb * (q_hat - g * kq_f)

@@ -1,10 +1,11 @@
-"""The speed aid's settings (YAML ``speed_aid.*``, MODEL.md S1–S11): a section of
+"""The speed aid's settings (YAML ``speed_aid.*``, MODEL.md S1–S12): a section of
 :class:`~thrust_estimator.core.estimator.EstimatorParams`, in a module of its own so that the
 estimator's parameters can hold it without importing the aided estimator
 (:mod:`thrust_estimator.core.speed_aid`)."""
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -17,9 +18,9 @@ __all__ = ["SpeedAidParams"]
 @dataclass(frozen=True, slots=True)
 class SpeedAidParams:
     """Settings of the speed aid (YAML ``speed_aid.*``); it also uses ``baseline.wake_fraction``,
-    ``baseline.wake_fraction_reverse`` and ``baseline.max_age`` (docs/MODEL.md S1–S11)."""
+    ``baseline.wake_fraction_reverse`` and ``baseline.max_age`` (docs/MODEL.md S1–S12)."""
 
-    enabled: bool = param(False, kind="bool", doc="use the surge speed in the thrust map (S1-S11)")
+    enabled: bool = param(False, kind="bool", doc="use the surge speed in the thrust map (S1-S12)")
     sigma_torque: float = param(
         0.005,
         doc="sigma_Q of the torque estimate in units of max|C_Q| q D (S4)",
@@ -76,6 +77,17 @@ class SpeedAidParams:
         "(S11; 0: off)",
         unit="s",
         low=0.0,
+    )
+
+    fault_torque: float = param(
+        0.05,
+        doc="sigma_f of S12: the torque error of an inflow fault, in units of max|C_Q| q D, against "
+        "which a torque above the speed side's prediction within the told table is tested "
+        "(.inf: the two-sided test of S8)",
+        unit="-",
+        low=0.0,
+        low_open=True,
+        high=math.inf,
     )
 
     def __post_init__(self) -> None:
