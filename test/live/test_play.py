@@ -23,6 +23,7 @@ from thrust_estimator.live.record import record
 from thrust_estimator.nodes.estimator import EstimatorNode
 from thrust_estimator.runs.replay import replay_bag
 from thrust_estimator.testing import joint_state_msg
+from thrust_estimator.testing.env import poll_until
 
 pytestmark = [pytest.mark.ros]
 
@@ -90,9 +91,7 @@ def test_a_bag_played_into_the_estimator_node_gives_the_replay_estimates(tmp_pat
             # play waits until its publishers have matched a subscriber; a reader that has not yet
             # matched the writer drops the first samples (seen under load), so wait for the readers too
             readers = (estimator._sub_state, sub)
-            deadline = time.monotonic() + 10
-            while any(r.get_publisher_count() < 1 for r in readers) and time.monotonic() < deadline:
-                time.sleep(0.01)
+            poll_until(lambda: all(r.get_publisher_count() >= 1 for r in readers), 10.0)
 
         # a pace the estimator keeps on an idle machine: a quarter of real time
         result = play(
@@ -112,9 +111,7 @@ def test_a_bag_played_into_the_estimator_node_gives_the_replay_estimates(tmp_pat
         while marker_stamp not in got and time.monotonic() < deadline:
             markers += 1
             marker.publish(joint_state_msg(marker_stamp, {"propeller_shaft": (10.0, 0.1)}))
-            wait_until = time.monotonic() + 0.2
-            while marker_stamp not in got and time.monotonic() < wait_until:
-                time.sleep(0.01)
+            poll_until(lambda: marker_stamp in got, 0.2)  # then publish another marker
         assert marker_stamp in got, "the node did not answer a sample after the bag"
         received = estimator.diagnostic_values()["samples"]
         estimator.destroy_node()
@@ -177,10 +174,8 @@ def test_record_play_record_gives_the_same_messages(tmp_path: Path) -> None:
         probe_qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.BEST_EFFORT)
         idle.create_subscription(message_class(last_type), last_topic, probe.append, probe_qos, raw=True)
         player.join(60)
-        deadline = time.monotonic() + 30
-        while probe[-1:] != first[last_topic][-1:] and time.monotonic() < deadline:
-            time.sleep(0.02)
-        assert probe[-1:] == first[last_topic][-1:], "the bag's last message did not arrive"
+        arrived = poll_until(lambda: probe[-1:] == first[last_topic][-1:], 30.0)
+        assert arrived, "the bag's last message did not arrive"
         stop.set()
         thread.join(30)
     assert ready.is_set()

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import subprocess
 import threading
-import time
 from pathlib import Path
 
 import pytest
@@ -19,6 +18,7 @@ from thrust_estimator.bag.reader import open_bag_reader, read_messages
 from thrust_estimator.bag.writer import partial_name
 from thrust_estimator.core.errors import InputError
 from thrust_estimator.live.record import record
+from thrust_estimator.testing.env import poll_until
 
 pytestmark = [pytest.mark.ros]
 
@@ -65,10 +65,8 @@ def test_record_loses_nothing_on_four_topics_and_keeps_the_qos(tmp_path: Path) -
         thread = threading.Thread(target=run)
         thread.start()
         assert ready.wait(20), box
-        deadline = time.monotonic() + 10
-        while not all(p.get_subscription_count() > 0 for p in pubs.values()) and time.monotonic() < deadline:
-            time.sleep(0.02)  # until the recorder's subscriptions matched the publishers
-        assert all(p.get_subscription_count() > 0 for p in pubs.values())
+        matched = poll_until(lambda: all(p.get_subscription_count() > 0 for p in pubs.values()), 10.0)
+        assert matched, "the recorder's subscriptions did not match the publishers"
         for k in range(N):
             for topic, cls in TOPICS.items():
                 msg = cls()

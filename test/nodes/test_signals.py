@@ -12,14 +12,13 @@ import os
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
 
 from thrust_estimator.bag.metadata import is_bag
 from thrust_estimator.bag.writer import BagWriter, partial_name, stale_partials
-from thrust_estimator.testing.env import shell_signals
+from thrust_estimator.testing.env import poll_until, shell_signals
 
 BIN = Path(sys.executable).parent
 SIGNALS = {"SIGINT": signal.SIGINT, "SIGTERM": signal.SIGTERM, "SIGKILL": signal.SIGKILL}
@@ -27,15 +26,6 @@ SIGNALS = {"SIGINT": signal.SIGINT, "SIGTERM": signal.SIGTERM, "SIGKILL": signal
 
 def _partials(folder: Path, name: str) -> list[Path]:
     return sorted(folder.glob(f".{name}.partial-*"))
-
-
-def _wait(predicate: object, timeout: float) -> bool:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if predicate():  # type: ignore[operator]
-            return True
-        time.sleep(0.05)
-    return False
 
 
 def _dead_pid() -> int:
@@ -86,7 +76,7 @@ def test_simulate_killed_mid_run_leaves_no_finished_bag(name: str, tmp_path: Pat
     proc = _simulate(out, 5000.0)
     try:
         inner = lambda: [f for p in _partials(tmp_path, "run") for f in p.rglob("*") if f.is_file()]  # noqa: E731
-        assert _wait(lambda: any(f.stat().st_size > 0 for f in inner()), 60.0), "no partial bag appeared"
+        assert poll_until(lambda: any(f.stat().st_size > 0 for f in inner()), 60.0), "no partial bag appeared"
         proc.send_signal(SIGNALS[name])
         _, err = proc.communicate(timeout=60)
     finally:

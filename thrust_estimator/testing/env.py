@@ -22,7 +22,7 @@ import os
 import re
 import signal
 import time
-from collections.abc import Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
 
 __all__ = [
@@ -33,6 +33,7 @@ __all__ = [
     "clean_shm",
     "domain_id_block",
     "next_domain_id",
+    "poll_until",
     "process_env",
     "shell_signals",
     "worker_index",
@@ -161,3 +162,17 @@ def shell_signals() -> None:
     for sig in stop:
         signal.signal(sig, signal.SIG_DFL)
     signal.pthread_sigmask(signal.SIG_UNBLOCK, stop)
+
+
+def poll_until(condition: Callable[[], bool], bound_s: float) -> bool:
+    """True once ``condition()`` holds, False if it has not after ``bound_s`` [s].
+
+    For what no ROS callback reports (a file, another process): ``condition`` is asked every
+    50 ms. ``bound_s`` is a generous bound that only a failure reaches, not a pacing delay.
+    """
+    deadline = time.monotonic() + bound_s
+    while not condition():
+        if time.monotonic() >= deadline:
+            return False
+        time.sleep(0.05)  # polling; the condition ends the wait
+    return True

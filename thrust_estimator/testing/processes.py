@@ -16,14 +16,13 @@ import shutil
 import signal
 import subprocess
 import sys
-import time
 from collections.abc import Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO
 
-from thrust_estimator.testing.env import clean_shm, process_env, shell_signals
+from thrust_estimator.testing.env import clean_shm, poll_until, process_env, shell_signals
 from thrust_estimator.testing.graph import (
     EXECUTABLES,
     ParamValue,
@@ -33,7 +32,13 @@ from thrust_estimator.testing.graph import (
 )
 from thrust_estimator.testing.harness import RosHarness
 
-__all__ = ["NodeProcesses", "ProcessExitedError", "find_executable", "start_processes", "wait_for_text"]
+__all__ = [
+    "NodeProcesses",
+    "ProcessExitedError",
+    "find_executable",
+    "start_processes",
+    "wait_for_text",
+]
 
 
 class ProcessExitedError(AssertionError):
@@ -64,13 +69,14 @@ def wait_for_text(log: Path, proc: subprocess.Popen[bytes], text: str, bound_s: 
     Fails (AssertionError with the log) when ``proc`` ends first or ``text`` has not appeared after
     ``bound_s``: a generous bound that only a broken process reaches, not a pacing delay.
     """
-    deadline = time.monotonic() + bound_s
-    while text not in log.read_text(encoding="utf-8", errors="replace"):
+
+    def printed() -> bool:
         assert proc.poll() is None, f"exited with {proc.returncode}: {log.read_text(errors='replace')}"
-        assert time.monotonic() < deadline, (
-            f"{text!r} not printed in {bound_s} s: {log.read_text(errors='replace')}"
-        )
-        time.sleep(0.05)  # polling the file; the condition above ends the wait
+        return text in log.read_text(encoding="utf-8", errors="replace")
+
+    assert poll_until(printed, bound_s), (
+        f"{text!r} not printed in {bound_s} s: {log.read_text(errors='replace')}"
+    )
 
 
 @dataclass
