@@ -98,8 +98,8 @@
       spike_torque_floor: 0.5       # floor of the dynamic test's motor-torque jump bound [N m], > 0
       spike_max_time: 0.02          # longest time the dynamic test rejects samples in a row; a sample it would reject later than this after the last accepted one, close to the reading rejected before it (a new level), restarts the consumer from it [s], > 0
 
-    speed_aid:                      # speed-aided thrust map (S1-S12, extension)
-      enabled: false                # use the surge speed in the thrust map (S1-S12), true or false
+    speed_aid:                      # speed-aided thrust map (S1-S13, extension)
+      enabled: false                # use the surge speed in the thrust map (S1-S13), true or false
       sigma_torque: 0.005           # sigma_Q of the torque estimate in units of max|C_Q| q D (S4) [-], > 0
       sigma_wake: 0.1               # uncertainty of the told wake fraction (S3) [-], >= 0
       sigma_inflow: 0.1             # uncertainty of the inflow not proportional to U: log noise, waves, turbulence (S3) [m/s], > 0
@@ -110,6 +110,7 @@
       speed_filter: 0.05            # time constant of the low-pass on (1 - w) U (S2) [s], >= 0
       torque_noise_gain: 2.0        # k_n of S4: sigma_Q includes k_n times the noise of the motor-torque channel learnt online (0: off) [-], >= 0
       calibration_time: 20.0        # time constant of the scale of sigma_Q^2 learnt so that the median of chi2(J*) is 0.455 (S11; 0: off) [s], >= 0
+      inflow_calibration_time: 0.0  # time constant of the speed side's error learnt beyond sigma_inflow and sigma_wake from the torque innovation where K_Q is steep (S13; 0: off, the uncertainty of S3 as configured) [s], >= 0
       fault_torque: 0.05            # sigma_f of S12: the torque error of an inflow fault, in units of max|C_Q| q D, against which a torque above the speed side's prediction within the told table is tested (.inf: the two-sided test of S8) [-], > 0
 
     output:                         # smoothed estimate and noise of T_hat (extension)

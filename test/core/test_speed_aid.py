@@ -1,4 +1,4 @@
-"""The speed-aided thrust map (core.speed_aid; docs/MODEL.md S1–S12) and its section speed_aid.*."""
+"""The speed-aided thrust map (core.speed_aid; docs/MODEL.md S1–S13) and its section speed_aid.*."""
 
 from __future__ import annotations
 
@@ -330,7 +330,7 @@ def test_the_section_is_described_validated_and_off_by_default(params: Estimator
     aid = describe(SpeedAidParams)
     assert {k for k in keys if k.startswith("speed_aid.")} == {f"speed_aid.{k}" for k in aid}
     assert keys["speed_aid.enabled"].kind == "bool"
-    assert "S1-S12" in keys["speed_aid.enabled"].describe()
+    assert "S1-S13" in keys["speed_aid.enabled"].describe()
     assert params.speed_aid == SpeedAidParams()  # the shipped file lists the section, disabled
     assert EstimatorParams.from_mapping(params.to_mapping()) == params
     on = _with_aid(params, enabled=True, rise_time=2.0)
@@ -504,3 +504,40 @@ def test_the_calibration_of_s11_follows_a_disagreement_larger_than_modelled(
     assert out[0.3, 5.0][3]["speed_aid.calibration"] == out[0.3, 5.0][2]
     assert out[0.3, 5.0][1] > out[0.3, 0.0][1] + 0.1
     assert out[0.3, 5.0][0] < out[0.3, 0.0][0]
+
+
+def test_the_speed_side_s_error_is_learnt_where_k_q_is_steep(params: EstimatorParams) -> None:
+    """A speed log that lies by 0.3 m/s (period 4 s) around the true inflow while the torque is exact,
+    where K_Q is steep: S13 learns an excess delta_u of the speed side, sigma_u grows beyond S3's, the
+    consistency no longer takes the weight away as often, and the thrust is no worse; a log that agrees
+    teaches nothing (delta_u = 0, the same estimates as with S13 off, which is S3 as configured)."""
+    tmap = ThrustMap(params.propeller, params.thrust_map)
+    w, u = 40.0, 0.5
+    q = _torque(tmap, u, w) + float(params.shaft.friction.torque(w))
+    truth = _table_thrust(tmap, u, w)
+    out = {}
+    for lie in (0.0, 0.3):
+        for tau in (0.0, 5.0):
+            est = SpeedAidedEstimator(params, SpeedAidParams(enabled=True, inflow_calibration_time=tau))
+            thrust, weight, sigma_u = [], [], []
+            for k in range(6000):
+                t = k * DT
+                est.update_velocity(t, u + lie * math.sin(2.0 * math.pi * t / 4.0))
+                e = est.update(t, w, q / params.shaft.gear_ratio)
+                assert e is not None
+                thrust.append(e.thrust)
+                weight.append(est.aid.weight)
+                sigma_u.append(est.sigma_u)
+            err = float(np.sqrt(np.mean((np.array(thrust[2000:]) - truth) ** 2)))
+            out[lie, tau] = (err, float(np.mean(weight[2000:])), est.inflow_excess, thrust, aid_diagnostics(est))
+    assert out[0.0, 5.0][2] == 0.0
+    assert out[0.0, 5.0][3] == out[0.0, 0.0][3]  # bit-identical: nothing learnt, S3 as configured
+    assert out[0.3, 0.0][2] == 0.0
+    assert 0.05 < out[0.3, 5.0][2] < 0.3
+    assert out[0.3, 5.0][1] > out[0.3, 0.0][1] + 0.1
+    assert out[0.3, 5.0][0] <= out[0.3, 0.0][0]
+    diag = out[0.3, 5.0][4]
+    assert diag["speed_aid.inflow_excess_m_s"] == out[0.3, 5.0][2]
+    s3 = math.hypot(0.1 * u, 0.1)  # sigma_wake (1 - w) U / (1 - w) and sigma_inflow of S3, w = 0
+    assert float(str(diag["speed_aid.sigma_u_m_s"])) > s3
+    assert float(str(out[0.0, 5.0][4]["speed_aid.sigma_u_m_s"])) == pytest.approx(s3, rel=1e-9)

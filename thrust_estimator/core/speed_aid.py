@@ -1,4 +1,4 @@
-"""The speed-aided thrust map (docs/MODEL.md S1–S12; an extension beyond the papers).
+"""The speed-aided thrust map (docs/MODEL.md S1–S13; an extension beyond the papers).
 
 With a fresh surge speed U, the advance ratio measured from it, J_m (S1–S2, MODEL.md M1, M5, with an
 inflow factor learnt where K_Q is steep, S10), and the observer's torque Q_p_hat (M17–M18) are fused
@@ -242,11 +242,13 @@ class AidState:
 _NAN = math.nan
 CHI2_MEDIAN = 0.4549364231195724
 """The median of a chi-square of one degree of freedom (S11)."""
+INFLOW_PRIOR_S = 1.0
+"""Weight [s] of the prior delta_u = 0 of S13, in samples where the speed carries all of S."""
 _IDLE = AidState(_NAN, _NAN, _NAN, _NAN, _NAN, _NAN, _NAN, 0.0, 0.0, 0.0, False)
 
 
 class SpeedAidedEstimator:
-    """The 001 estimator with the speed-aided map (S1–S12) on top; the same calls as ThrustEstimator.
+    """The 001 estimator with the speed-aided map (S1–S13) on top; the same calls as ThrustEstimator.
 
     ``SpeedAidedEstimator(params, aid)``; :meth:`update` returns the base
     :class:`~thrust_estimator.core.estimator.Estimate` with ``thrust``, ``j_hat`` and
@@ -260,12 +262,16 @@ class SpeedAidedEstimator:
         "_avail",
         "_base",
         "_density",
+        "_du2",
         "_eta",
         "_lam",
         "_last_t",
+        "_mu_n",
+        "_mu_s",
         "_q_pred",
         "_q_ref_c",
         "_sq",
+        "_su",
         "_surge",
         "_sxx",
         "_sxy",
@@ -304,6 +310,9 @@ class SpeedAidedEstimator:
         self._tn_t = math.nan
         self._sq = math.nan
         self._lam = 1.0
+        self._du2 = 0.0
+        self._mu_n = self._mu_s = 0.0
+        self._su = math.nan
         self.aid: AidState = _IDLE
 
     @staticmethod
@@ -349,6 +358,16 @@ class SpeedAidedEstimator:
     def calibration(self) -> float:
         """lambda of S11: the learnt scale of sigma_Q^2 (1: the disagreement is what S3-S4 expect)."""
         return self._lam
+
+    @property
+    def inflow_excess(self) -> float:
+        """delta_u [m/s] of S13: the learnt error of the speed side beyond what S3 assumes (0: none)."""
+        return math.sqrt(self._du2)
+
+    @property
+    def sigma_u(self) -> float:
+        """sigma_u [m/s] of S3 and S13 at the last aided sample, learnt excess included (NaN: none)."""
+        return self._su
 
     @property
     def sigma_q(self) -> float:
@@ -397,8 +416,9 @@ class SpeedAidedEstimator:
         self._ua_f = self._last_t = self._q_pred = math.nan
         self._avail = self._weight = 0.0
         self._tn.reset()
-        self._tn_t = self._sq = math.nan
+        self._tn_t = self._sq = self._su = math.nan
         self._lam = 1.0
+        self._du2 = self._mu_n = self._mu_s = 0.0
         self._eta, self._sxx, self._sxy = [1.0, 1.0], [0.0, 0.0], [0.0, 0.0]
         self.aid = _IDLE
 
@@ -462,6 +482,27 @@ class SpeedAidedEstimator:
         lam = self._lam * k if chi2 > CHI2_MEDIAN else self._lam / k
         self._lam = lam if lam > 1.0 else 1.0
 
+    def _calibrate_inflow(self, dq: float, sq: float, hs: float, su0: float, dt: float) -> None:
+        """(S13) the speed side's excess variance delta_u^2 [m^2/s^2]: the weighted least squares of the
+        torque innovation's excess D^2 - S0 on its sensitivity h^2 to the inflow, both normalised by the
+        innovation's variance S, over ``inflow_calibration_time``, with a prior delta_u^2 = 0 worth
+        :data:`INFLOW_PRIOR_S` seconds of samples where the speed carries all of S."""
+        du2 = self._du2
+        su2 = su0 * su0
+        h2 = hs * hs
+        s0 = sq * sq + h2 * su2  # S of S12 with the configured sigma_u of S3
+        s = s0 + h2 * du2
+        z = dq * dq / s
+        z = (z if z < 9.0 else 9.0) - s0 / s  # (D^2 - S0) / S, each D^2 clipped at 9 S
+        r = h2 / s
+        tau = self._aid.inflow_calibration_time
+        k = math.exp(-dt / tau)
+        self._mu_n = k * self._mu_n + r * z * dt
+        self._mu_s = k * self._mu_s + r * r * dt
+        p0 = self._aid.sigma_inflow**2
+        out = self._mu_n / (self._mu_s + INFLOW_PRIOR_S / (p0 * p0))
+        self._du2 = out if out > 0.0 else 0.0
+
     def _aided(self, e: Estimate) -> Estimate:
         p = self._aid
         bp = self._base.params.baseline
@@ -491,7 +532,9 @@ class SpeedAidedEstimator:
         d = cm.diameter
         side = 0 if ua >= 0.0 else 1
         wake = bp.wake_fraction if side == 0 else bp.wake_fraction_reverse
-        su = math.hypot(p.sigma_wake * ua / (1.0 - wake), p.sigma_inflow)
+        su0 = math.hypot(p.sigma_wake * ua / (1.0 - wake), p.sigma_inflow)
+        su = math.sqrt(su0 * su0 + self._du2) if self._du2 > 0.0 else su0  # S13: the learnt excess
+        self._su = su
         a_j = ratio_weight(w_hat, d, su)
         g = self._density * d**5 * abs(w_hat) * w_hat / (4.0 * math.pi**2)  # c D of M19 [N m]
         tip = 0.35 * d * w_hat
@@ -528,6 +571,10 @@ class SpeedAidedEstimator:
                 self._calibrate(chi2, dt)
             if fresh and p.inflow_learning_time > 0.0 and dt > 0.0:
                 self._learn(side, js, kqs, j_f, ua_raw, w_hat, d, g, q_hat, sq, a_j, dt)
+            if fresh and p.inflow_calibration_time > 0.0 and dt > 0.0 and w_hat != 0.0:
+                # (S13) h = dQ/du_a at J_m: c D K_Q'(J_m) 2 pi / (|omega_hat| D)
+                hs = g * _value_slope(js, kqs, j_m)[1] * 2.0 * math.pi / (abs(w_hat) * d)
+                self._calibrate_inflow(q_hat - q_pred, sq, hs, su0, dt)
         else:  # no flow and no shaft speed: nothing to weigh
             j_f, chi2, c, excess = e.j_hat, _NAN, 0.0, 0.0
         kt_f, dkt = _value_slope(js, kts, j_f)
@@ -594,7 +641,9 @@ def aid_diagnostics(est: AnyEstimator) -> dict[str, object]:
     ``speed_aid.weight`` (w of S9), ``speed_aid.availability`` (S7), ``speed_aid.consistency`` (S8)
     ``speed_aid.speed_fresh``, the learnt noise of the motor-torque channel
     ``speed_aid.torque_noise_n_m``, the torque uncertainty sigma_Q of S4 in use,
-    ``speed_aid.sigma_q_n_m``, and the learnt scale lambda of S11, ``speed_aid.calibration``.
+    ``speed_aid.sigma_q_n_m``, the learnt scale lambda of S11, ``speed_aid.calibration``, the
+    inflow's uncertainty sigma_u of S3 in use, ``speed_aid.sigma_u_m_s``, and its learnt excess
+    delta_u of S13, ``speed_aid.inflow_excess_m_s``.
     """
     if not isinstance(est, SpeedAidedEstimator) or not est.params.enabled:
         return {"speed_aid": "off"}
@@ -608,4 +657,6 @@ def aid_diagnostics(est: AnyEstimator) -> dict[str, object]:
         "speed_aid.torque_noise_n_m": float(est.torque_noise),
         "speed_aid.sigma_q_n_m": float(est.sigma_q),
         "speed_aid.calibration": float(est.calibration),
+        "speed_aid.sigma_u_m_s": float(est.sigma_u),
+        "speed_aid.inflow_excess_m_s": float(est.inflow_excess),
     }

@@ -1,4 +1,4 @@
-"""The speed aid's settings (YAML ``speed_aid.*``, MODEL.md S1–S12): a section of
+"""The speed aid's settings (YAML ``speed_aid.*``, MODEL.md S1–S13): a section of
 :class:`~thrust_estimator.core.estimator.EstimatorParams`, in a module of its own so that the
 estimator's parameters can hold it without importing the aided estimator
 (:mod:`thrust_estimator.core.speed_aid`)."""
@@ -18,9 +18,9 @@ __all__ = ["SpeedAidParams"]
 @dataclass(frozen=True, slots=True)
 class SpeedAidParams:
     """Settings of the speed aid (YAML ``speed_aid.*``); it also uses ``baseline.wake_fraction``,
-    ``baseline.wake_fraction_reverse`` and ``baseline.max_age`` (docs/MODEL.md S1–S12)."""
+    ``baseline.wake_fraction_reverse`` and ``baseline.max_age`` (docs/MODEL.md S1–S13)."""
 
-    enabled: bool = param(False, kind="bool", doc="use the surge speed in the thrust map (S1-S12)")
+    enabled: bool = param(False, kind="bool", doc="use the surge speed in the thrust map (S1-S13)")
     sigma_torque: float = param(
         0.005,
         doc="sigma_Q of the torque estimate in units of max|C_Q| q D (S4)",
@@ -75,6 +75,14 @@ class SpeedAidParams:
         20.0,
         doc="time constant of the scale of sigma_Q^2 learnt so that the median of chi2(J*) is 0.455 "
         "(S11; 0: off)",
+        unit="s",
+        low=0.0,
+    )
+
+    inflow_calibration_time: float = param(
+        0.0,
+        doc="time constant of the speed side's error learnt beyond sigma_inflow and sigma_wake from the "
+        "torque innovation where K_Q is steep (S13; 0: off, the uncertainty of S3 as configured)",
         unit="s",
         low=0.0,
     )
