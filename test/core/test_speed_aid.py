@@ -265,15 +265,18 @@ def test_zone2_speed_decides_where_torque_cannot(params: EstimatorParams) -> Non
     assert est.aid.j_fused == pytest.approx(-0.3, abs=0.03)
 
 
-def test_a_torque_loss_takes_the_weight_away(params: EstimatorParams) -> None:
-    """A torque 30 % below the prediction (ventilation, or a speed log that lies): the 001 map."""
-    est = SpeedAidedEstimator(params, SpeedAidParams(enabled=True))
+@pytest.mark.parametrize("tau_u", [0.0, 10.0])
+def test_a_torque_loss_takes_the_weight_away(params: EstimatorParams, tau_u: float) -> None:
+    """A torque 30 % below the prediction (ventilation, or a speed log that lies): the 001 map. With
+    S13 (``inflow_calibration_time`` 10 s) part of the disagreement is learnt as the speed side's
+    error within the second, so the consistency is less small, the weight still near 0."""
+    est = SpeedAidedEstimator(params, SpeedAidParams(enabled=True, inflow_calibration_time=tau_u))
     tmap = est.base.thrust_map
     _drive(est, tmap, 600, 0.5, 40.0)
     assert est.aid.weight > 0.9
     thrust = _drive(est, tmap, 200, 0.5, 40.0, loss=0.7, t0=3.0)
     assert est.aid.weight < 0.02
-    assert est.aid.consistency < 0.02
+    assert est.aid.consistency < (0.02 if tau_u == 0.0 else 0.1)
     assert thrust[-1] == pytest.approx(est.aid.thrust_001, rel=0.01)
 
 
@@ -291,15 +294,19 @@ def test_stale_speed_fades_to_001_without_a_jump(params: EstimatorParams) -> Non
     assert off[-1] == est.aid.thrust_001  # back on the 001 map exactly
 
 
-def test_wrong_wake_keeps_thrust_on_the_torque_side(params: EstimatorParams) -> None:
-    """Told a wake wrong by 0.6 (learning off): the predicted torque disagrees, the weight falls."""
+@pytest.mark.parametrize("tau_u", [0.0, 10.0])
+def test_wrong_wake_keeps_thrust_on_the_torque_side(params: EstimatorParams, tau_u: float) -> None:
+    """Told a wake wrong by 0.6 (S10 off): the predicted torque disagrees, the weight falls; S13 learns
+    part of it as the speed side's error, the weight falls less, and the thrust stays the torque's."""
     wrong = replace(params, baseline=BaselineParams(True, 0.6, 0.6, params.baseline.max_age))
-    est = SpeedAidedEstimator(wrong, SpeedAidParams(enabled=True, inflow_learning_time=0.0))
+    aid = SpeedAidParams(enabled=True, inflow_learning_time=0.0, inflow_calibration_time=tau_u)
+    est = SpeedAidedEstimator(wrong, aid)
     plain = ThrustEstimator(params)
     tmap = est.base.thrust_map
     t_aid = _drive(est, tmap, 600, 0.8, 30.0)
     t_001 = _drive(plain, tmap, 600, 0.8, 30.0)
-    assert est.aid.weight < 0.05
+    assert est.aid.weight < (0.05 if tau_u == 0.0 else 0.15)
+    assert (est.inflow_excess > 0.1) is (tau_u > 0.0)
     assert t_aid[-1] == pytest.approx(t_001[-1], rel=0.02)
 
 
@@ -529,7 +536,13 @@ def test_the_speed_side_s_error_is_learnt_where_k_q_is_steep(params: EstimatorPa
                 weight.append(est.aid.weight)
                 sigma_u.append(est.sigma_u)
             err = float(np.sqrt(np.mean((np.array(thrust[2000:]) - truth) ** 2)))
-            out[lie, tau] = (err, float(np.mean(weight[2000:])), est.inflow_excess, thrust, aid_diagnostics(est))
+            out[lie, tau] = (
+                err,
+                float(np.mean(weight[2000:])),
+                est.inflow_excess,
+                thrust,
+                aid_diagnostics(est),
+            )
     assert out[0.0, 5.0][2] == 0.0
     assert out[0.0, 5.0][3] == out[0.0, 0.0][3]  # bit-identical: nothing learnt, S3 as configured
     assert out[0.3, 0.0][2] == 0.0

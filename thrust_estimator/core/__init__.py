@@ -6,7 +6,7 @@ users' own code, and the index below says where each equation of docs/MODEL.md l
 equation is coded once, at the place named here; everything else calls it (inline copies in the
 plant's hot loop are held against these by test/core/plant/test_rhs.py).
 
-Equation -> its one home (MODEL.md numbering; S1..S12 are the speed aid's (:mod:`speed_aid`), docs/MODEL.md):
+Equation -> its one home (MODEL.md numbering; S1..S13 are the speed aid's (:mod:`speed_aid`), docs/MODEL.md):
 
 =========  =====================================================================================
 M1         :func:`propeller.advance_ratio`; per sample :func:`propeller.advance_ratio_of`

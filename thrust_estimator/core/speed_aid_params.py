@@ -80,7 +80,7 @@ class SpeedAidParams:
     )
 
     inflow_calibration_time: float = param(
-        0.0,
+        10.0,
         doc="time constant of the speed side's error learnt beyond sigma_inflow and sigma_wake from the "
         "torque innovation where K_Q is steep (S13; 0: off, the uncertainty of S3 as configured)",
         unit="s",
