@@ -24,9 +24,10 @@ shaft and friction, a wake fraction.  What the plant really is differs from that
 
 Seeds first-seed .. first-seed+plants-1.  The tuning set (where defaults may be chosen) is the even
 seeds below :data:`HELD_OUT_FIRST` (``--set tuning``: 0 .. 118 by default); the held-out set
-(reported) is the odd seeds from :data:`HELD_OUT_FIRST` on (``--set held-out``: 1001 .. 1119 by
-default), on which no default was ever chosen.  (The odd seeds below 1000 were once looked at while
-a default was chosen: they are neither set.)  The glitch line: the glitched
+(reported) is the odd seeds from :data:`HELD_OUT_FIRST` on, on which no default was ever chosen.
+``--set held-out`` starts at :data:`REPORTED_FIRST` (2001 .. 2119 by default): seeds 1001 .. 1119
+were reported once, for earlier defaults, and are no longer unseen.  (The odd seeds below 1000 were
+once looked at while a default was chosen: they are neither set.)  The glitch line: the glitched
 samples (omega or Q_m), how many the estimator counted (``spike_*``), the samples it rejected with
 no glitch at or just before them (false rejections, in % of the run), and how far the worst |T_hat -
 T| within 0.1 s of a glitch exceeds the worst |T_hat - T| elsewhere in the run (``e+glt``).  Thrust
@@ -60,6 +61,8 @@ SETTLE_S = 2.0
 RATE_HZ = 200.0
 HELD_OUT_FIRST = 1000
 """The first seed of the held-out family; tuning seeds lie below it."""
+REPORTED_FIRST = 2000
+"""The first seed of ``--set held-out`` by default: the held-out seeds not yet reported."""
 SCENARIOS = ("open_water_trapezoid", "open_water_sinusoid", "open_water_test", "wake_screen", "waves")
 
 
@@ -319,7 +322,7 @@ def main(argv: list[str] | None = None) -> int:
         "--first-seed",
         type=int,
         default=None,
-        help=f"the first seed (default {HELD_OUT_FIRST} for --set held-out, else 0)",
+        help=f"the first seed (default {REPORTED_FIRST} for --set held-out, else 0)",
     )
     ap.add_argument("--duration", type=float, default=20.0, help="simulated seconds a plant (default 20)")
     ap.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
@@ -331,7 +334,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.quick:
         args.plants, args.duration = 16, 12.0
     if args.first_seed is None:
-        args.first_seed = HELD_OUT_FIRST if args.which == "held-out" else 0
+        args.first_seed = REPORTED_FIRST if args.which == "held-out" else 0
     if args.first_seed < 0:
         ap.error(f"--first-seed {args.first_seed}: must be >= 0")
     span = range(args.first_seed, args.first_seed + args.plants)
