@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import replace
 
 import numpy as np
@@ -71,6 +72,26 @@ def _drive(
         assert e is not None
         out.append(e.thrust)
     return out
+
+
+def _run_signals(
+    est: SpeedAidedEstimator, n: int, w: float, log: Callable[[float], float], q_m: Callable[[float], float]
+) -> tuple[list[float], list[float]]:
+    """Feed n samples at omega = w with the speed log ``log(t)`` and the motor torque ``q_m(t)`` (at the
+    motor, each asked once a sample in that order); return the thrusts and the aid's weights."""
+    thrust, weight = [], []
+    for k in range(n):
+        t = k * DT
+        est.update_velocity(t, log(t))
+        e = est.update(t, w, q_m(t))
+        assert e is not None
+        thrust.append(e.thrust)
+        weight.append(est.aid.weight)
+    return thrust, weight
+
+
+def _rms(values: list[float], truth: float) -> float:
+    return float(np.sqrt(np.mean((np.array(values) - truth) ** 2)))
 
 
 def _table_thrust(tmap: ThrustMap, u_a: float, omega: float) -> float:
@@ -426,16 +447,14 @@ def test_a_noisy_drifting_torque_signal_loses_its_weight_to_the_speed(params: Es
     results = {}
     for gain in (0.0, 3.0):
         est = SpeedAidedEstimator(params, SpeedAidParams(enabled=True, torque_noise_gain=gain))
-        thrust = []
-        for k in range(2000):
-            t = k * DT
-            est.update_velocity(t, u)
-            qm = (1.2 * q_true + q_f + rng.normal(0.0, 0.2 * q_true)) / params.shaft.gear_ratio
-            e = est.update(t, w, qm)
-            assert e is not None
-            thrust.append(e.thrust)
-        err = float(np.sqrt(np.mean((np.array(thrust[1000:]) - truth) ** 2)))
-        results[gain] = (err, est.aid.weight, aid_diagnostics(est))
+        thrust, _ = _run_signals(
+            est,
+            2000,
+            w,
+            lambda _t: u,
+            lambda _t: (1.2 * q_true + q_f + rng.normal(0.0, 0.2 * q_true)) / params.shaft.gear_ratio,
+        )
+        results[gain] = (_rms(thrust[1000:], truth), est.aid.weight, aid_diagnostics(est))
     err0, weight0, _ = results[0.0]
     err3, weight3, diag = results[3.0]
     assert weight0 < 0.2 < 0.8 < weight3
@@ -460,18 +479,13 @@ def test_a_noisy_torque_above_the_prediction_is_not_a_fault(params: EstimatorPar
     for fault in (0.05, math.inf):
         rng = np.random.default_rng(9)
         est = SpeedAidedEstimator(params, SpeedAidParams(enabled=True, fault_torque=fault))
-        thrust, weight = [], []
-        for k in range(4000):
-            t = k * DT
-            est.update_velocity(t, u)
+
+        def q_m(t: float, rng: np.random.Generator = rng) -> float:
             drift = 0.3 * q_true * math.sin(2.0 * math.pi * t / 8.0)
-            qm = (q_true + drift + q_f + rng.normal(0.0, 0.1 * q_true)) / params.shaft.gear_ratio
-            e = est.update(t, w, qm)
-            assert e is not None
-            thrust.append(e.thrust)
-            weight.append(est.aid.weight)
-        err = float(np.sqrt(np.mean((np.array(thrust[1000:]) - truth) ** 2)))
-        out[fault] = (err, float(np.mean(weight[1000:])))
+            return (q_true + drift + q_f + rng.normal(0.0, 0.1 * q_true)) / params.shaft.gear_ratio
+
+        thrust, weight = _run_signals(est, 4000, w, lambda _t: u, q_m)
+        out[fault] = (_rms(thrust[1000:], truth), float(np.mean(weight[1000:])))
     assert out[0.05][1] > out[math.inf][1] + 0.1
     assert out[0.05][0] < 0.8 * out[math.inf][0]
 
@@ -491,19 +505,19 @@ def test_the_calibration_of_s11_follows_a_disagreement_larger_than_modelled(
     for drift in (0.0, 0.3):
         for tau in (0.0, 5.0):
             est = SpeedAidedEstimator(params, SpeedAidParams(enabled=True, calibration_time=tau))
-            thrust, weight = [], []
-            for k in range(6000):
-                t = k * DT
-                est.update_velocity(t, u)
-                qm = (
+
+            def q_m(t: float, drift: float = drift) -> float:
+                return (
                     q_true * (1.0 + drift * math.sin(2.0 * math.pi * t / 8.0)) + q_f
                 ) / params.shaft.gear_ratio
-                e = est.update(t, w, qm)
-                assert e is not None
-                thrust.append(e.thrust)
-                weight.append(est.aid.weight)
-            err = float(np.sqrt(np.mean((np.array(thrust[2000:]) - truth) ** 2)))
-            out[drift, tau] = (err, float(np.mean(weight[2000:])), est.calibration, aid_diagnostics(est))
+
+            thrust, weight = _run_signals(est, 6000, w, lambda _t: u, q_m)
+            out[drift, tau] = (
+                _rms(thrust[2000:], truth),
+                float(np.mean(weight[2000:])),
+                est.calibration,
+                aid_diagnostics(est),
+            )
     assert out[0.0, 5.0][2] == 1.0
     assert out[0.0, 5.0][0] == pytest.approx(out[0.0, 0.0][0], abs=1e-9)
     assert out[0.3, 0.0][2] == 1.0
@@ -526,18 +540,13 @@ def test_the_speed_side_s_error_is_learnt_where_k_q_is_steep(params: EstimatorPa
     for lie in (0.0, 0.3):
         for tau in (0.0, 5.0):
             est = SpeedAidedEstimator(params, SpeedAidParams(enabled=True, inflow_calibration_time=tau))
-            thrust, weight, sigma_u = [], [], []
-            for k in range(6000):
-                t = k * DT
-                est.update_velocity(t, u + lie * math.sin(2.0 * math.pi * t / 4.0))
-                e = est.update(t, w, q / params.shaft.gear_ratio)
-                assert e is not None
-                thrust.append(e.thrust)
-                weight.append(est.aid.weight)
-                sigma_u.append(est.sigma_u)
-            err = float(np.sqrt(np.mean((np.array(thrust[2000:]) - truth) ** 2)))
+
+            def log(t: float, lie: float = lie) -> float:
+                return u + lie * math.sin(2.0 * math.pi * t / 4.0)
+
+            thrust, weight = _run_signals(est, 6000, w, log, lambda _t: q / params.shaft.gear_ratio)
             out[lie, tau] = (
-                err,
+                _rms(thrust[2000:], truth),
                 float(np.mean(weight[2000:])),
                 est.inflow_excess,
                 thrust,
