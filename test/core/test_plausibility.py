@@ -110,6 +110,33 @@ def test_clean_noisy_samples_are_not_rejected() -> None:
     assert sum(v is None for v in out) == c["spike_omega"]
 
 
+@pytest.mark.parametrize(("first", "second", "noise"), [(3.6, -1.6, 0.1), (3.0, -1.0, 0.1), (5.0, -3.0, 0.0)])
+def test_a_torque_glitch_pair_of_opposite_signs_is_not_taken_for_a_step(
+    first: float, second: float, noise: float
+) -> None:
+    """Two torque glitches in a row whose mean is close to the true torque (x first, x second): the
+    shaft cannot tell the step hypothesis from the glitch over the second interval, so the held
+    jump is a glitch, both are counted and T_hat stays close (seeded noise on omega and Q_m)."""
+    rng = np.random.default_rng(17)
+    base = [
+        (t, w + rng.normal(0.0, 0.3 * (noise > 0)), q * (1.0 + rng.normal(0.0, noise))) for t, w, q in WAVES
+    ]
+    k = min(range(len(base)), key=lambda i: abs(base[i][0] - base[0][0] - 5.0))
+    samples = list(base)
+    for i, factor in ((k, first), (k + 1, second)):
+        t, w, q = samples[i]
+        samples[i] = (t, w, factor * q)
+    out, c = _run(PARAMS, samples)
+    truth = _truth(samples)
+    peak = max(abs(v) for v in truth)
+    err = max(
+        abs(v - tr) for v, tr in zip(out[k - 5 : k + 40], truth[k - 5 : k + 40], strict=True) if v is not None
+    )
+    assert err < 0.12 * peak
+    assert c["spike_torque"] == 2
+    assert c["spike_omega"] == c["spike_restart"] == 0
+
+
 def _shaft_with_torque_steps(rate: float = 200.0, duration: float = 3.0) -> list[Sample]:
     """M11 with Q_p = c omega |omega| (RK4, 20 sub-steps a sample), Q_m stepping 2 -> 5 -> 1 N m
     between samples; omega with seeded noise of 0.01 rad/s."""

@@ -730,9 +730,10 @@ class ThrustEstimator:
         ``input.spike_max_time`` that agree with each other: a new level).
         A torque jump held at the previous sample is decided first, by this omega against the
         acceleration before the jump: a real step (the step explains omega, and the torque stayed
-        at the new level or the step explains omega better than the held torque; or the held
-        torque is older than ``input.spike_max_time``) redoes that sample with its torque, a
-        glitch (the shaft did not follow) is counted.
+        at the new level or omega tells the step from a glitch, their predictions more than the
+        bound apart, and the step explains it better; or the held torque is older than
+        ``input.spike_max_time``) redoes that sample with its torque, a glitch (the shaft did not
+        follow, or cannot tell: a glitch pair of opposite signs) is counted.
         """
         dyn = self._dyn
         obs = self._observer
@@ -745,12 +746,17 @@ class ThrustEstimator:
             q_last = dyn.q_last
             before = (w0, slope0, qbar0)
             r_real = self._residual(w, dt, 0.5 * (pend + qm), 0.5 * (pend + qm), before)
-            q_g = qm if abs(qm - q_last) <= dyn.torque_threshold() else q_last
-            r_glitch = self._residual(w, dt, 0.5 * (q_last + q_g), 0.5 * (q_last + q_g), before)
+            # a glitch: this torque is true (mean with the held one) or a glitch too (the held one)
+            q_g = 0.5 * (q_last + qm)
+            r_glitch = self._residual(w, dt, q_g, q_g, before)
+            r_hold = self._residual(w, dt, q_last, q_last, before)
             persists = abs(qm - pend) <= dyn.torque_threshold()
-            ra, rg = abs(r_real), abs(r_glitch)
+            ra, rg = abs(r_real), min(abs(r_glitch), abs(r_hold))
+            # omega tells a step from a glitch only when their predictions differ by more than the
+            # bound (a glitch pair of opposite signs has a mean torque close to the held one)
+            distinct = min(abs(r_real - r_glitch), abs(r_real - r_hold)) > thr
             stale = dyn.held_time > dyn.max_time  # the last accepted torque is too old to hold
-            if stale or (ra <= thr and (persists or ra <= rg)):
+            if stale or (ra <= thr and (persists or (distinct and ra <= rg))):
                 dyn.held_time = 0.0
                 obs.initialise(w_in, q_in, q_hat)
                 obs.omega_hat = w_hat
@@ -758,11 +764,11 @@ class ThrustEstimator:
                 obs.step(dt0, w0, pend)
                 dyn.q_last = pend
                 base = before  # the slope of the held interval mixes both torques
-            elif rg <= thr:
+            elif rg <= thr or ra <= thr:  # the shaft did not follow, or cannot tell: a glitch
                 self._counters["spike_torque"] += 1
                 dyn.held_time += dt0
             else:  # this omega fits neither: reject it, decide on the torque later
-                dyn.omega_scale.update(min(abs(r_real), abs(r_glitch)))
+                dyn.omega_scale.update(min(ra, rg))
                 return self._rejected(dt, w)
             self._held = None
             dyn.pending = math.nan
