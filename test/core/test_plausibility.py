@@ -15,7 +15,12 @@ from hypothesis import strategies as st
 from thrust_estimator import config
 from thrust_estimator.bag.reader import read_messages
 from thrust_estimator.core.estimator import EstimatorParams, ThrustEstimator
-from thrust_estimator.core.plausibility import RobustScale, SpeedResidualTest, extrapolated_speed
+from thrust_estimator.core.plausibility import (
+    RobustScale,
+    ShaftSampleTest,
+    SpeedResidualTest,
+    extrapolated_speed,
+)
 
 ROOT = Path(__file__).resolve().parents[2]
 PARAMS = EstimatorParams.from_mapping(config.load_default_params("thrust_estimator"))
@@ -110,7 +115,9 @@ def test_clean_noisy_samples_are_not_rejected() -> None:
     assert sum(v is None for v in out) == c["spike_omega"]
 
 
-@pytest.mark.parametrize(("first", "second", "noise"), [(3.6, -1.6, 0.1), (3.0, -1.0, 0.1), (5.0, -3.0, 0.0)])
+@pytest.mark.parametrize(
+    ("first", "second", "noise"), [(3.6, -1.6, 0.1), (3.0, -1.0, 0.1), (5.0, -3.0, 0.0), (3.6, -1.6, 0.2)]
+)
 def test_a_torque_glitch_pair_of_opposite_signs_is_not_taken_for_a_step(
     first: float, second: float, noise: float
 ) -> None:
@@ -132,9 +139,28 @@ def test_a_torque_glitch_pair_of_opposite_signs_is_not_taken_for_a_step(
     err = max(
         abs(v - tr) for v, tr in zip(out[k - 5 : k + 40], truth[k - 5 : k + 40], strict=True) if v is not None
     )
-    assert err < 0.12 * peak
+    assert err < (0.12 if noise < 0.2 else 0.25) * peak
     assert c["spike_torque"] == 2
     assert c["spike_omega"] == c["spike_restart"] == 0
+
+
+def test_the_torque_jump_is_judged_against_the_median_of_the_recent_torques() -> None:
+    """(D3): a noisy reading accepted as noise does not move the reference of the next one; a
+    second reading farther on the same side is a jump against the median, though not against it."""
+    rng = np.random.default_rng(11)
+    test = ShaftSampleTest(8.0, 1.0, 0.5, 0.02, PARAMS.shaft.gear_ratio, PARAMS.shaft.inertia)
+    test.restart(40.0, 3.0)
+    for _ in range(600):  # learn the scale of a torque signal with 0.1 N m of white noise
+        q = 3.0 + float(rng.normal(0.0, 0.1))
+        assert not test.torque_jump(q)
+        test.accept(40.0, q, 0.005)
+    thr = test.torque_threshold()
+    noisy = 3.0 + 0.45 * thr
+    assert not test.torque_jump(noisy)
+    test.accept(40.0, noisy, 0.005)
+    glitch = noisy + 0.9 * thr  # within the bound of the last reading, beyond it of the median
+    assert abs(test.q_median - 3.0) < 0.1 * thr
+    assert test.torque_jump(glitch)
 
 
 def _shaft_with_torque_steps(rate: float = 200.0, duration: float = 3.0) -> list[Sample]:

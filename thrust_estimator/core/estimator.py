@@ -548,7 +548,10 @@ class ThrustEstimator:
             q_last = dyn.q_last
             sigmas = dyn.sigmas
             ts = dyn.torque_scale
-            d_q = qm - q_last
+            ordered = sorted(dyn._torques)
+            n = len(ordered)
+            q_med = ordered[n // 2] if n % 2 else 0.5 * (ordered[n // 2 - 1] + ordered[n // 2])
+            d_q = qm - q_med
             if abs(d_q) > sigmas * (MAD_TO_SIGMA * ts.median) + dyn.torque_floor:  # a jump: held
                 return self.update_reference(t, w, qm)
             os_ = dyn.omega_scale
@@ -558,9 +561,6 @@ class ThrustEstimator:
                 r = r_scale = 0.0
             else:
                 # (D1) at the Q_bar of the last accepted torque and of the recent median
-                ordered = sorted(dyn._torques)
-                n = len(ordered)
-                q_med = ordered[n // 2] if n % 2 else 0.5 * (ordered[n // 2 - 1] + ordered[n // 2])
                 w_b, qbar_b = dyn.omega_last, dyn.q_bar
                 rgb, jm = dyn.gear_ratio, dyn.inertia
                 q_a = 0.5 * (q_last + qm)
@@ -762,7 +762,7 @@ class ThrustEstimator:
                 obs.omega_hat = w_hat
                 obs.residual = res
                 obs.step(dt0, w0, pend)
-                dyn.q_last = pend
+                dyn.step_taken(pend)
                 base = before  # the slope of the held interval mixes both torques
             elif rg <= thr or ra <= thr:  # the shaft did not follow, or cannot tell: a glitch
                 self._counters["spike_torque"] += 1

@@ -15,8 +15,10 @@ sample with
 
     |r| > k * 1.4826 * median|r| + floor                                             (D2)
 
-is one the model cannot explain.  A motor-torque sample is tested against the last accepted one
-the same way (|Q_m - Q_m,last| against its own running median, with a floor); a jump beyond it may
+is one the model cannot explain.  A motor-torque sample is tested against the median of the last
+accepted ones the same way (|Q_m - median Q_m| against its own running median, with a floor: (D3);
+the median, so that one noisy reading accepted as noise does not move the reference of the next
+one); a jump beyond it may
 be a real step of the drive or a glitch, and the shaft tells them apart one sample later: a torque
 that was really applied moves omega by about R_gb dQ dt / J_m, a glitch does not
 (:class:`ShaftSampleTest` holds the torque for that sample and decides on the next).  docs/MODEL.md
@@ -44,7 +46,7 @@ MAD_TO_SIGMA: Final = 1.4826
 
 LOAD_WINDOW: Final = 5
 """Intervals whose median load torque (D1) the prediction uses (and accepted torques whose median
-bounds the motor torque of an interval)."""
+bounds the motor torque of an interval and is the reference of the torque-jump test, D3)."""
 
 TORQUE_START: Final = 20.0
 """The torque scale's starting value, in units of ``torque_floor``."""
@@ -217,6 +219,13 @@ class ShaftSampleTest:
         self.q_last = motor_torque
         self.last_rejected = math.nan
 
+    def step_taken(self, motor_torque: float) -> None:
+        """A held jump to ``motor_torque`` was a real step: it is the last accepted torque and the
+        recent torques whose median the next jump test is against start from it."""
+        self.q_last = motor_torque
+        self._torques.clear()
+        self._torques.append(motor_torque)
+
     @property
     def q_median(self) -> float:
         """The median of the last accepted motor torques (NaN before the first)."""
@@ -239,13 +248,13 @@ class ShaftSampleTest:
         return self.sigmas * self.omega_scale.sigma + self.omega_floor
 
     def torque_threshold(self) -> float:
-        """The bound of |Q_m - Q_m,last| [N m]."""
+        """The bound of |Q_m - median of the recent accepted Q_m| (D3) [N m]."""
         return self.sigmas * self.torque_scale.sigma + self.torque_floor
 
     def torque_jump(self, motor_torque: float) -> bool:
-        """True when ``motor_torque`` is farther from the last accepted one than the scale allows
-        (learns from the difference)."""
-        d = motor_torque - self.q_last
+        """True when ``motor_torque`` is farther from the median of the recent accepted ones
+        (:attr:`q_median`) than the scale allows (D3; learns from the difference)."""
+        d = motor_torque - self.q_median
         jump = abs(d) > self.torque_threshold()
         self.torque_scale.update(d)
         return jump
