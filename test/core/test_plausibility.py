@@ -163,6 +163,28 @@ def test_the_torque_jump_is_judged_against_the_median_of_the_recent_torques() ->
     assert test.torque_jump(glitch)
 
 
+def test_a_jump_after_a_noisy_reading_is_held_with_the_recent_median() -> None:
+    """A reading 0.8 bounds off passes as noise; the jump after it is held with the median of the
+    recent torques, not with that reading, and is counted (seeded noise: 0.3 rad/s, 10 % of Q_m)."""
+    rng = np.random.default_rng(17)
+    samples = [(t, w + rng.normal(0.0, 0.3), q * (1.0 + rng.normal(0.0, 0.1))) for t, w, q in WAVES]
+    k = min(range(len(samples)), key=lambda i: abs(samples[i][0] - samples[0][0] - 5.0))
+    est = ThrustEstimator(PARAMS)
+    out: list[float | None] = []
+    for i, (t, w, q) in enumerate(samples):
+        if i in (k, k + 1):  # sized by the bound the test holds at that sample
+            q = WAVES[i][2] + (0.8 if i == k else -1.5) * est._dyn.torque_threshold()
+        e = est.update(t, w, q)
+        out.append(None if e is None else e.thrust)
+    c = est.counters
+    assert c["spike_torque"] == 1
+    assert c["spike_omega"] == c["spike_restart"] == 0
+    truth = _truth(samples)
+    peak = max(abs(v) for v in truth)
+    window = zip(out[k - 5 : k + 40], truth[k - 5 : k + 40], strict=True)
+    assert max(abs(v - tr) for v, tr in window if v is not None) < 0.22 * peak
+
+
 def _shaft_with_torque_steps(rate: float = 200.0, duration: float = 3.0) -> list[Sample]:
     """M11 with Q_p = c omega |omega| (RK4, 20 sub-steps a sample), Q_m stepping 2 -> 5 -> 1 N m
     between samples; omega with seeded noise of 0.01 rad/s."""

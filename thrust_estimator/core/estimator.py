@@ -725,9 +725,9 @@ class ThrustEstimator:
     def _dynamic(self, dt: float, w: float, qm: float) -> float | None:
         """The dynamic test of a step sample (:mod:`~thrust_estimator.core.plausibility`).
 
-        Returns the motor torque to step the observer with (the last accepted one while a jump is
-        held), None to reject the sample, NaN to restart from it (rejections for longer than
-        ``input.spike_max_time`` that agree with each other: a new level).
+        Returns the motor torque to step the observer with (the median of the recent accepted ones
+        while a jump is held), None to reject the sample, NaN to restart from it (rejections for
+        longer than ``input.spike_max_time`` that agree with each other: a new level).
         A torque jump held at the previous sample is decided first, by this omega against the
         acceleration before the jump: a real step (the step explains omega, and the torque stayed
         at the new level or omega tells the step from a glitch, their predictions more than the
@@ -746,15 +746,18 @@ class ThrustEstimator:
             q_last = dyn.q_last
             before = (w0, slope0, qbar0)
             r_real = self._residual(w, dt, 0.5 * (pend + qm), 0.5 * (pend + qm), before)
-            # a glitch: this torque is true (mean with the held one) or a glitch too (the held one)
-            q_g = 0.5 * (q_last + qm)
-            r_glitch = self._residual(w, dt, q_g, q_g, before)
-            r_hold = self._residual(w, dt, q_last, q_last, before)
+            # a glitch: the torque is the held one or the recent median (a held one that passed as
+            # noise), and this reading is true (the mean with it) or a glitch too
+            q_med = dyn.q_median
+            r_glitch = [
+                self._residual(w, dt, q, q, before)
+                for q in (0.5 * (q_last + qm), q_last, 0.5 * (q_med + qm), q_med)
+            ]
             persists = abs(qm - pend) <= dyn.torque_threshold()
-            ra, rg = abs(r_real), min(abs(r_glitch), abs(r_hold))
+            ra, rg = abs(r_real), min(abs(r) for r in r_glitch)
             # omega tells a step from a glitch only when their predictions differ by more than the
             # bound (a glitch pair of opposite signs has a mean torque close to the held one)
-            distinct = min(abs(r_real - r_glitch), abs(r_real - r_hold)) > thr
+            distinct = min(abs(r_real - r) for r in r_glitch) > thr
             stale = dyn.held_time > dyn.max_time  # the last accepted torque is too old to hold
             if stale or (ra <= thr and (persists or (distinct and ra <= rg))):
                 dyn.held_time = 0.0
@@ -786,7 +789,7 @@ class ThrustEstimator:
         dyn.omega_scale.update(r_scale)
         if abs(r) > thr:
             return self._rejected(dt, w)
-        q_use = q_last if jump else qm
+        q_use = dyn.q_median if jump else qm  # held: the recent median (q_last may be noise)
         if not jump:
             dyn.held_time = 0.0
         if jump:
