@@ -231,6 +231,25 @@ def test_a_real_step_of_the_drive_torque_is_accepted() -> None:
             assert a == b
 
 
+@pytest.mark.parametrize("rate", [200.0, 1000.0])
+def test_a_real_step_on_a_noisy_torque_signal_is_taken_at_once(rate: float) -> None:
+    """Torque steps with 10 % seeded noise on Q_m and 0.05 rad/s on omega, at 200 Hz and 1 kHz
+    (where one interval's response to the step is within omega's bound): no sample is counted and
+    T_hat never departs from the unfiltered estimator's by more than 5 % of the peak."""
+    rng = np.random.default_rng(0)
+    samples = [
+        (t, w + float(rng.normal(0.0, 0.05)), q * (1.0 + float(rng.normal(0.0, 0.1))))
+        for t, w, q in _shaft_with_torque_steps(rate)
+    ]
+    on, c = _run(PARAMS, samples)
+    off, _ = _run(OFF, samples)
+    assert c["spike_omega"] == c["spike_torque"] == c["spike_restart"] == 0
+    peak = max(abs(v) for v in off if v is not None)
+    assert (
+        max(abs(a - b) for a, b in zip(on, off, strict=True) if a is not None and b is not None) < 0.05 * peak
+    )
+
+
 def test_a_torque_glitch_on_the_stepping_shaft_is_counted() -> None:
     samples = _shaft_with_torque_steps()
     t, w, q = samples[300]
