@@ -1,4 +1,4 @@
-"""The speed-aided thrust map (core.speed_aid; docs/MODEL.md S1–S13) and its section speed_aid.*."""
+"""The speed-aided thrust map (core.speed_aid; docs/MODEL.md S1–S14) and its section speed_aid.*."""
 
 from __future__ import annotations
 
@@ -17,6 +17,7 @@ from thrust_estimator.core.estimator import BaselineParams, EstimatorParams, Thr
 from thrust_estimator.core.speed_aid import (
     SpeedAidedEstimator,
     SpeedAidParams,
+    SpeedBlend,
     aid_diagnostics,
     build_estimator,
     fade,
@@ -563,3 +564,74 @@ def test_the_speed_side_s_error_is_learnt_where_k_q_is_steep(params: EstimatorPa
     s3 = math.hypot(0.1 * u, 0.1)  # sigma_wake (1 - w) U / (1 - w) and sigma_inflow of S3, w = 0
     assert float(str(diag["speed_aid.sigma_u_m_s"])) > s3
     assert float(str(out[0.0, 5.0][4]["speed_aid.sigma_u_m_s"])) == pytest.approx(s3, rel=1e-9)
+
+
+@pytest.mark.parametrize(
+    ("encoder", "observer", "low", "high"),
+    [(0.01, 1.0, 0.95, 1.0), (0.6, 0.0, 0.0, 0.1), (0.3, 0.3, 0.3, 0.7)],
+)
+def test_the_speed_blend_weighs_encoder_and_observer_by_their_noise(
+    encoder: float, observer: float, low: float, high: float
+) -> None:
+    """S14: omega = truth + white noise (std ``encoder``), omega_hat = truth + a slow error (RMS
+    ``observer``, correlation ~0.5 s); k = v / (v + sigma_e^2) is learnt from the data alone, and
+    omega_s is no worse than the better of the two readings."""
+    rng = np.random.default_rng(14)
+    n = 4000
+    t = np.arange(n) * DT
+    truth = 40.0 + 5.0 * np.sin(2.0 * math.pi * t / 7.0)
+    slow = np.zeros(n)
+    for k in range(1, n):  # Ornstein-Uhlenbeck, correlation 0.5 s, stationary RMS 1
+        slow[k] = (
+            slow[k - 1] * math.exp(-DT / 0.5) + math.sqrt(1.0 - math.exp(-2.0 * DT / 0.5)) * rng.normal()
+        )
+    omega = truth + encoder * rng.normal(size=n)
+    omega_hat = truth + observer * slow
+    blend = SpeedBlend()
+    assert blend.gain == 0.0
+    out = np.array([blend.update(DT if k else 0.0, omega[k], omega_hat[k]) for k in range(n)])
+    assert low <= blend.gain <= high
+    tail = slice(n // 2, n)
+    err = {
+        name: float(np.sqrt(np.mean((x[tail] - truth[tail]) ** 2)))
+        for name, x in (("s", out), ("m", omega), ("o", omega_hat))
+    }
+    assert err["s"] <= 1.05 * min(err["m"], err["o"]) + 0.01 * encoder
+    blend.reset()
+    assert blend.gain == 0.0
+
+
+def test_the_speed_side_reads_the_measured_omega_when_the_torque_is_poor(params: EstimatorParams) -> None:
+    """A clean encoder and a torque signal noisy by 20 % (drifting): the observer's omega_hat wanders,
+    S14 gives the measured omega nearly all the weight (speed_aid.speed_blend > 0.9), and the aided
+    thrust is closer to the table's than with the observer's omega_hat (the blend forced to 0)."""
+    rng = np.random.default_rng(15)
+    tmap = ThrustMap(params.propeller, params.thrust_map)
+    w, u = 40.0, 0.5
+    q_true = _torque(tmap, u, w) + float(params.shaft.friction.torque(w))
+    truth = _table_thrust(tmap, u, w)
+    drift = [0.0]
+
+    def q_m(_t: float) -> float:
+        drift[0] = drift[0] * math.exp(-DT / 2.0) + 0.02 * q_true * rng.normal()
+        return (q_true + drift[0] + rng.normal(0.0, 0.2 * q_true)) / params.shaft.gear_ratio
+
+    def omega_meas(k: int) -> float:
+        return w + 0.005 * math.sin(1.3 * k)  # a clean encoder
+
+    results = {}
+    for forced in (False, True):
+        est = SpeedAidedEstimator(params, SpeedAidParams(enabled=True))
+        thrust = []
+        for k in range(3000):
+            t = k * DT
+            est.update_velocity(t, u)
+            if forced:
+                est._blend.reset()  # k stays 0: the speed side reads omega_hat
+            e = est.update(t, omega_meas(k), q_m(t))
+            assert e is not None
+            thrust.append(e.thrust)
+        results[forced] = (_rms(thrust[1500:], truth), aid_diagnostics(est))
+    (err_blend, diag), (err_hat, _) = results[False], results[True]
+    assert float(str(diag["speed_aid.speed_blend"])) > 0.9
+    assert err_blend < err_hat

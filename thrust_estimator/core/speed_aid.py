@@ -1,4 +1,4 @@
-"""The speed-aided thrust map (docs/MODEL.md S1–S13; an extension beyond the papers).
+"""The speed-aided thrust map (docs/MODEL.md S1–S14; an extension beyond the papers).
 
 With a fresh surge speed U, the advance ratio measured from it, J_m (S1–S2, MODEL.md M1, M5, with an
 inflow factor learnt where K_Q is steep, S10), and the observer's torque Q_p_hat (M17–M18) are fused
@@ -7,7 +7,8 @@ torque's (S4, including the observer's lag).  The thrust is read at J* (S6) with
 unexplained torque that gives the least variance, and blended with the 001 map (M19–M22) by a weight
 (S7–S9) that falls at once when the two measurements cannot be reconciled (ventilation, a wrong wake,
 a lying speed log) and fades out without a jump when U goes stale; a torque above what the speed side
-predicts, which no loss can cause, is tested against an inflow fault of finite size (S12).
+predicts, which no loss can cause, is tested against an inflow fault of finite size (S12).  The speed
+side reads the least-variance blend of the measured and the observer's shaft speed (S14).
 :class:`SpeedAidedEstimator` composes a :class:`~thrust_estimator.core.estimator.ThrustEstimator`
 and leaves it unchanged; with ``speed_aid.enabled: false`` its estimates are the 001 scheme's.
 :func:`build_estimator` is the one place that picks the plain or the aided estimator from
@@ -38,6 +39,7 @@ __all__ = [
     "AnyEstimator",
     "SpeedAidParams",
     "SpeedAidedEstimator",
+    "SpeedBlend",
     "aid_diagnostics",
     "build_estimator",
     "cq_reference",
@@ -208,6 +210,56 @@ def fade(level: float, fresh: bool, dt: float, fade_time: float) -> float:
     return min(1.0, level + step) if fresh else max(0.0, level - step)
 
 
+class SpeedBlend:
+    """The shaft speed the speed side reads (S14): omega_s = omega_hat + k (omega - omega_hat).
+
+    The encoder's white noise sigma_e^2 is learnt from the second difference of the accepted
+    omega (its variance is 6 sigma_e^2 for white noise, and the shaft's own omega changes too
+    smoothly to add to it); the observer's error v = max(0, E[(omega - omega_hat)^2] - sigma_e^2).
+    k = v / (v + sigma_e^2) is the least-variance blend of the two: a clean encoder and a poor
+    torque signal (the observer's omega_hat carries the torque's error) give k -> 1, a noisy encoder
+    and a good torque k -> 0.  Running mean squares of time constant :data:`BLEND_WINDOW_S`, each
+    sample clipped at 9 times the mean (a glitch or a step of the drive counts as a 3 sigma sample).
+    """
+
+    __slots__ = ("_ms_e", "_ms_r", "_w1", "_w2")
+
+    def __init__(self) -> None:
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget what was learnt."""
+        self._w1 = self._w2 = math.nan
+        self._ms_e = self._ms_r = math.nan
+
+    @property
+    def gain(self) -> float:
+        """k in [0, 1] (0 until both mean squares are known)."""
+        me, mr = self._ms_e, self._ms_r
+        if not (me == me and mr == mr):
+            return 0.0
+        v = mr - me
+        if not v > 0.0:
+            return 0.0
+        return v / (v + me)
+
+    def update(self, dt: float, omega: float, omega_hat: float) -> float:
+        """One accepted sample ``dt`` [s] after the last (<= 0: a restart); omega_s [rad/s]."""
+        if not dt > 0.0:
+            self._w1 = self._w2 = math.nan
+        w1, w2 = self._w1, self._w2
+        self._w2, self._w1 = w1, omega
+        a = min(dt / BLEND_WINDOW_S, 1.0) if dt > 0.0 else 0.0
+        r2 = (omega - omega_hat) ** 2
+        mr = self._ms_r
+        self._ms_r = r2 if not mr > 0.0 else mr + a * (min(r2, 9.0 * mr) - mr)
+        if w2 == w2:
+            e2 = (omega - 2.0 * w1 + w2) ** 2 / 6.0
+            me = self._ms_e
+            self._ms_e = e2 if not me > 0.0 else me + a * (min(e2, 9.0 * me) - me)
+        return omega_hat + self.gain * (omega - omega_hat)
+
+
 # -- the estimator --------------------------------------------------------------------------------
 
 
@@ -239,6 +291,8 @@ class AidState:
         return self.weight > 0.0
 
 
+BLEND_WINDOW_S = 2.0
+"""Time constant [s] of the mean squares of :class:`SpeedBlend`."""
 _NAN = math.nan
 CHI2_MEDIAN = 0.4549364231195724
 """The median of a chi-square of one degree of freedom (S11)."""
@@ -261,6 +315,7 @@ class SpeedAidedEstimator:
         "_aid",
         "_avail",
         "_base",
+        "_blend",
         "_density",
         "_du2",
         "_eta",
@@ -281,6 +336,7 @@ class SpeedAidedEstimator:
         "_tn_t",
         "_told_j",
         "_ua_f",
+        "_wb_t",
         "_weight",
         "aid",
     )
@@ -308,6 +364,8 @@ class SpeedAidedEstimator:
         self._last_t = math.nan
         self._tn = TorqueNoise(params.shaft)
         self._tn_t = math.nan
+        self._blend = SpeedBlend()
+        self._wb_t = math.nan
         self._sq = math.nan
         self._lam = 1.0
         self._du2 = 0.0
@@ -370,6 +428,11 @@ class SpeedAidedEstimator:
         return self._su
 
     @property
+    def speed_blend(self) -> float:
+        """k of S14: the share of the measured omega in the speed side's shaft speed (0: omega_hat)."""
+        return self._blend.gain
+
+    @property
     def sigma_q(self) -> float:
         """sigma_Q [N m] of S4 at the last aided sample (NaN: none)."""
         return self._sq
@@ -416,7 +479,8 @@ class SpeedAidedEstimator:
         self._ua_f = self._last_t = self._q_pred = math.nan
         self._avail = self._weight = 0.0
         self._tn.reset()
-        self._tn_t = self._sq = self._su = math.nan
+        self._blend.reset()
+        self._tn_t = self._sq = self._su = self._wb_t = math.nan
         self._lam = 1.0
         self._du2 = self._mu_n = self._mu_s = 0.0
         self._eta, self._sxx, self._sxy = [1.0, 1.0], [0.0, 0.0], [0.0, 0.0]
@@ -438,7 +502,10 @@ class SpeedAidedEstimator:
             dt = stamp_s - self._tn_t if not e.reinitialised else 0.0
             self._tn_t = stamp_s
             self._tn.update(dt if dt == dt else 0.0, omega, motor_torque)
-        return self._aided(e)
+        dt_b = stamp_s - self._wb_t if not e.reinitialised else 0.0
+        self._wb_t = stamp_s
+        w_s = self._blend.update(dt_b if dt_b == dt_b else 0.0, omega, e.omega_hat)
+        return self._aided(e, w_s)
 
     def _learn(
         self,
@@ -458,6 +525,8 @@ class SpeedAidedEstimator:
         """(S10) the inflow factor eta: u_t = eta (1 - w) U, least squares over ``inflow_learning_time``,
         u_t = J_t omega_hat D / 2 pi from the torque-only inverse on the branch of J* (S5 with a = 0),
         weighted by the torque's share of the information where K_Q is steep."""
+        if w_hat == 0.0:  # the torque says nothing of u_a at omega = 0
+            return
         j_t, e2 = fuse_ratio(js, kqs, j_f, 0.0, g, q_hat, sq, j_f)
         if e2 > 1.0:  # no J on this branch explains the torque (a loss, the clamp): nothing to learn
             return
@@ -503,7 +572,7 @@ class SpeedAidedEstimator:
         out = self._mu_n / (self._mu_s + INFLOW_PRIOR_S / (p0 * p0))
         self._du2 = out if out > 0.0 else 0.0
 
-    def _aided(self, e: Estimate) -> Estimate:
+    def _aided(self, e: Estimate, omega_s: float) -> Estimate:
         p = self._aid
         bp = self._base.params.baseline
         t = e.stamp
@@ -525,7 +594,8 @@ class SpeedAidedEstimator:
             self.aid = AidState(e.thrust, _NAN, _NAN, e.j_hat, _NAN, e.j_hat, _NAN, 0.0, 0.0, 0.0, fresh)
             return e
         # the speed is fresh or fading out: the last filtered inflow is used until the fade ends
-        w_hat, q_hat, ua = e.omega_hat, e.torque, self._ua_f
+        # the speed side reads omega_s of SpeedBlend (S1): omega_hat carries the torque channel's error
+        w_hat, q_hat, ua = omega_s, e.torque, self._ua_f
         cm = self._base.thrust_map.curve_map(w_hat)
         branch = 0 if w_hat >= 0.0 else 1
         js, kqs, kts = self._tables[branch]
@@ -596,9 +666,9 @@ class SpeedAidedEstimator:
             stamp=e.stamp,
             thrust=thrust,
             torque=e.torque,
-            omega_hat=w_hat,
+            omega_hat=e.omega_hat,
             j_hat=j_used,
-            u_a_hat=advance_speed_estimate(j_used, w_hat, d),
+            u_a_hat=advance_speed_estimate(j_used, e.omega_hat, d),
             zone=e.zone,
             thrust_ct=e.thrust_ct,
             thrust_static=e.thrust_static,
@@ -643,7 +713,8 @@ def aid_diagnostics(est: AnyEstimator) -> dict[str, object]:
     ``speed_aid.torque_noise_n_m``, the torque uncertainty sigma_Q of S4 in use,
     ``speed_aid.sigma_q_n_m``, the learnt scale lambda of S11, ``speed_aid.calibration``, the
     inflow's uncertainty sigma_u of S3 in use, ``speed_aid.sigma_u_m_s``, and its learnt excess
-    delta_u of S13, ``speed_aid.inflow_excess_m_s``.
+    delta_u of S13, ``speed_aid.inflow_excess_m_s``, and the share k of S14 of the measured shaft speed
+    in the speed side's, ``speed_aid.speed_blend``.
     """
     if not isinstance(est, SpeedAidedEstimator) or not est.params.enabled:
         return {"speed_aid": "off"}
@@ -659,4 +730,5 @@ def aid_diagnostics(est: AnyEstimator) -> dict[str, object]:
         "speed_aid.calibration": float(est.calibration),
         "speed_aid.sigma_u_m_s": float(est.sigma_u),
         "speed_aid.inflow_excess_m_s": float(est.inflow_excess),
+        "speed_aid.speed_blend": float(est.speed_blend),
     }
