@@ -31,8 +31,10 @@ once looked at while a default was chosen: they are neither set.)  The glitch li
 samples (omega or Q_m), how many the estimator counted (``spike_*``), the samples it rejected with
 no glitch at or just before them (false rejections, in % of the run), and how far the worst |T_hat -
 T| within 0.1 s of a glitch exceeds the worst |T_hat - T| elsewhere in the run (``e+glt``).  Thrust
-NRMSE = RMS(T_est - T_p) / max|T_p| over t >= 2 s.  "map" is the C_T speed map (001's T_pCT from
-omega and the logged U with the told wake, M5-M10).  Good torque signal: L <= 5 %; poor: L >= 15 %.
+NRMSE = RMS(T_est - T_p) / max|T_p| over t >= 2 s.  "floor" (:func:`oracle_floor`) is the told tables
+read with perfect measurements, the better of the true J and the true Q_p.  "map" is the C_T speed
+map (001's T_pCT from omega and the logged U with the told wake, M5-M10).  Good torque signal:
+L <= 5 %; poor: L >= 15 %.
 """
 
 from __future__ import annotations
@@ -53,7 +55,7 @@ from _common import cpu_model
 from thrust_estimator import config
 from thrust_estimator.core.estimator import BaselineParams, EstimatorParams, ThrustEstimator
 from thrust_estimator.core.plant.sensors import SensorParams, measure_series
-from thrust_estimator.core.speed_aid import SpeedAidedEstimator, SpeedAidParams
+from thrust_estimator.core.speed_aid import SpeedAidedEstimator, SpeedAidParams, measured_advance_ratio
 from thrust_estimator.testing.other_plant import other_estimator_overrides, other_plant_overrides
 
 FloatArray = npt.NDArray[np.float64]
@@ -82,6 +84,28 @@ class Result:
     false_rejections: int
     samples: int
     missed_glitch_error: float
+    floor: float
+
+
+def oracle_floor(
+    est: ThrustEstimator, data: dict[str, FloatArray], mask: npt.NDArray[np.bool_], peak: float
+) -> float:
+    """The thrust NRMSE of the told tables read with perfect measurements: the better of c K_T(J) at
+    the plant's true J (true omega and disc inflow u_a) and the 001 map at the true omega and Q_p.
+    No estimator that is told these tables and no thrust does better than about this on the run (the
+    plant's curves are reshaped beyond them); an estimate below it is luck, not skill."""
+    tm = est.thrust_map
+    rho, d = tm.propeller.water_density, tm.propeller.diameter
+    t_j = np.empty(data["t"].size)
+    t_q = np.empty(data["t"].size)
+    for i, (w, qp, ua) in enumerate(
+        zip(data["omega"].tolist(), data["qp"].tolist(), data["ua"].tolist(), strict=True)
+    ):
+        cm = tm.curve_map(w)
+        t_j[i] = cm.kt_at(measured_advance_ratio(cm, ua, w)) * rho * d**4 * abs(w) * w / (4.0 * math.pi**2)
+        t_q[i] = tm.evaluate(w, qp).thrust
+    true = data["thrust"]
+    return min(_nrmse(t_j, true, mask, peak), _nrmse(t_q, true, mask, peak))
 
 
 def _warp(coeffs: dict[str, list[float]], rng: np.random.Generator) -> dict[str, list[float]]:
@@ -172,11 +196,11 @@ def _clean_run(case: dict[str, Any], duration: float, seed: int) -> dict[str, Fl
 
     def collect(step: SimulationStep) -> None:
         s = step.sample
-        rows.append((step.stamp_ns * 1e-9, s.omega, s.motor_torque, s.surge_speed, s.thrust))
+        rows.append((step.stamp_ns * 1e-9, s.omega, s.motor_torque, s.surge_speed, s.thrust, s.torque, s.u_a))
 
     run_simulation(params, spec, rate_hz=RATE_HZ, duration=duration, seed=seed, on_sample=collect)
     arr = np.array(rows, dtype=np.float64)
-    return {k: arr[:, i] for i, k in enumerate(("t", "omega", "qm", "u", "thrust"))}
+    return {k: arr[:, i] for i, k in enumerate(("t", "omega", "qm", "u", "thrust", "qp", "ua"))}
 
 
 def _estimator_params(case: dict[str, Any]) -> EstimatorParams:
@@ -260,6 +284,7 @@ def evaluate(seed: int, duration: float, aid: SpeedAidParams) -> Result:
         false,
         int(meas.shaft_ok.sum()),
         glitch_err,
+        oracle_floor(plain, data, mask, peak),
     )
 
 
@@ -271,12 +296,12 @@ def summary(rows: list[Result], label: str) -> None:
     """Median, 95th percentile and worst NRMSE of each estimate over ``rows``."""
     print(f"\n{label}: {len(rows)} plants; thrust NRMSE [% of max|T_p|], t >= {SETTLE_S:g} s")
     print(f"{'estimate':<12}{'median':>8}{'p95':>8}{'worst':>8}")
-    for name in ("e001", "eaid", "emap"):
+    for name in ("e001", "eaid", "emap", "floor"):
         v = np.array([getattr(r, name) for r in rows], dtype=np.float64)
         v = v[np.isfinite(v)]
         if v.size == 0:
             continue
-        label_ = {"e001": "001", "eaid": "speed aid", "emap": "speed map"}[name]
+        label_ = {"e001": "001", "eaid": "speed aid", "emap": "speed map", "floor": "floor"}[name]
         print(
             f"{label_:<12}{_pct(float(np.median(v))):>8}"
             f"{_pct(float(np.quantile(v, 0.95))):>8}{_pct(float(v.max())):>8}"
@@ -289,11 +314,13 @@ def targets(rows: list[Result]) -> None:
     poor = [r for r in rows if r.torque_level >= 0.15]
     if good:
         aid = np.array([r.eaid for r in good])
+        floor = np.array([r.floor for r in good])
         over = np.array([r.eaid - min(r.e001, r.emap) for r in good])
         print(
             f"\ngood torque signal (L <= 5 %, {len(good)} plants): "
             f"aided p95 {_pct(float(np.quantile(aid, 0.95)))} % "
-            f"(objective <= 3 %); aided - min(001, map) worst {100 * float(over.max()):+.2f} points "
+            f"(objective <= 3 %; the floor's p95 {_pct(float(np.quantile(floor, 0.95)))} %); "
+            f"aided - min(001, map) worst {100 * float(over.max()):+.2f} points "
             f"(objective <= +0.5), over it on {int(np.sum(over > 0.005))}"
         )
     if poor:
@@ -362,13 +389,13 @@ def main(argv: list[str] | None = None) -> int:
     if args.rows:
         print(
             f"\n{'seed':>5} {'scenario':<22}{'plant':>7}{'L':>6}{'001':>8}{'aid':>8}{'map':>8}"
-            f"{'spikes':>8}{'glitched':>9}{'false':>7}{'|e|glt':>8}"
+            f"{'spikes':>8}{'glitched':>9}{'false':>7}{'|e|glt':>8}{'floor':>8}"
         )
         for r in rows:
             print(
                 f"{r.seed:>5} {r.scenario:<22}{'other' if r.other else 'base':>7}{100 * r.torque_level:5.1f}%"
                 f"{_pct(r.e001):>8}{_pct(r.eaid):>8}{_pct(r.emap):>8}{r.spikes:>8}{r.glitches:>8}"
-                f"{r.false_rejections:>7}{_pct(r.missed_glitch_error):>8}"
+                f"{r.false_rejections:>7}{_pct(r.missed_glitch_error):>8}{_pct(r.floor):>8}"
             )
     summary(rows, args.which)
     targets(rows)
