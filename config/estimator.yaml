@@ -98,8 +98,8 @@
       spike_torque_floor: 0.5       # floor of the dynamic test's motor-torque jump bound [N m], > 0
       spike_max_time: 0.02          # longest time the dynamic test rejects samples in a row; a sample it would reject later than this after the last accepted one, close to the reading rejected before it (a new level), restarts the consumer from it [s], > 0
 
-    speed_aid:                      # speed-aided thrust map (S1-S13, extension)
-      enabled: false                # use the surge speed in the thrust map (S1-S13), true or false
+    speed_aid:                      # speed-aided thrust map (S1-S14, extension)
+      enabled: false                # use the surge speed in the thrust map (S1-S14), true or false
       sigma_torque: 0.005           # sigma_Q of the torque estimate in units of max|C_Q| q D (S4) [-], > 0
       sigma_wake: 0.1               # uncertainty of the told wake fraction (S3) [-], >= 0
       sigma_inflow: 0.1             # uncertainty of the inflow not proportional to U: log noise, waves, turbulence (S3) [m/s], > 0

@@ -359,7 +359,7 @@ def test_the_section_is_described_validated_and_off_by_default(params: Estimator
     aid = describe(SpeedAidParams)
     assert {k for k in keys if k.startswith("speed_aid.")} == {f"speed_aid.{k}" for k in aid}
     assert keys["speed_aid.enabled"].kind == "bool"
-    assert "S1-S13" in keys["speed_aid.enabled"].describe()
+    assert "S1-S14" in keys["speed_aid.enabled"].describe()
     assert params.speed_aid == SpeedAidParams()  # the shipped file lists the section, disabled
     assert EstimatorParams.from_mapping(params.to_mapping()) == params
     on = _with_aid(params, enabled=True, rise_time=2.0)

@@ -1,4 +1,4 @@
-"""Node thrust_estimator with speed_aid.enabled (MODEL.md S1-S13) in a private Context: it subscribes
+"""Node thrust_estimator with speed_aid.enabled (MODEL.md S1-S14) in a private Context: it subscribes
 to vessel/velocity for the aid, publishes estimates, and its diagnostics give the weight of the measured
 ratio."""
 

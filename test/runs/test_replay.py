@@ -78,7 +78,7 @@ def test_replay_bag_writes_what_it_estimates(sim_bag: Path, tmp_path: Path) -> N
     assert np.isfinite(res.accuracy[0].nrmse)
 
 
-# -- the speed aid (speed_aid.enabled, MODEL.md S1-S13) ----------------------------------------
+# -- the speed aid (speed_aid.enabled, MODEL.md S1-S14) ----------------------------------------
 
 
 @pytest.fixture(scope="module")

@@ -161,7 +161,7 @@ class EstimatorParams:
     )
     baseline: BaselineParams = section(BaselineParams, doc="C_T baseline", default_factory=BaselineParams)
     speed_aid: SpeedAidParams = section(
-        SpeedAidParams, doc="speed-aided thrust map (S1-S13, extension)", default_factory=SpeedAidParams
+        SpeedAidParams, doc="speed-aided thrust map (S1-S14, extension)", default_factory=SpeedAidParams
     )
     output: OutputParams = section(
         OutputParams, doc="smoothed estimate and noise of T_hat (extension)", default_factory=OutputParams

@@ -302,7 +302,7 @@ _IDLE = AidState(_NAN, _NAN, _NAN, _NAN, _NAN, _NAN, _NAN, 0.0, 0.0, 0.0, False)
 
 
 class SpeedAidedEstimator:
-    """The 001 estimator with the speed-aided map (S1–S13) on top; the same calls as ThrustEstimator.
+    """The 001 estimator with the speed-aided map (S1–S14) on top; the same calls as ThrustEstimator.
 
     ``SpeedAidedEstimator(params, aid)``; :meth:`update` returns the base
     :class:`~thrust_estimator.core.estimator.Estimate` with ``thrust``, ``j_hat`` and

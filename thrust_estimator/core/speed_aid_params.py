@@ -1,4 +1,4 @@
-"""The speed aid's settings (YAML ``speed_aid.*``, MODEL.md S1–S13): a section of
+"""The speed aid's settings (YAML ``speed_aid.*``, MODEL.md S1–S14): a section of
 :class:`~thrust_estimator.core.estimator.EstimatorParams`, in a module of its own so that the
 estimator's parameters can hold it without importing the aided estimator
 (:mod:`thrust_estimator.core.speed_aid`)."""
@@ -18,9 +18,9 @@ __all__ = ["SpeedAidParams"]
 @dataclass(frozen=True, slots=True)
 class SpeedAidParams:
     """Settings of the speed aid (YAML ``speed_aid.*``); it also uses ``baseline.wake_fraction``,
-    ``baseline.wake_fraction_reverse`` and ``baseline.max_age`` (docs/MODEL.md S1–S13)."""
+    ``baseline.wake_fraction_reverse`` and ``baseline.max_age`` (docs/MODEL.md S1–S14)."""
 
-    enabled: bool = param(False, kind="bool", doc="use the surge speed in the thrust map (S1-S13)")
+    enabled: bool = param(False, kind="bool", doc="use the surge speed in the thrust map (S1-S14)")
     sigma_torque: float = param(
         0.005,
         doc="sigma_Q of the torque estimate in units of max|C_Q| q D (S4)",

@@ -3,7 +3,7 @@
 Every ``shaft/state`` sample of the input (MCAP or sqlite3, as ``ros2 bag record`` writes them)
 goes through the same core as the live node
 (:func:`thrust_estimator.core.speed_aid.build_estimator`: the 001 ThrustEstimator, MODEL.md M17-M23,
-speed-aided with ``speed_aid.enabled``, S1-S13), in the bag's order, computed from ``header.stamp`` (never
+speed-aided with ``speed_aid.enabled``, S1-S14), in the bag's order, computed from ``header.stamp`` (never
 the record time).  The output is an MCAP bag (metadata version 9) holding
 
 - ``thrust/estimate`` (WrenchStamped): ``force.x`` = T_hat [N], ``torque.x`` = Qp_hat [N m],
