@@ -111,7 +111,8 @@
       torque_noise_gain: 2.0        # k_n of S4: sigma_Q includes k_n times the noise of the motor-torque channel learnt online (0: off) [-], >= 0
       calibration_time: 20.0        # time constant of the scale of sigma_Q^2 learnt so that the median of chi2(J*) is 0.455 (S11; 0: off) [s], >= 0
       inflow_calibration_time: 10.0 # time constant of the speed side's error learnt beyond sigma_inflow and sigma_wake from the torque innovation where K_Q is steep (S13; 0: off, the uncertainty of S3 as configured) [s], >= 0
-      fault_torque: 0.05            # sigma_f of S12: the torque error of an inflow fault, in units of max|C_Q| q D, against which a torque above the speed side's prediction within the told table is tested (.inf: the two-sided test of S8) [-], > 0
+      fault_torque: 0.05            # sigma_f of S12: the torque error of an inflow fault, in units of max|C_Q| q D, against which a torque above the speed side's prediction within the told table is tested (.inf: the test of S8) [-], > 0
+      loss_torque: 0.3              # sigma_l of S12: the torque error of a loss (ventilation, a thrust loss), in units of max|C_Q| q D, against which a torque below the speed side's prediction within the told table is tested (.inf: the test of S8) [-], > 0
 
     output:                         # smoothed estimate and noise of T_hat (extension)
       smoothing_time_constant: 0.0  # time constant tau of the first-order low-pass published on thrust/estimate_smoothed (its lag at low frequency is tau; 0: off, no such topic) [s], in [0, 10000]

@@ -491,6 +491,32 @@ def test_a_noisy_torque_above_the_prediction_is_not_a_fault(params: EstimatorPar
     assert out[0.05][0] < 0.8 * out[math.inf][0]
 
 
+def test_a_noisy_torque_below_the_prediction_is_not_a_loss(params: EstimatorParams) -> None:
+    """Q_m noisy by 30 % and drifting by 30 % (period 8 s) around the truth: with S12 on the loss side
+    too (``loss_torque`` 0.3) a torque below the prediction is tested against a loss of finite size,
+    so the consistent speed log keeps more weight and the thrust is closer than with S8 there
+    (``loss_torque: .inf``); a real loss still takes the weight away
+    (test_a_torque_loss_takes_the_weight_away, the default 0.3)."""
+    tmap = ThrustMap(params.propeller, params.thrust_map)
+    w, u = 60.0, 1.0
+    q_true = _torque(tmap, u, w)
+    q_f = float(params.shaft.friction.torque(w))
+    truth = _table_thrust(tmap, u, w)
+    out = {}
+    for loss in (0.3, math.inf):
+        rng = np.random.default_rng(9)
+        est = SpeedAidedEstimator(params, SpeedAidParams(enabled=True, loss_torque=loss))
+
+        def q_m(t: float, rng: np.random.Generator = rng) -> float:
+            drift = 0.3 * q_true * math.sin(2.0 * math.pi * t / 8.0)
+            return (q_true + drift + q_f + rng.normal(0.0, 0.3 * q_true)) / params.shaft.gear_ratio
+
+        thrust, weight = _run_signals(est, 4000, w, lambda _t: u, q_m)
+        out[loss] = (_rms(thrust[1000:], truth), float(np.mean(weight[1000:])))
+    assert out[0.3][1] > out[math.inf][1] + 0.01
+    assert out[0.3][0] < 0.95 * out[math.inf][0]
+
+
 def test_the_calibration_of_s11_follows_a_disagreement_larger_than_modelled(
     params: EstimatorParams,
 ) -> None:

@@ -319,7 +319,7 @@ def test_param_mapping_is_the_inverse_of_build_section() -> None:
     assert list(aid.to_mapping()) == [
         "enabled", "sigma_torque", "sigma_wake", "sigma_inflow", "inflow_learning_time",
         "fall_time", "rise_time", "fade_time", "speed_filter", "torque_noise_gain", "calibration_time",
-        "inflow_calibration_time", "fault_torque",
+        "inflow_calibration_time", "fault_torque", "loss_torque",
     ]  # fmt: skip
     for value in (friction, shaft, aid):
         assert type(value).from_mapping(value.to_mapping()) == value

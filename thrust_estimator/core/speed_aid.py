@@ -649,11 +649,14 @@ class SpeedAidedEstimator:
             j_f, chi2, c, excess = e.j_hat, _NAN, 0.0, 0.0
         kt_f, dkt = _value_slope(js, kts, j_f)
         kq_f, dkq = _value_slope(js, kqs, j_f)
-        if sq > 0.0 and excess > 0.0 and not math.isinf(p.fault_torque):
+        if sq > 0.0 and excess > 0.0:
             lo, hi = self._told_j[branch]
-            if lo < j_f < hi and abs(q_hat) > abs(g * kq_f):
-                # (S12) more torque than the speed side predicts, where the table is known: no loss
-                c = fault_consistency(excess, a_j, g * dkq / sq, sq, p.fault_torque * q_scale)
+            if lo < j_f < hi:
+                # (S12) where the table is known: more torque than the speed side predicts is an inflow
+                # fault of size fault_torque (no loss raises it), less a loss of size loss_torque
+                size = p.fault_torque if abs(q_hat) > abs(g * kq_f) else p.loss_torque
+                if not math.isinf(size):
+                    c = fault_consistency(excess, a_j, g * dkq / sq, sq, size * q_scale)
         gb = cm.gqt_bounded(j_f)
         kappa = torque_share(g / d * dkt, g * gb * dkq, gb, a_j, g * dkq / sq, sq) if sq > 0.0 else 1.0
         t_f = g / d * kt_f + kappa * gb * (q_hat - g * kq_f)

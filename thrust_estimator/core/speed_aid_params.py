@@ -91,7 +91,17 @@ class SpeedAidParams:
         0.05,
         doc="sigma_f of S12: the torque error of an inflow fault, in units of max|C_Q| q D, against "
         "which a torque above the speed side's prediction within the told table is tested "
-        "(.inf: the two-sided test of S8)",
+        "(.inf: the test of S8)",
+        unit="-",
+        low=0.0,
+        low_open=True,
+        high=math.inf,
+    )
+    loss_torque: float = param(
+        0.3,
+        doc="sigma_l of S12: the torque error of a loss (ventilation, a thrust loss), in units of "
+        "max|C_Q| q D, against which a torque below the speed side's prediction within the told table "
+        "is tested (.inf: the test of S8)",
         unit="-",
         low=0.0,
         low_open=True,
