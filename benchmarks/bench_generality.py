@@ -1,6 +1,6 @@
 """Generality: the 001 scheme, the speed aid and the speed map on randomised plants and sensors.
 
-    .venv/bin/python benchmarks/bench_generality.py [--plants 120] [--duration 20] [--jobs 2]
+    .venv/bin/python benchmarks/bench_generality.py [--plants 400] [--duration 20] [--jobs 2]
                                                     [--set tuning|held-out|all] [--quick]
 
 Each plant is drawn from its seed (``numpy.random.default_rng(seed)``), and the estimators are told
@@ -22,19 +22,19 @@ shaft and friction, a wake fraction.  What the plant really is differs from that
 - the motion: one of the open-loop scenarios (open-water trapezoid, sinusoid and test, wake screen,
   waves), the first ``--duration`` seconds, 200 Hz.
 
-Seeds first-seed .. first-seed+plants-1.  The tuning set (where defaults may be chosen) is the even
-seeds below :data:`HELD_OUT_FIRST` (``--set tuning``: 0 .. 118 by default); the held-out set
+Seeds first-seed .. first-seed+plants-1. The tuning set (where defaults may be chosen) is the even
+seeds below :data:`HELD_OUT_FIRST` (``--set tuning``: 0 .. 398 by default); the held-out set
 (reported) is the odd seeds from :data:`HELD_OUT_FIRST` on, on which no default was ever chosen.
-``--set held-out`` starts at :data:`REPORTED_FIRST` (3001 .. 3119 by default): seeds 1001 .. 1119
-and 2001 .. 2119 were reported once each, for earlier defaults, and are no longer unseen.  (The odd
-seeds below 1000 were once looked at while a default was chosen: they are neither set.) The glitch
-line: the glitched samples (omega or Q_m), how many the estimator counted (``spike_*``), the samples
-it rejected with no glitch at or just before them (false rejections, in % of the run), and how far
-the worst |T_hat - T| within 0.1 s of a glitch exceeds the worst |T_hat - T| elsewhere in the run
-(``e+glt``).  Thrust NRMSE = RMS(T_est - T_p) / max|T_p| over t >= 2 s.  "floor"
-(:func:`oracle_floor`) is the told tables read with perfect measurements, the better of the true J
-and the true Q_p.  "map" is the C_T speed map (001's T_pCT from omega and the logged U with the told
-wake, M5-M10).  Good torque signal: L <= 5 %; poor: L >= 15 %.
+``--set held-out`` starts at :data:`REPORTED_FIRST` (4001 .. 4399 by default): seeds 1001 .. 1119,
+2001 .. 2119 and 3001 .. 3119 were reported once each, for earlier defaults, and are no longer
+unseen. (The odd seeds below 1000 were once looked at while a default was chosen: they are neither
+set.) The glitch line: the glitched samples (omega or Q_m), how many the estimator counted
+(``spike_*``), the samples it rejected with no glitch at or just before them (false rejections, in %
+of the run), and how far the worst |T_hat - T| within 0.1 s of a glitch exceeds the worst |T_hat -
+T| elsewhere in the run (``e+glt``). Thrust NRMSE = RMS(T_est - T_p) / max|T_p| over t >= 2 s.
+"floor" (:func:`oracle_floor`) is the told tables read with perfect measurements, the better of the
+true J and the true Q_p. "map" is the C_T speed map (001's T_pCT from omega and the logged U with
+the told wake, M5-M10). Good torque signal: L <= 5 %; poor: L >= 15 %.
 """
 
 from __future__ import annotations
@@ -63,7 +63,7 @@ SETTLE_S = 2.0
 RATE_HZ = 200.0
 HELD_OUT_FIRST = 1000
 """The first seed of the held-out family; tuning seeds lie below it."""
-REPORTED_FIRST = 3000
+REPORTED_FIRST = 4000
 """The first seed of ``--set held-out`` by default: the held-out seeds not yet reported."""
 SCENARIOS = ("open_water_trapezoid", "open_water_sinusoid", "open_water_test", "wake_screen", "waves")
 
@@ -344,7 +344,7 @@ def select_seeds(span: range, which: str) -> list[int]:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0] if __doc__ else None)
-    ap.add_argument("--plants", type=int, default=120, help="seeds first .. first+plants-1 (default 120)")
+    ap.add_argument("--plants", type=int, default=400, help="seeds first .. first+plants-1 (default 400)")
     ap.add_argument(
         "--first-seed",
         type=int,
