@@ -11,7 +11,7 @@
       diameter: 0.25                # D [m], in [0.01, 20]
       water_density: 1000.0         # rho [kg/m^3], in [600, 1500]
       forward:                      # K_T, K_Q tables for omega >= 0 (M2-M3)
-        # advance ratios J of the table [-], each in [-1000, 1000], strictly increasing
+        # advance ratios J of the table [-], each in [-1000, 1000], strictly increasing, steps of at least 1e-06
         j: [-1.5, -1.45, -1.4, -1.35, -1.3, -1.25,
             -1.2, -1.15, -1.1, -1.05, -1.0, -0.95,
             -0.9, -0.85, -0.8, -0.75, -0.7, -0.65,
@@ -42,7 +42,7 @@
              0.03695285966, 0.03401064156, 0.03097004467, 0.02780204945, 0.02448038827, 0.02098174861,
              0.01728588528, 0.01337586145, 0.009238431526, 0.004864433057, 0.0002489950756]
       reverse:                      # K_T, K_Q tables for omega < 0 (M2-M3)
-        # advance ratios J of the table [-], each in [-1000, 1000], strictly increasing
+        # advance ratios J of the table [-], each in [-1000, 1000], strictly increasing, steps of at least 1e-06
         j: [-1.5, -1.45, -1.4, -1.35, -1.3, -1.25,
             -1.2, -1.15, -1.1, -1.05, -1.0, -0.95,
             -0.9, -0.85, -0.8, -0.75, -0.7, -0.65,

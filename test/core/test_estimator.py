@@ -743,6 +743,7 @@ def test_the_estimate_is_clamped_to_the_physically_possible_range() -> None:
     prop = params.propeller
     kq = max(abs(float(x)) for c in (prop.forward, prop.reverse) for x in c.kq)
     assert q_max == pytest.approx(kq * prop.water_density * prop.diameter**5 * 28.0**2 / (4 * math.pi**2))
+    assert output_limits(prop, 2.4e154) == (math.inf, math.inf)  # beyond sqrt(max float): no bound, no raise
     # the drive at its torque limit while the speed reading stays at 25 rad/s: Qp_hat -> R_gb Q_m - Q_f
     out = [est.update(k * 0.005, 25.0, 4.9) for k in range(400)]
     assert all(e is not None for e in out)

@@ -140,6 +140,16 @@ def test_curve_validation_names_field_value_rule() -> None:
     with pytest.raises(ParameterError) as err:
         OpenWaterCurve.from_mapping({"j": [0.0, 1.0], "kt": [1, 2, 3], "kq": [1, 2]}, "propeller.reverse")
     assert err.value.name == "propeller.reverse.kt"
+    with pytest.raises(ParameterError) as err:  # steps below 1e-6: no measurement, and S5 overflows
+        OpenWaterCurve.from_mapping(
+            {"j": [0.0, 1e-7, 0.2], "kt": [1, 2, 3], "kq": [1, 2, 3]}, "propeller.forward"
+        )
+    assert err.value.name == "propeller.forward.j[1]"
+    assert "at least 1e-06 above the previous value" in str(err.value)
+    assert (
+        OpenWaterCurve.from_mapping({"j": [0.0, 2e-6, 0.2], "kt": [1, 2, 3], "kq": [1, 2, 3]}, "p").j[1]
+        == 2e-6
+    )
     with pytest.raises(ParameterError) as err:
         OpenWaterCurve.from_mapping({"j": [0.0, 1.0], "kt": [1, float("nan")], "kq": [1, 2]}, "p.forward")
     assert err.value.name == "p.forward.kt[1]"

@@ -156,6 +156,14 @@ def test_fuse_ratio_limits() -> None:
     assert ratio_weight(0.0, 0.25, 0.1) == 0.0  # omega_hat = 0: the measured ratio has no weight
 
 
+def test_fuse_ratio_stays_on_a_segment_too_steep_for_its_cost() -> None:
+    """A segment so steep against sigma_q that s^2 overflows gives a J on it, not NaN."""
+    js, kqs = [0.0, 1e-6, 1.0], [0.0, 1e300, 1e300]
+    j, chi2 = fuse_ratio(js, kqs, 0.5, 1.0, 1e10, 1.0, 1e-10, 0.5e-6)
+    assert 0.0 <= j <= 1e-6
+    assert not math.isnan(chi2)
+
+
 def test_torque_share_between_speed_and_torque() -> None:
     # torque exact (sigma_q -> 0): the M21 form (kappa = 1); torque noisy: the table thrust (kappa -> 0)
     assert torque_share(-10.0, -8.0, 26.0, 100.0, 3.0, 1e-9) == 1.0

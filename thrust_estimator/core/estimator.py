@@ -253,7 +253,8 @@ def output_limits(propeller: OpenWaterPropeller, max_speed: float) -> tuple[floa
         return math.inf, math.inf
     kt = max(float(abs(x)) for table in (propeller.forward, propeller.reverse) for x in table.kt)
     kq = max(float(abs(x)) for table in (propeller.forward, propeller.reverse) for x in table.kq)
-    c = propeller.water_density * propeller.diameter**4 * max_speed**2 / (4.0 * math.pi**2)
+    # max_speed * max_speed, not ** 2: a bound beyond sqrt(max float) gives inf (no bound), not OverflowError
+    c = propeller.water_density * propeller.diameter**4 * (max_speed * max_speed) / (4.0 * math.pi**2)
     return kt * c, kq * c * propeller.diameter
 
 

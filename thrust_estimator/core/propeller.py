@@ -22,6 +22,7 @@ from thrust_estimator.core.validation import (
     ADVANCE_RATIO_RANGE,
     COEFFICIENT_RANGE,
     DIAMETER_RANGE,
+    MIN_J_STEP,
     WATER_DENSITY_RANGE,
     build_section,
     check_fields,
@@ -273,7 +274,7 @@ class OpenWaterCurve:
         unit="-",
         kind="float_array",
         min_len=2,
-        rule="strictly increasing",
+        rule="strictly increasing, steps of at least 1e-06",
         low=ADVANCE_RATIO_RANGE[0],
         high=ADVANCE_RATIO_RANGE[1],
     )
@@ -298,7 +299,7 @@ class OpenWaterCurve:
 
     def __post_init__(self) -> None:
         check_fields(self)
-        strictly_increasing("j", self.j)
+        strictly_increasing("j", self.j, MIN_J_STEP)
         same_length(j=self.j, kt=self.kt, kq=self.kq)
         for name, table in (("kt", self.kt), ("kq", self.kq)):
             if not table.any():  # M19-M23 divide by K_Q and invert K_T / K_Q: a table of zeros has no map

@@ -123,6 +123,8 @@ def fuse_ratio(
         e0 = (g * k0 - torque_hat) / sigma_q
         den = a + s * s
         j = (a * j_m - s * e0 + s * s * j0) / den if den > 0.0 else min(max(start, j0), j1)
+        if j != j:  # s^2 overflowed (a segment far steeper than the torque's uncertainty): stay on it
+            j = min(max(start, j0), j1)
         if j < j0:
             if i == 0 or moved > 0:
                 j = j0

@@ -69,6 +69,9 @@ GEAR_RATIO_RANGE: Final = (1.0e-3, 1.0e3)
 """R_gb [-]: any gearbox, either way round."""
 ADVANCE_RATIO_RANGE: Final = (-1.0e3, 1.0e3)
 """Each J of an open-water table [-] (the tables extended across the beta arcs reach |J| ~ 250)."""
+MIN_J_STEP: Final = 1.0e-6
+"""The least step between neighbouring J of an open-water table [-]: a finer table is no measurement, and
+the slopes of its segments overflow the speed aid's fused cost (S5)."""
 COEFFICIENT_RANGE: Final = (-1.0e7, 1.0e7)
 """Each K_T, K_Q of an open-water table [-] (K ~ C_T J^2 on the extended tables: ~1e5 at |J| = 250)."""
 
@@ -165,13 +168,21 @@ def finite_series(name: str, values: Any) -> FloatArray:
     return arr
 
 
-def strictly_increasing(name: str, arr: FloatArray) -> FloatArray:
-    """Refuse an array that is not strictly increasing; name the first bad index."""
+def strictly_increasing(name: str, arr: FloatArray, min_step: float = 0.0) -> FloatArray:
+    """Refuse an array that is not strictly increasing by more than ``min_step`` between neighbours;
+    name the first bad index."""
     steps = np.diff(arr)
     if (steps <= 0).any():
         i = int(np.argmax(steps <= 0)) + 1
         raise ParameterError(
             f"{name}[{i}]", float(arr[i]), f"must be strictly increasing (previous value {arr[i - 1]:g})"
+        )
+    if min_step > 0.0 and (steps < min_step).any():
+        i = int(np.argmax(steps < min_step)) + 1
+        raise ParameterError(
+            f"{name}[{i}]",
+            float(arr[i]),
+            f"must be at least {min_step:g} above the previous value ({arr[i - 1]:g})",
         )
     return arr
 
