@@ -327,6 +327,7 @@ class SpeedAidedEstimator:
         "_mu_s",
         "_q_pred",
         "_q_ref_c",
+        "_shaft_t",
         "_sq",
         "_su",
         "_surge",
@@ -335,10 +336,8 @@ class SpeedAidedEstimator:
         "_tables",
         "_tau_obs",
         "_tn",
-        "_tn_t",
         "_told_j",
         "_ua_f",
-        "_wb_t",
         "_weight",
         "aid",
     )
@@ -365,9 +364,8 @@ class SpeedAidedEstimator:
         self._weight = 0.0
         self._last_t = math.nan
         self._tn = TorqueNoise(params.shaft)
-        self._tn_t = math.nan
+        self._shaft_t = math.nan  # stamp of the last accepted shaft sample (S4, S14)
         self._blend = SpeedBlend()
-        self._wb_t = math.nan
         self._sq = math.nan
         self._lam = 1.0
         self._du2 = 0.0
@@ -482,7 +480,7 @@ class SpeedAidedEstimator:
         self._avail = self._weight = 0.0
         self._tn.reset()
         self._blend.reset()
-        self._tn_t = self._sq = self._su = self._wb_t = math.nan
+        self._shaft_t = self._sq = self._su = math.nan
         self._lam = 1.0
         self._du2 = self._mu_n = self._mu_s = 0.0
         self._eta, self._sxx, self._sxy = [1.0, 1.0], [0.0, 0.0], [0.0, 0.0]
@@ -500,14 +498,13 @@ class SpeedAidedEstimator:
         e = self._base.update(stamp_s, omega, motor_torque)
         if e is None or not self._aid.enabled:
             return e
+        dt = stamp_s - self._shaft_t if not e.reinitialised else 0.0
+        self._shaft_t = stamp_s
+        if dt != dt:
+            dt = 0.0
         if self._aid.torque_noise_gain > 0.0:
-            dt = stamp_s - self._tn_t if not e.reinitialised else 0.0
-            self._tn_t = stamp_s
-            self._tn.update(dt if dt == dt else 0.0, omega, motor_torque)
-        dt_b = stamp_s - self._wb_t if not e.reinitialised else 0.0
-        self._wb_t = stamp_s
-        w_s = self._blend.update(dt_b if dt_b == dt_b else 0.0, omega, e.omega_hat)
-        return self._aided(e, w_s)
+            self._tn.update(dt, omega, motor_torque)
+        return self._aided(e, self._blend.update(dt, omega, e.omega_hat))
 
     def _learn(
         self,
