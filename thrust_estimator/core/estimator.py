@@ -21,6 +21,7 @@ import bisect
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, fields
+from statistics import median
 from typing import Any, NamedTuple
 
 from thrust_estimator.core.beta_arcs import arc_ct, uncovered_arcs
@@ -549,9 +550,7 @@ class ThrustEstimator:
             q_last = dyn.q_last
             sigmas = dyn.sigmas
             ts = dyn.torque_scale
-            ordered = sorted(dyn._torques)
-            n = len(ordered)
-            q_med = ordered[n // 2] if n % 2 else 0.5 * (ordered[n // 2 - 1] + ordered[n // 2])
+            q_med = median(dyn._torques)  # ShaftSampleTest.q_median (never empty here)
             d_q = qm - q_med
             if abs(d_q) > sigmas * (MAD_TO_SIGMA * ts.median) + dyn.torque_floor:  # a jump: held
                 return self.update_reference(t, w, qm)
@@ -609,9 +608,7 @@ class ThrustEstimator:
             q_bar = 0.5 * (q_last + qm)
             loads = dyn._loads
             loads.append(rgb * q_bar - jm * (w - dyn.omega_last) / dt)
-            ordered = sorted(loads)
-            n = len(ordered)
-            load = ordered[n // 2] if n % 2 else 0.5 * (ordered[n // 2 - 1] + ordered[n // 2])
+            load = median(loads)
             dyn.slope = (rgb * q_bar - load) / jm
             dyn.q_bar = q_bar
             dyn._torques.append(qm)

@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
+from statistics import median
 from typing import Final
 
 __all__ = [
@@ -209,9 +210,7 @@ class ShaftSampleTest:
         rgb, jm = self.gear_ratio, self.inertia
         loads = self._loads
         loads.append(rgb * q_bar - jm * (omega - self.omega_last) / dt)
-        ordered = sorted(loads)
-        n = len(ordered)
-        load = ordered[n // 2] if n % 2 else 0.5 * (ordered[n // 2 - 1] + ordered[n // 2])
+        load = median(loads)
         self.slope = (rgb * q_bar - load) / jm
         self.q_bar = q_bar
         self._torques.append(motor_torque)
@@ -229,11 +228,7 @@ class ShaftSampleTest:
     @property
     def q_median(self) -> float:
         """The median of the last accepted motor torques (NaN before the first)."""
-        ordered = sorted(self._torques)
-        n = len(ordered)
-        if n == 0:
-            return math.nan
-        return ordered[n // 2] if n % 2 else 0.5 * (ordered[n // 2 - 1] + ordered[n // 2])
+        return median(self._torques) if self._torques else math.nan
 
     def reject(self, omega: float, dt: float) -> bool:
         """``omega`` failed the test ``dt`` [s] after the last accepted sample: True when the consumer
