@@ -473,28 +473,35 @@ def test_a_noisy_drifting_torque_signal_loses_its_weight_to_the_speed(params: Es
     assert float(str(diag["speed_aid.sigma_q_n_m"])) >= 3.0 * noise
 
 
+def _drifting_torque_run(
+    params: EstimatorParams, w: float, u: float, noise: float, aid: SpeedAidParams
+) -> tuple[float, float]:
+    """(RMS thrust error [N], mean weight) after the first 5 s of 20 s at omega = ``w`` and a true
+    speed log ``u``, with Q_m around the truth drifting by 30 % (period 8 s) and noisy by ``noise``
+    of it (seed 9)."""
+    tmap = ThrustMap(params.propeller, params.thrust_map)
+    q_true = _torque(tmap, u, w)
+    q_f = float(params.shaft.friction.torque(w))
+    rng = np.random.default_rng(9)
+
+    def q_m(t: float) -> float:
+        drift = 0.3 * q_true * math.sin(2.0 * math.pi * t / 8.0)
+        return (q_true + drift + q_f + rng.normal(0.0, noise * q_true)) / params.shaft.gear_ratio
+
+    thrust, weight = _run_signals(SpeedAidedEstimator(params, aid), 4000, w, lambda _t: u, q_m)
+    return _rms(thrust[1000:], _table_thrust(tmap, u, w)), float(np.mean(weight[1000:]))
+
+
 def test_a_noisy_torque_above_the_prediction_is_not_a_fault(params: EstimatorParams) -> None:
     """Q_m noisy by 10 % and drifting by 30 % (period 8 s) around the truth: with S12 a torque above
     the speed side's prediction is tested against an inflow fault of the size ``fault_torque``, so the
-    consistent speed log keeps more weight and the thrust is closer than with the two-sided test of S8
+    consistent speed log keeps more weight and the thrust is closer than with the test of S8 there
     (``fault_torque: .inf``); a torque loss still takes the weight away
     (test_a_torque_loss_takes_the_weight_away)."""
-    tmap = ThrustMap(params.propeller, params.thrust_map)
-    w, u = 40.0, 0.5
-    q_true = _torque(tmap, u, w)
-    q_f = float(params.shaft.friction.torque(w))
-    truth = _table_thrust(tmap, u, w)
-    out = {}
-    for fault in (0.05, math.inf):
-        rng = np.random.default_rng(9)
-        est = SpeedAidedEstimator(params, SpeedAidParams(enabled=True, fault_torque=fault))
-
-        def q_m(t: float, rng: np.random.Generator = rng) -> float:
-            drift = 0.3 * q_true * math.sin(2.0 * math.pi * t / 8.0)
-            return (q_true + drift + q_f + rng.normal(0.0, 0.1 * q_true)) / params.shaft.gear_ratio
-
-        thrust, weight = _run_signals(est, 4000, w, lambda _t: u, q_m)
-        out[fault] = (_rms(thrust[1000:], truth), float(np.mean(weight[1000:])))
+    out = {
+        fault: _drifting_torque_run(params, 40.0, 0.5, 0.1, SpeedAidParams(enabled=True, fault_torque=fault))
+        for fault in (0.05, math.inf)
+    }
     assert out[0.05][1] > out[math.inf][1] + 0.1
     assert out[0.05][0] < 0.8 * out[math.inf][0]
 
@@ -505,22 +512,10 @@ def test_a_noisy_torque_below_the_prediction_is_not_a_loss(params: EstimatorPara
     so the consistent speed log keeps more weight and the thrust is closer than with S8 there
     (``loss_torque: .inf``); a real loss still takes the weight away
     (test_a_torque_loss_takes_the_weight_away, the default 0.3)."""
-    tmap = ThrustMap(params.propeller, params.thrust_map)
-    w, u = 60.0, 1.0
-    q_true = _torque(tmap, u, w)
-    q_f = float(params.shaft.friction.torque(w))
-    truth = _table_thrust(tmap, u, w)
-    out = {}
-    for loss in (0.3, math.inf):
-        rng = np.random.default_rng(9)
-        est = SpeedAidedEstimator(params, SpeedAidParams(enabled=True, loss_torque=loss))
-
-        def q_m(t: float, rng: np.random.Generator = rng) -> float:
-            drift = 0.3 * q_true * math.sin(2.0 * math.pi * t / 8.0)
-            return (q_true + drift + q_f + rng.normal(0.0, 0.3 * q_true)) / params.shaft.gear_ratio
-
-        thrust, weight = _run_signals(est, 4000, w, lambda _t: u, q_m)
-        out[loss] = (_rms(thrust[1000:], truth), float(np.mean(weight[1000:])))
+    out = {
+        loss: _drifting_torque_run(params, 60.0, 1.0, 0.3, SpeedAidParams(enabled=True, loss_torque=loss))
+        for loss in (0.3, math.inf)
+    }
     assert out[0.3][1] > out[math.inf][1] + 0.01
     assert out[0.3][0] < 0.95 * out[math.inf][0]
 
