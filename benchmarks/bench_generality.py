@@ -55,7 +55,8 @@ from _common import cpu_model
 from thrust_estimator import config
 from thrust_estimator.core.estimator import BaselineParams, EstimatorParams, ThrustEstimator
 from thrust_estimator.core.plant.sensors import SensorParams, measure_series
-from thrust_estimator.core.speed_aid import SpeedAidedEstimator, SpeedAidParams, measured_advance_ratio
+from thrust_estimator.core.propeller import OpenWaterPropeller
+from thrust_estimator.core.speed_aid import SpeedAidedEstimator, SpeedAidParams
 from thrust_estimator.testing.other_plant import other_estimator_overrides, other_plant_overrides
 
 FloatArray = npt.NDArray[np.float64]
@@ -95,15 +96,12 @@ def oracle_floor(
     No estimator that is told these tables and no thrust does better than about this on the run (the
     plant's curves are reshaped beyond them); an estimate below it is luck, not skill."""
     tm = est.thrust_map
-    rho, d = tm.propeller.water_density, tm.propeller.diameter
-    t_j = np.empty(data["t"].size)
-    t_q = np.empty(data["t"].size)
-    for i, (w, qp, ua) in enumerate(
-        zip(data["omega"].tolist(), data["qp"].tolist(), data["ua"].tolist(), strict=True)
-    ):
-        cm = tm.curve_map(w)
-        t_j[i] = cm.kt_at(measured_advance_ratio(cm, ua, w)) * rho * d**4 * abs(w) * w / (4.0 * math.pi**2)
-        t_q[i] = tm.evaluate(w, qp).thrust
+    told = OpenWaterPropeller(
+        tm.propeller.diameter, tm.propeller.water_density, tm.forward.curve, tm.reverse.curve
+    )  # the tables as the map reads them, extended across the beta arcs
+    t_j = told.thrust_torque(data["ua"], data["omega"])[0]
+    pairs = zip(data["omega"].tolist(), data["qp"].tolist(), strict=True)
+    t_q = np.array([tm.evaluate(w, qp).thrust for w, qp in pairs])
     true = data["thrust"]
     return min(_nrmse(t_j, true, mask, peak), _nrmse(t_q, true, mask, peak))
 
