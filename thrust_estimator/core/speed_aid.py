@@ -513,7 +513,7 @@ class SpeedAidedEstimator:
         kqs: list[float],
         j_f: float,
         ua: float,
-        w_hat: float,
+        w_s: float,
         d: float,
         g: float,
         q_hat: float,
@@ -522,9 +522,9 @@ class SpeedAidedEstimator:
         dt: float,
     ) -> None:
         """(S10) the inflow factor eta: u_t = eta (1 - w) U, least squares over ``inflow_learning_time``,
-        u_t = J_t omega_hat D / 2 pi from the torque-only inverse on the branch of J* (S5 with a = 0),
-        weighted by the torque's share of the information where K_Q is steep."""
-        if w_hat == 0.0:  # the torque says nothing of u_a at omega = 0
+        u_t = J_t omega_s D / 2 pi (omega_s of S14) from the torque-only inverse on the branch of J*
+        (S5 with a = 0), weighted by the torque's share of the information where K_Q is steep."""
+        if w_s == 0.0:  # the torque says nothing of u_a at omega = 0
             return
         j_t, e2 = fuse_ratio(js, kqs, j_f, 0.0, g, q_hat, sq, j_f)
         if e2 > 1.0:  # no J on this branch explains the torque (a loss, the clamp): nothing to learn
@@ -532,7 +532,7 @@ class SpeedAidedEstimator:
         dkq = _value_slope(js, kqs, j_t)[1]
         s = g * dkq / sq
         phi = s * s / (a_j + s * s) if a_j + s * s > 0.0 else 0.0
-        u_t = advance_speed_estimate(j_t, w_hat, d)
+        u_t = advance_speed_estimate(j_t, w_s, d)
         p = self._aid
         k = math.exp(-dt / p.inflow_learning_time)
         sxx, sxy = self._sxx[side], self._sxy[side]
@@ -593,10 +593,10 @@ class SpeedAidedEstimator:
             self.aid = AidState(e.thrust, _NAN, _NAN, e.j_hat, _NAN, e.j_hat, _NAN, 0.0, 0.0, 0.0, fresh)
             return e
         # the speed is fresh or fading out: the last filtered inflow is used until the fade ends
-        # the speed side reads omega_s of SpeedBlend (S1): omega_hat carries the torque channel's error
-        w_hat, q_hat, ua = omega_s, e.torque, self._ua_f
-        cm = self._base.thrust_map.curve_map(w_hat)
-        branch = 0 if w_hat >= 0.0 else 1
+        # the speed side reads omega_s of SpeedBlend (S14): omega_hat carries the torque channel's error
+        w_s, q_hat, ua = omega_s, e.torque, self._ua_f
+        cm = self._base.thrust_map.curve_map(w_s)
+        branch = 0 if w_s >= 0.0 else 1
         js, kqs, kts = self._tables[branch]
         d = cm.diameter
         side = 0 if ua >= 0.0 else 1
@@ -604,12 +604,12 @@ class SpeedAidedEstimator:
         su0 = math.hypot(p.sigma_wake * ua / (1.0 - wake), p.sigma_inflow)
         su = math.sqrt(su0 * su0 + self._du2) if self._du2 > 0.0 else su0  # S13: the learnt excess
         self._su = su
-        a_j = ratio_weight(w_hat, d, su)
-        g = self._density * d**5 * abs(w_hat) * w_hat / (4.0 * math.pi**2)  # c D of M19 [N m]
-        tip = 0.35 * d * w_hat
+        a_j = ratio_weight(w_s, d, su)
+        g = self._density * d**5 * abs(w_s) * w_s / (4.0 * math.pi**2)  # c D of M19 [N m]
+        tip = 0.35 * d * w_s
         ua_raw = ua
         ua = ua * self._eta[side]
-        j_m = measured_advance_ratio(cm, ua, w_hat)
+        j_m = measured_advance_ratio(cm, ua, w_s)
         q_scale = self._q_ref_c * 0.5 * self._density * (ua * ua + tip * tip) * self._a0 * d  # C_Q,ref q D
         sq0 = p.sigma_torque * q_scale
         q_pred = g * interp_clamped(j_m, js, kqs)  # the torque the speed side predicts (S4)
@@ -639,10 +639,10 @@ class SpeedAidedEstimator:
             if p.calibration_time > 0.0 and fresh and dt > 0.0 and ext > 0.0:
                 self._calibrate(chi2, dt)
             if fresh and p.inflow_learning_time > 0.0 and dt > 0.0:
-                self._learn(side, js, kqs, j_f, ua_raw, w_hat, d, g, q_hat, sq, a_j, dt)
-            if fresh and p.inflow_calibration_time > 0.0 and dt > 0.0 and w_hat != 0.0:
-                # (S13) h = dQ/du_a at J_m: c D K_Q'(J_m) 2 pi / (|omega_hat| D)
-                hs = g * _value_slope(js, kqs, j_m)[1] * 2.0 * math.pi / (abs(w_hat) * d)
+                self._learn(side, js, kqs, j_f, ua_raw, w_s, d, g, q_hat, sq, a_j, dt)
+            if fresh and p.inflow_calibration_time > 0.0 and dt > 0.0 and w_s != 0.0:
+                # (S13) h = dQ/du_a at J_m: c D K_Q'(J_m) 2 pi / (|omega_s| D)
+                hs = g * _value_slope(js, kqs, j_m)[1] * 2.0 * math.pi / (abs(w_s) * d)
                 self._calibrate_inflow(q_hat - q_pred, sq, hs, su0, dt)
         else:  # no flow and no shaft speed: nothing to weigh
             j_f, chi2, c, excess = e.j_hat, _NAN, 0.0, 0.0
