@@ -104,6 +104,7 @@
       sigma_wake: 0.1               # uncertainty of the told wake fraction (S3) [-], >= 0
       sigma_inflow: 0.1             # uncertainty of the inflow not proportional to U: log noise, waves, turbulence (S3) [m/s], > 0
       inflow_learning_time: 10.0    # time constant of the least-squares inflow factor (S10; 0: off, the told wake is used) [s], >= 0
+      torque_drift: 0.5             # k_d of S10: the slow error (drift, bias) of the motor-torque channel in units of its learnt noise, which no window averages out; it limits what the inflow factor learns from the torque (0: off) [-], >= 0
       fall_time: 0.0                # time constant of the weight when consistency drops (S8) [s], >= 0
       rise_time: 1.0                # time constant of the weight when consistency returns (S8) [s], >= 0
       fade_time: 0.5                # time over which the weight fades in/out when the surge speed turns fresh/stale (S7) [s], > 0

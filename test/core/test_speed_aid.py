@@ -355,6 +355,35 @@ def test_a_wrong_wake_is_learnt_where_k_q_is_steep(params: EstimatorParams) -> N
     assert thrust[-1] == pytest.approx(_table_thrust(tmap, 0.9, 30.0), rel=1e-2)  # observer bias 0.37 %
 
 
+def _biased_torque_eta(params: EstimatorParams, aid: SpeedAidParams) -> tuple[float, float]:
+    """(eta ahead, RMS thrust error [N] over the last 10 s) after 30 s at omega = 40 rad/s and a true
+    log of 0.5 m/s, the wake told right, with Q_m 10 % above the truth and noisy by 20 % of it
+    (seed 5)."""
+    tmap = ThrustMap(params.propeller, params.thrust_map)
+    q_true = _torque(tmap, 0.5, 40.0)
+    q_f = float(params.shaft.friction.torque(40.0))
+    rng = np.random.default_rng(5)
+
+    def q_m(_t: float) -> float:
+        return (1.1 * q_true + q_f + rng.normal(0.0, 0.2 * q_true)) / params.shaft.gear_ratio
+
+    est = SpeedAidedEstimator(params, aid)
+    thrust, _ = _run_signals(est, 6000, 40.0, lambda _t: 0.5, q_m)
+    return est.inflow_factor[0], _rms(thrust[4000:], _table_thrust(tmap, 0.5, 40.0))
+
+
+def test_a_biased_noisy_torque_does_not_teach_a_wake(params: EstimatorParams) -> None:
+    """A torque signal 10 % high and noisy by 20 %, the wake told right: without ``torque_drift``
+    (S10) the inflow factor learns the torque's bias as a wake error; with it (0.5, the default)
+    the slow error it allows the noisy channel, shared by the whole window, keeps eta near 1, and
+    the thrust closer to the truth."""
+    eta_off, err_off = _biased_torque_eta(params, SpeedAidParams(enabled=True, torque_drift=0.0))
+    eta_on, err_on = _biased_torque_eta(params, SpeedAidParams(enabled=True))
+    assert abs(eta_off - 1.0) > 0.1
+    assert abs(eta_on - 1.0) < 0.5 * abs(eta_off - 1.0)
+    assert err_on < 0.6 * err_off
+
+
 # -- the speed_aid section of EstimatorParams, the factory, the diagnostics ---------------------
 
 

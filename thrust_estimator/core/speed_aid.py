@@ -327,6 +327,7 @@ class SpeedAidedEstimator:
         "_mu_s",
         "_q_pred",
         "_q_ref_c",
+        "_sb",
         "_shaft_t",
         "_sq",
         "_su",
@@ -357,6 +358,7 @@ class SpeedAidedEstimator:
         self._eta = [1.0, 1.0]
         self._sxx = [0.0, 0.0]
         self._sxy = [0.0, 0.0]
+        self._sb = [0.0, 0.0]
         self._q_pred = math.nan
         self._surge = SurgeSpeed()
         self._ua_f = math.nan
@@ -428,6 +430,11 @@ class SpeedAidedEstimator:
         return self._su
 
     @property
+    def inflow_factor(self) -> tuple[float, float]:
+        """(eta for u_a >= 0, eta for u_a < 0) of S10: the learnt correction of the told wakes (1: none)."""
+        return self._eta[0], self._eta[1]
+
+    @property
     def speed_blend(self) -> float:
         """k of S14: the share of the measured omega in the speed side's shaft speed (0: omega_hat)."""
         return self._blend.gain
@@ -483,7 +490,7 @@ class SpeedAidedEstimator:
         self._shaft_t = self._sq = self._su = math.nan
         self._lam = 1.0
         self._du2 = self._mu_n = self._mu_s = 0.0
-        self._eta, self._sxx, self._sxy = [1.0, 1.0], [0.0, 0.0], [0.0, 0.0]
+        self._eta, self._sxx, self._sxy, self._sb = [1.0, 1.0], [0.0, 0.0], [0.0, 0.0], [0.0, 0.0]
         self.aid = _IDLE
 
     def update_velocity(self, stamp_s: float, surge_speed: float) -> bool:
@@ -520,10 +527,14 @@ class SpeedAidedEstimator:
         sq: float,
         a_j: float,
         dt: float,
+        slow2: float,
+        sigma_eta: float,
     ) -> None:
         """(S10) the inflow factor eta: u_t = eta (1 - w) U, least squares over ``inflow_learning_time``,
         u_t = J_t omega_s D / 2 pi (omega_s of S14) from the torque-only inverse on the branch of J*
-        (S5 with a = 0), weighted by the torque's share of the information where K_Q is steep."""
+        (S5 with a = 0), weighted by the torque's share of the information where K_Q is steep; shrunk
+        towards 1 by the variance that the torque's slow error (variance ``slow2`` [N^2 m^2]), shared
+        by every sample of the window, gives it, against the told wake's ``sigma_eta``."""
         if w_s == 0.0:  # the torque says nothing of u_a at omega = 0
             return
         j_t, e2 = fuse_ratio(js, kqs, j_f, 0.0, g, q_hat, sq, j_f)
@@ -531,16 +542,23 @@ class SpeedAidedEstimator:
             return
         dkq = _value_slope(js, kqs, j_t)[1]
         s = g * dkq / sq
-        phi = s * s / (a_j + s * s) if a_j + s * s > 0.0 else 0.0
+        den = a_j + s * s
+        phi = s * s / den if den > 0.0 else 0.0
         u_t = advance_speed_estimate(j_t, w_s, d)
         p = self._aid
         k = math.exp(-dt / p.inflow_learning_time)
-        sxx, sxy = self._sxx[side], self._sxy[side]
-        sxx = k * sxx + phi * ua * ua * dt
-        sxy = k * sxy + phi * ua * u_t * dt
-        self._sxx[side], self._sxy[side] = sxx, sxy
+        sxx = k * self._sxx[side] + phi * ua * ua * dt
+        sxy = k * self._sxy[side] + phi * ua * u_t * dt
+        # phi u_a / h: this sample's share of d S_xy / d Q_p, h = g K_Q' 2 pi / (|omega_s| D) (S13)
+        db = ua * abs(w_s) * d * g * dkq / (2.0 * math.pi * sq * sq * den) if den > 0.0 else 0.0
+        sb = k * self._sb[side] + db * dt
+        self._sxx[side], self._sxy[side], self._sb[side] = sxx, sxy, sb
         prior = p.sigma_inflow**2 * p.inflow_learning_time
         eta = (sxy + prior) / (sxx + prior)
+        vb = slow2 * (sb / (sxx + prior)) ** 2  # the variance of eta that the slow error gives
+        if vb > 0.0:
+            v0 = sigma_eta * sigma_eta
+            eta = 1.0 + (eta - 1.0) * v0 / (v0 + vb)
         self._eta[side] = min(max(eta, 0.5), 2.0)
 
     def _calibrate(self, chi2: float, dt: float) -> None:
@@ -639,7 +657,10 @@ class SpeedAidedEstimator:
             if p.calibration_time > 0.0 and fresh and dt > 0.0 and ext > 0.0:
                 self._calibrate(chi2, dt)
             if fresh and p.inflow_learning_time > 0.0 and dt > 0.0:
-                self._learn(side, js, kqs, j_f, ua_raw, w_s, d, g, q_hat, sq, a_j, dt)
+                sn = self._tn.rms
+                slow2 = lam * (p.torque_drift * sn) ** 2 if sn == sn else 0.0  # (S10) k_d sigma_n
+                sigma_eta = p.sigma_wake / (1.0 - wake)
+                self._learn(side, js, kqs, j_f, ua_raw, w_s, d, g, q_hat, sq, a_j, dt, slow2, sigma_eta)
             if fresh and p.inflow_calibration_time > 0.0 and dt > 0.0 and w_s != 0.0:
                 # (S13) h = dQ/du_a at J_m: c D K_Q'(J_m) 2 pi / (|omega_s| D)
                 hs = g * _value_slope(js, kqs, j_m)[1] * 2.0 * math.pi / (abs(w_s) * d)
@@ -716,7 +737,8 @@ def aid_diagnostics(est: AnyEstimator) -> dict[str, object]:
     ``speed_aid.sigma_q_n_m``, the learnt scale lambda of S11, ``speed_aid.calibration``, the
     inflow's uncertainty sigma_u of S3 in use, ``speed_aid.sigma_u_m_s``, and its learnt excess
     delta_u of S13, ``speed_aid.inflow_excess_m_s``, and the share k of S14 of the measured shaft speed
-    in the speed side's, ``speed_aid.speed_blend``.
+    in the speed side's, ``speed_aid.speed_blend``, and the learnt inflow factors of S10,
+    ``speed_aid.inflow_factor_ahead`` (u_a >= 0) and ``speed_aid.inflow_factor_astern`` (u_a < 0).
     """
     if not isinstance(est, SpeedAidedEstimator) or not est.params.enabled:
         return {"speed_aid": "off"}
@@ -733,4 +755,6 @@ def aid_diagnostics(est: AnyEstimator) -> dict[str, object]:
         "speed_aid.sigma_u_m_s": float(est.sigma_u),
         "speed_aid.inflow_excess_m_s": float(est.inflow_excess),
         "speed_aid.speed_blend": float(est.speed_blend),
+        "speed_aid.inflow_factor_ahead": float(est.inflow_factor[0]),
+        "speed_aid.inflow_factor_astern": float(est.inflow_factor[1]),
     }

@@ -47,6 +47,14 @@ class SpeedAidParams:
         unit="s",
         low=0.0,
     )
+    torque_drift: float = param(
+        0.5,
+        doc="k_d of S10: the slow error (drift, bias) of the motor-torque channel in units of its learnt "
+        "noise, which no window averages out; it limits what the inflow factor learns from the torque "
+        "(0: off)",
+        unit="-",
+        low=0.0,
+    )
     fall_time: float = param(
         0.0, doc="time constant of the weight when consistency drops (S8)", unit="s", low=0.0
     )
