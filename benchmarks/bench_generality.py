@@ -25,9 +25,9 @@ shaft and friction, a wake fraction.  What the plant really is differs from that
 Seeds first-seed .. first-seed+plants-1. The tuning set (where defaults may be chosen) is the even
 seeds below :data:`HELD_OUT_FIRST` (``--set tuning``: 0 .. 398 by default); the held-out set
 (reported) is the odd seeds from :data:`HELD_OUT_FIRST` on, on which no default was ever chosen.
-``--set held-out`` starts at :data:`REPORTED_FIRST` (4001 .. 4399 by default): seeds 1001 .. 1119,
-2001 .. 2119 and 3001 .. 3119 were reported once each, for earlier defaults, and are no longer
-unseen. (The odd seeds below 1000 were once looked at while a default was chosen: they are neither
+``--set held-out`` starts at :data:`REPORTED_FIRST` (5001 .. 5399 by default): seeds 1001 .. 1119,
+2001 .. 2119, 3001 .. 3119 and 4001 .. 4399 were reported once each, for earlier defaults, and are
+no longer unseen. (The odd seeds below 1000 were once looked at while a default was chosen: they are neither
 set.) The glitch line: the glitched samples (omega or Q_m), how many the estimator counted
 (``spike_*``), the samples it rejected with no glitch at or just before them (false rejections, in %
 of the run), and how far the worst |T_hat - T| within 0.1 s of a glitch exceeds the worst |T_hat -
@@ -64,7 +64,7 @@ SETTLE_S = 2.0
 RATE_HZ = 200.0
 HELD_OUT_FIRST = 1000
 """The first seed of the held-out family; tuning seeds lie below it."""
-REPORTED_FIRST = 4000
+REPORTED_FIRST = 5000
 """The first seed of ``--set held-out`` by default: the held-out seeds not yet reported."""
 SCENARIOS = ("open_water_trapezoid", "open_water_sinusoid", "open_water_test", "wake_screen", "waves")
 
