@@ -10,7 +10,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from thrust_estimator.core.errors import ParameterError
-from thrust_estimator.core.smoothing import NOISE_WINDOW, LowPass, OutputFilter, OutputParams, robust_rms
+from thrust_estimator.core.smoothing import (
+    NOISE_WINDOW,
+    LowPass,
+    OutputFilter,
+    OutputParams,
+    clipped_mean_square,
+    robust_rms,
+)
 
 
 def _reference(stamps_ns: list[int], xs: list[float], restarts: list[bool], tau: float) -> list[float]:
@@ -125,3 +132,22 @@ def test_bad_settings_are_refused_by_name(key: str, value: float) -> None:
 def test_low_pass_refuses_a_non_positive_tau() -> None:
     with pytest.raises(ValueError, match="tau"):
         LowPass(0.0)
+
+
+@settings(max_examples=200, deadline=None)
+@given(ms=st.floats(0.0, 1e6), x2=st.floats(0.0, 1e8), a=st.floats(0.0, 1.0))
+def test_the_clipped_mean_square_moves_by_its_weight_towards_the_clipped_sample(
+    ms: float, x2: float, a: float
+) -> None:
+    out = clipped_mean_square(ms, x2, a)
+    if ms > 0.0:
+        target = min(x2, 9.0 * ms)  # a glitch counts as a 3-sigma sample
+        assert out == pytest.approx(ms + a * (target - ms), rel=1e-12, abs=1e-300)
+        assert min(ms, target) - 1e-9 * ms <= out <= max(ms, target) + 1e-9 * ms
+    else:  # 0: the sample enters unclipped, with its weight, so the mean cannot stay 0 for good
+        assert out == a * x2
+
+
+def test_the_clipped_mean_square_starts_at_the_first_sample() -> None:
+    assert clipped_mean_square(math.nan, 4.0, 0.01) == 4.0
+    assert clipped_mean_square(1.0, 1000.0, 0.5) == 5.0  # clipped at 9, half way

@@ -58,6 +58,19 @@ def test_a_restart_keeps_the_learnt_value_and_reset_forgets_it() -> None:
     assert math.isnan(tn.rms)
 
 
+def test_a_quantised_channel_that_starts_steady_still_learns_its_noise() -> None:
+    """A drive reporting Q_m in steps of 0.1 N m and omega in whole rad/s: at steady state the first
+    residuals are exactly 0, which must not freeze the mean square at 0 (it restarts while it is 0)."""
+    tn = TorqueNoise(SHAFT)
+    rng = np.random.default_rng(4)
+    for i in range(200):
+        tn.update(0.005 if i else 0.0, 30.0, 2.0)
+    assert tn.rms == 0.0
+    for _ in range(1000):
+        tn.update(0.005, 30.0, round(2.0 + rng.normal(0.0, 0.3), 1))
+    assert tn.rms * SHAFT.gear_ratio == pytest.approx(0.3 * SHAFT.gear_ratio, rel=0.3)
+
+
 @settings(max_examples=300, deadline=None)
 @given(omega=st.floats(-1e4, 1e4), kf1=st.floats(1e-3, 10.0), eps=st.floats(1e-6, 1.0))
 def test_the_scalar_friction_is_m12(omega: float, kf1: float, eps: float) -> None:

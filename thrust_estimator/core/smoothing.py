@@ -21,7 +21,7 @@ from typing import Any
 
 from thrust_estimator.core.validation import build_section, check_fields, param, param_mapping
 
-__all__ = ["NOISE_WINDOW", "LowPass", "OutputFilter", "OutputParams", "robust_rms"]
+__all__ = ["NOISE_WINDOW", "LowPass", "OutputFilter", "OutputParams", "clipped_mean_square", "robust_rms"]
 
 NOISE_WINDOW = 1024
 """Samples over which the noise of T_hat is measured (about 1 s at 1 kHz)."""
@@ -99,6 +99,16 @@ class LowPass:
         y = self.value
         self.value = x if not math.isfinite(y) else y - math.expm1(-dt / self.tau) * (x - y)
         return self.value
+
+
+def clipped_mean_square(ms: float, x2: float, a: float) -> float:
+    """One step of a robust running mean square: ``ms`` + ``a`` (min(``x2``, 9 ``ms``) - ``ms``), so a
+    glitch or a step counts as a 3-sigma sample; ``ms`` NaN (nothing yet) starts at ``x2``, and
+    ``ms`` = 0 (a steady quantised signal) takes ``x2`` unclipped with its weight ``a``, or it would
+    stay 0 for good.  ``a`` in [0, 1] is the step's weight (dt / tau)."""
+    if ms != ms:
+        return x2
+    return ms + a * ((x2 if x2 < 9.0 * ms else 9.0 * ms) - ms) if ms > 0.0 else a * x2
 
 
 def robust_rms(values: list[float]) -> float:

@@ -29,6 +29,7 @@ from thrust_estimator.core.estimator import Estimate, EstimatorParams, ThrustEst
 from thrust_estimator.core.four_quadrant import m10_c_per_k
 from thrust_estimator.core.observer import GainReport
 from thrust_estimator.core.propeller import advance_ratio_of
+from thrust_estimator.core.smoothing import clipped_mean_square
 from thrust_estimator.core.speed_aid_params import SpeedAidParams
 from thrust_estimator.core.surge import SurgeSpeed, wake_advance_speed
 from thrust_estimator.core.thrust_map import CurveMap, ThrustMap, advance_speed_estimate, interp_clamped
@@ -221,7 +222,8 @@ class SpeedBlend:
     k = v / (v + sigma_e^2) is the least-variance blend of the two: a clean encoder and a poor
     torque signal (the observer's omega_hat carries the torque's error) give k -> 1, a noisy encoder
     and a good torque k -> 0.  Running mean squares of time constant :data:`BLEND_WINDOW_S`, each
-    sample clipped at 9 times the mean (a glitch or a step of the drive counts as a 3 sigma sample).
+    sample clipped at 9 times the mean (a glitch or a step of the drive counts as a 3 sigma sample:
+    :func:`~thrust_estimator.core.smoothing.clipped_mean_square`).
     """
 
     __slots__ = ("_ms_e", "_ms_r", "_w1", "_w2")
@@ -252,13 +254,9 @@ class SpeedBlend:
         w1, w2 = self._w1, self._w2
         self._w2, self._w1 = w1, omega
         a = min(dt / BLEND_WINDOW_S, 1.0) if dt > 0.0 else 0.0
-        r2 = (omega - omega_hat) ** 2
-        mr = self._ms_r
-        self._ms_r = r2 if not mr > 0.0 else mr + a * (min(r2, 9.0 * mr) - mr)
+        self._ms_r = clipped_mean_square(self._ms_r, (omega - omega_hat) ** 2, a)
         if w2 == w2:
-            e2 = (omega - 2.0 * w1 + w2) ** 2 / 6.0
-            me = self._ms_e
-            self._ms_e = e2 if not me > 0.0 else me + a * (min(e2, 9.0 * me) - me)
+            self._ms_e = clipped_mean_square(self._ms_e, (omega - 2.0 * w1 + w2) ** 2 / 6.0, a)
         return omega_hat + self.gain * (omega - omega_hat)
 
 

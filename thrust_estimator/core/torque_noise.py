@@ -4,8 +4,8 @@ r_k = R_gb Q_m,k - Q_f(omega_k) - J_m (omega_s,k - omega_s,k-1) / Delta t, omega
 at :data:`SPEED_FILTER_S` (so that the encoder's noise is not differentiated), is the propeller torque
 the measurements imply; its fast part d = r - r low-passed at :data:`HIGH_PASS_S` is what the propeller
 torque cannot do that fast: the channel's noise.  :class:`TorqueNoise` keeps a robust running RMS of
-d (an exponentially weighted mean square, each d^2 clipped at 9 times it, time constant
-:data:`WINDOW_S`), in N m of the propeller side.
+d (:func:`~thrust_estimator.core.smoothing.clipped_mean_square`, time constant :data:`WINDOW_S`),
+in N m of the propeller side.
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 
 from thrust_estimator.core.shaft import Shaft
-from thrust_estimator.core.smoothing import LowPass
+from thrust_estimator.core.smoothing import LowPass, clipped_mean_square
 
 __all__ = ["HIGH_PASS_S", "SPEED_FILTER_S", "WINDOW_S", "TorqueNoise"]
 
@@ -81,7 +81,5 @@ class TorqueNoise:
         d = r - self._low.step(dt, r)
         if fresh:
             return self.rms
-        d2 = d * d
-        ms = self._ms
-        self._ms = d2 if ms != ms else ms + min(dt / WINDOW_S, 1.0) * (min(d2, 9.0 * ms) - ms)
+        self._ms = clipped_mean_square(self._ms, d * d, min(dt / WINDOW_S, 1.0))
         return self.rms
