@@ -425,6 +425,9 @@ def test_build_estimator_picks_the_aided_one_only_when_enabled(params: Estimator
     assert diag["speed_aid.weight"] == aided.aid.weight
     assert float(str(diag["speed_aid.weight"])) > 0.9
     assert diag["speed_aid.speed_fresh"] is True
+    ahead, astern = aided.inflow_factor
+    assert (diag["speed_aid.inflow_factor_ahead"], diag["speed_aid.inflow_factor_astern"]) == (ahead, astern)
+    assert astern == 1.0  # nothing learnt astern
     _drive(aided, tmap, 200, 0.5, 40.0, t0=5.0, speed=False)  # U stale: faded out (S7)
     diag = aid_diagnostics(aided)
     assert (diag["speed_aid"], diag["speed_aid.weight"], diag["speed_aid.speed_fresh"]) == (

@@ -78,6 +78,8 @@ def test_values_in_range_survive_the_round_trip(
         ("fade_time", 0.0, "must be > 0"),
         ("sigma_wake", -0.1, "must be >= 0"),
         ("inflow_learning_time", -1.0, "must be >= 0"),
+        ("torque_drift", -0.5, "must be >= 0"),
+        ("torque_drift", math.inf, "must be finite"),
         ("fall_time", -0.5, "must be >= 0"),
         ("rise_time", -0.5, "must be >= 0"),
         ("speed_filter", -0.01, "must be >= 0"),
@@ -103,12 +105,14 @@ def test_zero_is_allowed_where_it_switches_a_stage_off() -> None:
         {
             "sigma_wake": 0.0,
             "inflow_learning_time": 0.0,
+            "torque_drift": 0.0,
             "fall_time": 0.0,
             "rise_time": 0.0,
             "speed_filter": 0.0,
         }
     )
     assert (p.sigma_wake, p.inflow_learning_time, p.rise_time, p.speed_filter) == (0.0, 0.0, 0.0, 0.0)
+    assert p.torque_drift == 0.0
 
 
 def test_the_error_names_the_key_under_the_given_prefix_and_inside_the_estimator_file() -> None:
