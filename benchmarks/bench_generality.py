@@ -33,7 +33,8 @@ set.) The glitch line: the glitched samples (omega or Q_m), how many the estimat
 of the run), and how far the worst |T_hat - T| within 0.1 s of a glitch exceeds the worst |T_hat -
 T| elsewhere in the run (``e+glt``). Thrust NRMSE = RMS(T_est - T_p) / max|T_p| over t >= 2 s.
 "floor" (:func:`oracle_floor`) is the told tables read with perfect measurements, the better of the
-true J and the true Q_p. "map" is the C_T speed map (001's T_pCT from omega and the logged U with
+true J and the true Q_p; on the good-torque line also the best fixed blend of the two, chosen per
+plant with the truth. "map" is the C_T speed map (001's T_pCT from omega and the logged U with
 the told wake, M5-M10). Good torque signal: L <= 5 %; poor: L >= 15 %.
 """
 
@@ -86,15 +87,18 @@ class Result:
     samples: int
     missed_glitch_error: float
     floor: float
+    blend_floor: float
 
 
 def oracle_floor(
     est: ThrustEstimator, data: dict[str, FloatArray], mask: npt.NDArray[np.bool_], peak: float
-) -> float:
-    """The thrust NRMSE of the told tables read with perfect measurements: the better of c K_T(J) at
-    the plant's true J (true omega and disc inflow u_a) and the 001 map at the true omega and Q_p.
-    No estimator that is told these tables and no thrust does better than about this on the run (the
-    plant's curves are reshaped beyond them); an estimate below it is luck, not skill."""
+) -> tuple[float, float]:
+    """(floor, blend floor): the thrust NRMSE of the told tables read with perfect measurements, the
+    better of c K_T(J) at the plant's true J (true omega and disc inflow u_a) and the 001 map at the
+    true omega and Q_p; and the best fixed blend a t_J + (1 - a) t_Q of the two, a in 0, 0.05 .. 1
+    chosen per plant with the truth. No estimator that is told these tables and no thrust does
+    better than about this on the run (the plant's curves are reshaped beyond them); an estimate
+    below it is luck, not skill."""
     tm = est.thrust_map
     told = OpenWaterPropeller(
         tm.propeller.diameter, tm.propeller.water_density, tm.forward.curve, tm.reverse.curve
@@ -103,7 +107,8 @@ def oracle_floor(
     pairs = zip(data["omega"].tolist(), data["qp"].tolist(), strict=True)
     t_q = np.array([tm.evaluate(w, qp).thrust for w, qp in pairs])
     true = data["thrust"]
-    return min(_nrmse(t_j, true, mask, peak), _nrmse(t_q, true, mask, peak))
+    blend = min(_nrmse(a * t_j + (1.0 - a) * t_q, true, mask, peak) for a in np.linspace(0.0, 1.0, 21))
+    return min(_nrmse(t_j, true, mask, peak), _nrmse(t_q, true, mask, peak)), blend
 
 
 def _warp(coeffs: dict[str, list[float]], rng: np.random.Generator) -> dict[str, list[float]]:
@@ -282,7 +287,7 @@ def evaluate(seed: int, duration: float, aid: SpeedAidParams) -> Result:
         false,
         int(meas.shaft_ok.sum()),
         glitch_err,
-        oracle_floor(plain, data, mask, peak),
+        *oracle_floor(plain, data, mask, peak),
     )
 
 
@@ -313,11 +318,13 @@ def targets(rows: list[Result]) -> None:
     if good:
         aid = np.array([r.eaid for r in good])
         floor = np.array([r.floor for r in good])
+        blend = np.array([r.blend_floor for r in good])
         over = np.array([r.eaid - min(r.e001, r.emap) for r in good])
         print(
             f"\ngood torque signal (L <= 5 %, {len(good)} plants): "
             f"aided p95 {_pct(float(np.quantile(aid, 0.95)))} % "
-            f"(objective <= 3 %; the floor's p95 {_pct(float(np.quantile(floor, 0.95)))} %); "
+            f"(objective <= 3 %; the floor's p95 {_pct(float(np.quantile(floor, 0.95)))} %, "
+            f"its best blend's {_pct(float(np.quantile(blend, 0.95)))} %); "
             f"aided - min(001, map) worst {100 * float(over.max()):+.2f} points "
             f"(objective <= +0.5), over it on {int(np.sum(over > 0.005))}"
         )
