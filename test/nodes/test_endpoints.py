@@ -73,7 +73,10 @@ def test_wrong_type_and_incompatible_qos_are_found_and_matching_peers_are_not() 
         assert "on /e/out has an incompatible QoS" in bad_qos
         assert "Volatile publisher and transient local subscription" in bad_qos
         check.unwatch(sub)
-        assert check.check() == [bad_qos]
+        # the peer's node name may reach the graph between two checks: compare what the line says
+        (left,) = check.check()
+        assert left.startswith("subscriber")
+        assert "on /e/out has an incompatible QoS" in left
 
 
 def test_the_estimator_reports_a_publisher_of_another_type_on_shaft_state() -> None:
