@@ -107,6 +107,7 @@
       torque_drift: 0.5             # k_d of S10: the slow error (drift, bias) of the motor-torque channel in units of its learnt noise, which no window averages out; it limits what the inflow factor learns from the torque (0: off) [-], >= 0
       fall_time: 0.0                # time constant of the weight when consistency drops (S8) [s], >= 0
       rise_time: 1.0                # time constant of the weight when consistency returns (S8) [s], >= 0
+      rise_noise: 0.05              # r_0 of S8: the learnt noise of the motor-torque channel, in units of max|C_Q| q D, at which the weight rises in rise_time; a cleaner channel's weight rises more slowly (up to 3 times), a noisier one's faster (down to 0.3 times) (0: rise_time always) [-], >= 0
       fade_time: 0.5                # time over which the weight fades in/out when the surge speed turns fresh/stale (S7) [s], > 0
       speed_filter: 0.05            # time constant of the low-pass on (1 - w) U (S2) [s], >= 0
       torque_noise_gain: 2.0        # k_n of S4: sigma_Q includes k_n times the noise of the motor-torque channel learnt online (0: off) [-], >= 0

@@ -15,6 +15,7 @@ from thrust_estimator import config
 from thrust_estimator.core.errors import ParameterError
 from thrust_estimator.core.estimator import BaselineParams, EstimatorParams, ThrustEstimator
 from thrust_estimator.core.speed_aid import (
+    RISE_SCALE_RANGE,
     SpeedAidedEstimator,
     SpeedAidParams,
     SpeedBlend,
@@ -26,6 +27,7 @@ from thrust_estimator.core.speed_aid import (
     measured_advance_ratio,
     ratio_weight,
     reconfigure_estimator,
+    rise_scale,
     torque_share,
     weight_filter,
 )
@@ -274,7 +276,7 @@ def test_reduces_to_the_001_scheme_when_disabled(params: EstimatorParams) -> Non
 def test_consistent_speed_gets_full_weight_and_the_table_thrust(params: EstimatorParams) -> None:
     est = SpeedAidedEstimator(params, SpeedAidParams(enabled=True))
     tmap = est.base.thrust_map
-    thrust = _drive(est, tmap, 1000, 0.5, 40.0)  # 5 s: 5 rise times
+    thrust = _drive(est, tmap, 3000, 0.5, 40.0)  # 15 s: 5 rise times of a clean channel (S8: 3 s)
     assert est.aid.weight > 0.99
     assert est.aid.in_use
     j = 2.0 * math.pi * 0.5 / (40.0 * tmap.forward.diameter)
@@ -289,8 +291,8 @@ def test_zone2_speed_decides_where_torque_cannot(params: EstimatorParams) -> Non
     tmap = est.base.thrust_map
     u = -0.3 * 40.0 * tmap.forward.diameter / (2.0 * math.pi)
     truth = _table_thrust(tmap, u, 40.0)
-    t_001 = _drive(plain, tmap, 600, u, 40.0)[-1]
-    t_aid = _drive(est, tmap, 600, u, 40.0)[-1]
+    t_001 = _drive(plain, tmap, 1800, u, 40.0)[-1]
+    t_aid = _drive(est, tmap, 1800, u, 40.0)[-1]
     assert abs(t_aid - truth) < 0.5 * abs(t_001 - truth)
     assert est.aid.j_fused == pytest.approx(-0.3, abs=0.03)
 
@@ -302,21 +304,59 @@ def test_a_torque_loss_takes_the_weight_away(params: EstimatorParams, tau_u: flo
     error within the second, so the consistency is less small, the weight still near 0."""
     est = SpeedAidedEstimator(params, SpeedAidParams(enabled=True, inflow_calibration_time=tau_u))
     tmap = est.base.thrust_map
-    _drive(est, tmap, 600, 0.5, 40.0)
+    _drive(est, tmap, 1800, 0.5, 40.0)  # 9 s: 3 rise times of a clean channel (S8)
     assert est.aid.weight > 0.9
-    thrust = _drive(est, tmap, 200, 0.5, 40.0, loss=0.7, t0=3.0)
+    thrust = _drive(est, tmap, 200, 0.5, 40.0, loss=0.7, t0=9.0)
     assert est.aid.weight < 0.02
     assert est.aid.consistency < (0.02 if tau_u == 0.0 else 0.1)
     assert thrust[-1] == pytest.approx(est.aid.thrust_001, rel=0.01)
+
+
+def _weight_after_a_loss(params: EstimatorParams, aid: SpeedAidParams, noise: float) -> float:
+    """The weight 1 s after a 30 % torque loss of 1 s ends (omega 40 rad/s, log 0.5 m/s), with Q_m
+    noisy by ``noise`` of the table torque throughout (seed 3)."""
+    est = SpeedAidedEstimator(params, aid)
+    tmap = ThrustMap(params.propeller, params.thrust_map)
+    q_true = _torque(tmap, 0.5, 40.0)
+    q_f = float(params.shaft.friction.torque(40.0))
+    rng = np.random.default_rng(3)
+
+    def q_m(t: float) -> float:
+        loss = 0.7 if 4.0 <= t < 5.0 else 1.0
+        return (loss * q_true + q_f + rng.normal(0.0, noise * q_true)) / params.shaft.gear_ratio
+
+    _, weight = _run_signals(est, 1200, 40.0, lambda _t: 0.5, q_m)  # the loss ends at 5 s
+    return weight[-1]
+
+
+def test_the_weight_returns_slower_for_a_clean_torque_and_faster_for_a_noisy_one(
+    params: EstimatorParams,
+) -> None:
+    """S8 with ``rise_noise``: after a loss, the weight of a clean torque channel (whose 001 estimate
+    is good on its own) rises more slowly than in ``rise_time``, that of a noisy one faster."""
+    fixed = SpeedAidParams(enabled=True, rise_noise=0.0)
+    scaled = SpeedAidParams(enabled=True)
+    assert _weight_after_a_loss(params, scaled, 0.0) < _weight_after_a_loss(params, fixed, 0.0) - 0.1
+    assert _weight_after_a_loss(params, scaled, 0.2) > _weight_after_a_loss(params, fixed, 0.2) + 0.02
+
+
+def test_the_rise_scale_follows_the_learnt_noise_within_its_bounds() -> None:
+    lo, hi = RISE_SCALE_RANGE
+    assert rise_scale(0.05, 0.05) == 1.0
+    assert rise_scale(0.1, 0.05) == pytest.approx(max(0.25, lo))
+    assert rise_scale(0.04, 0.05) == pytest.approx(1.5625)
+    assert rise_scale(0.001, 0.05) == hi
+    assert rise_scale(0.0, 0.05) == hi  # a channel with no noise learnt: the slowest return
+    assert rise_scale(1.0, 0.05) == lo
 
 
 def test_stale_speed_fades_to_001_without_a_jump(params: EstimatorParams) -> None:
     aid = SpeedAidParams(enabled=True, fade_time=0.5)
     est = SpeedAidedEstimator(params, aid)
     tmap = est.base.thrust_map
-    on = _drive(est, tmap, 1200, 0.8, 40.0)
+    on = _drive(est, tmap, 3000, 0.8, 40.0)  # 5 rise times of a clean channel (S8)
     assert est.aid.weight > 0.99
-    off = _drive(est, tmap, 400, 0.8, 40.0, t0=1200 * DT, speed=False)
+    off = _drive(est, tmap, 400, 0.8, 40.0, t0=3000 * DT, speed=False)
     steps = np.abs(np.diff([on[-1], *off]))
     assert float(np.max(steps)) < 0.02 * abs(on[-1])  # no jump when U goes stale
     assert est.aid.weight == 0.0
@@ -419,7 +459,7 @@ def test_build_estimator_picks_the_aided_one_only_when_enabled(params: Estimator
     assert aided.params.enabled
     assert aid_diagnostics(aided)["speed_aid"] == "idle"  # no surge speed yet
     tmap = aided.thrust_map
-    _drive(aided, tmap, 1000, 0.5, 40.0)  # 5 s: 5 rise times
+    _drive(aided, tmap, 2000, 0.5, 40.0)  # 10 s: over 3 rise times of a clean channel (S8)
     diag = aid_diagnostics(aided)
     assert diag["speed_aid"] == "in use"
     assert diag["speed_aid.weight"] == aided.aid.weight
@@ -428,7 +468,7 @@ def test_build_estimator_picks_the_aided_one_only_when_enabled(params: Estimator
     ahead, astern = aided.inflow_factor
     assert (diag["speed_aid.inflow_factor_ahead"], diag["speed_aid.inflow_factor_astern"]) == (ahead, astern)
     assert astern == 1.0  # nothing learnt astern
-    _drive(aided, tmap, 200, 0.5, 40.0, t0=5.0, speed=False)  # U stale: faded out (S7)
+    _drive(aided, tmap, 200, 0.5, 40.0, t0=10.0, speed=False)  # U stale: faded out (S7)
     diag = aid_diagnostics(aided)
     assert (diag["speed_aid"], diag["speed_aid.weight"], diag["speed_aid.speed_fresh"]) == (
         "idle",

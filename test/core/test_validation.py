@@ -318,8 +318,8 @@ def test_param_mapping_is_the_inverse_of_build_section() -> None:
     aid = SpeedAidParams(enabled=True, sigma_wake=0.2)
     assert list(aid.to_mapping()) == [
         "enabled", "sigma_torque", "sigma_wake", "sigma_inflow", "inflow_learning_time", "torque_drift",
-        "fall_time", "rise_time", "fade_time", "speed_filter", "torque_noise_gain", "calibration_time",
-        "inflow_calibration_time", "fault_torque", "loss_torque",
+        "fall_time", "rise_time", "rise_noise", "fade_time", "speed_filter", "torque_noise_gain",
+        "calibration_time", "inflow_calibration_time", "fault_torque", "loss_torque",
     ]  # fmt: skip
     for value in (friction, shaft, aid):
         assert type(value).from_mapping(value.to_mapping()) == value

@@ -50,6 +50,7 @@ __all__ = [
     "measured_advance_ratio",
     "ratio_weight",
     "reconfigure_estimator",
+    "rise_scale",
     "weight_filter",
 ]
 
@@ -204,6 +205,21 @@ def weight_filter(weight: float, target: float, dt: float, fall_time: float, ris
     if tau <= 0.0 or dt <= 0.0:
         return target if tau <= 0.0 else weight
     return target + (weight - target) * math.exp(-dt / tau)
+
+
+RISE_SCALE_RANGE = (0.3, 3.0)
+"""The bounds of :func:`rise_scale` (S8)."""
+
+
+def rise_scale(noise: float, noise_ref: float) -> float:
+    """The factor on ``rise_time`` (S8): (r_0 / r)^2 for the torque channel's learnt noise r =
+    ``noise`` and r_0 = ``noise_ref`` (both in units of max|C_Q| q D), within :data:`RISE_SCALE_RANGE`
+    (r = 0: the upper bound). The fallback of S9 is the 001 estimate, whose error grows with r^2."""
+    lo, hi = RISE_SCALE_RANGE
+    if not noise > 0.0:
+        return hi
+    x = (noise_ref / noise) ** 2
+    return lo if x < lo else (hi if x > hi else x)
 
 
 def fade(level: float, fresh: bool, dt: float, fade_time: float) -> float:
@@ -678,7 +694,11 @@ class SpeedAidedEstimator:
         gb = cm.gqt_bounded(j_f)
         kappa = torque_share(g / d * dkt, g * gb * dkq, gb, a_j, g * dkq / sq, sq) if sq > 0.0 else 1.0
         t_f = g / d * kt_f + kappa * gb * (q_hat - g * kq_f)
-        self._weight = weight_filter(self._weight, c, dt, p.fall_time, p.rise_time)
+        rise = p.rise_time
+        sn = self._tn.rms
+        if p.rise_noise > 0.0 and sn == sn and q_scale > 0.0:
+            rise *= rise_scale(sn / q_scale, p.rise_noise)  # (S8) the torque channel's learnt noise
+        self._weight = weight_filter(self._weight, c, dt, p.fall_time, rise)
         w = self._avail * self._weight
         thrust = e.thrust + w * (t_f - e.thrust)
         j_used = e.j_hat + w * (j_f - e.j_hat)

@@ -61,6 +61,14 @@ class SpeedAidParams:
     rise_time: float = param(
         1.0, doc="time constant of the weight when consistency returns (S8)", unit="s", low=0.0
     )
+    rise_noise: float = param(
+        0.05,
+        doc="r_0 of S8: the learnt noise of the motor-torque channel, in units of max|C_Q| q D, at which "
+        "the weight rises in rise_time; a cleaner channel's weight rises more slowly (up to 3 times), a "
+        "noisier one's faster (down to 0.3 times) (0: rise_time always)",
+        unit="-",
+        low=0.0,
+    )
     fade_time: float = param(
         0.5,
         doc="time over which the weight fades in/out when the surge speed turns fresh/stale (S7)",
