@@ -649,11 +649,10 @@ class SpeedAidedEstimator:
         self._q_pred = q_pred
         lag = self._tau_obs * rate  # (S4) the observer's lag behind the predicted torque's change
         sq2 = sq0 * sq0 + lag * lag
+        sn = self._tn.rms  # sigma_n of S4 (NaN: none learnt), read once for S4, S8 and S10
         ext = 0.0  # (k_n sigma_n)^2 of S4, scaled by lambda of S11
-        if p.torque_noise_gain > 0.0:
-            sn = self._tn.rms
-            if sn == sn:
-                ext = (p.torque_noise_gain * sn) ** 2
+        if p.torque_noise_gain > 0.0 and sn == sn:
+            ext = (p.torque_noise_gain * sn) ** 2
         lam = self._lam if p.calibration_time > 0.0 else 1.0
         sq = math.sqrt(sq2 + lam * ext)
         self._sq = sq
@@ -671,7 +670,6 @@ class SpeedAidedEstimator:
             if p.calibration_time > 0.0 and fresh and dt > 0.0 and ext > 0.0:
                 self._calibrate(chi2, dt)
             if fresh and p.inflow_learning_time > 0.0 and dt > 0.0:
-                sn = self._tn.rms
                 slow2 = lam * (p.torque_drift * sn) ** 2 if sn == sn else 0.0  # (S10) k_d sigma_n
                 sigma_eta = p.sigma_wake / (1.0 - wake)
                 self._learn(side, js, kqs, j_f, ua_raw, w_s, d, g, q_hat, sq, a_j, dt, slow2, sigma_eta)
@@ -695,7 +693,6 @@ class SpeedAidedEstimator:
         kappa = torque_share(g / d * dkt, g * gb * dkq, gb, a_j, g * dkq / sq, sq) if sq > 0.0 else 1.0
         t_f = g / d * kt_f + kappa * gb * (q_hat - g * kq_f)
         rise = p.rise_time
-        sn = self._tn.rms
         if p.rise_noise > 0.0 and sn == sn and q_scale > 0.0:
             rise *= rise_scale(sn / q_scale, p.rise_noise)  # (S8) the torque channel's learnt noise
         self._weight = weight_filter(self._weight, c, dt, p.fall_time, rise)
